@@ -1,0 +1,162 @@
+"""SO(3) helpers: hat/vee, exponential and logarithm maps, roll-pitch-yaw.
+
+Pure numpy. The exponential coordinates are those of the paper's Eqs. (13)-(17):
+``R_k = exp(hat(theta)) R_{k-1}``. Roll-pitch-yaw follow Drake's ``RollPitchYaw``
+convention, ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_SMALL = 1e-8
+
+
+def hat(v: np.ndarray) -> np.ndarray:
+    """Skew-symmetric matrix of a 3-vector, ``hat(a) @ b == cross(a, b)``.
+
+    Args:
+        v: (3,) vector.
+
+    Returns:
+        (3, 3) skew-symmetric matrix (the paper's ``^`` operator).
+    """
+    x, y, z = np.asarray(v, dtype=float).reshape(3)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def vee(S: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`hat`; takes the skew-symmetric part of a (3, 3) matrix."""
+    S = np.asarray(S, dtype=float)
+    return 0.5 * np.array([S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]])
+
+
+def exp_so3(theta: np.ndarray) -> np.ndarray:
+    """Rodrigues' formula: rotation matrix ``exp(hat(theta))`` (Eq. (13) summed in closed form).
+
+    Args:
+        theta: (3,) exponential coordinates [rad].
+
+    Returns:
+        (3, 3) rotation matrix.
+    """
+    theta = np.asarray(theta, dtype=float).reshape(3)
+    angle = float(np.linalg.norm(theta))
+    K = hat(theta)
+    if angle < 1e-4:
+        # Taylor series; accurate to ~1e-17 at this angle.
+        a = 1.0 - angle**2 / 6.0 + angle**4 / 120.0
+        b = 0.5 - angle**2 / 24.0 + angle**4 / 720.0
+    else:
+        a = np.sin(angle) / angle
+        b = (1.0 - np.cos(angle)) / angle**2
+    return np.eye(3) + a * K + b * (K @ K)
+
+
+def log_so3(R: np.ndarray) -> np.ndarray:
+    """Exponential coordinates of a rotation matrix, the inverse of :func:`exp_so3`.
+
+    Robust near the identity (series expansion) and near an angle of pi (axis taken
+    from the symmetric part of R), the two places where the textbook formula loses
+    precision.
+
+    Args:
+        R: (3, 3) rotation matrix.
+
+    Returns:
+        (3,) vector theta with ``|theta| <= pi``.
+    """
+    R = np.asarray(R, dtype=float)
+    cos_angle = np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)
+    angle = float(np.arccos(cos_angle))
+    w = vee(R)  # = sin(angle) * axis
+    if angle < 1e-4:
+        return w * (1.0 + angle**2 / 6.0)
+    if np.pi - angle > 1e-3:
+        return w * (angle / np.sin(angle))
+    # Near pi: R + R^T = 2 cos I + 2 (1 - cos) a a^T, so read the axis off the
+    # largest diagonal entry of B = (R + I) / 2 ~ a a^T, and its sign off vee(R).
+    B = 0.5 * (R + np.eye(3))
+    B = 0.5 * (B + B.T)
+    i = int(np.argmax(np.diag(B)))
+    axis = B[:, i] / np.sqrt(max(B[i, i], _SMALL))
+    axis /= np.linalg.norm(axis)
+    if np.dot(axis, w) < 0.0:
+        axis = -axis
+    return axis * angle
+
+
+def rot_x(a: float) -> np.ndarray:
+    """Rotation by angle ``a`` [rad] about x."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(a: float) -> np.ndarray:
+    """Rotation by angle ``a`` [rad] about y."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(a: float) -> np.ndarray:
+    """Rotation by angle ``a`` [rad] about z."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rpy_to_rotation(rpy: np.ndarray) -> np.ndarray:
+    """Rotation matrix from roll-pitch-yaw, ``Rz(yaw) Ry(pitch) Rx(roll)`` (Drake's convention).
+
+    Args:
+        rpy: (3,) roll, pitch, yaw [rad].
+    """
+    r, p, y = np.asarray(rpy, dtype=float).reshape(3)
+    return rot_z(y) @ rot_y(p) @ rot_x(r)
+
+
+def rotation_to_rpy(R: np.ndarray) -> np.ndarray:
+    """Roll-pitch-yaw of a rotation matrix (inverse of :func:`rpy_to_rotation`).
+
+    Pitch is in [-pi/2, pi/2]; at the gimbal-lock singularity roll is set to zero.
+
+    Returns:
+        (3,) roll, pitch, yaw [rad].
+    """
+    R = np.asarray(R, dtype=float)
+    pitch = float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])))
+    if np.hypot(R[0, 0], R[1, 0]) < 1e-9:
+        roll = 0.0
+        yaw = float(np.arctan2(-R[0, 1], R[1, 1]))
+    else:
+        roll = float(np.arctan2(R[2, 1], R[2, 2]))
+        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+    return np.array([roll, pitch, yaw])
+
+
+def rpy_rates_to_angular_velocity(rpy: np.ndarray, rpy_dot: np.ndarray) -> np.ndarray:
+    """World-frame angular velocity ``w_WB_W`` from roll-pitch-yaw and their time derivatives.
+
+    Args:
+        rpy: (3,) roll, pitch, yaw [rad].
+        rpy_dot: (3,) their rates [rad/s].
+
+    Returns:
+        (3,) angular velocity expressed in the world frame [rad/s].
+    """
+    r, p, y = np.asarray(rpy, dtype=float).reshape(3)
+    rd, pd, yd = np.asarray(rpy_dot, dtype=float).reshape(3)
+    # w = yd * z + pd * Rz(y) y + rd * Rz(y) Ry(p) x
+    cy, sy = np.cos(y), np.sin(y)
+    cp, sp = np.cos(p), np.sin(p)
+    return np.array(
+        [
+            rd * cp * cy - pd * sy,
+            rd * cp * sy + pd * cy,
+            -rd * sp + yd,
+        ]
+    )
+
+
+def wrap_angle(a):
+    """Wrap angle(s) to [-pi, pi)."""
+    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
