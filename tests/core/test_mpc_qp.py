@@ -1,0 +1,132 @@
+import numpy as np
+import pytest
+
+from drake_qmpc.core.friction import friction_violation
+from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference, assemble_qp
+from drake_qmpc.core.centroidal import prediction_matrices
+from drake_qmpc.core.friction import friction_pyramid
+from drake_qmpc.core.so3 import rpy_to_rotation
+
+K = 10
+
+
+def standing_reference(height=0.3, K=K):
+    return MpcReference(p=np.tile([0, 0, height], (K, 1)), v=np.zeros((K, 3)),
+                        R=np.tile(np.eye(3), (K, 1, 1)), w=np.zeros((K, 3)))
+
+
+def trot_schedule(K=K):
+    s = np.zeros((4, K), dtype=bool)
+    s[[0, 3], : K // 2] = True
+    s[[1, 2], K // 2:] = True
+    return s
+
+
+@pytest.mark.parametrize("variant", ["proposed", "convex"])
+def test_standstill_four_feet_carries_weight(robot, variant):
+    cfg = MpcConfig(variant=variant, mass=robot["mass"])
+    mpc = CentroidalMpcSolver(cfg)
+    sol = mpc.solve(np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
+                    np.ones((4, K), bool), standing_reference())
+    assert not sol.fallback and sol.status.startswith("solved")
+    weight = robot["mass"] * 9.81
+    total = sol.forces[0].sum(axis=0)
+    assert total[2] == pytest.approx(weight, rel=0.01)
+    np.testing.assert_allclose(total[:2], 0.0, atol=0.5)
+    # By symmetry each foot carries a quarter.
+    np.testing.assert_allclose(sol.forces[0, :, 2], weight / 4, rtol=0.02)
+    assert friction_violation(sol.forces, np.ones((K, 4), bool), cfg.mu, f_min=cfg.f_min,
+                              f_max=cfg.f_max) == 0.0
+    assert sol.solve_time_s > 0 and sol.n_vars == 12 * K
+    assert np.all(np.isfinite(sol.states)) and sol.states.shape == (K, 12)
+
+
+def test_trot_swing_feet_get_exactly_zero_and_faces_hold(robot):
+    cfg = MpcConfig(mass=robot["mass"], f_max=100.0)
+    mpc = CentroidalMpcSolver(cfg)
+    sched = trot_schedule()
+    ref = standing_reference()
+    ref.v[:] = [0.5, 0, 0]
+    ref.p[:, 0] = 0.5 * 0.05 * np.arange(1, K + 1)
+    sol = mpc.solve(np.array([0, 0, 0.29]), np.array([0.2, 0, 0]),
+                    rpy_to_rotation([0.05, -0.03, 0.1]), np.array([0.1, 0, 0.2]),
+                    robot["feet"], sched, ref)
+    assert not sol.fallback
+    assert np.all(sol.forces[~sched.T] == 0.0)
+    assert sol.n_vars == 3 * sched.sum()
+    stance = sol.forces[sched.T]
+    # Every pyramid face and both bounds, checked row by row.
+    assert np.all(np.abs(stance[:, 0]) <= cfg.mu * stance[:, 2] + 1e-6)
+    assert np.all(np.abs(stance[:, 1]) <= cfg.mu * stance[:, 2] + 1e-6)
+    assert np.all(stance[:, 2] >= cfg.f_min - 1e-9) and np.all(stance[:, 2] <= cfg.f_max + 1e-9)
+    # Pushing forward: the plan accelerates the body in +x on average.
+    assert sol.forces[:, :, 0].sum() > 0
+
+
+def test_qp_matches_unconstrained_closed_form_when_constraints_inactive(robot):
+    """With loose bounds and an interior optimum, OSQP must find H^-1 g."""
+    cfg = MpcConfig(mass=robot["mass"], mu=5.0, f_min=0.0, f_max=1e4, osqp_eps_abs=1e-7,
+                    osqp_eps_rel=1e-7)
+    mpc = CentroidalMpcSolver(cfg)
+    p0, v0, R0, w0 = np.array([0, 0, 0.28]), np.zeros(3), np.eye(3), np.zeros(3)
+    sched = np.ones((4, K), bool)
+    ref = standing_reference()
+    sol = mpc.solve(p0, v0, R0, w0, robot["feet"], sched, ref)
+    A, b = prediction_matrices(cfg.mass, np.diag(cfg.inertia), p0, v0, R0, w0, robot["feet"],
+                               cfg.dt, K)
+    N, bf = friction_pyramid(cfg.mu, (0, 0, 1), cfg.f_min, cfg.f_max)
+    qp = assemble_qp(A, b, mpc.reference_vector(ref, R0), cfg.state_weights(),
+                     np.asarray(cfg.w_f), sched, N, bf)
+    x_star = np.linalg.solve(qp.H, -qp.g)
+    assert np.all(qp.C @ x_star <= qp.d)  # the closed form is feasible: constraints inactive
+    np.testing.assert_allclose(sol.forces.reshape(-1), x_star, atol=0.05)
+
+
+def test_no_stance_foot_gives_flagged_fallback_not_exception(robot):
+    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
+    sol = mpc.solve(np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
+                    np.zeros((4, K), bool), standing_reference())
+    assert sol.fallback and "no_stance_foot" in sol.status
+    assert np.all(sol.forces == 0.0) and np.all(np.isfinite(sol.forces))
+    assert mpc.n_fallbacks == 1 and mpc.n_solves == 1
+
+
+def test_failed_solve_falls_back_to_shifted_previous_plan(robot):
+    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
+    args = (np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
+            np.ones((4, K), bool), standing_reference())
+    good = mpc.solve(*args)
+    mpc.inject_failure = True
+    bad = mpc.solve(*args)
+    assert bad.fallback and "injected_failure" in bad.status and "shifted" in bad.status
+    np.testing.assert_allclose(bad.forces[:-1], good.forces[1:])
+    mpc.inject_failure = False
+    assert not mpc.solve(*args).fallback
+    assert mpc.n_fallbacks == 1 and mpc.n_solves == 3
+
+
+def test_nonfinite_state_gives_static_fallback(robot):
+    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
+    sched = trot_schedule()
+    sol = mpc.solve(np.array([0, np.nan, 0.3]), np.zeros(3), np.eye(3), np.zeros(3),
+                    robot["feet"], sched, standing_reference())
+    assert sol.fallback and "invalid_input" in sol.status and "p0" in sol.status
+    assert np.all(np.isfinite(sol.forces))
+    np.testing.assert_allclose(sol.forces[0].sum(0)[2], robot["mass"] * 9.81)
+    assert np.all(sol.forces[~sched.T] == 0)
+
+
+def test_config_validation_names_field():
+    with pytest.raises(ValueError, match="variant"):
+        CentroidalMpcSolver(MpcConfig(variant="nonlinear"))
+    with pytest.raises(ValueError, match="w_theta"):
+        CentroidalMpcSolver(MpcConfig(w_theta=[1.0, 2.0]))
+    with pytest.raises(ValueError, match="f_min"):
+        CentroidalMpcSolver(MpcConfig(f_min=10.0, f_max=5.0))
+
+
+def test_schedule_shape_checked(robot):
+    mpc = CentroidalMpcSolver(MpcConfig())
+    with pytest.raises(ValueError, match="schedule"):
+        mpc.solve(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
+                  np.ones((4, 3), bool), standing_reference())

@@ -1,0 +1,61 @@
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw, RotationMatrix
+
+from drake_qmpc.core import so3
+
+
+def random_rotations(n, seed=0):
+    rng = np.random.default_rng(seed)
+    return [so3.exp_so3(rng.normal(size=3)) for _ in range(n)]
+
+
+def test_hat_vee_cross():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=3), rng.normal(size=3)
+    np.testing.assert_allclose(so3.hat(a) @ b, np.cross(a, b))
+    np.testing.assert_allclose(so3.vee(so3.hat(a)), a)
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-10, 1e-6, 1e-3, 0.5, 2.0, np.pi - 1e-3,
+                                   np.pi - 1e-7, np.pi])
+def test_exp_log_roundtrip(angle):
+    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    theta = angle * axis
+    R = so3.exp_so3(theta)
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+    # Compare against Drake's own axis-angle conversion.
+    from pydrake.common.eigen_geometry import AngleAxis
+    if angle > 0:
+        np.testing.assert_allclose(R, AngleAxis(angle, axis).rotation(), atol=1e-12)
+    back = so3.log_so3(R)
+    if angle < np.pi - 1e-6:
+        np.testing.assert_allclose(back, theta, atol=1e-9)
+    else:  # at pi the sign of the axis is ambiguous
+        assert np.linalg.norm(back) == pytest.approx(angle, abs=1e-6)
+        np.testing.assert_allclose(so3.exp_so3(back), R, atol=1e-6)
+
+
+def test_rpy_matches_drake():
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        rpy = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi])
+        R = so3.rpy_to_rotation(rpy)
+        np.testing.assert_allclose(R, RollPitchYaw(rpy).ToRotationMatrix().matrix(), atol=1e-12)
+        np.testing.assert_allclose(so3.rotation_to_rpy(R),
+                                   RollPitchYaw(RotationMatrix(R)).vector(), atol=1e-9)
+
+
+def test_rpy_rates_to_angular_velocity_against_finite_difference():
+    rpy = np.array([0.2, -0.3, 1.1])
+    rates = np.array([0.5, -0.7, 0.9])
+    h = 1e-6
+    R0 = so3.rpy_to_rotation(rpy)
+    R1 = so3.rpy_to_rotation(rpy + h * rates)
+    w_fd = so3.log_so3(R1 @ R0.T) / h
+    np.testing.assert_allclose(so3.rpy_rates_to_angular_velocity(rpy, rates), w_fd, atol=1e-5)
+
+
+def test_wrap_angle():
+    np.testing.assert_allclose(so3.wrap_angle([3 * np.pi / 2, -3 * np.pi / 2, 0.1]),
+                               [-np.pi / 2, np.pi / 2, 0.1])
