@@ -1,0 +1,277 @@
+"""Gait timing and contact schedule (pure numpy).
+
+A periodic gait is a clock: leg ``i`` has phase
+
+    phi_i(t) = ((t - start_time) / period + phase_offsets[i]) mod 1,
+
+it is in stance while ``phi_i < duty_factor`` and in swing otherwise, so phase 0 is a
+touchdown and phase ``duty_factor`` a lift-off (the convention of MIT Cheetah's
+``OffsetDurationGait``, ref. [4] of the paper). The paper's setting is a trot of period
+0.5 s sampled by an MPC horizon of K = 10 steps of 0.05 s, one full gait cycle.
+
+Two rules make the schedule usable from a standing start:
+
+* Before ``start_time`` every foot is in stance (the clock is frozen at its value at
+  ``start_time``), so a trot scenario starts with the robot standing.
+* A swing that would have begun before ``start_time`` is skipped: that foot stays in
+  stance until its first complete swing, so no foot starts in mid-air. With the standard
+  offsets and duty factor 0.5 no swing is skipped (every foot is at phase 0 or 0.5 at
+  ``start_time``).
+
+At the exact instant of an event the foot is already in its new state (stance at a
+touchdown, swing at a lift-off). Phases within ``_EPS`` of an event count as past it, so
+step times built as ``t + k * dt`` in floating point land on the intended side.
+
+Legs are ordered FL, FR, RL, RR throughout (:data:`LEG_NAMES`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+LEG_NAMES = ("FL", "FR", "RL", "RR")
+"""Leg order of every (4, ...) array: front-left, front-right, rear-left, rear-right."""
+
+# Standard phase offsets (FL, FR, RL, RR) of each named gait, in cycles.
+_STANDARD_OFFSETS = {
+    "stand": (0.0, 0.0, 0.0, 0.0),
+    "trot": (0.0, 0.5, 0.5, 0.0),  # diagonal pairs FL+RR, FR+RL
+    "pace": (0.0, 0.5, 0.0, 0.5),  # lateral pairs FL+RL, FR+RR
+    "bound": (0.0, 0.0, 0.5, 0.5),  # front pair, rear pair
+}
+
+# Tolerance on phases [cycles]: events closer than this count as having happened.
+_EPS = 1e-9
+
+
+@dataclass
+class GaitConfig:
+    """Timing of a periodic gait.
+
+    Raises:
+        ValueError: naming the offending field, if a value is out of range.
+    """
+
+    # Gait name: "stand" (all feet always in stance), "trot", "pace" or "bound".
+    name: str = "trot"
+    # Gait cycle duration [s].
+    period: float = 0.5
+    # Fraction of the period each foot spends in stance, in (0, 1] [-].
+    duty_factor: float = 0.5
+    # Per-leg phase offsets (FL, FR, RL, RR) in [0, 1) [cycles]; None = the standard
+    # offsets of `name` (trot: 0, 0.5, 0.5, 0). A list so that Drake's YAML loader
+    # accepts it.
+    phase_offsets: list[float] | None = None
+    # Apex height of a swing foot above the higher of its lift-off and touchdown points [m].
+    swing_height: float = 0.08
+    # Time before which every foot is in stance (standing start) [s].
+    start_time: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.name not in _STANDARD_OFFSETS:
+            raise ValueError(f"name must be one of {sorted(_STANDARD_OFFSETS)}, got {self.name!r}")
+        if not (math.isfinite(self.period) and self.period > 0.0):
+            raise ValueError(f"period must be finite and > 0 [s], got {self.period}")
+        if not (0.0 < self.duty_factor <= 1.0):
+            raise ValueError(f"duty_factor must be in (0, 1], got {self.duty_factor}")
+        if self.phase_offsets is not None:
+            offsets = np.asarray(self.phase_offsets, dtype=float)
+            if offsets.shape != (4,):
+                raise ValueError(
+                    f"phase_offsets must have 4 entries (FL, FR, RL, RR), got shape {offsets.shape}"
+                )
+            if not np.all((offsets >= 0.0) & (offsets < 1.0)):
+                raise ValueError(f"phase_offsets must lie in [0, 1), got {self.phase_offsets}")
+        if not (math.isfinite(self.swing_height) and self.swing_height >= 0.0):
+            raise ValueError(f"swing_height must be finite and >= 0 [m], got {self.swing_height}")
+        if not math.isfinite(self.start_time):
+            raise ValueError(f"start_time must be finite [s], got {self.start_time}")
+
+    def offsets(self) -> np.ndarray:
+        """Phase offsets actually used: (4,) [cycles] (``phase_offsets`` or the standard ones)."""
+        if self.phase_offsets is None:
+            return np.array(_STANDARD_OFFSETS[self.name], dtype=float)
+        return np.asarray(self.phase_offsets, dtype=float).copy()
+
+
+@dataclass(frozen=True)
+class GaitState:
+    """Snapshot of the gait at one time (or a stack of times).
+
+    Every field has shape ``(4,)`` for a scalar time, or ``t.shape + (4,)`` for an
+    array of times; the last axis is the leg (FL, FR, RL, RR).
+    """
+
+    # Clock phase in [0, 1) [cycles]; frozen at its start_time value before start_time.
+    phase: np.ndarray
+    # True where the foot is in stance.
+    in_stance: np.ndarray
+    # Progress through the current stance in [0, 1] [-]; 0 for swing feet and static gaits.
+    stance_phase: np.ndarray
+    # Progress through the current swing in [0, 1] [-]; 0 for stance feet.
+    swing_phase: np.ndarray
+    # Time until the next touchdown [s]; inf for a static gait.
+    time_to_touchdown: np.ndarray
+    # Time until the next lift-off [s]; inf for a static gait.
+    time_to_liftoff: np.ndarray
+
+
+class Gait:
+    """Evaluates a :class:`GaitConfig`: phases, contact states and event times.
+
+    Every query takes a time ``t`` [s], a float or an array of any shape, and returns
+    arrays of shape ``np.shape(t) + (4,)`` (the contact schedule is transposed to the
+    MPC's (4, K) layout). Evaluation is a handful of vectorized numpy operations, cheap
+    enough for a 500 Hz Python loop.
+
+    Args:
+        config: the gait timing.
+    """
+
+    def __init__(self, config: GaitConfig = GaitConfig()) -> None:
+        self._config = config
+        self._offsets = config.offsets()
+        # "stand" and a duty factor of 1 never lift a foot.
+        self._static = config.name == "stand" or config.duty_factor >= 1.0
+
+    @property
+    def config(self) -> GaitConfig:
+        """The gait's configuration."""
+        return self._config
+
+    @property
+    def is_static(self) -> bool:
+        """True if no foot ever lifts off ("stand", or a duty factor of 1)."""
+        return self._static
+
+    @property
+    def period(self) -> float:
+        """Gait cycle duration [s]."""
+        return self._config.period
+
+    @property
+    def stance_duration(self) -> float:
+        """Duration of one stance, ``duty_factor * period`` [s]; inf for a static gait."""
+        if self._static:
+            return math.inf
+        return self._config.duty_factor * self._config.period
+
+    @property
+    def swing_duration(self) -> float:
+        """Duration of one swing, ``(1 - duty_factor) * period`` [s]; 0 for a static gait."""
+        if self._static:
+            return 0.0
+        return (1.0 - self._config.duty_factor) * self._config.period
+
+    def evaluate(self, t: float | np.ndarray) -> GaitState:
+        """All per-leg gait quantities at time(s) ``t`` in one pass.
+
+        Args:
+            t: time [s], scalar or array of any shape.
+
+        Returns:
+            A :class:`GaitState` whose fields have shape ``np.shape(t) + (4,)``.
+        """
+        cfg = self._config
+        T = cfg.period
+        t = np.asarray(t, dtype=float)[..., None]
+        wait = np.maximum(cfg.start_time - t, 0.0)  # time left standing before the start
+        tau = np.maximum(t - cfg.start_time, 0.0)
+        cycles = tau / T + self._offsets
+        phase = np.clip(cycles - np.floor(cycles + _EPS), 0.0, 1.0 - _EPS)
+        shape = phase.shape
+
+        if self._static:
+            inf = np.full(shape, math.inf)
+            zero = np.zeros(shape)
+            return GaitState(phase, np.ones(shape, dtype=bool), zero, zero.copy(), inf, inf.copy())
+
+        duty = cfg.duty_factor
+        clock_swing = phase >= duty - _EPS
+        # A swing whose lift-off precedes start_time is skipped (the foot stays down).
+        skipped = clock_swing & (tau - (phase - duty) * T < -_EPS * T)
+        in_stance = ~clock_swing | skipped | (wait > _EPS * T)
+
+        # Stance feet: next lift-off is this cycle's, or (skipped swing) the next cycle's.
+        ttl_stance = wait + np.where(
+            skipped, (1.0 - phase + duty) * T, np.maximum(duty - phase, 0.0) * T
+        )
+        ttd_swing = (1.0 - phase) * T
+        time_to_liftoff = np.where(in_stance, ttl_stance, ttd_swing + self.stance_duration)
+        time_to_touchdown = np.where(in_stance, ttl_stance + self.swing_duration, ttd_swing)
+
+        stance_phase = np.where(
+            in_stance, np.clip(1.0 - time_to_liftoff / self.stance_duration, 0.0, 1.0), 0.0
+        )
+        swing_phase = np.where(in_stance, 0.0, np.clip((phase - duty) / (1.0 - duty), 0.0, 1.0))
+        return GaitState(
+            phase, in_stance, stance_phase, swing_phase, time_to_touchdown, time_to_liftoff
+        )
+
+    def leg_phase(self, t: float | np.ndarray) -> np.ndarray:
+        """Clock phase of each leg in [0, 1) [cycles], shape ``np.shape(t) + (4,)``."""
+        return self.evaluate(t).phase
+
+    def in_stance(self, t: float | np.ndarray) -> np.ndarray:
+        """True where the foot is in stance, shape ``np.shape(t) + (4,)``."""
+        return self.evaluate(t).in_stance
+
+    def stance_phase(self, t: float | np.ndarray) -> np.ndarray:
+        """Progress through the current stance in [0, 1]; 0 for swing feet.
+
+        Computed as ``1 - time_to_liftoff / stance_duration`` clipped to [0, 1] (= phase /
+        duty_factor in steady state), so a foot standing before ``start_time`` ramps up to
+        1 as its first lift-off approaches. Always 0 for a static gait.
+        """
+        return self.evaluate(t).stance_phase
+
+    def swing_phase(self, t: float | np.ndarray) -> np.ndarray:
+        """Progress through the current swing in [0, 1] (0 at lift-off); 0 for stance feet.
+
+        This is the ``s`` argument of :func:`drake_qmpc.core.foothold.swing_trajectory`.
+        """
+        return self.evaluate(t).swing_phase
+
+    def time_to_touchdown(self, t: float | np.ndarray) -> np.ndarray:
+        """Time until each foot's next touchdown [s]; for a stance foot, the one ending its
+        next swing. inf for a static gait. Shape ``np.shape(t) + (4,)``."""
+        return self.evaluate(t).time_to_touchdown
+
+    def time_to_liftoff(self, t: float | np.ndarray) -> np.ndarray:
+        """Time until each foot's next lift-off [s]; for a swing foot, the one ending its
+        next stance. inf for a static gait. Shape ``np.shape(t) + (4,)``."""
+        return self.evaluate(t).time_to_liftoff
+
+    def contact_schedule(self, t: float, dt: float, horizon: int) -> np.ndarray:
+        """Contact schedule of the MPC horizon.
+
+        Step ``k`` (k = 0..K-1) is sampled at its start time ``t + k * dt``: the contact
+        state there is taken to hold for the whole step, which is what a zero-order-hold
+        force over ``[t_k, t_k + dt)`` sees. With the paper's trot (period 0.5 s, duty
+        0.5) and K = 10, dt = 0.05 s, every leg is in stance for exactly 5 steps.
+
+        Args:
+            t: time of step 0 [s].
+            dt: MPC step duration ΔT [s], > 0.
+            horizon: number of steps K, >= 1.
+
+        Returns:
+            (4, K) bool, True = stance.
+
+        Raises:
+            ValueError: if ``dt`` or ``horizon`` is out of range.
+        """
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be finite and > 0 [s], got {dt}")
+        if int(horizon) != horizon or horizon < 1:
+            raise ValueError(f"horizon must be an integer >= 1, got {horizon}")
+        times = t + dt * np.arange(int(horizon))
+        return self.evaluate(times).in_stance.T.copy()
+
+    def with_start_time(self, start_time: float) -> Gait:
+        """A copy of this gait that stands until ``start_time`` [s]."""
+        return Gait(dataclasses.replace(self._config, start_time=start_time))

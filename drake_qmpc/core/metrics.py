@@ -1,0 +1,186 @@
+"""Metrics of a closed-loop run: tracking errors, QP solve times, fall detection.
+
+The quantities are those the paper reports in Section IV: maximum and mean tracking errors
+of x, y and the Euler angles (Sec. IV-B: "maximum tracking error in x ... 0.109 m", "mean
+tracking errors in x and y ... 0.035 m and 0.023 m"), and the MPC computation times
+("less than 0.18 ms every time and averagely 0.089 ms ... 83.5% ... less than 0.1 ms").
+
+Pure numpy. Every returned value is a plain Python ``float``/``int``/``bool``/``None``, so the
+results can be written with ``json.dump`` as they are.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_qmpc.core.so3 import wrap_angle
+
+__all__ = ["TRACKED_COORDINATES", "detect_fall", "solve_time_stats", "tracking_errors"]
+
+TRACKED_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
+"""Keys of :func:`tracking_errors`, in the order of the columns of ``[p, rpy]``."""
+
+
+def _as_series(name: str, a: np.ndarray, n: int | None, width: int | None) -> np.ndarray:
+    a = np.asarray(a, dtype=float)
+    expected = (n,) if width is None else (n, width)
+    if (
+        a.ndim != len(expected)
+        or (n is not None and a.shape[0] != n)
+        or (width is not None and a.shape[1] != width)
+    ):
+        raise ValueError(f"{name} must have shape {expected}, got {a.shape}")
+    return a
+
+
+def _time_mean(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Time average of the columns of y (N, m) over t (N,), by the trapezoid rule.
+
+    Falls back to the sample mean when the log spans no time (one sample, or equal times).
+    """
+    span = t[-1] - t[0]
+    if t.size < 2 or span <= 0.0:
+        return y.mean(axis=0)
+    dt = np.diff(t)[:, None]
+    return (0.5 * (y[1:] + y[:-1]) * dt).sum(axis=0) / span
+
+
+def tracking_errors(
+    t: np.ndarray,
+    p: np.ndarray,
+    rpy: np.ndarray,
+    p_ref: np.ndarray,
+    rpy_ref: np.ndarray,
+) -> dict[str, dict[str, float]]:
+    """Maximum and mean absolute tracking errors of position and roll-pitch-yaw.
+
+    The angle errors are wrapped to [-pi, pi) before taking their absolute value, so a
+    reference yaw of 3.1 rad against a measured -3.1 rad is an error of 2 pi - 6.2 = 0.083 rad
+    (the paper's "discontinuity in yaw is simply due to angle wrapping", Sec. IV-B). The mean
+    is the time average (trapezoid rule over ``t``), so unevenly spaced logs are weighted by
+    time; on a uniform grid it is the sample mean up to the half-weight of the end samples.
+
+    Args:
+        t: (N,) nondecreasing sample times [s], N >= 1.
+        p: (N, 3) measured CoM or base position in the world [m].
+        rpy: (N, 3) measured roll, pitch, yaw [rad] (wrapped or not).
+        p_ref: (N, 3) reference position [m].
+        rpy_ref: (N, 3) reference roll, pitch, yaw [rad] (wrapped or not).
+
+    Returns:
+        ``{"x": {"max": m, "mean": m}, "y": ..., "z": ..., "roll": {"max": rad, "mean": rad},
+        "pitch": ..., "yaw": ...}`` with plain floats.
+
+    Raises:
+        ValueError: on empty input, mismatched shapes, or decreasing times.
+    """
+    t = _as_series("t", t, None, None)
+    n = t.shape[0]
+    if n == 0:
+        raise ValueError("tracking_errors needs at least one sample, got an empty log")
+    if np.any(np.diff(t) < 0.0):
+        raise ValueError("t must be nondecreasing")
+    p = _as_series("p", p, n, 3)
+    rpy = _as_series("rpy", rpy, n, 3)
+    p_ref = _as_series("p_ref", p_ref, n, 3)
+    rpy_ref = _as_series("rpy_ref", rpy_ref, n, 3)
+    err = np.abs(np.hstack([p - p_ref, wrap_angle(rpy - rpy_ref)]))
+    maxima = err.max(axis=0)
+    means = _time_mean(t, err)
+    return {
+        key: {"max": float(maxima[j]), "mean": float(means[j])}
+        for j, key in enumerate(TRACKED_COORDINATES)
+    }
+
+
+def solve_time_stats(solve_times_s: np.ndarray, fallbacks: int) -> dict[str, float | int | None]:
+    """Statistics of the MPC's QP solve times, in milliseconds as the paper reports them.
+
+    Percentiles use numpy's default "linear" method (interpolation between order statistics,
+    Hyndman-Fan type 7).
+
+    Args:
+        solve_times_s: (M,) wall-clock time of each solve [s], finite and >= 0; may be empty.
+        fallbacks: number of solves whose result was replaced by a fallback (failed QP) [-].
+
+    Returns:
+        ``solves`` (int, M), ``mean_ms``, ``p50_ms``, ``p99_ms``, ``max_ms`` [ms],
+        ``frac_under_0_1ms`` (fraction of solves strictly below 0.1 ms, in [0, 1]) and
+        ``fallbacks`` (int). With no solves, the times and the fraction are ``None``.
+
+    Raises:
+        ValueError: for a negative or non-finite time, a non-1-D array, or negative fallbacks.
+    """
+    times = np.asarray(solve_times_s, dtype=float)
+    if times.ndim != 1:
+        raise ValueError(f"solve_times_s must be 1-D, got shape {times.shape}")
+    if not np.all(np.isfinite(times)) or np.any(times < 0.0):
+        raise ValueError("solve_times_s must be finite and >= 0")
+    if int(fallbacks) != fallbacks or fallbacks < 0:
+        raise ValueError(f"fallbacks must be a nonnegative integer, got {fallbacks}")
+    stats: dict[str, float | int | None] = {"solves": int(times.size)}
+    if times.size == 0:
+        stats.update(mean_ms=None, p50_ms=None, p99_ms=None, max_ms=None, frac_under_0_1ms=None)
+    else:
+        ms = times * 1e3
+        p50, p99 = np.percentile(ms, [50.0, 99.0])
+        stats.update(
+            mean_ms=float(ms.mean()),
+            p50_ms=float(p50),
+            p99_ms=float(p99),
+            max_ms=float(ms.max()),
+            frac_under_0_1ms=float(np.count_nonzero(times < 1e-4) / times.size),
+        )
+    stats["fallbacks"] = int(fallbacks)
+    return stats
+
+
+def detect_fall(
+    t: np.ndarray,
+    base_height: np.ndarray,
+    rpy: np.ndarray,
+    body_contact: np.ndarray | None,
+    nominal_height: float,
+    min_height_frac: float = 0.6,
+    max_tilt_rad: float = 1.0,
+) -> tuple[bool, float | None]:
+    """Whether and when the robot fell.
+
+    A sample counts as fallen when any of these holds: the base is lower than
+    ``min_height_frac * nominal_height``; the tilt (angle between the body z axis and the
+    world z axis, ``arccos(cos(roll) cos(pitch))``, independent of yaw) exceeds
+    ``max_tilt_rad``; or the body (not a foot) touches the ground.
+
+    Args:
+        t: (N,) sample times [s].
+        base_height: (N,) height of the base above the ground [m].
+        rpy: (N, 3) roll, pitch, yaw [rad].
+        body_contact: (N,) bool, True where a non-foot body touches the ground; None if
+            not logged.
+        nominal_height: the commanded standing height h0 [m], > 0.
+        min_height_frac: height threshold as a fraction of ``nominal_height`` [-].
+        max_tilt_rad: tilt threshold [rad].
+
+    Returns:
+        ``(fell, t_fall)``: a bool, and the time of the first fallen sample [s] or None.
+
+    Raises:
+        ValueError: on mismatched shapes or a nonpositive nominal height.
+    """
+    t = _as_series("t", t, None, None)
+    n = t.shape[0]
+    base_height = _as_series("base_height", base_height, n, None)
+    rpy = _as_series("rpy", rpy, n, 3)
+    if not nominal_height > 0.0:
+        raise ValueError(f"nominal_height must be > 0, got {nominal_height}")
+    cos_tilt = np.clip(np.cos(rpy[:, 0]) * np.cos(rpy[:, 1]), -1.0, 1.0)
+    fallen = (base_height < min_height_frac * nominal_height) | (np.arccos(cos_tilt) > max_tilt_rad)
+    if body_contact is not None:
+        contact = np.asarray(body_contact, dtype=bool)
+        if contact.shape != (n,):
+            raise ValueError(f"body_contact must have shape ({n},), got {contact.shape}")
+        fallen |= contact
+    hits = np.flatnonzero(fallen)
+    if hits.size == 0:
+        return False, None
+    return True, float(t[hits[0]])
