@@ -1,0 +1,195 @@
+"""StateEstimator: the estimated robot state of Fig. 2, from the plant state.
+
+Like the paper's estimator (motion capture fused with an IMU, Sec. IV-A) it reports the
+base pose and twist, the joint states and the feet's contact points, and low-pass filters
+the estimated velocities. Optional Gaussian noise and constant biases (seeded, off by
+default) stand in for sensor error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foot_positions_base
+from drake_qmpc.core.so3 import exp_so3, rotation_to_rpy
+
+# Layout of the estimated state: the plant's own x = [q; v] (documented in robot.py).
+NQ, NV = 19, 18
+NX = NQ + NV
+
+
+@dataclass
+class EstimatorConfig:
+    """Parameters of the StateEstimator."""
+
+    # Update period [s] (the paper: 500 Hz).
+    period: float = 0.002
+    # Cutoff of the first-order low-pass on the estimated base and joint velocities [Hz];
+    # 0 disables the filter.
+    velocity_cutoff_hz: float = 60.0
+    # Standard deviations of white Gaussian noise added to each estimate (0 = none):
+    # base position [m], base orientation [rad], base linear velocity [m/s], base angular
+    # velocity [rad/s], joint position [rad], joint velocity [rad/s].
+    position_noise: float = 0.0
+    orientation_noise: float = 0.0
+    linear_velocity_noise: float = 0.0
+    angular_velocity_noise: float = 0.0
+    joint_position_noise: float = 0.0
+    joint_velocity_noise: float = 0.0
+    # Constant biases: base position [m], orientation (rotation vector) [rad], angular
+    # velocity [rad/s], each 3 values in world.
+    position_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    orientation_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    angular_velocity_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Seed of the noise; the noise at step n is drawn from the stream (seed, n).
+    seed: int = 0
+
+    def validate(self) -> None:
+        if not self.period > 0:
+            raise ValueError(f"estimator.period must be > 0, got {self.period}")
+        if self.velocity_cutoff_hz < 0:
+            raise ValueError("estimator.velocity_cutoff_hz must be >= 0")
+        for name in ("position_noise", "orientation_noise", "linear_velocity_noise",
+                     "angular_velocity_noise", "joint_position_noise", "joint_velocity_noise"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"estimator.{name} must be >= 0")
+        for name in ("position_bias", "orientation_bias", "angular_velocity_bias"):
+            if len(getattr(self, name)) != 3:
+                raise ValueError(f"estimator.{name} must have 3 values")
+
+    @property
+    def noisy(self) -> bool:
+        return any(getattr(self, n) > 0 for n in (
+            "position_noise", "orientation_noise", "linear_velocity_noise",
+            "angular_velocity_noise", "joint_position_noise", "joint_velocity_noise")) or any(
+            np.any(np.asarray(getattr(self, n)) != 0)
+            for n in ("position_bias", "orientation_bias", "angular_velocity_bias"))
+
+
+def quat_wxyz_to_rotation(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a (not necessarily unit) quaternion [w, x, y, z]."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def rotation_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion [w, x, y, z] with w >= 0 of a rotation matrix."""
+    from pydrake.math import RotationMatrix
+
+    q = RotationMatrix(np.asarray(R, dtype=float)).ToQuaternion().wxyz()
+    return q if q[0] >= 0 else -q
+
+
+def unpack_state(x: np.ndarray) -> dict[str, np.ndarray]:
+    """Named views of a plant-layout state x = [quat, p, q_j, w, v, qd_j] (37,)."""
+    return {
+        "quat": x[0:4], "p": x[4:7], "q": x[7:19],
+        "w": x[19:22], "v": x[22:25], "qd": x[25:37],
+    }
+
+
+def contact_points_world(x: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """(4, 3) ground contact points of the feet: sphere centers minus the radius along z."""
+    s = unpack_state(x)
+    R = quat_wxyz_to_rotation(s["quat"])
+    p = s["p"] + foot_positions_base(s["q"], geom) @ R.T
+    p[:, 2] -= geom.foot_radius
+    return p
+
+
+class StateEstimator(LeafSystem):
+    """Estimates the base and joint state (and the feet's contact points) at 500 Hz.
+
+    .. pydrake_system::
+
+        name: StateEstimator
+        input_ports:
+        - plant_state
+        output_ports:
+        - estimated_state
+        - foot_positions
+        - body_state
+
+    ``estimated_state`` has the plant's layout x = [quat_WB (wxyz), p_WB, q_joints,
+    w_WB_W, v_WB_W, qdot_joints] (37,). ``foot_positions`` (12,) stacks the four feet's
+    contact points p_WF in world (leg order FL, FR, RL, RR). ``body_state`` (12,) is
+    [p_WB, roll-pitch-yaw, v_WB_W, w_WB_W] for logs and plots.
+    """
+
+    def __init__(self, config: EstimatorConfig | None = None,
+                 geometry: LegGeometry = DEFAULT_GEOMETRY):
+        super().__init__()
+        self._cfg = config or EstimatorConfig()
+        self._cfg.validate()
+        self._geom = geometry
+        fc = self._cfg.velocity_cutoff_hz
+        self._alpha = 1.0 if fc <= 0 else 1.0 - np.exp(-2.0 * np.pi * fc * self._cfg.period)
+        self._plant_state_port = self.DeclareVectorInputPort("plant_state", NX)
+        self._state_index = self.DeclareDiscreteState(NX)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._cfg.period, offset_sec=0.0, update=self._Update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        state_ticket = {self.discrete_state_ticket(self._state_index)}
+        self._estimated_port = self.DeclareVectorOutputPort(
+            "estimated_state", NX, self._CalcEstimate, prerequisites_of_calc=state_ticket)
+        self._feet_port = self.DeclareVectorOutputPort(
+            "foot_positions", 12, self._CalcFeet, prerequisites_of_calc=state_ticket)
+        self._body_port = self.DeclareVectorOutputPort(
+            "body_state", 12, self._CalcBody, prerequisites_of_calc=state_ticket)
+
+    # -- events ----------------------------------------------------------------------
+    def _Initialize(self, context, discrete_state):
+        x = self._measure(context, step=0)
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+
+    def _Update(self, context, discrete_state):
+        step = int(round(context.get_time() / self._cfg.period))
+        meas = self._measure(context, step)
+        prev = context.get_discrete_state(self._state_index).get_value()
+        x = meas.copy()
+        a = self._alpha
+        # Low-pass filter the velocities (the paper's filter on the estimated velocity).
+        x[NQ:] = prev[NQ:] + a * (meas[NQ:] - prev[NQ:])
+        if not np.all(np.isfinite(x)):
+            # A corrupt measurement never enters the filter: keep the previous estimate.
+            x = prev.copy() if np.all(np.isfinite(prev)) else meas
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+
+    def _measure(self, context, step: int) -> np.ndarray:
+        x = np.array(self._plant_state_port.Eval(context), dtype=float)
+        cfg = self._cfg
+        if not cfg.noisy:
+            return x
+        rng = np.random.default_rng([cfg.seed, step])
+        s = unpack_state(x)
+        R = quat_wxyz_to_rotation(s["quat"])
+        dR = exp_so3(np.asarray(cfg.orientation_bias) + cfg.orientation_noise * rng.normal(size=3))
+        x[0:4] = rotation_to_quat_wxyz(dR @ R)
+        x[4:7] += np.asarray(cfg.position_bias) + cfg.position_noise * rng.normal(size=3)
+        x[7:19] += cfg.joint_position_noise * rng.normal(size=12)
+        x[19:22] += np.asarray(cfg.angular_velocity_bias) + \
+            cfg.angular_velocity_noise * rng.normal(size=3)
+        x[22:25] += cfg.linear_velocity_noise * rng.normal(size=3)
+        x[25:37] += cfg.joint_velocity_noise * rng.normal(size=12)
+        return x
+
+    # -- outputs ---------------------------------------------------------------------
+    def _CalcEstimate(self, context, output: BasicVector):
+        output.SetFromVector(context.get_discrete_state(self._state_index).get_value())
+
+    def _CalcFeet(self, context, output: BasicVector):
+        x = context.get_discrete_state(self._state_index).get_value()
+        output.SetFromVector(contact_points_world(x, self._geom).reshape(-1))
+
+    def _CalcBody(self, context, output: BasicVector):
+        x = context.get_discrete_state(self._state_index).get_value()
+        s = unpack_state(x)
+        rpy = rotation_to_rpy(quat_wxyz_to_rotation(s["quat"]))
+        output.SetFromVector(np.concatenate([s["p"], rpy, s["v"], s["w"]]))

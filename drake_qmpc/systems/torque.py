@@ -1,0 +1,176 @@
+"""TorqueController: joint torques tau = tau_fb + tau_ff, Eqs. (6)-(8) of the paper."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_qmpc.core.leg_kinematics import (
+    DEFAULT_GEOMETRY,
+    LegGeometry,
+    foot_positions_base,
+    leg_jacobians_base,
+)
+from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
+from drake_qmpc.systems.reference import (
+    LEG_REFERENCE_SIZE,
+    P_FOOT_REF,
+    Q_REF,
+    QD_REF,
+    STANCE,
+    V_FOOT_REF,
+)
+
+#: Layout of ``torque_info``: [fault count, fault flag of the latest update (0/1)].
+TORQUE_INFO_SIZE = 2
+
+
+@dataclass
+class TorqueGains:
+    """Gains of the joint PD (7), the swing-leg impedance and the output limits.
+
+    Per-joint values are [abad, hip pitch, knee], the same for every leg.
+    """
+
+    # Update period of the zero-order-held torque [s] (500 Hz; 0.001 for 1 kHz).
+    period: float = 0.002
+    # Stance-leg joint PD of Eq. (7): K_p^q [N m/rad] and K_d^q [N m s/rad].
+    kp_stance: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    kd_stance: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0])
+    # Swing-leg joint PD [N m/rad], [N m s/rad].
+    kp_swing: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0])
+    kd_swing: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
+    # Swing-leg Cartesian impedance on the foot, in the base frame: stiffness [N/m],
+    # damping [N s/m] per axis (x, y, z).
+    kp_cartesian: list[float] = field(default_factory=lambda: [500.0, 500.0, 500.0])
+    kd_cartesian: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0])
+    # Actuator effort limit |tau| <= effort_limit [N m] (the URDF's 33.5).
+    effort_limit: float = 33.5
+    # Joint damping used when an input is not finite [N m s/rad].
+    safe_damping: float = 1.0
+
+    def validate(self) -> None:
+        if not self.period > 0:
+            raise ValueError(f"torque.period must be > 0, got {self.period}")
+        for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing", "kp_cartesian",
+                     "kd_cartesian"):
+            val = np.asarray(getattr(self, name), dtype=float)
+            if val.shape != (3,) or np.any(val < 0) or not np.all(np.isfinite(val)):
+                raise ValueError(f"torque.{name} must be 3 nonnegative numbers")
+        if not self.effort_limit > 0:
+            raise ValueError("torque.effort_limit must be > 0")
+
+
+def calc_joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
+                       gains: TorqueGains, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """Eqs. (6)-(8) for stance legs, PD plus foot impedance for swing legs, unclipped.
+
+    Args:
+        x: (37,) estimated state (plant layout).
+        leg_ref: (52,) the ReferenceGenerator's ``leg_reference``.
+        forces: (12,) f_opt per foot in world [N] (ground on foot).
+        gains: the gains.
+
+    Returns:
+        (12,) joint torques in leg order [N m].
+    """
+    s = unpack_state(x)
+    q, qd = s["q"], s["qd"]
+    R = quat_wxyz_to_rotation(s["quat"])
+    stance = leg_ref[STANCE] > 0.5
+    e_q = leg_ref[Q_REF] - q
+    e_qd = leg_ref[QD_REF] - qd
+    J_B = leg_jacobians_base(q, geom)  # (4, 3, 3) d p_BF / d q_leg
+    stance12 = np.repeat(stance, 3)
+    kp = np.where(stance12, np.tile(gains.kp_stance, 4), np.tile(gains.kp_swing, 4))
+    kd = np.where(stance12, np.tile(gains.kd_stance, 4), np.tile(gains.kd_swing, 4))
+    tau = kp * e_q + kd * e_qd  # Eq. (7)
+    f = np.asarray(forces, dtype=float).reshape(4, 3)
+    f_B = f @ R  # R^T f, forces in the base frame
+    p_B = foot_positions_base(q, geom)
+    v_B = np.einsum("lij,lj->li", J_B, qd.reshape(4, 3))
+    p_ref = leg_ref[P_FOOT_REF].reshape(4, 3)
+    v_ref = leg_ref[V_FOOT_REF].reshape(4, 3)
+    f_imp = np.asarray(gains.kp_cartesian) * (p_ref - p_B) + \
+        np.asarray(gains.kd_cartesian) * (v_ref - v_B)
+    for i in range(4):
+        sl = slice(3 * i, 3 * i + 3)
+        if stance[i]:
+            # Eq. (8): tau_ff = -J^T f, with J = R J_B the world-frame foot Jacobian.
+            tau[sl] -= J_B[i].T @ f_B[i]
+        else:
+            tau[sl] += J_B[i].T @ f_imp[i]
+    return tau
+
+
+class TorqueController(LeafSystem):
+    """Joint torques from the MPC's forces and the joint references, zero-order held.
+
+    .. pydrake_system::
+
+        name: TorqueController
+        input_ports:
+        - estimated_state
+        - leg_reference
+        - contact_forces
+        output_ports:
+        - joint_torques
+        - torque_info
+
+    ``joint_torques`` (12,) in leg order [N m], clipped to the effort limits, never
+    non-finite: if an input is not finite, the controller holds its last good command
+    or, before it has one, damps the joints; each such update counts in ``torque_info``.
+    """
+
+    def __init__(self, gains: TorqueGains | None = None,
+                 geometry: LegGeometry = DEFAULT_GEOMETRY):
+        super().__init__()
+        self._gains = gains or TorqueGains()
+        self._gains.validate()
+        self._geom = geometry
+        self._state_port = self.DeclareVectorInputPort("estimated_state", NX)
+        self._leg_port = self.DeclareVectorInputPort("leg_reference", LEG_REFERENCE_SIZE)
+        self._force_port = self.DeclareVectorInputPort("contact_forces", 12)
+        # [tau (12), fault count, fault flag, has_good (0/1)]
+        self._tau = self.DeclareDiscreteState(15)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._gains.period, offset_sec=0.0,
+                                                update=self._Update)
+        ticket = {self.discrete_state_ticket(self._tau)}
+        self.DeclareVectorOutputPort("joint_torques", 12, self._CalcTorque,
+                                     prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("torque_info", TORQUE_INFO_SIZE, self._CalcInfo,
+                                     prerequisites_of_calc=ticket)
+
+    def _Update(self, context, discrete_state):
+        prev = context.get_discrete_state(self._tau).get_value()
+        x = np.asarray(self._state_port.Eval(context))
+        leg_ref = np.asarray(self._leg_port.Eval(context))
+        forces = np.asarray(self._force_port.Eval(context))
+        lim = self._gains.effort_limit
+        fault = not (np.all(np.isfinite(x)) and np.all(np.isfinite(leg_ref))
+                     and np.all(np.isfinite(forces)))
+        tau = None
+        if not fault:
+            with np.errstate(all="ignore"):
+                tau = calc_joint_torques(x, leg_ref, forces, self._gains, self._geom)
+            fault = not np.all(np.isfinite(tau))
+        if fault:
+            if prev[14] > 0.5:
+                tau = prev[:12].copy()  # hold the last good command
+            else:
+                qd = np.nan_to_num(x[25:37], nan=0.0, posinf=0.0, neginf=0.0)
+                tau = -self._gains.safe_damping * qd
+        out = np.empty(15)
+        out[:12] = np.clip(tau, -lim, lim)
+        out[12] = prev[12] + float(fault)
+        out[13] = float(fault)
+        out[14] = 1.0 if (prev[14] > 0.5 or not fault) else 0.0
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(out)
+
+    def _CalcTorque(self, context, output: BasicVector):
+        output.SetFromVector(context.get_discrete_state(self._tau).get_value()[:12])
+
+    def _CalcInfo(self, context, output: BasicVector):
+        output.SetFromVector(context.get_discrete_state(self._tau).get_value()[12:14])
