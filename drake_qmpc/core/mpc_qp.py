@@ -111,6 +111,7 @@ class MpcSolution:
     solve_time_s: float  # wall time of assembly + solve [s]
     iterations: int = 0
     n_vars: int = 0
+    schedule: np.ndarray | None = None  # (n_feet, K) bool contact schedule it was solved for
 
     @property
     def first_forces(self) -> np.ndarray:
@@ -281,6 +282,7 @@ class CentroidalMpcSolver:
             solve_time_s=time.perf_counter() - t_start,
             iterations=iters,
             n_vars=len(qp.columns),
+            schedule=schedule,
         )
         self._previous = sol
         return sol
@@ -357,7 +359,8 @@ class CentroidalMpcSolver:
         states = (A @ forces.reshape(-1) + b).reshape(K, STATE_DIM) if A is not None else \
             np.zeros((K, STATE_DIM))
         sol = MpcSolution(forces=forces, states=states, status=f"{status}; fallback={status_src}",
-                          fallback=True, solve_time_s=time.perf_counter() - t_start)
+                          fallback=True, solve_time_s=time.perf_counter() - t_start,
+                          schedule=schedule)
         # Successive fallbacks keep shifting the same plan forward in time.
         self._previous = sol
         return sol

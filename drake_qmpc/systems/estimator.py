@@ -132,7 +132,10 @@ class StateEstimator(LeafSystem):
         fc = self._cfg.velocity_cutoff_hz
         self._alpha = 1.0 if fc <= 0 else 1.0 - np.exp(-2.0 * np.pi * fc * self._cfg.period)
         self._plant_state_port = self.DeclareVectorInputPort("plant_state", NX)
-        self._state_index = self.DeclareDiscreteState(NX)
+        # Until the initialization event reads the plant, hold a valid (identity) pose.
+        x_default = np.zeros(NX)
+        x_default[0] = 1.0
+        self._state_index = self.DeclareDiscreteState(x_default)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._cfg.period, offset_sec=0.0, update=self._Update)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)

@@ -11,7 +11,7 @@ from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
 from drake_qmpc.systems.reference import MpcCommand
 
 #: Layout of ``solve_info``: [solve_time_s, fallback (0/1), n_vars, iterations,
-#: n_solves, n_fallbacks, stance-mask at step 0 (4)].
+#: n_solves, n_fallbacks, contact schedule at step 0 (4, 1 = stance)].
 SOLVE_INFO_SIZE = 10
 
 
@@ -87,7 +87,7 @@ class CentroidalMpc(LeafSystem):
 
     def _CalcInfo(self, context, output: BasicVector):
         sol: MpcSolution = context.get_abstract_state(self._plan).get_value()
-        stance0 = np.any(sol.forces[0] != 0.0, axis=1).astype(float)
+        stance0 = np.ones(4) if sol.schedule is None else sol.schedule[:, 0].astype(float)
         output.SetFromVector(np.concatenate([
             [sol.solve_time_s, float(sol.fallback), sol.n_vars, sol.iterations,
              self._solver.n_solves, self._solver.n_fallbacks], stance0]))

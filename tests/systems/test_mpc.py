@@ -1,0 +1,50 @@
+import numpy as np
+import pytest
+
+from drake_qmpc.core.friction import friction_violation
+from drake_qmpc.core.mpc_qp import MpcConfig, MpcReference
+from drake_qmpc.systems.mpc import CentroidalMpc
+from drake_qmpc.systems.reference import MpcCommand
+from tests.systems.conftest import standing_state
+
+FEET = np.array([[0.19, 0.15, 0.0], [0.19, -0.15, 0.0], [-0.19, 0.15, 0.0], [-0.19, -0.15, 0.0]])
+
+
+def command(K=10, schedule=None):
+    ref = MpcReference(p=np.tile([0, 0, 0.3], (K, 1)), v=np.zeros((K, 3)),
+                       R=np.tile(np.eye(3), (K, 1, 1)), w=np.zeros((K, 3)))
+    schedule = np.ones((4, K), bool) if schedule is None else schedule
+    return MpcCommand(0.0, ref, schedule, np.tile(FEET, (K, 1, 1)))
+
+
+@pytest.mark.parametrize("variant", ["proposed", "convex"])
+def test_solve_on_forced_event(plant_and_context, variant):
+    plant, pctx = plant_and_context
+    cfg = MpcConfig(variant=variant, mass=13.16)
+    mpc = CentroidalMpc(cfg)
+    ctx = mpc.CreateDefaultContext()
+    mpc.GetInputPort("estimated_state").FixValue(ctx, standing_state(plant, pctx))
+    mpc.GetInputPort("mpc_command").FixValue(ctx, command())
+    mpc.ExecuteForcedEvents(ctx)
+    f = np.array(mpc.GetOutputPort("contact_forces").Eval(ctx)).reshape(4, 3)
+    assert f[:, 2].sum() == pytest.approx(13.16 * 9.81, rel=0.01)
+    plan = mpc.GetOutputPort("plan").Eval(ctx)
+    assert plan.status.startswith("solved") and not plan.fallback
+    assert friction_violation(plan.forces, np.ones((10, 4), bool), cfg.mu, f_min=cfg.f_min,
+                              f_max=cfg.f_max) == 0.0
+    info = mpc.GetOutputPort("solve_info").Eval(ctx)
+    assert info[0] > 0 and info[1] == 0 and info[4] == 1
+
+
+def test_nan_state_gives_flagged_finite_fallback(plant_and_context):
+    plant, pctx = plant_and_context
+    mpc = CentroidalMpc(MpcConfig(mass=13.16))
+    ctx = mpc.CreateDefaultContext()
+    x = standing_state(plant, pctx)
+    x[0:4] = np.nan
+    mpc.GetInputPort("estimated_state").FixValue(ctx, x)
+    mpc.GetInputPort("mpc_command").FixValue(ctx, command())
+    mpc.ExecuteForcedEvents(ctx)
+    assert np.all(np.isfinite(mpc.GetOutputPort("contact_forces").Eval(ctx)))
+    info = mpc.GetOutputPort("solve_info").Eval(ctx)
+    assert info[1] == 1 and info[5] == 1

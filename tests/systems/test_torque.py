@@ -1,0 +1,92 @@
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from drake_qmpc.robot import GetFootBodies, P_CF_C, joint_velocity_indices
+from drake_qmpc.systems.reference import LEG_REFERENCE_SIZE, Q_REF, QD_REF, STANCE
+from drake_qmpc.systems.torque import TorqueController, TorqueGains
+from tests.systems.conftest import standing_state
+
+
+def run_update(ctrl, x, leg_ref, forces, ctx=None):
+    ctx = ctx or ctrl.CreateDefaultContext()
+    ctrl.GetInputPort("estimated_state").FixValue(ctx, x)
+    ctrl.GetInputPort("leg_reference").FixValue(ctx, leg_ref)
+    ctrl.GetInputPort("contact_forces").FixValue(ctx, forces)
+    ctx.SetDiscreteState(ctrl.EvalUniquePeriodicDiscreteUpdate(ctx))
+    return np.array(ctrl.GetOutputPort("joint_torques").Eval(ctx)), ctx
+
+
+def test_stance_torque_is_pd_minus_jacobian_transpose_force(plant_and_context):
+    """Eqs. (6)-(8) against an independent computation with the plant's Jacobian."""
+    plant, pctx = plant_and_context
+    rng = np.random.default_rng(1)
+    q = np.tile([0.05, 0.9, -1.7], 4) + rng.normal(scale=0.1, size=12)
+    v = np.zeros(18)
+    v[6:] = rng.normal(scale=0.5, size=12)
+    x = standing_state(plant, pctx, rpy=(0.1, -0.15, 0.4), q=q, v=v)
+    gains = TorqueGains(kp_stance=[20.0, 30.0, 40.0], kd_stance=[1.0, 1.5, 2.0])
+    leg_ref = np.zeros(LEG_REFERENCE_SIZE)
+    leg_ref[Q_REF] = q + rng.normal(scale=0.05, size=12)
+    leg_ref[QD_REF] = rng.normal(scale=0.3, size=12)
+    leg_ref[STANCE] = 1.0
+    forces = np.tile([3.0, -2.0, 30.0], 4) + rng.normal(scale=2.0, size=12)
+    tau, _ = run_update(TorqueController(gains), x, leg_ref, forces)
+
+    ctx = pctx.Clone()
+    plant.SetPositionsAndVelocities(ctx, x)
+    vidx = joint_velocity_indices(plant)
+    expected = np.tile(gains.kp_stance, 4) * (leg_ref[Q_REF] - q) + \
+        np.tile(gains.kd_stance, 4) * (leg_ref[QD_REF] - v[6:])
+    J_all = np.zeros((12, 12))
+    for i, body in enumerate(GetFootBodies(plant)):
+        J = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, body.body_frame(), P_CF_C, plant.world_frame(),
+            plant.world_frame())
+        J_all[3 * i:3 * i + 3] = J[:, vidx]
+    expected -= J_all.T @ forces
+    np.testing.assert_allclose(tau, expected, atol=1e-9)
+    # Each leg's force only acts on its own joints (the legs are independent chains).
+    for i in range(4):
+        others = [j for j in range(12) if j // 3 != i]
+        assert np.allclose(J_all[3 * i:3 * i + 3, others], 0.0)
+
+
+def test_swing_leg_ignores_force_and_torques_are_clipped(plant_and_context):
+    plant, pctx = plant_and_context
+    x = standing_state(plant, pctx)
+    leg_ref = np.zeros(LEG_REFERENCE_SIZE)
+    leg_ref[Q_REF] = x[7:19]
+    leg_ref[24:36] = np.tile([0.0, 0.0, -0.28], 4)  # not used by stance legs
+    leg_ref[STANCE] = [1, 0, 1, 0]
+    forces = np.zeros(12)
+    forces[3:6] = [0, 0, 500.0]  # a force on a swing foot must be ignored
+    gains = TorqueGains(kp_cartesian=[0, 0, 0], kd_cartesian=[0, 0, 0])
+    tau, _ = run_update(TorqueController(gains), x, leg_ref, forces)
+    np.testing.assert_allclose(tau[3:6], 0.0, atol=1e-9)
+    forces[:3] = [0, 0, 5000.0]  # huge stance force: clipped at the effort limit
+    tau, _ = run_update(TorqueController(gains), x, leg_ref, forces)
+    assert np.max(np.abs(tau)) == pytest.approx(gains.effort_limit)
+
+
+def test_nonfinite_input_holds_last_good_command(plant_and_context):
+    plant, pctx = plant_and_context
+    x = standing_state(plant, pctx)
+    ctrl = TorqueController()
+    leg_ref = np.zeros(LEG_REFERENCE_SIZE)
+    leg_ref[Q_REF] = x[7:19]
+    leg_ref[STANCE] = 1.0
+    forces = np.tile([0, 0, 32.0], 4)
+    good, ctx = run_update(ctrl, x, leg_ref, forces)
+    bad_forces = forces.copy()
+    bad_forces[2] = np.nan
+    held, ctx = run_update(ctrl, x, leg_ref, bad_forces, ctx)
+    np.testing.assert_array_equal(held, good)
+    info = ctrl.GetOutputPort("torque_info").Eval(ctx)
+    assert info[0] == 1 and info[1] == 1
+    # Before any good command: joint damping, finite.
+    x_bad = x.copy()
+    x_bad[0] = np.inf
+    x_bad[25:37] = 1.0
+    tau, ctx2 = run_update(TorqueController(), x_bad, leg_ref, forces)
+    np.testing.assert_allclose(tau, -TorqueGains().safe_damping * np.ones(12))
