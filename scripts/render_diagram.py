@@ -1,0 +1,14 @@
+#!/usr/bin/env python3
+"""Regenerate diagrams/quadruped_diagram.{dot,svg} from the current code.
+
+Run after changing the diagram's systems or wiring (tests/test_diagram.py checks the
+committed .dot is current). Needs Graphviz's `dot` for the SVG (Debian: graphviz).
+"""
+
+from pathlib import Path
+
+from drake_qmpc.graphviz import WriteDiagramFiles
+
+if __name__ == "__main__":
+    dot, svg = WriteDiagramFiles(Path(__file__).resolve().parent.parent / "diagrams")
+    print(f"wrote {dot}" + (f" and {svg}" if svg else " (install graphviz for the SVG)"))
