@@ -32,6 +32,7 @@ from drake_qmpc.robot import (
     SetStandingState,
     actuator_input_indices,
 )
+from drake_qmpc.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.estimator import StateEstimator
 from drake_qmpc.systems.mpc import CentroidalMpc
@@ -92,7 +93,9 @@ class QuadrupedDiagram:
     duration: float = 0.0
 
 
-#: Logged signals: name -> (system attribute, output port, period [s]).
+#: Logged signals: name -> (system attribute, output port, period [s]). A logger samples
+#: at the end of a step, before that time's updates: the MPC's entries logged at t are
+#: from the solve at t - mpc_period, the plan in force over [t - mpc_period, t).
 _LOGS = {
     "plant_state": ("plant", "state", 0.01),
     "body_state": ("estimator", "body_state", 0.01),
@@ -103,6 +106,7 @@ _LOGS = {
     "torque_info": ("torque", "torque_info", 0.01),
     "leg_reference": ("reference", "leg_reference", 0.01),
     "body_contact": ("monitor", "body_contact", 0.01),
+    "push_wrench": ("pushes", "wrench", 0.01),
 }
 
 
@@ -118,21 +122,26 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     """
     scenario.validate()
     builder = DiagramBuilder()
-    plant, scene_graph, _ = AddQuadruped(builder, scenario.plant)
+    plant, scene_graph, _ = AddQuadruped(builder, scenario.plant, payload=scenario.payload,
+                                         terrain=scenario.terrain)
     plant.set_name("plant")
 
     body_reference = scenario.make_reference()
     gait = Gait(GaitConfig(**dataclasses.asdict(scenario.gait)))
     mpc_cfg: MpcConfig = dataclasses.replace(scenario.mpc)
     if scenario.mpc_mass_from_plant:
-        mpc_cfg.mass = float(plant.CalcTotalMass(plant.CreateDefaultContext()))
+        # The controller does not know about the payload.
+        mpc_cfg.mass = float(plant.CalcTotalMass(plant.CreateDefaultContext())) - \
+            scenario.payload.mass
 
-    estimator = builder.AddNamedSystem("estimator", StateEstimator(scenario.estimator))
+    estimator = builder.AddNamedSystem(
+        "estimator", StateEstimator(scenario.estimator, scenario.sensor_noise))
     reference = builder.AddNamedSystem("reference", ReferenceGenerator(
         body_reference, gait, horizon=mpc_cfg.horizon, dt=mpc_cfg.dt,
         period=scenario.reference_period,
         foothold=FootholdConfig(**dataclasses.asdict(scenario.foothold))))
-    mpc = builder.AddNamedSystem("mpc", CentroidalMpc(mpc_cfg, period=scenario.mpc_period))
+    mpc = builder.AddNamedSystem("mpc", CentroidalMpc(
+        mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure))
     torque = builder.AddNamedSystem("torque", TorqueController(scenario.torque))
     monitor = builder.AddNamedSystem("monitor", BodyContactMonitor(plant))
 
@@ -142,13 +151,23 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     P[idx, np.arange(12)] = 1.0
     to_actuation = builder.AddNamedSystem("to_actuation", MatrixGain(P))
 
+    pushes = builder.AddNamedSystem("pushes", PushApplier(
+        scenario.pushes, plant.GetBodyByName(BASE_BODY_NAME).index()))
+
     c = builder.Connect
     c(plant.get_state_output_port(), estimator.GetInputPort("plant_state"))
-    c(estimator.GetOutputPort("estimated_state"), reference.GetInputPort("estimated_state"))
+    c(pushes.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    estimate = estimator.GetOutputPort("estimated_state")
+    if scenario.faults.nan_state:
+        injector = builder.AddNamedSystem("state_faults", StateFaultInjector(
+            estimate.size(), scenario.faults.nan_state))
+        c(estimate, injector.get_input_port())
+        estimate = injector.get_output_port()
+    c(estimate, reference.GetInputPort("estimated_state"))
     c(estimator.GetOutputPort("foot_positions"), reference.GetInputPort("foot_positions"))
-    c(estimator.GetOutputPort("estimated_state"), mpc.GetInputPort("estimated_state"))
+    c(estimate, mpc.GetInputPort("estimated_state"))
     c(reference.GetOutputPort("mpc_command"), mpc.GetInputPort("mpc_command"))
-    c(estimator.GetOutputPort("estimated_state"), torque.GetInputPort("estimated_state"))
+    c(estimate, torque.GetInputPort("estimated_state"))
     c(reference.GetOutputPort("leg_reference"), torque.GetInputPort("leg_reference"))
     c(mpc.GetOutputPort("contact_forces"), torque.GetInputPort("contact_forces"))
     c(torque.GetOutputPort("joint_torques"), to_actuation.get_input_port())
@@ -156,7 +175,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     c(plant.get_contact_results_output_port(), monitor.GetInputPort("contact_results"))
 
     systems = {"plant": plant, "estimator": estimator, "reference": reference, "mpc": mpc,
-               "torque": torque, "monitor": monitor}
+               "torque": torque, "monitor": monitor, "pushes": pushes}
     loggers = {}
     for name, (sys_name, port, period) in _LOGS.items():
         system = systems[sys_name]
@@ -226,12 +245,17 @@ def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
     plant_context = qd.plant.GetMyMutableContextFromRoot(context)
     SetStandingState(qd.plant, plant_context)
     base = qd.plant.GetBodyByName(BASE_BODY_NAME)
-    state = {"fell": False, "t_fall": None, "last_progress": -1.0}
+    state = {"fell": False, "t_fall": None, "last_progress": -1.0, "last_check": -1.0}
     min_z = fall.min_height_frac * NOMINAL_BASE_HEIGHT
     monitor_sys = qd.diagram.GetSubsystemByName("monitor")
 
+    check_period = 0.005  # [s] of sim time between fall checks (cheap enough, fast enough)
+
     def monitor(root_context):
         t = root_context.get_time()
+        if t - state["last_check"] < check_period and t < duration:
+            return EventStatus.Succeeded()
+        state["last_check"] = t
         if progress is not None and t - state["last_progress"] >= 0.1:
             state["last_progress"] = t
             progress(t)

@@ -179,6 +179,8 @@ def AddQuadruped(
     config: PlantConfig | None = None,
     *,
     models_dir: str | os.PathLike | None = None,
+    payload=None,
+    terrain=None,
 ) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
     """Adds the quadruped on flat ground to ``builder`` and finalizes the plant.
 
@@ -186,6 +188,9 @@ def AddQuadruped(
         builder: the diagram builder that receives the plant and scene graph.
         config: plant options; ``PlantConfig()`` if None.
         models_dir: directory with ``package.xml``; :func:`DefaultModelsDir` if None.
+        payload: a :class:`drake_qmpc.disturbances.Payload` welded to the base, or None.
+        terrain: a :class:`drake_qmpc.disturbances.Terrain` (friction, patches, step); if
+            None, flat ground with ``config.ground_friction``.
 
     Returns:
         ``(plant, scene_graph, model_instance)``; the plant is finalized.
@@ -213,23 +218,69 @@ def AddQuadruped(
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(package_xml))
     (model_instance,) = parser.AddModels(url=QUADRUPED_URL)
-    _AddGround(plant, config)
+    _AddGround(plant, config, terrain)
+    if payload is not None and payload.mass > 0:
+        _AddPayload(plant, payload, model_instance)
     plant.Finalize()
     VerifyStateLayout(plant, model_instance)
     return plant, scene_graph, model_instance
 
 
-def _AddGround(plant: MultibodyPlant, config: PlantConfig) -> None:
-    """Registers a half-space ground (collision) and a thin box (visual) at z = 0."""
+#: Friction coefficient of the feet in the URDF (the ground's combines with it).
+FOOT_FRICTION = 0.5
+
+
+def _GroundProperties(config: PlantConfig, mu: float) -> ProximityProperties:
     props = ProximityProperties()
     AddContactMaterial(
         dissipation=config.ground_hunt_crossley_dissipation,
         point_stiffness=config.ground_stiffness,
-        friction=CoulombFriction(config.ground_friction, config.ground_friction),
+        friction=CoulombFriction(mu, mu),
         properties=props,
     )
     props.AddProperty("material", "relaxation_time", config.ground_relaxation_time)
+    return props
+
+
+def _AddPayload(plant: MultibodyPlant, payload, model_instance) -> None:
+    """A 10 cm cube of the payload's mass welded to the base at its offset."""
+    from pydrake.multibody.tree import SpatialInertia
+
+    body = plant.AddRigidBody(
+        "payload", model_instance,
+        SpatialInertia.SolidBoxWithMass(float(payload.mass), 0.1, 0.1, 0.1))
+    plant.WeldFrames(plant.GetBodyByName(BASE_BODY_NAME).body_frame(), body.body_frame(),
+                     RigidTransform(np.asarray(payload.offset, dtype=float)))
+    plant.RegisterVisualGeometry(body, RigidTransform(), Box(0.1, 0.1, 0.1), "payload_visual",
+                                 np.array([0.8, 0.5, 0.1, 1.0]))
+
+
+def _AddGround(plant: MultibodyPlant, config: PlantConfig, terrain=None) -> None:
+    """Registers a half-space ground (collision) and a thin box (visual) at z = 0, and
+    the terrain's friction patches (1 mm raised boxes) and step (a box from step_x on)."""
+    mu = config.ground_friction
+    if terrain is not None:
+        from drake_qmpc.disturbances import effective_to_ground_friction
+
+        mu = effective_to_ground_friction(terrain.friction, FOOT_FRICTION)
+    props = _GroundProperties(config, mu)
     world = plant.world_body()
+    if terrain is not None:
+        for i, patch in enumerate(terrain.patches):
+            mu_p = effective_to_ground_friction(patch.friction, FOOT_FRICTION)
+            sx, sy = patch.size
+            X = RigidTransform([patch.center[0], patch.center[1], 0.001 - 0.005])
+            plant.RegisterCollisionGeometry(world, X, Box(sx, sy, 0.01), f"patch_{i}",
+                                            _GroundProperties(config, mu_p))
+            plant.RegisterVisualGeometry(world, X, Box(sx, sy, 0.01), f"patch_{i}_visual",
+                                         np.array([0.5, 0.7, 0.9, 1.0]))
+        if terrain.step_height > 0:
+            h, L = terrain.step_height, 20.0
+            X = RigidTransform([terrain.step_x + 0.5 * L, 0.0, 0.5 * h - 0.05])
+            shape = Box(L, L, h + 0.1)
+            plant.RegisterCollisionGeometry(world, X, shape, "step", props)
+            plant.RegisterVisualGeometry(world, X, shape, "step_visual",
+                                         np.array([0.6, 0.5, 0.4, 1.0]))
     # The first context made then logs (once per process) that rigid half spaces take no
     # part in *deformable* contact; there is no deformable body here, so it is harmless.
     plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "ground", props)

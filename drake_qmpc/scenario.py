@@ -14,9 +14,10 @@ from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.mpc_qp import MpcConfig
 from drake_qmpc.core.trajectories import REFERENCE_BUILDERS, BodyReference, make_reference
+from drake_qmpc.disturbances import Faults, Payload, Push, Terrain
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robot import PlantConfig
-from drake_qmpc.systems.estimator import EstimatorConfig
+from drake_qmpc.systems.estimator import EstimatorConfig, SensorNoise
 from drake_qmpc.systems.torque import TorqueGains
 
 CONTROLLERS = ("proposed", "convex")
@@ -54,8 +55,16 @@ class Scenario:
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     torque: TorqueGains = field(default_factory=TorqueGains)
     plant: PlantConfig = field(default_factory=PlantConfig)
-    # Use the plant's total mass in the MPC instead of mpc.mass (legs are light, not zero).
+    # Use the plant's total mass in the MPC instead of mpc.mass (legs are light, not zero);
+    # an unknown payload is never counted.
     mpc_mass_from_plant: bool = True
+    # Disturbances (see drake_qmpc.disturbances): external pushes on the base, a payload
+    # the controller does not know about, the terrain, estimator noise, injected faults.
+    pushes: list[Push] = field(default_factory=list)
+    payload: Payload = field(default_factory=Payload)
+    terrain: Terrain = field(default_factory=Terrain)
+    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+    faults: Faults = field(default_factory=Faults)
 
     def validate(self) -> None:
         """Raise ConfigError naming the first bad value."""
@@ -67,7 +76,13 @@ class Scenario:
         for name in ("mpc_period", "reference_period"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        for i, push in enumerate(self.pushes):
+            push.validate(i)
+        self.payload.validate()
+        self.terrain.validate()
+        self.faults.validate()
         try:
+            self.sensor_noise.validate()
             self.mpc.validate()
             self.estimator.validate()
             self.torque.validate()

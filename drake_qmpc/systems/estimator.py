@@ -30,43 +30,51 @@ class EstimatorConfig:
     # Cutoff of the first-order low-pass on the estimated base and joint velocities [Hz];
     # 0 disables the filter.
     velocity_cutoff_hz: float = 60.0
-    # Standard deviations of white Gaussian noise added to each estimate (0 = none):
-    # base position [m], base orientation [rad], base linear velocity [m/s], base angular
-    # velocity [rad/s], joint position [rad], joint velocity [rad/s].
-    position_noise: float = 0.0
-    orientation_noise: float = 0.0
-    linear_velocity_noise: float = 0.0
-    angular_velocity_noise: float = 0.0
-    joint_position_noise: float = 0.0
-    joint_velocity_noise: float = 0.0
-    # Constant biases: base position [m], orientation (rotation vector) [rad], angular
-    # velocity [rad/s], each 3 values in world.
-    position_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    orientation_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    angular_velocity_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    # Seed of the noise; the noise at step n is drawn from the stream (seed, n).
-    seed: int = 0
 
     def validate(self) -> None:
         if not self.period > 0:
             raise ValueError(f"estimator.period must be > 0, got {self.period}")
         if self.velocity_cutoff_hz < 0:
             raise ValueError("estimator.velocity_cutoff_hz must be >= 0")
-        for name in ("position_noise", "orientation_noise", "linear_velocity_noise",
-                     "angular_velocity_noise", "joint_position_noise", "joint_velocity_noise"):
+
+
+@dataclass
+class SensorNoise:
+    """Estimation error: white Gaussian noise and constant biases (seeded; off by default)."""
+
+    # Standard deviations of the noise added to each estimate (0 = none): base position
+    # [m], base orientation [rad], base linear velocity [m/s], base angular velocity
+    # [rad/s], joint position [rad], joint velocity [rad/s].
+    position: float = 0.0
+    orientation: float = 0.0
+    linear_velocity: float = 0.0
+    angular_velocity: float = 0.0
+    joint_position: float = 0.0
+    joint_velocity: float = 0.0
+    # Constant biases in world: base position [m], orientation (rotation vector) [rad],
+    # angular velocity [rad/s], 3 values each.
+    position_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    orientation_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    angular_velocity_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Seed of the noise; the noise at step n is drawn from the stream (seed, n).
+    seed: int = 0
+
+    _STDS = ("position", "orientation", "linear_velocity", "angular_velocity",
+             "joint_position", "joint_velocity")
+    _BIASES = ("position_bias", "orientation_bias", "angular_velocity_bias")
+
+    def validate(self) -> None:
+        for name in self._STDS:
             if not getattr(self, name) >= 0:
-                raise ValueError(f"estimator.{name} must be >= 0")
-        for name in ("position_bias", "orientation_bias", "angular_velocity_bias"):
+                raise ValueError(f"sensor_noise.{name} must be >= 0")
+        for name in self._BIASES:
             if len(getattr(self, name)) != 3:
-                raise ValueError(f"estimator.{name} must have 3 values")
+                raise ValueError(f"sensor_noise.{name} must have 3 values")
 
     @property
-    def noisy(self) -> bool:
-        return any(getattr(self, n) > 0 for n in (
-            "position_noise", "orientation_noise", "linear_velocity_noise",
-            "angular_velocity_noise", "joint_position_noise", "joint_velocity_noise")) or any(
-            np.any(np.asarray(getattr(self, n)) != 0)
-            for n in ("position_bias", "orientation_bias", "angular_velocity_bias"))
+    def active(self) -> bool:
+        return any(getattr(self, n) > 0 for n in self._STDS) or any(
+            np.any(np.asarray(getattr(self, n)) != 0) for n in self._BIASES)
 
 
 def quat_wxyz_to_rotation(q: np.ndarray) -> np.ndarray:
@@ -124,10 +132,12 @@ class StateEstimator(LeafSystem):
     """
 
     def __init__(self, config: EstimatorConfig | None = None,
-                 geometry: LegGeometry = DEFAULT_GEOMETRY):
+                 noise: SensorNoise | None = None, geometry: LegGeometry = DEFAULT_GEOMETRY):
         super().__init__()
         self._cfg = config or EstimatorConfig()
         self._cfg.validate()
+        self._noise = noise or SensorNoise()
+        self._noise.validate()
         self._geom = geometry
         fc = self._cfg.velocity_cutoff_hz
         self._alpha = 1.0 if fc <= 0 else 1.0 - np.exp(-2.0 * np.pi * fc * self._cfg.period)
@@ -167,20 +177,19 @@ class StateEstimator(LeafSystem):
 
     def _measure(self, context, step: int) -> np.ndarray:
         x = np.array(self._plant_state_port.Eval(context), dtype=float)
-        cfg = self._cfg
-        if not cfg.noisy:
+        n = self._noise
+        if not n.active or not np.all(np.isfinite(x)):
             return x
-        rng = np.random.default_rng([cfg.seed, step])
+        rng = np.random.default_rng([n.seed, step])
         s = unpack_state(x)
         R = quat_wxyz_to_rotation(s["quat"])
-        dR = exp_so3(np.asarray(cfg.orientation_bias) + cfg.orientation_noise * rng.normal(size=3))
+        dR = exp_so3(np.asarray(n.orientation_bias) + n.orientation * rng.normal(size=3))
         x[0:4] = rotation_to_quat_wxyz(dR @ R)
-        x[4:7] += np.asarray(cfg.position_bias) + cfg.position_noise * rng.normal(size=3)
-        x[7:19] += cfg.joint_position_noise * rng.normal(size=12)
-        x[19:22] += np.asarray(cfg.angular_velocity_bias) + \
-            cfg.angular_velocity_noise * rng.normal(size=3)
-        x[22:25] += cfg.linear_velocity_noise * rng.normal(size=3)
-        x[25:37] += cfg.joint_velocity_noise * rng.normal(size=12)
+        x[4:7] += np.asarray(n.position_bias) + n.position * rng.normal(size=3)
+        x[7:19] += n.joint_position * rng.normal(size=12)
+        x[19:22] += np.asarray(n.angular_velocity_bias) + n.angular_velocity * rng.normal(size=3)
+        x[22:25] += n.linear_velocity * rng.normal(size=3)
+        x[25:37] += n.joint_velocity * rng.normal(size=12)
         return x
 
     # -- outputs ---------------------------------------------------------------------

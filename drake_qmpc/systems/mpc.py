@@ -34,13 +34,15 @@ class CentroidalMpc(LeafSystem):
     :class:`~drake_qmpc.core.mpc_qp.MpcSolution` with its status and solve time.
     """
 
-    def __init__(self, config: MpcConfig, *, period: float = 0.01):
+    def __init__(self, config: MpcConfig, *, period: float = 0.01, failure_windows=()):
         super().__init__()
         config.validate()
         if not period > 0:
             raise ValueError(f"mpc period must be > 0, got {period}")
         self._cfg = config
         self._solver = CentroidalMpcSolver(config)
+        # Fault injection (tests, robustness studies): solves in these windows "fail".
+        self._failure_windows = list(failure_windows)
         self._state_port = self.DeclareVectorInputPort("estimated_state", NX)
         self._command_port = self.DeclareAbstractInputPort(
             "mpc_command", AbstractValue.Make(MpcCommand(0.0, None, None, None)))
@@ -74,6 +76,8 @@ class CentroidalMpc(LeafSystem):
         with np.errstate(all="ignore"):
             R0 = quat_wxyz_to_rotation(s["quat"]) if np.all(np.isfinite(s["quat"])) \
                 else np.full((3, 3), np.nan)
+        t = context.get_time()
+        self._solver.inject_failure = any(w.start <= t < w.end for w in self._failure_windows)
         sol = self._solver.solve(s["p"], s["v"], R0, s["w"], cmd.feet, cmd.schedule,
                                  cmd.reference)
         state.get_mutable_abstract_state(self._plan).set_value(sol)

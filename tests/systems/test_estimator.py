@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from drake_qmpc.robot import CalcFootPositionsInWorld, FOOT_RADIUS
-from drake_qmpc.systems.estimator import EstimatorConfig, StateEstimator
+from drake_qmpc.systems.estimator import EstimatorConfig, SensorNoise, StateEstimator
 from tests.systems.conftest import standing_state
 
 
@@ -54,17 +54,16 @@ def test_noise_is_seeded_and_off_by_default(plant_and_context):
     plant, pctx = plant_and_context
     x = standing_state(plant, pctx)
 
-    def estimate(cfg):
-        est = StateEstimator(cfg)
+    def estimate(noise):
+        est = StateEstimator(EstimatorConfig(velocity_cutoff_hz=0), noise)
         ctx = est.CreateDefaultContext()
         est.GetInputPort("plant_state").FixValue(ctx, x)
         ctx.SetTime(0.01)
         step(est, ctx)
         return np.array(est.GetOutputPort("estimated_state").Eval(ctx))
 
-    np.testing.assert_array_equal(estimate(EstimatorConfig(velocity_cutoff_hz=0)), x)
-    noisy = EstimatorConfig(position_noise=0.01, angular_velocity_noise=0.1, seed=3,
-                            velocity_cutoff_hz=0)
+    np.testing.assert_array_equal(estimate(SensorNoise()), x)
+    noisy = SensorNoise(position=0.01, angular_velocity=0.1, seed=3)
     a, b = estimate(noisy), estimate(noisy)
     np.testing.assert_array_equal(a, b)
     assert np.abs(a[4:7] - x[4:7]).max() > 1e-4

@@ -1,0 +1,204 @@
+"""Disturbances and faults as scenario options, and the Drake systems that apply them.
+
+- ``pushes``: external wrenches on the base through the plant's
+  ``applied_spatial_force`` input (:class:`PushApplier`).
+- ``payload``: an extra mass welded to the base that the controller does not know about.
+- ``terrain``: ground friction, patches of other friction, a step.
+- ``faults``: QP failures and non-finite estimates injected in time windows
+  (:class:`StateFaultInjector`, and ``CentroidalMpc``'s failure windows).
+
+Sensor noise is the scenario's ``sensor_noise`` (:class:`drake_qmpc.systems.estimator.SensorNoise`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_qmpc.errors import ConfigError
+
+
+@dataclass
+class Push:
+    """A constant wrench on the base CoM over a time window."""
+
+    # Start time [s] and duration [s].
+    start: float = 1.0
+    duration: float = 0.1
+    # Force on the base at its CoM, in world [N].
+    force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Torque on the base, in world [N m].
+    torque: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    def validate(self, i: int) -> None:
+        if not (self.start >= 0 and self.duration > 0):
+            raise ConfigError(f"pushes[{i}]: need start >= 0 and duration > 0")
+        if len(self.force) != 3 or len(self.torque) != 3:
+            raise ConfigError(f"pushes[{i}]: force and torque need 3 values each")
+        if not np.all(np.isfinite(self.force + self.torque)):
+            raise ConfigError(f"pushes[{i}]: force and torque must be finite")
+
+    @property
+    def impulse(self) -> float:
+        """Magnitude of the linear impulse [N s]."""
+        return float(np.linalg.norm(self.force) * self.duration)
+
+
+@dataclass
+class Payload:
+    """Extra mass on the base that the controller does not model (0 kg = none)."""
+
+    # Mass [kg].
+    mass: float = 0.0
+    # Position of the payload's center in the base frame [m].
+    offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.05])
+
+    def validate(self) -> None:
+        if not self.mass >= 0 or len(self.offset) != 3:
+            raise ConfigError("payload: mass must be >= 0 and offset have 3 values")
+
+
+@dataclass
+class FrictionPatch:
+    """A rectangle of the ground with another friction coefficient (1 mm raised box)."""
+
+    # Center (x, y) [m] and size (x, y) [m] of the patch.
+    center: list[float] = field(default_factory=lambda: [1.0, 0.0])
+    size: list[float] = field(default_factory=lambda: [1.0, 1.0])
+    # Effective foot-ground friction coefficient on the patch.
+    friction: float = 0.2
+
+
+@dataclass
+class Terrain:
+    """The ground under the robot."""
+
+    # Effective foot-ground friction coefficient (Table I: 0.5).
+    friction: float = 0.5
+    patches: list[FrictionPatch] = field(default_factory=list)
+    # A step up (or down, if negative is not allowed: up only) of this height [m]
+    # starting at x = step_x [m] and covering everything beyond; 0 = flat.
+    step_height: float = 0.0
+    step_x: float = 1.0
+
+    def validate(self) -> None:
+        if not self.friction > 0:
+            raise ConfigError(f"terrain.friction must be > 0, got {self.friction}")
+        for i, p in enumerate(self.patches):
+            if not p.friction > 0 or len(p.center) != 2 or len(p.size) != 2 or min(p.size) <= 0:
+                raise ConfigError(f"terrain.patches[{i}]: need friction > 0, center (2), "
+                                  "size (2) > 0")
+        if not 0 <= self.step_height <= 0.15:
+            raise ConfigError("terrain.step_height must be in [0, 0.15] m")
+
+
+@dataclass
+class TimeWindow:
+    """A time interval [start, end) [s]."""
+
+    start: float = 0.0
+    end: float = 0.0
+
+    def contains(self, t: float) -> bool:
+        return self.start <= t < self.end
+
+
+@dataclass
+class Faults:
+    """Software faults injected on purpose (test hooks)."""
+
+    # While inside a window, every QP solve is treated as failed (the MPC's fallback).
+    qp_failure: list[TimeWindow] = field(default_factory=list)
+    # While inside a window, the estimated state seen by the controllers is NaN.
+    nan_state: list[TimeWindow] = field(default_factory=list)
+
+    def validate(self) -> None:
+        for name in ("qp_failure", "nan_state"):
+            for i, w in enumerate(getattr(self, name)):
+                if not (w.start >= 0 and w.end > w.start):
+                    raise ConfigError(f"faults.{name}[{i}]: need 0 <= start < end")
+
+
+def effective_to_ground_friction(mu_effective: float, mu_foot: float) -> float:
+    """Ground friction that gives ``mu_effective`` against a foot of ``mu_foot``.
+
+    Drake combines two geometries' friction as ``2 mu1 mu2 / (mu1 + mu2)``.
+    """
+    if not 0 < mu_effective < 2 * mu_foot:
+        raise ConfigError(f"friction {mu_effective} is not reachable with feet of mu "
+                          f"{mu_foot} (must be below {2 * mu_foot})")
+    return mu_effective * mu_foot / (2 * mu_foot - mu_effective)
+
+
+class PushApplier(LeafSystem):
+    """Applies the scenario's pushes to the base.
+
+    .. pydrake_system::
+
+        name: PushApplier
+        output_ports:
+        - spatial_forces
+        - wrench
+    """
+
+    def __init__(self, pushes: list[Push], base_body_index):
+        super().__init__()
+        self._pushes = list(pushes)
+        self._base = base_body_index
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._CalcForces, prerequisites_of_calc={self.time_ticket()})
+        self.DeclareVectorOutputPort("wrench", 6, self._CalcWrench,
+                                     prerequisites_of_calc={self.time_ticket()})
+
+    def wrench_at(self, t: float) -> np.ndarray:
+        """[torque (3), force (3)] applied at time t, world frame."""
+        w = np.zeros(6)
+        for p in self._pushes:
+            if p.start <= t < p.start + p.duration:
+                w[:3] += p.torque
+                w[3:] += p.force
+        return w
+
+    def _CalcForces(self, context, output: AbstractValue):
+        w = self.wrench_at(context.get_time())
+        f = ExternallyAppliedSpatialForce()
+        f.body_index = self._base
+        f.p_BoBq_B = np.zeros(3)  # the base origin is its CoM
+        f.F_Bq_W = SpatialForce(w[:3], w[3:])
+        output.set_value([f])
+
+    def _CalcWrench(self, context, output: BasicVector):
+        output.SetFromVector(self.wrench_at(context.get_time()))
+
+
+class StateFaultInjector(LeafSystem):
+    """Passes the estimated state through, or NaN inside the fault windows.
+
+    .. pydrake_system::
+
+        name: StateFaultInjector
+        input_ports:
+        - estimated_state_in
+        output_ports:
+        - estimated_state
+    """
+
+    def __init__(self, size: int, windows: list[TimeWindow]):
+        super().__init__()
+        self._windows = list(windows)
+        self._in = self.DeclareVectorInputPort("estimated_state_in", size)
+        self.DeclareVectorOutputPort("estimated_state", size, self._Calc)
+
+    def _Calc(self, context, output: BasicVector):
+        t = context.get_time()
+        x = self._in.Eval(context)
+        if any(w.contains(t) for w in self._windows):
+            output.SetFromVector(np.full(len(x), np.nan))
+        else:
+            output.SetFromVector(x)
