@@ -345,14 +345,17 @@ class CentroidalMpcSolver:
         cfg = self.config
         self.n_fallbacks += 1
         forces = None
+        static = static_forces(schedule, cfg.mass, cfg.f_min, cfg.f_max, self.gravity)
         if self._previous is not None and self._previous.forces.shape == (K, n_feet, 3):
-            shifted = np.concatenate([self._previous.forces[1:], self._previous.forces[-1:]])
+            # The previous plan one step on; its last step filled with the static weight
+            # distribution, so consecutive fallbacks end in it rather than in the plan's tail.
+            shifted = np.concatenate([self._previous.forces[1:], static[-1:]])
             viol = friction_violation(shifted, schedule.T, cfg.mu, self.normal, cfg.f_min,
                                       cfg.f_max)
             if viol <= 1e-9:
                 forces = shifted
         if forces is None:
-            forces = static_forces(schedule, cfg.mass, cfg.f_min, cfg.f_max, self.gravity)
+            forces = static
             status_src = "static"
         else:
             status_src = "shifted"
