@@ -10,7 +10,6 @@
 Sensor noise is the scenario's ``sensor_noise`` (:class:`drake_qmpc.systems.estimator.SensorNoise`).
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 

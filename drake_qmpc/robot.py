@@ -17,7 +17,6 @@ expressed in the *world* frame (Drake's ``QuaternionFloatingJoint`` with the wor
 parent), not in the base frame.
 """
 
-from __future__ import annotations
 
 import os
 from dataclasses import dataclass

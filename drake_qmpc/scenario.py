@@ -4,7 +4,6 @@ Loaded with Drake's ``yaml_load_typed`` (as Drake's ``hardware_sim`` example doe
 misspelled key is an error that names it.
 """
 
-from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
@@ -104,7 +103,7 @@ class Scenario:
             return self.duration
         return (reference or self.make_reference()).duration
 
-    def with_controller(self, controller: str) -> Scenario:
+    def with_controller(self, controller: str) -> "Scenario":
         if controller not in CONTROLLERS:
             raise ConfigError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
         mpc = dataclasses.replace(self.mpc, variant=controller)
@@ -122,7 +121,7 @@ def list_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(folder.glob("*.yaml"))}
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
+def load_scenario(name_or_path: str | Path) -> "Scenario":
     """Load a scenario by name (a file in diagrams/) or from a YAML path.
 
     Raises:

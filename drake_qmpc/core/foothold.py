@@ -32,7 +32,6 @@ first term places the foot so that the hip passes over it at mid-stance, the sec
 Raibert's velocity feedback, the third leans the support into a turn.
 """
 
-from __future__ import annotations
 
 import math
 from dataclasses import dataclass

@@ -25,7 +25,6 @@ step times built as ``t + k * dt`` in floating point land on the intended side.
 Legs are ordered FL, FR, RL, RR throughout (:data:`LEG_NAMES`).
 """
 
-from __future__ import annotations
 
 import dataclasses
 import math
@@ -272,6 +271,6 @@ class Gait:
         times = t + dt * np.arange(int(horizon))
         return self.evaluate(times).in_stance.T.copy()
 
-    def with_start_time(self, start_time: float) -> Gait:
+    def with_start_time(self, start_time: float) -> "Gait":
         """A copy of this gait that stands until ``start_time`` [s]."""
         return Gait(dataclasses.replace(self._config, start_time=start_time))

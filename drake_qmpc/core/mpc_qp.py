@@ -14,7 +14,6 @@ fallback plan instead (the previous plan shifted by one step, or a static weight
 distribution over the stance feet).
 """
 
-from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field

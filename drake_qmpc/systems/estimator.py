@@ -6,7 +6,6 @@ the estimated velocities. Optional Gaussian noise and constant biases (seeded, o
 default) stand in for sensor error.
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 

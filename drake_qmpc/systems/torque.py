@@ -1,6 +1,5 @@
 """TorqueController: joint torques tau = tau_fb + tau_ff, Eqs. (6)-(8) of the paper."""
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 

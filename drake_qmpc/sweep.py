@@ -1,0 +1,283 @@
+"""Robustness study: many independent, seeded, disturbed runs of both controllers.
+
+A sweep is a list of run specifications (plain dicts, so any executor can ship them):
+pushes of growing impulse forward and sideways while standing and while trotting,
+unknown payloads, lower friction, estimator-noise seeds. Each run is a pure function of
+its spec (:func:`run_spec`), identified by a hash of it, so a sweep can be resumed (rows
+already in ``runs.csv`` are skipped) and its rows compared across versions. Runs are
+mapped with a ``concurrent.futures.Executor``: local processes by default; a Ray or Dask
+executor (both offer the same interface) can be passed instead without changing any
+scenario code.
+"""
+
+
+import csv
+import dataclasses
+import hashlib
+import json
+import time
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from drake_qmpc.errors import ConfigError
+
+#: Columns of runs.csv, in order.
+COLUMNS = (
+    "run_id", "controller", "mode", "condition", "push_direction", "push_impulse_Ns",
+    "payload_kg", "friction", "noise_seed", "duration_s", "fell", "fall_time_s",
+    "err_x_max", "err_y_max", "err_z_max", "err_roll_max", "err_pitch_max", "err_yaw_max",
+    "err_x_mean", "err_y_mean", "mpc_fallbacks", "torque_faults", "wall_time_s", "error",
+)
+DIRECTIONS = {"forward": (1.0, 0.0, 0.0), "lateral": (0.0, 1.0, 0.0)}
+MODES = {"standing": "stand", "trotting": "trot_in_place"}
+
+
+@dataclass
+class SweepConfig:
+    """What a sweep varies. One factor at a time around the nominal run."""
+
+    controllers: list[str] = field(default_factory=lambda: ["proposed", "convex"])
+    # Locomotion modes: "standing" (the stand scenario) and/or "trotting" (trot_in_place).
+    modes: list[str] = field(default_factory=lambda: ["standing", "trotting"])
+    # Simulated time of each run [s].
+    duration: float = 3.0
+    # Pushes: directions ("forward", "lateral"), impulses [N s], push length [s], start [s].
+    push_directions: list[str] = field(default_factory=lambda: ["forward", "lateral"])
+    push_impulses: list[float] = field(default_factory=lambda: [4.0, 8.0, 12.0, 16.0, 20.0,
+                                                                 25.0, 30.0])
+    push_duration: float = 0.1
+    push_start: float = 1.2
+    # Unknown payloads [kg], offset on top of the base.
+    payloads: list[float] = field(default_factory=lambda: [2.0, 4.0])
+    # Effective ground friction coefficients.
+    frictions: list[float] = field(default_factory=lambda: [0.3, 0.2])
+    # Estimator noise: seeds, with these noise levels (position [m], orientation [rad],
+    # angular velocity [rad/s], linear velocity [m/s]).
+    noise_seeds: list[int] = field(default_factory=lambda: [1, 2])
+    noise_levels: list[float] = field(default_factory=lambda: [0.002, 0.005, 0.05, 0.02])
+
+    def validate(self) -> None:
+        for c in self.controllers:
+            if c not in ("proposed", "convex"):
+                raise ConfigError(f"sweep.controllers: unknown controller {c!r}")
+        for m in self.modes:
+            if m not in MODES:
+                raise ConfigError(f"sweep.modes: unknown mode {m!r}; use {sorted(MODES)}")
+        for d in self.push_directions:
+            if d not in DIRECTIONS:
+                raise ConfigError(f"sweep.push_directions: unknown direction {d!r}")
+        if not self.duration > 0 or not self.push_duration > 0:
+            raise ConfigError("sweep.duration and push_duration must be > 0")
+        if len(self.noise_levels) != 4:
+            raise ConfigError("sweep.noise_levels needs 4 values")
+
+
+def make_specs(cfg: SweepConfig) -> list[dict]:
+    """The sweep's run specifications (plain, JSON-serializable dicts)."""
+    cfg.validate()
+    specs = []
+    for controller in cfg.controllers:
+        for mode in cfg.modes:
+            base = {"controller": controller, "mode": mode, "duration_s": cfg.duration,
+                    "push_direction": "", "push_impulse_Ns": 0.0, "push_duration_s":
+                    cfg.push_duration, "push_start_s": cfg.push_start, "payload_kg": 0.0,
+                    "friction": 0.5, "noise_seed": -1, "noise_levels": cfg.noise_levels}
+            specs.append({**base, "condition": "nominal"})
+            for d in cfg.push_directions:
+                for J in cfg.push_impulses:
+                    specs.append({**base, "condition": f"push_{d}", "push_direction": d,
+                                  "push_impulse_Ns": float(J)})
+            for m in cfg.payloads:
+                specs.append({**base, "condition": "payload", "payload_kg": float(m)})
+            for mu in cfg.frictions:
+                specs.append({**base, "condition": "friction", "friction": float(mu)})
+            for s in cfg.noise_seeds:
+                specs.append({**base, "condition": "noise", "noise_seed": int(s)})
+    for s in specs:
+        s["run_id"] = run_id(s)
+    return specs
+
+
+def run_id(spec: dict) -> str:
+    """A stable id of a run: the hash of its spec (without the id itself)."""
+    payload = json.dumps({k: v for k, v in spec.items() if k != "run_id"}, sort_keys=True)
+    return hashlib.sha1(payload.encode()).hexdigest()[:12]
+
+
+def scenario_for(spec: dict):
+    """The disturbed scenario of a run spec."""
+    from drake_qmpc.disturbances import Payload, Push, Terrain
+    from drake_qmpc.scenario import load_scenario
+    from drake_qmpc.systems.estimator import SensorNoise
+
+    sc = load_scenario(MODES[spec["mode"]]).with_controller(spec["controller"])
+    sc = dataclasses.replace(sc, duration=float(spec["duration_s"]))
+    if spec["push_impulse_Ns"] > 0:
+        force = np.asarray(DIRECTIONS[spec["push_direction"]]) * \
+            spec["push_impulse_Ns"] / spec["push_duration_s"]
+        sc.pushes = [Push(start=spec["push_start_s"], duration=spec["push_duration_s"],
+                          force=[float(f) for f in force])]
+    if spec["payload_kg"] > 0:
+        sc.payload = Payload(mass=spec["payload_kg"], offset=[0.0, 0.0, 0.08])
+    sc.terrain = Terrain(friction=spec["friction"])
+    if spec["noise_seed"] >= 0:
+        p, o, w, v = spec["noise_levels"]
+        sc.sensor_noise = SensorNoise(position=p, orientation=o, angular_velocity=w,
+                                      linear_velocity=v, seed=spec["noise_seed"])
+    return sc
+
+
+def run_spec(spec: dict) -> dict:
+    """Run one spec and return its row (never raises: an error is recorded in the row)."""
+    from drake_qmpc.core.metrics import tracking_errors
+    from drake_qmpc.core.so3 import rotation_to_rpy
+    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+    from drake_qmpc.systems.estimator import quat_wxyz_to_rotation
+
+    row = {k: spec.get(k, "") for k in COLUMNS}
+    t0 = time.perf_counter()
+    try:
+        qd = MakeQuadrupedDiagram(scenario_for(spec))
+        res = SimulateQuadruped(qd)
+        x = res.logs["plant_state"]["x"]
+        ref = res.logs["body_reference"]["x"]
+        n = min(len(x), len(ref))
+        rpy = np.array([rotation_to_rpy(quat_wxyz_to_rotation(q)) for q in x[:n, 0:4]])
+        err = tracking_errors(res.logs["plant_state"]["t"][:n], x[:n, 4:7], rpy,
+                              ref[:n, 0:3], ref[:n, 3:6])
+        row.update({
+            "fell": bool(res.fell),
+            "fall_time_s": "" if res.fall_time_s is None else round(res.fall_time_s, 4),
+            "mpc_fallbacks": res.mpc_fallbacks,
+            "torque_faults": int(res.logs["torque_info"]["x"][-1, 0]),
+            "error": "",
+        })
+        for k in ("x", "y", "z", "roll", "pitch", "yaw"):
+            row[f"err_{k}_max"] = round(err[k]["max"], 5)
+        row["err_x_mean"] = round(err["x"]["mean"], 5)
+        row["err_y_mean"] = round(err["y"]["mean"], 5)
+    except Exception as e:  # a crashed run is a result of the sweep, not its end
+        row.update({"fell": "", "error": f"{type(e).__name__}: {e}"[:200]})
+    row["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    return row
+
+
+def read_rows(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def run_sweep(specs: list[dict], out_dir: Path, *, executor: Executor | None = None,
+              jobs: int = 2, progress=None) -> list[dict]:
+    """Run the specs not yet in ``out_dir/runs.csv``, appending a row as each finishes.
+
+    Args:
+        specs: from :func:`make_specs`.
+        out_dir: output folder (created).
+        executor: any ``concurrent.futures.Executor`` (e.g. a Dask or Ray one); local
+            processes (``jobs`` of them) if None.
+        progress: optional callable(done, total).
+
+    Returns:
+        All rows of runs.csv (old and new).
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path = out_dir / "runs.csv"
+    done = {r["run_id"] for r in read_rows(csv_path) if not r.get("error")}
+    todo = [s for s in specs if s["run_id"] not in done]
+    new_file = not csv_path.is_file()
+    own = executor is None
+    if own and todo:
+        executor = ProcessPoolExecutor(max_workers=max(1, jobs))
+    try:
+        with csv_path.open("a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=COLUMNS)
+            if new_file:
+                writer.writeheader()
+            futures = [executor.submit(run_spec, s) for s in todo] if todo else []
+            for i, fut in enumerate(as_completed(futures), 1):
+                writer.writerow(fut.result())
+                f.flush()
+                if progress:
+                    progress(i, len(todo))
+    finally:
+        if own and todo:
+            executor.shutdown()
+    return read_rows(csv_path)
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Survival rate and tracking error per condition, and the largest survived impulse."""
+    def fell(r):
+        return str(r["fell"]).lower() == "true"
+
+    valid = [r for r in rows if not r.get("error")]
+    groups: dict[tuple, list[dict]] = {}
+    for r in valid:
+        groups.setdefault((r["controller"], r["mode"], r["condition"]), []).append(r)
+    conditions = []
+    for (controller, mode, condition), rs in sorted(groups.items()):
+        survived = [r for r in rs if not fell(r)]
+        conditions.append({
+            "controller": controller, "mode": mode, "condition": condition, "runs": len(rs),
+            "survival_rate": len(survived) / len(rs),
+            "mean_err_x_max": float(np.mean([float(r["err_x_max"]) for r in survived]))
+            if survived else None,
+            "mean_err_roll_max": float(np.mean([float(r["err_roll_max"]) for r in survived]))
+            if survived else None,
+        })
+    max_impulse = {}
+    for r in valid:
+        if not r["push_direction"]:
+            continue
+        key = f'{r["controller"]}/{r["mode"]}/{r["push_direction"]}'
+        J = float(r["push_impulse_Ns"])
+        cur = max_impulse.setdefault(key, {"max_survived_Ns": 0.0, "min_failed_Ns": None})
+        if fell(r):
+            if cur["min_failed_Ns"] is None or J < cur["min_failed_Ns"]:
+                cur["min_failed_Ns"] = J
+        else:
+            cur["max_survived_Ns"] = max(cur["max_survived_Ns"], J)
+    return {"runs": len(rows), "errors": len(rows) - len(valid), "conditions": conditions,
+            "push_impulse": max_impulse}
+
+
+def summary_table(summary: dict) -> str:
+    """The summary as a Markdown text."""
+    lines = ["| controller | mode | condition | runs | survival | mean max x err [m] |",
+             "|---|---|---|---|---|---|"]
+    for c in summary["conditions"]:
+        e = "-" if c["mean_err_x_max"] is None else f'{c["mean_err_x_max"]:.3f}'
+        lines.append(f'| {c["controller"]} | {c["mode"]} | {c["condition"]} | {c["runs"]} | '
+                     f'{100 * c["survival_rate"]:.0f}% | {e} |')
+    lines += ["", "| controller/mode/direction | largest survived push [N s] | smallest "
+              "failed [N s] |", "|---|---|---|"]
+    for k, v in sorted(summary["push_impulse"].items()):
+        failed = "-" if v["min_failed_Ns"] is None else f'{v["min_failed_Ns"]:g}'
+        lines.append(f'| {k} | {v["max_survived_Ns"]:g} | {failed} |')
+    return "\n".join(lines) + "\n"
+
+
+def write_summary(rows: list[dict], out_dir: Path) -> dict:
+    summary = summarize(rows)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    (out_dir / "summary.md").write_text(summary_table(summary))
+    return summary
+
+
+def load_sweep_config(path: str | Path | None) -> SweepConfig:
+    if path is None:
+        return SweepConfig()
+    from pydrake.common.yaml import yaml_load_typed
+
+    try:
+        cfg = yaml_load_typed(schema=SweepConfig, filename=str(path), defaults=SweepConfig())
+    except Exception as err:
+        raise ConfigError(f"{path}: {err}") from err
+    cfg.validate()
+    return cfg
