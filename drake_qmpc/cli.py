@@ -1,0 +1,182 @@
+"""The ``qmpc`` command line.
+
+    qmpc list
+    qmpc run SCENARIO [--controller proposed|convex|both] [--out DIR] [--duration S]
+                      [--no-replay] [--seed N]
+
+Expected errors (unknown scenario, bad YAML or key, bad option value, unwritable output
+folder) print one line ``qmpc: error: ...`` on stderr and exit with code 2; nothing is
+written then.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+
+from drake_qmpc.errors import QmpcError
+
+__all__ = ["main"]
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (no usage block)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
+
+
+@contextmanager
+def _tqdm_progress(controller: str, duration: float) -> Iterator[Callable[[float], None]]:
+    """A tqdm bar on stderr in simulated seconds (hidden when stderr is not a terminal)."""
+    from tqdm import tqdm
+
+    # A terminal that reports no size (a fresh pty: 0 x 0) would make tqdm hide the bar.
+    size = shutil.get_terminal_size((80, 24))
+    bar = tqdm(
+        total=round(duration, 2),
+        desc=f"{controller:>8}",
+        unit="s",
+        file=sys.stderr,
+        disable=None,
+        ncols=min(100, size.columns),
+        nrows=size.lines,
+        leave=True,
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s sim "
+        "[{elapsed}<{remaining}]",
+    )
+    try:
+        yield lambda t: bar.update(round(min(t, duration), 2) - bar.n)
+    finally:
+        bar.close()
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from drake_qmpc.scenario import list_scenarios, load_scenario
+
+    names = list_scenarios()
+    width = max((len(n) for n in names), default=0)
+    failed = 0
+    for name in names:
+        try:
+            description = load_scenario(name).description
+        except QmpcError as err:
+            print(f"qmpc: error: {_one_line(err)}", file=sys.stderr)
+            failed += 1
+            continue
+        print(f"{name.ljust(width)}  {description}")
+    return EXIT_USAGE if failed else EXIT_OK
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from drake_qmpc.run import RunScenario, format_summary
+
+    outcome = RunScenario(
+        args.scenario,
+        controller=args.controller,
+        out=args.out,
+        duration=args.duration,
+        replay=not args.no_replay,
+        seed=args.seed,
+        progress=_tqdm_progress,
+    )
+    metrics = {c: r.metrics for c, r in outcome.runs.items()}
+    first = next(iter(metrics.values()))
+    print(f"\n{first['scenario']} ({first['duration_s']:.2f} s)")
+    print(format_summary(metrics))
+    for c, m in metrics.items():
+        if m["fell"]:
+            print(f"{c}: the robot fell at t = {m['fall_time_s']:.2f} s")
+    print(f"\nwrote {outcome.out_dir}/")
+    return EXIT_OK
+
+
+def _make_parser() -> argparse.ArgumentParser:
+    from drake_qmpc.run import CONTROLLER_CHOICES
+
+    parser = _Parser(
+        prog="qmpc",
+        description="Quadruped MPC in Drake: the paper's linearized "
+        "centroidal MPC (proposed) and the convex MPC baseline.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    p_list = sub.add_parser("list", help="list the scenarios of diagrams/")
+    p_list.set_defaults(func=_cmd_list)
+    p_run = sub.add_parser(
+        "run", help="simulate a scenario and write metrics, logs, plots and a replay"
+    )
+    p_run.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        help="a scenario name (see `qmpc list`) or a path to a YAML file",
+    )
+    p_run.add_argument(
+        "--controller",
+        choices=CONTROLLER_CHOICES,
+        default="proposed",
+        help="MPC linearization to run, or both on the same plots (default: %(default)s)",
+    )
+    p_run.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="output folder (default: runs/SCENARIO/CONTROLLER)",
+    )
+    p_run.add_argument(
+        "--duration",
+        metavar="S",
+        type=float,
+        default=None,
+        help="simulated time [s] (default: the scenario's)",
+    )
+    p_run.add_argument(
+        "--no-replay", action="store_true", help="do not record a Meshcat replay (replay.html)"
+    )
+    p_run.add_argument(
+        "--seed",
+        metavar="N",
+        type=int,
+        default=None,
+        help="seed of the estimator noise (sensor_noise.seed)",
+    )
+    p_run.set_defaults(func=_cmd_run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``qmpc``; returns the exit code.
+
+    Args:
+        argv: the arguments (without the program name); ``sys.argv[1:]`` by default.
+    """
+    parser = _make_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:  # argparse: --help (0) or a usage error (2)
+        return int(exit_.code or 0)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    try:
+        return args.func(args)
+    except QmpcError as err:
+        print(f"qmpc: error: {_one_line(err)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("qmpc: interrupted; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

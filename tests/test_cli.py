@@ -1,0 +1,143 @@
+"""The qmpc command line: list, a short run, and every bad-input path (exit 2, one line)."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from drake_qmpc.cli import main
+from drake_qmpc.scenario import list_scenarios
+
+
+def _one_error_line(capsys) -> str:
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("WARNING:drake")]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_list_prints_one_line_per_scenario(capsys):
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == len(list_scenarios())
+    names = [ln.split()[0] for ln in lines]
+    assert names == sorted(list_scenarios())
+    assert all(len(ln.split(maxsplit=1)) == 2 for ln in lines)  # name and a description
+    assert any("Sec. IV-B" in ln for ln in lines if ln.startswith("trot_straight"))
+
+
+def test_run_writes_to_the_default_folder_and_prints_a_summary(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "stand", "--duration", "0.2", "--no-replay", "--seed", "7"]) == 0
+    out = capsys.readouterr().out
+    assert "proposed" in out and "x error max/mean" in out and "MPC solves" in out
+    folder = tmp_path / "runs" / "stand" / "proposed"
+    metrics = json.loads((folder / "metrics.json").read_text())
+    assert metrics["seed"] == 7 and metrics["fell"] is False
+    assert not (folder / "replay.html").exists()
+    assert sorted(p.name for p in (tmp_path / "runs" / "stand").iterdir()) == ["proposed"]
+
+
+BAD_YAML = {
+    "malformed.yaml": ("name: x\nreference: [\n", "malformed.yaml"),
+    "misspelled.yaml": ("name: x\ngaitt:\n  name: trot\n", "gaitt"),
+    "bad_param.yaml": ("reference:\n  name: stand\n  params: {durration: 2.0}\n", "durration"),
+}
+
+
+@pytest.mark.parametrize("filename", sorted(BAD_YAML))
+def test_bad_scenario_file_exits_2_naming_the_problem(tmp_path, capsys, filename):
+    text, expected = BAD_YAML[filename]
+    path = tmp_path / filename
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--no-replay"]) == 2
+    line = _one_error_line(capsys)
+    assert line.startswith("qmpc: error:") and expected in line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["nosuch"], "unknown scenario 'nosuch'"),
+        (["stand", "--duration", "-1"], "--duration"),
+        (["stand", "--duration", "nan"], "--duration"),
+        (["stand", "--controller", "mit"], "invalid choice: 'mit'"),
+        (["stand", "--seed", "-2"], "--seed"),
+        (["stand", "--duration", "soon"], "invalid float value"),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, args, expected):
+    out = tmp_path / "out"
+    assert main(["run", *args, "--out", str(out)]) == 2
+    line = _one_error_line(capsys)
+    assert expected in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_out_under_a_regular_file_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "results.txt"
+    blocker.write_text("not a folder")
+    assert main(["run", "stand", "--out", str(blocker / "run"), "--no-replay"]) == 2
+    line = _one_error_line(capsys)
+    assert "cannot write --out" in line and "results.txt" in line
+    assert blocker.read_text() == "not a folder"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.txt"]
+
+
+def test_out_that_is_a_file_or_a_foreign_folder_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "results.txt"
+    blocker.write_text("x")
+    assert main(["run", "stand", "--out", str(blocker), "--no-replay"]) == 2
+    assert "not a folder" in _one_error_line(capsys)
+    foreign = tmp_path / "home"
+    foreign.mkdir()
+    (foreign / "notes.md").write_text("mine")
+    assert main(["run", "stand", "--out", str(foreign), "--no-replay"]) == 2
+    assert "does not hold a qmpc run" in _one_error_line(capsys)
+    assert [p.name for p in foreign.iterdir()] == ["notes.md"]
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_out_in_a_read_only_folder_exits_2(tmp_path, capsys):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o555)
+    try:
+        assert main(["run", "stand", "--out", str(locked / "run"), "--no-replay"]) == 2
+        assert "cannot write --out" in _one_error_line(capsys)
+        assert list(locked.iterdir()) == []
+        empty_locked = tmp_path / "empty_locked"
+        empty_locked.mkdir(mode=0o555)
+        assert main(["run", "stand", "--out", str(empty_locked), "--no-replay"]) == 2
+        assert "not writable" in _one_error_line(capsys)
+    finally:
+        locked.chmod(0o755)
+
+
+def test_console_script_reports_one_line_and_exit_2(tmp_path):
+    # A fresh interpreter, as a shell would run it: no traceback, one line, code 2.
+    proc = subprocess.run(
+        [sys.executable, "-m", "drake_qmpc.cli", "run", "nosuch"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert (
+        proc.stderr.strip().splitlines() == [proc.stderr.strip()]
+        and "unknown scenario 'nosuch'" in proc.stderr
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_no_command_prints_usage_and_exits_2(capsys):
+    assert main([]) == 2
+    assert "usage: qmpc" in capsys.readouterr().err
+    assert main(["--help"]) == 0
