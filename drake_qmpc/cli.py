@@ -3,6 +3,8 @@
     qmpc list
     qmpc run SCENARIO [--controller proposed|convex|both] [--out DIR] [--duration S]
                       [--no-replay] [--seed N]
+    qmpc sweep [--config SWEEP.yaml] [--out DIR] [--jobs N] [--duration S]
+    qmpc bench [--json] [...]
 
 Expected errors (unknown scenario, bad YAML or key, bad option value, unwritable output
 folder) print one line ``qmpc: error: ...`` on stderr and exit with code 2; nothing is
@@ -102,6 +104,47 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import dataclasses
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from drake_qmpc.sweep import load_sweep_config, make_specs, run_sweep, write_summary
+
+    cfg = load_sweep_config(args.config)
+    if args.duration is not None:
+        if not args.duration > 0:
+            raise QmpcError(f"--duration must be > 0, got {args.duration}")
+        cfg = dataclasses.replace(cfg, duration=args.duration)
+    if args.jobs < 1:
+        raise QmpcError(f"--jobs must be >= 1, got {args.jobs}")
+    specs = make_specs(cfg)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise QmpcError(f"--out {out} is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise QmpcError(f"cannot create --out {out}: {err.strerror}") from err
+    bar = tqdm(total=len(specs), desc="sweep", unit="run", file=sys.stderr, disable=None)
+    try:
+        rows = run_sweep(specs, out, jobs=args.jobs,
+                         progress=lambda done, total: bar.update(1))
+    finally:
+        bar.close()
+    write_summary(rows, out)
+    print((out / "summary.md").read_text())
+    print(f"wrote {out}/runs.csv, summary.json, summary.md ({len(rows)} runs)")
+    return EXIT_OK
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from drake_qmpc import bench
+
+    return bench.main(args.bench_args)
+
+
 def _make_parser() -> argparse.ArgumentParser:
     from drake_qmpc.run import CONTROLLER_CHOICES
 
@@ -151,6 +194,25 @@ def _make_parser() -> argparse.ArgumentParser:
         help="seed of the estimator noise (sensor_noise.seed)",
     )
     p_run.set_defaults(func=_cmd_run)
+
+    p_sweep = sub.add_parser(
+        "sweep", help="robustness study: disturbed runs of both controllers, in parallel"
+    )
+    p_sweep.add_argument("--config", metavar="SWEEP.yaml", default=None,
+                         help="a SweepConfig YAML file (default: the built-in sweep)")
+    p_sweep.add_argument("--out", metavar="DIR", default="runs/sweep",
+                         help="output folder; rows already there are kept (resume) "
+                         "(default: %(default)s)")
+    p_sweep.add_argument("--jobs", metavar="N", type=int, default=2,
+                         help="parallel processes (default: %(default)s)")
+    p_sweep.add_argument("--duration", metavar="S", type=float, default=None,
+                         help="simulated time of each run [s]")
+    p_sweep.set_defaults(func=_cmd_sweep)
+
+    p_bench = sub.add_parser("bench", help="time the MPC update and the closed loop",
+                             add_help=False)
+    p_bench.add_argument("bench_args", nargs=argparse.REMAINDER)
+    p_bench.set_defaults(func=_cmd_bench)
     return parser
 
 

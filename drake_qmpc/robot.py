@@ -18,6 +18,7 @@ parent), not in the base frame.
 """
 
 
+import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -160,6 +161,17 @@ class PlantConfig:
             )
         if self.ground_friction < 0.0:
             raise ValueError(f"ground_friction must be >= 0, got {self.ground_friction}")
+
+
+class _DropDeformableHalfSpaceWarning(logging.Filter):
+    """Drake warns once per process that the ground half space takes no part in
+    *deformable* contact; there is no deformable body here, so the line is only noise."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "not currently supported for deformable contact" not in record.getMessage()
+
+
+logging.getLogger("drake").addFilter(_DropDeformableHalfSpaceWarning())
 
 
 def DefaultModelsDir() -> Path:

@@ -75,3 +75,21 @@ def test_a_fall_is_a_row_not_a_crash():
     assert row["error"] == "" and row["fell"] is True
     s = summarize([{**row, "fell": str(row["fell"])}])
     assert s["push_impulse"]["convex/standing/lateral"]["min_failed_Ns"] == 60.0
+
+
+def test_cli_sweep_runs_a_config_and_rejects_bad_input(tmp_path, capsys):
+    from drake_qmpc.cli import main
+
+    cfg = tmp_path / "sweep.yaml"
+    cfg.write_text("controllers: [convex]\nmodes: [standing]\nduration: 0.4\n"
+                   "push_impulses: []\npayloads: []\nfrictions: []\nnoise_seeds: []\n")
+    out = tmp_path / "out"
+    assert main(["sweep", "--config", str(cfg), "--out", str(out), "--jobs", "1"]) == 0
+    assert len(read_rows(out / "runs.csv")) == 1
+    assert (out / "summary.md").is_file()
+    capsys.readouterr()
+    assert main(["sweep", "--config", str(cfg), "--out", str(out), "--jobs", "0"]) == 2
+    assert "--jobs" in capsys.readouterr().err
+    cfg.write_text("controlers: [convex]\n")
+    assert main(["sweep", "--config", str(cfg), "--out", str(out)]) == 2
+    assert "controlers" in capsys.readouterr().err
