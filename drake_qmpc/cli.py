@@ -222,6 +222,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     Args:
         argv: the arguments (without the program name); ``sys.argv[1:]`` by default.
     """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "bench":
+        # bench has its own parser (drake_qmpc.bench); pass its options through untouched.
+        from drake_qmpc import bench
+
+        try:
+            return bench.main(argv[1:])
+        except QmpcError as err:
+            print(f"qmpc: error: {_one_line(err)}", file=sys.stderr)
+            return EXIT_USAGE
     parser = _make_parser()
     try:
         args = parser.parse_args(argv)

@@ -12,8 +12,13 @@ linearizations:
   describes it: ``I_0`` from the yaw of ``R_0`` only and ``I_0 wdot_k = sum_i (r_i -
   p_0)^ f_{i,k}``, with the same (9)-(11), (18), (21) for the rest.
 
-Pure numpy: no Python loop over the horizon except one triangular solve that realizes
-the recursion (26) for all k at once.
+Pure numpy, no Python loop over the horizon. The prediction is linear time-invariant in
+the per-step inputs ``u_j = [tau_j, F_j]`` (the moment ``sum_i (r_i - p0)^ f_ij`` and the
+force sum ``sum_i f_ij``): ``x_{j+1+d}`` responds to ``u_j`` through one (12, 6) block
+``R_d`` for every ``j``, so ``A[k, j] = R_{k-j} B_j`` with ``B_j`` the per-step map from
+``f_j`` to ``u_j``. The recursion (26) is solved once, by one triangular solve of size
+3K, for the six unit inputs and the free response together, and ``A`` is gathered from
+the products ``R_d B_j`` by one cached index.
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy.linalg import solve_triangular
+from scipy.linalg.lapack import dtrtrs
 
 from drake_qmpc.core.so3 import hat, rot_z
 
@@ -45,6 +50,24 @@ def _horizon_weights(horizon: int) -> tuple[np.ndarray, np.ndarray]:
     S.setflags(write=False)
     C.setflags(write=False)
     return S, C
+
+
+@lru_cache(maxsize=64)
+def _lags(horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """Lag indices of the block-Toeplitz matrices of a horizon K.
+
+    Returns:
+        lag: (K, K) with lag[k, j] = k - j for k >= j and K (a zero block) otherwise;
+            row k is x_{k+1}, column j is the force of step j.
+        strict: (K, K) with strict[k, j] = k - j for k > j and 0 (a zero block) otherwise.
+    """
+    k = np.arange(horizon)[:, None]
+    j = np.arange(horizon)[None, :]
+    lag = np.where(k >= j, k - j, horizon)
+    strict = np.where(k > j, k - j, 0)
+    lag.setflags(write=False)
+    strict.setflags(write=False)
+    return lag, strict
 
 
 def _as_finite(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
@@ -139,18 +162,42 @@ def prediction_matrices(
     dt = float(dt)
     if not np.isfinite(dt) or dt <= 0.0:
         raise ValueError(f"dt must be positive and finite, got {dt}")
-    I_B = _as_finite("inertia_body", inertia_body, (3, 3))
-    if not np.allclose(I_B, I_B.T, atol=1e-9 * max(1.0, np.abs(I_B).max())):
-        raise ValueError("inertia_body must be symmetric")
-    if np.linalg.eigvalsh(I_B).min() <= 0.0:
-        raise ValueError("inertia_body must be positive definite")
+    I_B = check_inertia(inertia_body)
     p0 = _as_finite("p0", p0, (3,))
     v0 = _as_finite("v0", v0, (3,))
     R0 = _as_finite("R0", R0, (3, 3))
-    if not np.allclose(R0.T @ R0, np.eye(3), atol=1e-6) or np.linalg.det(R0) <= 0.0:
+    if not is_rotation(R0):
         raise ValueError("R0 must be a rotation matrix")
     w0 = _as_finite("w0", w0, (3,))
     g = _as_finite("gravity", gravity, (3,))
+    feet_k = _feet_per_step(feet, K)
+    RB, b = prediction_factors(mass, I_B, p0, v0, R0, w0, feet_k, dt, K, variant, g)
+    return condensed_matrix(RB, K), b
+
+
+def check_inertia(inertia_body) -> np.ndarray:
+    """``inertia_body`` as a (3, 3) array; ValueError unless symmetric positive definite."""
+    I_B = _as_finite("inertia_body", inertia_body, (3, 3))
+    # The tolerances of np.allclose(I_B, I_B.T, atol=...), without its overhead.
+    atol = 1e-9 * max(1.0, float(np.abs(I_B).max()))
+    if not np.all(np.abs(I_B - I_B.T) <= atol + 1e-5 * np.abs(I_B.T)):
+        raise ValueError("inertia_body must be symmetric")
+    try:
+        np.linalg.cholesky(I_B)
+    except np.linalg.LinAlgError:
+        raise ValueError("inertia_body must be positive definite") from None
+    return I_B
+
+
+def is_rotation(R: np.ndarray) -> bool:
+    """True if the (3, 3) ``R`` is orthonormal (to 1e-6) with determinant > 0."""
+    if not np.all(np.abs(R.T @ R - _I3) <= _ORTHO_TOL):
+        return False
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0.0
+
+
+def _feet_per_step(feet, K: int) -> np.ndarray:
     feet = np.asarray(feet, dtype=float)
     if feet.ndim == 2 and feet.shape[1] == 3:
         feet_k = np.broadcast_to(feet, (K, feet.shape[0], 3))
@@ -162,100 +209,194 @@ def prediction_matrices(
         )
     if feet_k.shape[1] < 1:
         raise ValueError("feet must hold at least one contact point")
-    if not np.all(np.isfinite(feet_k)):
+    if not np.all(np.isfinite(feet)):
         raise ValueError("feet contains non-finite values")
+    return feet_k
 
+
+def prediction_factors(mass: float, I_B: np.ndarray, p0: np.ndarray, v0: np.ndarray,
+                       R0: np.ndarray, w0: np.ndarray, feet_k: np.ndarray, dt: float,
+                       K: int, variant: str, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The factors of :func:`prediction_matrices`, for inputs it has already checked.
+
+    Args:
+        feet_k: (K, n_feet, 3) contact points per step; the others as in
+            :func:`prediction_matrices`, as float arrays of the right shapes.
+
+    Returns:
+        RB: (K, (K+1) 12, 3 n_feet), ``RB[j, 12 d + r] = (R_d B_j)[r]``: the response of
+            x_{j+1+d} to f_j, with d = K a zero block. :func:`condensed_matrix` gathers
+            A (or some of its columns) from it.
+        b: (12 K,) the prediction with zero contact forces.
+    """
     n_feet = feet_k.shape[1]
-    nu = 3 * n_feet  # forces per step
-    C_dim = nu * K
-    S, Cw = _horizon_weights(K)  # (K+1, K)
-    I3 = np.eye(3)
-
-    # --- Linear motion, Eqs. (9)-(11) -------------------------------------------------
-    # pddot_j = (1/m) sum_i f_{i,j} + g: block-diagonal map from f to pddot (3K, C).
-    sum_feet = np.tile(I3, (1, n_feet)) / mass  # (3, nu)
-    A_pdd = np.kron(np.eye(K), sum_feet)  # (3K, C)
-    b_pdd = np.tile(g, K)
-    steps = np.arange(K + 1, dtype=float)
-    # Rows k = 0..K of dp_k = p_k - p0 and dpdot_k.
-    A_dp = dt**2 * np.kron(Cw, I3) @ A_pdd  # (3(K+1), C)
-    b_dp = dt**2 * np.kron(Cw, I3) @ b_pdd + np.kron(steps, dt * v0)
-    A_dv = dt * np.kron(S, I3) @ A_pdd
-    b_dv = dt * np.kron(S, I3) @ b_pdd
-
-    # --- Angular motion ---------------------------------------------------------------
-    # Moment arms (r_i - p0)^ per step: block-diagonal (3K, C) map f -> sum_i (r_i-p0)^ f_ik.
-    arms = feet_k - p0  # (K, n_feet, 3)
-    ax, ay, az = arms[..., 0], arms[..., 1], arms[..., 2]
-    zero = np.zeros_like(ax)
-    # hat(a) for every (k, i): (K, n_feet, 3, 3)
-    H = np.stack(
-        [
-            np.stack([zero, -az, ay], axis=-1),
-            np.stack([az, zero, -ax], axis=-1),
-            np.stack([-ay, ax, zero], axis=-1),
-        ],
-        axis=-2,
-    )
-    M = np.zeros((3 * K, C_dim))
-    blocks = H.transpose(0, 2, 1, 3).reshape(K, 3, nu)  # step k: [hat(a_1) ... hat(a_N)]
-    for k in range(K):  # K block copies, no arithmetic
-        M[3 * k : 3 * k + 3, nu * k : nu * (k + 1)] = blocks[k]
-
-    if variant == "proposed":
-        I0 = R0 @ I_B @ R0.T  # Eq. (2) at k = 0
-    else:
-        Rz = yaw_only_rotation(R0)
-        I0 = Rz @ I_B @ Rz.T
+    c = _constants(K, n_feet, dt, mass)
+    # Eq. (2) at k = 0 (yaw only for [36]); I_0^-1 = R I_B^-1 R^T.
+    Rr = R0 if variant == "proposed" else yaw_only_rotation(R0)
+    I0 = Rr @ I_B @ Rr.T
     I0 = 0.5 * (I0 + I0.T)
-    I0_inv = np.linalg.inv(I0)
+    I0_inv = Rr @ _inverse(I_B) @ Rr.T
+    I0_inv = 0.5 * (I0_inv + I0_inv.T)
 
+    R = c.R_template.copy()  # (K+1, 12, 6): p, pdot rows filled, R[K] zero
     if variant == "proposed":
-        Q, P = coupling_matrices(I0, w0)  # Eq. (23)
-        gyro = hat(w0) @ I0 @ w0  # w0^ I_0 w0
+        w_hat = _hat(w0)
+        Q = w_hat @ I0 - _hat(I0 @ w0)  # Eq. (23), as coupling_matrices
+        P = w_hat @ Q.T
+        gyro = w_hat @ (I0 @ w0)  # w0^ I_0 w0
         # Eq. (25) solved for I_0 wdot_k, i.e. Eq. (26):
         #   I_0 wdot_k = M_k f_k - m g^ dp_k - Q dw_k + P dtheta_k - w0^ I_0 w0,
         # with dw_k = dt sum_{j<k} wdot_j and dtheta_k = dt^2 sum_{j<k}(k-j-1/2) wdot_j
         # + k dt w0, Eqs. (19), (21). Stacking k = 0..K-1 gives W = L W + E with L
-        # strictly block-lower-triangular; (I - L) is unit lower triangular.
-        Sk, Ck = S[:K], Cw[:K]  # rows k = 0..K-1
-        L = np.kron(Ck, I0_inv @ P) * dt**2 - np.kron(Sk, I0_inv @ Q) * dt
-        Ik = np.kron(np.eye(K), I0_inv)
-        mg_hat = mass * hat(g)
-        E_A = Ik @ (M - np.kron(np.eye(K), mg_hat) @ A_dp[: 3 * K])
-        const_k = (P @ w0) * dt  # times k, from dtheta_k's k dt w0 term
-        E_b = Ik @ (
-            -np.kron(np.eye(K), mg_hat) @ b_dp[: 3 * K]
-            + np.kron(steps[:K], const_k)
-            - np.tile(gyro, K)
-        )
-        lhs = np.eye(3 * K) - L
-        rhs = np.column_stack([E_A, E_b])
-        sol = solve_triangular(lhs, rhs, lower=True, unit_diagonal=True, check_finite=False)
-        A_wd, b_wd = sol[:, :-1], sol[:, -1]
+        # strictly block-lower-triangular Toeplitz, L_l = dt^2 (l - 1/2) I0^-1 P
+        # - dt I0^-1 Q; (I - L) is unit lower triangular.
+        L_blocks = c.half_lags_dt2 * (I0_inv @ P) - dt * (I0_inv @ Q)
+        L_blocks[0] = 0.0
+        lhs = L_blocks[c.strict].transpose(0, 2, 1, 3).reshape(3 * K, 3 * K)
+        lhs *= -1.0
+        lhs[c.diag3K] = 1.0
+        rhs = np.zeros((K, 3, 7))
+        rhs[0, :, 0:3] = I0_inv  # unit moment tau_0
+        # Unit force sum F_0: dp_l = dt^2/m (l - 1/2) F_0 for l >= 1 enters (26)
+        # through -m g^ dp_l.
+        g_hat = _hat(g)
+        rhs[1:, :, 3:6] = c.half_lags_dt2[1:] * (-(I0_inv @ g_hat))
+        # Free motion (f = 0): dp_k = k dt v0 + dt^2 k^2 / 2 g, Eqs. (9)-(11), so
+        # -m g^ dp_k = -k dt m g^ v0 (g^ g = 0), and (26) reads, times I_0,
+        # I_0 wdot_k = k dt (P w0 - m g^ v0) - w0^ I_0 w0 + (the L W terms).
+        ramp = I0_inv @ (dt * (P @ w0 - mass * (g_hat @ v0)))
+        rhs[:, :, 6] = c.steps[:, None] * ramp - I0_inv @ gyro
+        W, info = dtrtrs(lhs, rhs.reshape(3 * K, 7), lower=1, unitdiag=1)
+        if info != 0:  # pragma: no cover (unit diagonal: never singular)
+            raise np.linalg.LinAlgError(f"dtrtrs failed with info {info}")
+        W = W.reshape(K, 3, 7)
+        # Eqs. (18)/(28) and (21)/(29): omega and dtheta responses at lags d = 0..K-1.
+        W2 = W.reshape(K, 21)
+        R[:K, 6:9] = (c.Cw1_dt2 @ W2).reshape(K, 3, 7)[..., :6]
+        R[:K, 9:12] = (c.S1_dt @ W2).reshape(K, 3, 7)[..., :6]
+        Wb = W[:, :, 6]
+        th_free = c.Cw1_dt2 @ Wb
+        w_free = c.S1_dt @ Wb
     else:
-        Ik = np.kron(np.eye(K), I0_inv)
-        A_wd = Ik @ M
-        b_wd = np.zeros(3 * K)
+        # [36]: I_0 wdot_j = sum_i (r_i - p0)^ f_ij, no coupling, no gyroscopic term.
+        R[:K, 6:9, 0:3] = c.half_lags1_dt2[:, :, None] * I0_inv
+        R[:K, 9:12, 0:3] = dt * I0_inv
+        th_free = w_free = 0.0
 
-    # Eqs. (18)/(28) and (21)/(29), rows k = 1..K.
-    S1, C1 = np.kron(S[1:], I3), np.kron(Cw[1:], I3)
-    A_w = dt * S1 @ A_wd
-    b_w = dt * S1 @ b_wd + np.tile(w0, K)
-    A_th = dt**2 * C1 @ A_wd
-    b_th = dt**2 * C1 @ b_wd + np.kron(steps[1:], dt * w0)
+    # Per-step input maps B_j = [(r_1 - p0)^ .. (r_n - p0)^; I .. I], (K, 6, 3 n).
+    B = c.B_template.copy()
+    B[:, 0:3] = ((feet_k - p0).reshape(K, 3 * n_feet) @ c.hat_map).reshape(K, 3, 3 * n_feet)
+    RB = np.matmul(R.reshape((K + 1) * STATE_DIM, 6), B)
 
-    A_p, b_p = A_dp[3:], b_dp[3:] + np.tile(p0, K)
-    A_v, b_v = A_dv[3:], b_dv[3:] + np.tile(v0, K)
+    # Free response: [p0 + k dt v0 + dt^2 k^2 / 2 g, v0 + k dt g, k dt w0, w0] for
+    # k = 1..K by one product with constant weights, plus the angular recursion's part.
+    b = (c.free_map @ np.concatenate([p0, v0, w0, g])).reshape(K, STATE_DIM)
+    b[:, 6:9] += th_free
+    b[:, 9:12] += w_free
+    return RB, b.reshape(-1)
 
-    # Interleave per step: x_k = [p_k, pdot_k, dtheta_k, omega_k].
-    A = np.stack(
-        [a.reshape(K, 3, C_dim) for a in (A_p, A_v, A_th, A_w)], axis=1
-    ).reshape(STATE_DIM * K, C_dim)
-    b = np.stack([v.reshape(K, 3) for v in (b_p, b_v, b_th, b_w)], axis=1).reshape(
-        STATE_DIM * K
-    )
-    return A, b
+
+def condensed_matrix(RB: np.ndarray, horizon: int, columns: np.ndarray | None = None
+                     ) -> np.ndarray:
+    """Gather A, or its ``columns``, from the factors of :func:`prediction_factors`.
+
+    Args:
+        RB: (K, (K+1) 12, 3 n_feet) from :func:`prediction_factors`.
+        horizon: K.
+        columns: (n,) column indices into A (e.g. the stance forces), or None for all.
+
+    Returns:
+        (12 K, 3 n_feet K) A, or (12 K, n) A[:, columns].
+    """
+    K, _, nu = RB.shape
+    index = _gather_index(K, nu)
+    if columns is not None:
+        index = index[:, columns]
+    return np.take(RB, index)
+
+
+class _Constants:
+    """What depends only on (K, n_feet, dt, m): weights, lag indices, templates."""
+
+    def __init__(self, K: int, n_feet: int, dt: float, mass: float):
+        nu = 3 * n_feet
+        S, Cw = _horizon_weights(K)
+        _, strict = _lags(K)
+        self.strict = strict
+        self.steps = np.arange(K, dtype=float)
+        self.k1 = self.steps + 1.0
+        # (12 K, 12) free response of [p0, v0, w0, g] at k = 1..K (rows x_k).
+        free = np.zeros((K, STATE_DIM, 4, 3))
+        k1 = self.k1[:, None]
+        free[:, 0:3, 0] = np.eye(3)  # p0
+        free[:, 0:3, 1] = k1[:, :, None] * dt * np.eye(3)  # k dt v0
+        free[:, 0:3, 3] = (0.5 * dt**2 * k1**2)[:, :, None] * np.eye(3)  # dt^2 k^2 / 2 g
+        free[:, 3:6, 1] = np.eye(3)  # v0
+        free[:, 3:6, 3] = k1[:, :, None] * dt * np.eye(3)  # k dt g
+        free[:, 6:9, 2] = k1[:, :, None] * dt * np.eye(3)  # k dt w0
+        free[:, 9:12, 2] = np.eye(3)  # w0
+        self.free_map = free.reshape(STATE_DIM * K, 12)
+        self.half_lags_dt2 = (dt**2 * (self.steps - 0.5))[:, None, None]  # (l - 1/2) dt^2
+        self.half_lags1_dt2 = (dt**2 * (self.steps + 0.5))[:, None]  # (d + 1/2) dt^2
+        self.diag3K = np.diag_indices(3 * K)
+        self.Cw1_dt2 = dt**2 * Cw[1:]  # (K, K) rows k = 1..K of Eq. (21)
+        self.S1_dt = dt * S[1:]  # (K, K) rows k = 1..K of Eq. (19)
+        R = np.zeros((K + 1, STATE_DIM, 6))
+        i3 = np.arange(3)
+        R[:K, i3, 3 + i3] = (dt**2 / mass) * (self.steps + 0.5)[:, None]  # Eq. (11)
+        R[:K, 3 + i3, 3 + i3] = dt / mass  # Eq. (10)
+        self.R_template = R
+        B = np.zeros((K, 6, n_feet, 3))
+        B[:, 3 + i3, :, i3] = 1.0  # force sums
+        self.B_template = B.reshape(K, 6, nu)
+        # hat(a)[r, c] = sum_s E[s, r, c] a_s; hat_map takes the (3 n,) arms of a step to
+        # the (3, 3 n) rows [hat(a_1) .. hat(a_n)].
+        E = np.array([hat(e) for e in np.eye(3)])  # (s, r, c)
+        self.hat_map = np.einsum("ij,src->isrjc", np.eye(n_feet), E).reshape(nu, 3 * nu)
+
+
+@lru_cache(maxsize=64)
+def _constants(K: int, n_feet: int, dt: float, mass: float) -> _Constants:
+    return _Constants(K, n_feet, dt, mass)
+
+
+@lru_cache(maxsize=64)
+def _gather_index(K: int, nu: int) -> np.ndarray:
+    """(12 K, nu K) flat indices into RB with A[12 k + r, nu j + c] = RB[j, 12 lag + r, c]."""
+    lag, _ = _lags(K)
+    k, r, j, c = np.meshgrid(np.arange(K), np.arange(STATE_DIM), np.arange(K), np.arange(nu),
+                             indexing="ij")
+    index = (j * (K + 1) * STATE_DIM + lag[k, j] * STATE_DIM + r) * nu + c
+    index = index.reshape(STATE_DIM * K, nu * K)
+    index.setflags(write=False)
+    return index
+
+
+def _hat(v: np.ndarray) -> np.ndarray:
+    """hat(v) (see so3.hat) as one small product, for the 100 Hz path."""
+    return (v @ _LEVI_CIVITA).reshape(3, 3)
+
+
+_LEVI_CIVITA = np.array([hat(e) for e in np.eye(3)]).reshape(3, 9)
+_LEVI_CIVITA.setflags(write=False)
+_INVERSES: dict[bytes, np.ndarray] = {}
+
+
+def _inverse(I_B: np.ndarray) -> np.ndarray:
+    """inv(I_B), remembered: the body inertia of a robot does not change."""
+    key = I_B.tobytes()
+    inv = _INVERSES.get(key)
+    if inv is None:
+        if len(_INVERSES) > 64:
+            _INVERSES.clear()
+        inv = _INVERSES[key] = np.linalg.inv(I_B)
+    return inv
+
+
+_I3 = np.eye(3)
+_I3.setflags(write=False)
+# np.allclose(R^T R, I, atol=1e-6)'s tolerance: atol + rtol |I|.
+_ORTHO_TOL = 1e-6 + 1e-5 * _I3
 
 
 def unpack_states(X: np.ndarray, horizon: int) -> dict[str, np.ndarray]:

@@ -81,16 +81,7 @@ class FootholdConfig:
             raise ValueError(f"gravity must be finite and > 0 [m/s^2], got {self.gravity}")
 
 
-def _rot_z_stack(angles: np.ndarray) -> np.ndarray:
-    """Rotations about z by each angle: (n,) [rad] -> (n, 3, 3)."""
-    c, s = np.cos(angles), np.sin(angles)
-    R = np.zeros(angles.shape + (3, 3))
-    R[..., 0, 0] = c
-    R[..., 0, 1] = -s
-    R[..., 1, 0] = s
-    R[..., 1, 1] = c
-    R[..., 2, 2] = 1.0
-    return R
+_CROSS_SIGNS = np.array([1.0, -1.0])
 
 
 def _predict_hips(
@@ -101,9 +92,23 @@ def _predict_hips(
     tau: np.ndarray,
     p_BH: np.ndarray,
 ) -> np.ndarray:
-    """Batched hip prediction: p_WB (n,3), R_WB (n,3,3), tau (n,), p_BH (n,3) -> (n,3)."""
-    R_future = _rot_z_stack(yaw_rate * tau) @ R_WB
-    return p_WB + tau[:, None] * v_W + np.einsum("nij,nj->ni", R_future, p_BH)
+    """Batched hip prediction: p_WB (n,3) or (3,), R_WB (n,3,3) or (3,3), tau (n,),
+    p_BH (n,3) -> (n,3).
+
+    ``Rz(yaw_rate tau) R_WB p_BH``: the hip offset in world, rotated about z by the yaw
+    accumulated over tau (the rotation is applied to the vector, not built as a matrix).
+    """
+    if R_WB.ndim == 2:
+        r = p_BH @ R_WB.T  # R_WB p_BH row-wise, (n, 3)
+    else:
+        r = (R_WB @ p_BH[:, :, None])[:, :, 0]
+    angle = yaw_rate * tau
+    c, s = np.cos(angle), np.sin(angle)
+    out = p_WB + tau[:, None] * v_W
+    out[:, 0] += c * r[:, 0] - s * r[:, 1]
+    out[:, 1] += s * r[:, 0] + c * r[:, 1]
+    out[:, 2] += r[:, 2]
+    return out
 
 
 def predict_hip_positions(
@@ -134,10 +139,9 @@ def predict_hip_positions(
     p_BH = np.asarray(p_BH, dtype=float)
     n = p_BH.shape[0]
     tau = np.broadcast_to(np.asarray(dt, dtype=float), (n,))
-    p_WB = np.broadcast_to(np.asarray(p_WB, dtype=float).reshape(3), (n, 3))
-    R_WB = np.broadcast_to(np.asarray(R_WB, dtype=float).reshape(3, 3), (n, 3, 3))
     return _predict_hips(
-        p_WB, R_WB, np.asarray(v_W, dtype=float).reshape(3), float(yaw_rate), tau, p_BH
+        np.asarray(p_WB, dtype=float).reshape(3), np.asarray(R_WB, dtype=float).reshape(3, 3),
+        np.asarray(v_W, dtype=float).reshape(3), float(yaw_rate), tau, p_BH
     )
 
 
@@ -167,19 +171,18 @@ def raibert_offset(
     """
     if not (math.isfinite(stance_duration) and stance_duration >= 0.0):
         raise ValueError(f"stance_duration must be finite and >= 0 [s], got {stance_duration}")
-    v = np.asarray(v_W, dtype=float).reshape(3)
-    v_des = np.asarray(v_des_W, dtype=float).reshape(3)
-    h = np.asarray(base_height, dtype=float)[..., None]
+    v = np.asarray(v_W, dtype=float).reshape(3)[:2]
+    v_des = np.asarray(v_des_W, dtype=float).reshape(3)[:2]
+    h = np.asarray(base_height, dtype=float)
     # (v x w_des)_xy with w_des = (0, 0, yaw_rate_des).
-    v_cross_w = np.array([v[1] * yaw_rate_des, -v[0] * yaw_rate_des])
-    offset_xy = (
-        0.5 * stance_duration * v[:2]
-        + cfg.k_raibert * (v[:2] - v_des[:2])
-        + (0.5 * h / cfg.gravity) * v_cross_w
-    )
-    norm = np.linalg.norm(offset_xy, axis=-1, keepdims=True)
-    offset_xy = offset_xy * np.minimum(1.0, cfg.max_step / np.maximum(norm, 1e-300))
-    return np.concatenate([offset_xy, np.zeros(offset_xy.shape[:-1] + (1,))], axis=-1)
+    v_cross_w = v[::-1] * (yaw_rate_des * _CROSS_SIGNS)
+    offset_xy = (0.5 * stance_duration) * v + cfg.k_raibert * (v - v_des) \
+        + (0.5 * h[..., None] / cfg.gravity) * v_cross_w
+    norm = np.sqrt((offset_xy * offset_xy).sum(axis=-1))
+    scale = np.minimum(1.0, cfg.max_step / np.maximum(norm, 1e-300))
+    offset = np.zeros(offset_xy.shape[:-1] + (3,))
+    offset[..., :2] = offset_xy * scale[..., None]
+    return offset
 
 
 def plan_footholds(
@@ -410,32 +413,27 @@ def swing_trajectory(
     p1 = np.asarray(p_touchdown, dtype=float)
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     height = np.asarray(swing_height, dtype=float)
-    shape = np.broadcast_shapes(p0.shape[:-1], p1.shape[:-1], s.shape, height.shape)
-    p0 = np.broadcast_to(p0, shape + (3,))
-    p1 = np.broadcast_to(p1, shape + (3,))
-    s = np.broadcast_to(s, shape)
-    height = np.broadcast_to(height, shape)
+    shape = np.broadcast_shapes(p0.shape[:-1], p1.shape[:-1], s.shape, height.shape) + (3,)
 
-    pos = np.empty(shape + (3,))
-    vel = np.empty(shape + (3,))
-    acc = np.empty(shape + (3,))
-    inv_T = 1.0 / swing_duration
-
-    f, df, ddf = _smoothstep5(s)
-    delta_xy = p1[..., :2] - p0[..., :2]
-    pos[..., :2] = p0[..., :2] + delta_xy * f[..., None]
-    vel[..., :2] = delta_xy * (df * inv_T)[..., None]
-    acc[..., :2] = delta_xy * (ddf * inv_T**2)[..., None]
-
+    # Every axis is start + delta * f(arg) with the quintic f: x, y from p0 to p1 with
+    # arg = s; z from z0 to the apex (arg = 2s) or from the apex to z1 (arg = 2s - 1).
     z0, z1 = p0[..., 2], p1[..., 2]
     z_apex = np.maximum(z0, z1) + height
     rising = s <= 0.5
-    u = np.where(rising, 2.0 * s, 2.0 * s - 1.0)
-    g, dg, ddg = _smoothstep5(u)
-    z_start = np.where(rising, z0, z_apex)
-    dz = np.where(rising, z_apex - z0, z1 - z_apex)
-    # du/ds = 2.
-    pos[..., 2] = z_start + dz * g
-    vel[..., 2] = dz * dg * (2.0 * inv_T)
-    acc[..., 2] = dz * ddg * (2.0 * inv_T) ** 2
-    return pos, vel, acc
+    start = np.empty(shape)
+    delta = np.empty(shape)
+    arg = np.empty(shape)
+    start[..., :2] = p0[..., :2]
+    delta[..., :2] = p1[..., :2] - p0[..., :2]
+    arg[..., :2] = s[..., None]
+    start[..., 2] = np.where(rising, z0, z_apex)
+    delta[..., 2] = np.where(rising, z_apex - z0, z1 - z_apex)
+    arg[..., 2] = 2.0 * s - np.where(rising, 0.0, 1.0)
+    f, df, ddf = _smoothstep5(arg)
+    # d arg / dt: 1 / T horizontally, 2 / T vertically.
+    rate = _AXIS_RATE / swing_duration
+    slope = delta * rate
+    return start + delta * f, slope * df, slope * rate * ddf
+
+
+_AXIS_RATE = np.array([1.0, 1.0, 2.0])

@@ -45,6 +45,8 @@ _STANDARD_OFFSETS = {
 
 # Tolerance on phases [cycles]: events closer than this count as having happened.
 _EPS = 1e-9
+# Arrays of times up to this size are remembered by Gait.evaluate (an MPC horizon).
+_MEMO_MAX_TIMES = 64
 
 
 @dataclass
@@ -136,6 +138,10 @@ class Gait:
         self._offsets = config.offsets()
         # "stand" and a duty factor of 1 never lift a foot.
         self._static = config.name == "stand" or config.duty_factor >= 1.0
+        # The last few states of a scalar time or a short array of times (read-only): a
+        # controller tick asks for the same times several times (lift-off bookkeeping,
+        # swing legs, footholds; the MPC's schedule and its horizon footholds).
+        self._memo: dict[object, GaitState] = {}
 
     @property
     def config(self) -> GaitConfig:
@@ -173,8 +179,71 @@ class Gait:
             t: time [s], scalar or array of any shape.
 
         Returns:
-            A :class:`GaitState` whose fields have shape ``np.shape(t) + (4,)``.
+            A :class:`GaitState` whose fields have shape ``np.shape(t) + (4,)``; for a
+            scalar ``t`` or up to 64 times its arrays are read-only (they are shared
+            between calls).
         """
+        if np.ndim(t) == 0:
+            key = float(t)
+        else:
+            t = np.asarray(t, dtype=float)
+            if t.size > _MEMO_MAX_TIMES:
+                return self._evaluate(t)
+            key = (t.shape, t.tobytes())
+        state = self._memo.get(key)
+        if state is None:
+            if isinstance(key, float):
+                state = self._evaluate_scalar(key) if math.isfinite(key) else \
+                    self._evaluate(key)
+            else:
+                state = self._evaluate(t)
+            for value in vars(state).values():
+                value.setflags(write=False)
+            if len(self._memo) >= 8:
+                self._memo.clear()
+            self._memo[key] = state
+        return state
+
+    def _evaluate_scalar(self, t: float) -> GaitState:
+        """:meth:`_evaluate` for one finite time, on floats (the same operations, so the
+        same numbers: at four legs numpy's per-call overhead is most of the cost)."""
+        cfg = self._config
+        T = cfg.period
+        wait = max(cfg.start_time - t, 0.0)
+        tau = max(t - cfg.start_time, 0.0)
+        phase = []
+        for offset in self._offsets.tolist():
+            cycles = tau / T + offset
+            phase.append(min(max(cycles - math.floor(cycles + _EPS), 0.0), 1.0 - _EPS))
+        if self._static:
+            inf, zero = [math.inf] * 4, [0.0] * 4
+            return GaitState(np.array(phase), np.ones(4, dtype=bool), np.array(zero),
+                             np.array(zero), np.array(inf), np.array(inf))
+        duty = cfg.duty_factor
+        t_stance, t_swing = self.stance_duration, self.swing_duration
+        stance, ttl, ttd, st_phase, sw_phase = [], [], [], [], []
+        for ph in phase:
+            clock_swing = ph >= duty - _EPS
+            # A swing whose lift-off precedes start_time is skipped (the foot stays down).
+            skipped = clock_swing and (tau - (ph - duty) * T < -_EPS * T)
+            in_stance = (not clock_swing) or skipped or (wait > _EPS * T)
+            if in_stance:
+                ttl_i = wait + ((1.0 - ph + duty) * T if skipped else max(duty - ph, 0.0) * T)
+                ttl.append(ttl_i)
+                ttd.append(ttl_i + t_swing)
+                st_phase.append(min(max(1.0 - ttl_i / t_stance, 0.0), 1.0))
+                sw_phase.append(0.0)
+            else:
+                ttd_i = (1.0 - ph) * T
+                ttl.append(ttd_i + t_stance)
+                ttd.append(ttd_i)
+                st_phase.append(0.0)
+                sw_phase.append(min(max((ph - duty) / (1.0 - duty), 0.0), 1.0))
+            stance.append(in_stance)
+        return GaitState(np.array(phase), np.array(stance, dtype=bool), np.array(st_phase),
+                         np.array(sw_phase), np.array(ttd), np.array(ttl))
+
+    def _evaluate(self, t: float | np.ndarray) -> GaitState:
         cfg = self._config
         T = cfg.period
         t = np.asarray(t, dtype=float)[..., None]

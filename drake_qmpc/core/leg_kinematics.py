@@ -1,7 +1,8 @@
 """Analytic kinematics of the quadruped's 3-DoF legs, in the base frame B.
 
-Pure numpy; the numbers in :class:`LegGeometry` equal those of ``models/quadruped.urdf``
-(``tests/core/test_leg_kinematics.py`` checks this against the Drake plant).
+Pure Python and numpy; the numbers in :class:`LegGeometry` equal those of
+``models/quadruped.urdf`` (``tests/core/test_leg_kinematics.py`` checks this against the
+Drake plant).
 
 Each leg is an abduction/adduction joint about +x at the hip ``p_BH``, then, offset by
 ``(0, s * abad_to_hip, 0)`` (``s = +1`` for left legs, ``-1`` for right ones), a hip-pitch
@@ -16,11 +17,19 @@ points straight down; a positive hip pitch swings the foot backward (-x). Per le
 
 Angles are ordered ``q_leg = [abad, hip_pitch, knee]``; all-legs vectors stack the legs in
 the order of :data:`LEG_NAMES`.
+
+The formulas run on plain floats (``math``), one leg at a time, and the per-leg and
+all-legs functions share them (so they agree to the last bit): with 3 numbers per leg,
+numpy's ~1 us per call outweighs the arithmetic (measured: IK of four legs 34 us
+vectorized, 6 us on floats), and these run at 500 Hz in the reference generator, the
+torque controller and the estimator.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -116,13 +125,8 @@ def foot_position_base(
         (3,) foot center in the base frame [m].
     """
     i = leg_index(leg)
-    q0, q1, q2 = np.asarray(q_leg, dtype=float).reshape(3)
-    # Foot in the (rotated) abad frame, before the abad rotation.
-    x = -geom.l_thigh * np.sin(q1) - geom.l_calf * np.sin(q1 + q2)
-    y = geom.abad_to_hip[i]
-    z = -geom.l_thigh * np.cos(q1) - geom.l_calf * np.cos(q1 + q2)
-    c0, s0 = np.cos(q0), np.sin(q0)
-    return geom.p_BH[i] + np.array([x, c0 * y - s0 * z, s0 * y + c0 * z])
+    q0, q1, q2 = np.asarray(q_leg, dtype=float).reshape(3).tolist()
+    return np.array(_fk_jac(q0, q1, q2, i, _consts(geom), False)[0])
 
 
 def leg_jacobian_base(
@@ -142,23 +146,8 @@ def leg_jacobian_base(
         (3, 3) Jacobian [m/rad]; column j is the derivative with respect to ``q_leg[j]``.
     """
     i = leg_index(leg)
-    q0, q1, q2 = np.asarray(q_leg, dtype=float).reshape(3)
-    l1, l2 = geom.l_thigh, geom.l_calf
-    s1, c1 = np.sin(q1), np.cos(q1)
-    s12, c12 = np.sin(q1 + q2), np.cos(q1 + q2)
-    y = geom.abad_to_hip[i]
-    z = -l1 * c1 - l2 * c12
-    # Partials of the pre-abad foot coordinates (x, z); y is constant.
-    dx_dq1, dx_dq2 = -l1 * c1 - l2 * c12, -l2 * c12
-    dz_dq1, dz_dq2 = l1 * s1 + l2 * s12, l2 * s12
-    c0, s0 = np.cos(q0), np.sin(q0)
-    return np.array(
-        [
-            [0.0, dx_dq1, dx_dq2],
-            [-s0 * y - c0 * z, -s0 * dz_dq1, -s0 * dz_dq2],
-            [c0 * y - s0 * z, c0 * dz_dq1, c0 * dz_dq2],
-        ]
-    )
+    q0, q1, q2 = np.asarray(q_leg, dtype=float).reshape(3).tolist()
+    return np.array(_fk_jac(q0, q1, q2, i, _consts(geom), True)[1]).reshape(3, 3)
 
 
 def leg_ik(
@@ -181,37 +170,8 @@ def leg_ik(
         (3,) [abad, hip_pitch, knee] angles [rad].
     """
     i = leg_index(leg)
-    l1, l2 = geom.l_thigh, geom.l_calf
-    d = np.asarray(p_foot_base, dtype=float).reshape(3) - geom.p_BH[i]
-    dist = np.hypot(np.hypot(d[0], d[1]), d[2])
-    if dist > _FAR_TARGET:
-        # Only the direction of a target far beyond reach matters; shrinking it keeps the
-        # squares below from overflowing.
-        d = d * (_FAR_TARGET / dist)
-    px, py, pz = d
-    y = geom.abad_to_hip[i]
-    lo, hi = np.array(geom.q_lower), np.array(geom.q_upper)
-
-    # Abad: (py, pz) = Rx(q0) (y, z), z the foot's depth in the leg plane. Two branches,
-    # z = -+sqrt(.); take the foot-below-hip one (z <= 0) unless only the other respects
-    # the abad limits (the two differ by more than the 1.6 rad abad range).
-    depth = np.sqrt(max(py * py + pz * pz - y * y, 0.0))
-    q0 = _wrap(np.arctan2(pz, py) - np.arctan2(-depth, y))
-    if not lo[0] <= q0 <= hi[0]:
-        q0_up = _wrap(np.arctan2(pz, py) - np.arctan2(depth, y))
-        q0 = q0_up if lo[0] <= q0_up <= hi[0] else float(np.clip(q0, lo[0], hi[0]))
-    # Leg-plane depth for the (possibly clipped) abad angle.
-    z = -np.sin(q0) * py + np.cos(q0) * pz
-
-    # Knee from the law of cosines; r^2 = l1^2 + l2^2 + 2 l1 l2 cos(q2).
-    cos_q2 = (px * px + z * z - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-    q2 = -float(np.arccos(np.clip(cos_q2, -1.0, 1.0)))
-    q2 = float(np.clip(q2, lo[2], hi[2]))
-    # Hip pitch: the foot direction angle (from -z toward -x) minus the knee's share,
-    # taken modulo 2 pi into the limits (or to the nearer limit).
-    phi = np.arctan2(-px, -z)
-    q1 = _wrap_into(phi - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2)), lo[1], hi[1])
-    return np.array([q0, q1, q2])
+    px, py, pz = np.asarray(p_foot_base, dtype=float).reshape(3).tolist()
+    return np.array(_ik(px, py, pz, i, _consts(geom)))
 
 
 def foot_positions_base(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
@@ -224,8 +184,10 @@ def foot_positions_base(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -
     Returns:
         (4, 3) foot centers in the base frame, rows in :data:`LEG_NAMES` order [m].
     """
-    q = _as_q12(q12)
-    return np.stack([foot_position_base(q[3 * i : 3 * i + 3], i, geom) for i in range(4)])
+    q = _as_q12(q12).tolist()
+    c = _consts(geom)
+    return np.array([_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], i, c, False)[0]
+                     for i in range(4)])
 
 
 def leg_jacobians_base(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
@@ -238,8 +200,25 @@ def leg_jacobians_base(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) ->
     Returns:
         (4, 3, 3) ``J[i] = d p_BF_i / d q_leg_i`` [m/rad].
     """
-    q = _as_q12(q12)
-    return np.stack([leg_jacobian_base(q[3 * i : 3 * i + 3], i, geom) for i in range(4)])
+    return foot_positions_and_jacobians(q12, geom)[1]
+
+
+def foot_positions_and_jacobians(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`foot_positions_base` and :func:`leg_jacobians_base` in one pass.
+
+    Args:
+        q12: (12,) joint angles in leg order [rad].
+        geom: leg geometry.
+
+    Returns:
+        (4, 3) foot centers in the base frame [m] and (4, 3, 3) Jacobians [m/rad].
+    """
+    q = _as_q12(q12).tolist()
+    c = _consts(geom)
+    legs = [_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], i, c, True) for i in range(4)]
+    return (np.array([leg[0] for leg in legs]),
+            np.array([leg[1] for leg in legs]).reshape(4, 3, 3))
 
 
 def leg_ik_all(p_feet_base: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
@@ -255,7 +234,158 @@ def leg_ik_all(p_feet_base: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) ->
     p = np.asarray(p_feet_base, dtype=float)
     if p.shape != (4, 3):
         raise ValueError(f"p_feet_base must have shape (4, 3), got {p.shape}")
-    return np.concatenate([leg_ik(p[i], i, geom) for i in range(4)])
+    c = _consts(geom)
+    return np.array([a for i, row in enumerate(p.tolist()) for a in _ik(*row, i, c)])
+
+
+def leg_ik_with_rates(p_feet_base: np.ndarray, v_feet_base: np.ndarray,
+                      damping: float = 1e-4, geom: LegGeometry = DEFAULT_GEOMETRY
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`leg_ik_all`, and joint velocities that move the feet at ``v_feet_base``.
+
+    The velocities are damped least squares at the IK solution q,
+    ``qd = (J^T J + damping I)^-1 J^T v`` per leg, which stays bounded near the
+    stretched-leg singularity.
+
+    Args:
+        p_feet_base: (4, 3) desired foot centers in the base frame [m].
+        v_feet_base: (4, 3) desired foot velocities in the base frame [m/s].
+        damping: damping of the least squares [m^2], > 0.
+        geom: leg geometry.
+
+    Returns:
+        (12,) joint angles [rad] and (12,) joint velocities [rad/s], in leg order.
+    """
+    p = np.asarray(p_feet_base, dtype=float)
+    v = np.asarray(v_feet_base, dtype=float)
+    if p.shape != (4, 3) or v.shape != (4, 3):
+        raise ValueError(f"p_feet_base and v_feet_base must have shape (4, 3), got {p.shape}, "
+                         f"{v.shape}")
+    if not damping > 0:
+        raise ValueError(f"damping must be > 0, got {damping}")
+    c = _consts(geom)
+    q_out, qd_out = [], []
+    for i, (row, vel) in enumerate(zip(p.tolist(), v.tolist())):
+        q = _ik(*row, i, c)
+        _, J = _fk_jac(*q, i, c, True)
+        q_out += q
+        qd_out += _damped_solve(J, vel, float(damping))
+    return np.array(q_out), np.array(qd_out)
+
+
+# -- the formulas, one leg on floats ------------------------------------------------------
+
+
+def _damped_solve(J, v, damping: float) -> tuple[float, float, float]:
+    """(J^T J + damping I)^-1 J^T v for a row-major (9,) J, by a 3x3 Cholesky."""
+    a0, a1, a2, b0, b1, b2, c0, c1, c2 = J
+    v0, v1, v2 = v
+    m00 = a0 * a0 + b0 * b0 + c0 * c0 + damping
+    m01 = a0 * a1 + b0 * b1 + c0 * c1
+    m02 = a0 * a2 + b0 * b2 + c0 * c2
+    m11 = a1 * a1 + b1 * b1 + c1 * c1 + damping
+    m12 = a1 * a2 + b1 * b2 + c1 * c2
+    m22 = a2 * a2 + b2 * b2 + c2 * c2 + damping
+    r0 = a0 * v0 + b0 * v1 + c0 * v2
+    r1 = a1 * v0 + b1 * v1 + c1 * v2
+    r2 = a2 * v0 + b2 * v1 + c2 * v2
+    try:
+        l00 = math.sqrt(m00)
+        l10, l20 = m01 / l00, m02 / l00
+        l11 = math.sqrt(m11 - l10 * l10)
+        l21 = (m12 - l20 * l10) / l11
+        l22 = math.sqrt(m22 - l20 * l20 - l21 * l21)
+    except (ValueError, ZeroDivisionError):  # non-finite input
+        return (math.nan, math.nan, math.nan)
+    y0 = r0 / l00
+    y1 = (r1 - l10 * y0) / l11
+    y2 = (r2 - l20 * y0 - l21 * y1) / l22
+    x2 = y2 / l22
+    x1 = (y1 - l21 * x2) / l11
+    x0 = (y0 - l10 * x1 - l20 * x2) / l00
+    return (x0, x1, x2)
+
+
+
+@dataclass(frozen=True)
+class _Consts:
+    p_BH: tuple[tuple[float, float, float], ...]
+    y: tuple[float, ...]
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+    l1: float
+    l2: float
+
+
+@lru_cache(maxsize=16)
+def _consts(geom: LegGeometry) -> _Consts:
+    return _Consts(tuple(tuple(float(a) for a in row) for row in geom.hip_positions),
+                   tuple(float(a) for a in geom.abad_to_hip),
+                   tuple(float(a) for a in geom.q_lower), tuple(float(a) for a in geom.q_upper),
+                   float(geom.l_thigh), float(geom.l_calf))
+
+
+def _fk_jac(q0: float, q1: float, q2: float, i: int, c: _Consts, jacobian: bool):
+    """Foot center (3 floats) and, if asked, the Jacobian (9 floats, row-major) of leg i."""
+    l1, l2 = c.l1, c.l2
+    try:
+        s1, c1 = math.sin(q1), math.cos(q1)
+        s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+        c0, s0 = math.cos(q0), math.sin(q0)
+    except ValueError:  # an infinite angle: NaN out, as numpy would
+        s1 = c1 = s12 = c12 = c0 = s0 = math.nan
+    # Foot in the (rotated) abad frame, before the abad rotation.
+    x = -l1 * s1 - l2 * s12
+    y = c.y[i]
+    z = -l1 * c1 - l2 * c12
+    hx, hy, hz = c.p_BH[i]
+    p = (hx + x, hy + (c0 * y - s0 * z), hz + (s0 * y + c0 * z))
+    if not jacobian:
+        return p, None
+    # Partials of the pre-abad foot coordinates (x, z); y is constant. dx/dq1 = z.
+    dz_dq1, dz_dq2 = l1 * s1 + l2 * s12, l2 * s12
+    J = (0.0, z, -l2 * c12,
+         -s0 * y - c0 * z, -s0 * dz_dq1, -s0 * dz_dq2,
+         c0 * y - s0 * z, c0 * dz_dq1, c0 * dz_dq2)
+    return p, J
+
+
+def _ik(px: float, py: float, pz: float, i: int, c: _Consts) -> tuple[float, float, float]:
+    """Joint angles of leg i reaching the foot center (px, py, pz) (see leg_ik)."""
+    l1, l2, lo, hi = c.l1, c.l2, c.lo, c.hi
+    hx, hy, hz = c.p_BH[i]
+    px, py, pz = px - hx, py - hy, pz - hz
+    dist = math.hypot(math.hypot(px, py), pz)
+    if dist > _FAR_TARGET:
+        # Only the direction of a target far beyond reach matters; shrinking it keeps the
+        # squares below from overflowing.
+        scale = _FAR_TARGET / dist
+        px, py, pz = px * scale, py * scale, pz * scale
+    if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
+        return (math.nan, math.nan, math.nan)
+    y = c.y[i]
+
+    # Abad: (py, pz) = Rx(q0) (y, z), z the foot's depth in the leg plane. Two branches,
+    # z = -+sqrt(.); take the foot-below-hip one (z <= 0) unless only the other respects
+    # the abad limits (the two differ by more than the 1.6 rad abad range).
+    depth = math.sqrt(max(py * py + pz * pz - y * y, 0.0))
+    angle_p = math.atan2(pz, py)
+    q0 = _wrap(angle_p - math.atan2(-depth, y))
+    if not lo[0] <= q0 <= hi[0]:
+        q0_up = _wrap(angle_p - math.atan2(depth, y))
+        q0 = q0_up if lo[0] <= q0_up <= hi[0] else min(max(q0, lo[0]), hi[0])
+    # Leg-plane depth for the (possibly clipped) abad angle.
+    z = -math.sin(q0) * py + math.cos(q0) * pz
+
+    # Knee from the law of cosines; r^2 = l1^2 + l2^2 + 2 l1 l2 cos(q2).
+    cos_q2 = (px * px + z * z - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    q2 = -math.acos(min(max(cos_q2, -1.0), 1.0))
+    q2 = min(max(q2, lo[2]), hi[2])
+    # Hip pitch: the foot direction angle (from -z toward -x) minus the knee's share,
+    # taken modulo 2 pi into the limits (or to the nearer limit).
+    phi = math.atan2(-px, -z)
+    q1 = _wrap_into(phi - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2)), lo[1], hi[1])
+    return (q0, q1, q2)
 
 
 def nominal_foot_positions_base(
@@ -293,15 +423,15 @@ def nominal_joint_positions(
 
 def _wrap(a: float) -> float:
     """Angle wrapped to [-pi, pi) [rad]."""
-    return float((a + np.pi) % (2.0 * np.pi) - np.pi)
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _wrap_into(a: float, lo: float, hi: float) -> float:
     """The angle equal to ``a`` modulo 2 pi in [lo, hi], else the limit nearer to it [rad]."""
-    a = lo + float((a - lo) % (2.0 * np.pi))
+    a = lo + (a - lo) % (2.0 * math.pi)
     if a <= hi:
         return a
-    return hi if a - hi < lo + 2.0 * np.pi - a else lo
+    return hi if a - hi < lo + 2.0 * math.pi - a else lo
 
 
 def _as_q12(q12: np.ndarray) -> np.ndarray:

@@ -7,11 +7,17 @@ with ``e_k = x_k^ref - x_k`` (31) and ``x = A f + b`` from
 ``C = 3 sum_k N_k``, only stance feet carry decision variables; the swing feet's forces
 are exactly zero.
 
-Solved with Drake's ``MathematicalProgram`` and ``OsqpSolver``: one program per number of
-decision variables is built once and its coefficients are updated in place each call.
-A failed, inaccurate or non-finite solve never reaches the caller: it gets a flagged
-fallback plan instead (the previous plan shifted by one step, or a static weight
-distribution over the stance feet).
+Solved by default with Drake's ``MathematicalProgram`` and ``OsqpSolver``: one program per
+number of decision variables is built once and its coefficients are updated in place each
+call; other backends (Drake's Clarabel, DAQP, ProxQP) sit behind the same interface in
+:mod:`drake_qmpc.core.qp_backends`, chosen by ``MpcConfig.backend``. A failed, inaccurate
+or non-finite solve never reaches the caller: it gets a flagged fallback plan instead
+(the previous plan shifted by one step, or a static weight distribution over the stance
+feet).
+
+The 100 Hz path does no Python loop over the horizon: the prediction comes factored from
+:func:`~drake_qmpc.core.centroidal.prediction_factors` and only the stance columns of A
+are gathered; the constraint rows of every contact count are built once.
 """
 
 
@@ -20,8 +26,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_qmpc.core.centroidal import STATE_DIM, VARIANTS, prediction_matrices
+from drake_qmpc.core.centroidal import (
+    STATE_DIM,
+    VARIANTS,
+    check_inertia,
+    condensed_matrix,
+    is_rotation,
+    prediction_factors,
+    prediction_matrices,
+)
 from drake_qmpc.core.friction import friction_pyramid, friction_violation, tangent_basis
+from drake_qmpc.core.qp_backends import QpData, QpOptions, check_backend, make_backend
 from drake_qmpc.core.so3 import log_so3
 
 GRAVITY = (0.0, 0.0, -9.81)
@@ -53,11 +68,27 @@ class MpcConfig:
     w_omega: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
     # Diagonal weight of the contact forces W_f [1/N^2].
     w_f: list[float] = field(default_factory=lambda: [1e-4, 1e-4, 1e-4])
-    # OSQP options (names as OSQP's settings).
-    osqp_eps_abs: float = 1e-4
-    osqp_eps_rel: float = 1e-4
+    # QP backend: "osqp" (Drake MathematicalProgram + OsqpSolver), "clarabel" (Drake
+    # ClarabelSolver), or from the optional extra [fast]: "daqp", "proxsuite".
+    backend: str = "osqp"
+    # OSQP options (names as OSQP's settings), chosen by `qmpc bench` (docs/performance.md):
+    # loose tolerances suffice because the solution is refined on OSQP's active set.
+    osqp_eps_abs: float = 1e-3
+    osqp_eps_rel: float = 1e-3
     osqp_max_iter: int = 4000
+    # OSQP's own polishing (OSQP skips it when no constraint is active; see qp_refine).
     osqp_polish: bool = False
+    # Update rho every this many iterations (0 = OSQP's timing-based rule, not repeatable).
+    osqp_adaptive_rho_interval: int = 25
+    # Ruiz equilibration passes (0 = none: faster setup, same iterations here).
+    osqp_scaling: int = 0
+    # Check termination every this many iterations.
+    osqp_check_termination: int = 10
+    # Polish the answers of OSQP, ProxQP and Clarabel by a KKT solve on their active set
+    # (qp_backends.refine_on_active_set); DAQP's are exact already.
+    qp_refine: bool = True
+    # Clarabel's gap and feasibility tolerances (backend "clarabel").
+    clarabel_tol: float = 1e-8
     # A returned plan may violate (5) by at most this much [N] before it is rejected.
     constraint_tolerance: float = 0.5
 
@@ -83,6 +114,25 @@ class MpcConfig:
                 raise ValueError(f"{name} must be 3 nonnegative weights, got {list(w)}")
         if np.min(self.w_f) <= 0:
             raise ValueError("w_f must be positive (it makes the QP strictly convex)")
+        check_backend(self.backend)
+        for name in ("osqp_max_iter", "osqp_adaptive_rho_interval", "osqp_scaling",
+                     "osqp_check_termination"):
+            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 0:
+                raise ValueError(f"{name} must be a nonnegative integer, got "
+                                 f"{getattr(self, name)}")
+        for name in ("osqp_eps_abs", "osqp_eps_rel", "clarabel_tol"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+
+    def qp_options(self) -> QpOptions:
+        """The backend options of this configuration."""
+        return QpOptions(
+            osqp_eps_abs=float(self.osqp_eps_abs), osqp_eps_rel=float(self.osqp_eps_rel),
+            osqp_max_iter=int(self.osqp_max_iter), osqp_polish=bool(self.osqp_polish),
+            osqp_adaptive_rho_interval=int(self.osqp_adaptive_rho_interval),
+            osqp_scaling=int(self.osqp_scaling),
+            osqp_check_termination=int(self.osqp_check_termination),
+            refine=bool(self.qp_refine), clarabel_tol=float(self.clarabel_tol))
 
     def state_weights(self) -> np.ndarray:
         """(12,) diagonal of W_k, in the order of x_k = [p, pdot, dtheta, omega]."""
@@ -107,26 +157,18 @@ class MpcSolution:
     states: np.ndarray  # (K, 12) predicted x_1..x_K = [p, pdot, dtheta, omega]
     status: str  # "solved", "solved_inaccurate", or why the fallback was used
     fallback: bool  # True when `forces` is a fallback plan, not an optimal one
-    solve_time_s: float  # wall time of assembly + solve [s]
+    solve_time_s: float  # wall time of the whole update: prediction, assembly, solve [s]
     iterations: int = 0
     n_vars: int = 0
     schedule: np.ndarray | None = None  # (n_feet, K) bool contact schedule it was solved for
+    build_time_s: float = 0.0  # of which: prediction, reference and QP assembly [s]
+    qp_time_s: float = 0.0  # of which: the backend's solve [s]
+    n_constraints: int = 0  # rows of C x <= d
 
     @property
     def first_forces(self) -> np.ndarray:
         """(n_feet, 3) forces to apply now, f_0."""
         return self.forces[0]
-
-
-@dataclass
-class QpData:
-    """A condensed QP ``min 1/2 x^T H x + g^T x  s.t.  C x <= d`` over the stance forces."""
-
-    H: np.ndarray  # (n, n)
-    g: np.ndarray  # (n,)
-    C: np.ndarray  # (m, n)
-    d: np.ndarray  # (m,)
-    columns: np.ndarray  # (n,) indices of the decision variables into the full f
 
 
 def assemble_qp(A, b, x_ref, weights, w_f, schedule, N_face, b_face) -> QpData:
@@ -141,19 +183,61 @@ def assemble_qp(A, b, x_ref, weights, w_f, schedule, N_face, b_face) -> QpData:
         N_face, b_face: (3, 6), (6,) of Eq. (5) for a stance foot.
     """
     schedule = np.asarray(schedule, dtype=bool)
-    n_feet, K = schedule.shape
-    stance = schedule.T.reshape(-1)  # (K n_feet,), k outer, i inner as in f
-    columns = (np.flatnonzero(stance)[:, None] * 3 + np.arange(3)).reshape(-1)
-    As = A[:, columns]
-    Wd = np.tile(weights, K)
-    WA = As * Wd[:, None]
-    H = 2.0 * (As.T @ WA)
-    H[np.diag_indices_from(H)] += 2.0 * np.tile(w_f, len(columns) // 3)
-    g = 2.0 * (WA.T @ (b - x_ref))
+    K = schedule.shape[1]
+    columns = stance_columns(schedule)
     n_contacts = len(columns) // 3
     C = np.kron(np.eye(n_contacts), N_face.T)
     d = np.tile(b_face, n_contacts)
+    return qp_from_columns(np.asarray(A)[:, columns], b, x_ref, np.tile(weights, K),
+                           np.tile(w_f, n_contacts), C, d, columns)
+
+
+def stance_columns(schedule: np.ndarray) -> np.ndarray:
+    """Indices into f (k outer, foot i, axis inner) of the stance feet's forces, (3 n_c,)."""
+    stance = np.asarray(schedule, dtype=bool).T.reshape(-1)  # (K n_feet,)
+    return (np.flatnonzero(stance)[:, None] * 3 + np.arange(3)).reshape(-1)
+
+
+def qp_from_columns(As, b, x_ref, state_weights, force_weights, C, d, columns) -> QpData:
+    """The QP (30) from the stance columns ``As`` of A: ``H = 2 (As^T W As + W_f)``,
+    ``g = 2 As^T W (b - x_ref)``.
+
+    Args:
+        As: (12K, n) stance columns of A; b, x_ref: (12K,).
+        state_weights: (12K,) diagonal of W; force_weights: (n,) diagonal of W_f.
+        C, d: (m, n), (m,) constraint rows of the stance feet.
+        columns: (n,) the stance columns' indices into f.
+    """
+    WA = As * state_weights[:, None]
+    H = As.T @ WA
+    H += H.T  # 2 As^T W As, exactly symmetric
+    H.reshape(-1)[:: len(H) + 1] += 2.0 * force_weights  # the diagonal
+    g = 2.0 * (WA.T @ (b - x_ref))
     return QpData(H=H, g=g, C=C, d=d, columns=columns)
+
+
+def log_so3_batch(R: np.ndarray) -> np.ndarray:
+    """:func:`~drake_qmpc.core.so3.log_so3` of a stack of rotations, (K, 3, 3) -> (K, 3).
+
+    The same branches as ``log_so3`` (series near the identity, ``angle / sin(angle)``
+    elsewhere); rotations within 1e-3 rad of pi go through ``log_so3`` itself.
+    """
+    flat = R.reshape(-1, 9)
+    cos_angle = np.clip(0.5 * (flat[:, 0] + flat[:, 4] + flat[:, 8] - 1.0), -1.0, 1.0)
+    angle = np.arccos(cos_angle)
+    w = 0.5 * (flat[:, _VEE_PLUS] - flat[:, _VEE_MINUS])  # vee(R)
+    small = angle < 1e-4
+    scale = np.where(small, 1.0 + angle**2 / 6.0, angle / np.where(small, 1.0, np.sin(angle)))
+    out = w * scale[:, None]
+    if angle.max() >= np.pi - 1e-3:
+        for k in np.flatnonzero(np.pi - angle <= 1e-3):
+            out[k] = log_so3(R[k])
+    return out
+
+
+# vee(R) = 0.5 [R21 - R12, R02 - R20, R10 - R01] in a row-major flat R.
+_VEE_PLUS = np.array([7, 2, 3])
+_VEE_MINUS = np.array([5, 6, 1])
 
 
 def static_forces(schedule, mass: float, f_min: float, f_max: float,
@@ -170,23 +254,6 @@ def static_forces(schedule, mass: float, f_min: float, f_max: float,
     return forces
 
 
-class _DrakeOsqpProgram:
-    """A MathematicalProgram for a fixed number of variables, updated in place."""
-
-    def __init__(self, n_vars: int, C: np.ndarray):
-        from pydrake.solvers import MathematicalProgram
-
-        self.prog = MathematicalProgram()
-        self.x = self.prog.NewContinuousVariables(n_vars, "f")
-        self.cost = self.prog.AddQuadraticCost(
-            np.eye(n_vars), np.zeros(n_vars), self.x, is_convex=True
-        )
-        self.constraint = self.prog.AddLinearConstraint(
-            C, np.full(C.shape[0], -np.inf), np.zeros(C.shape[0]), self.x
-        )
-        self.C = C.copy()
-
-
 class CentroidalMpcSolver:
     """Builds and solves the MPC QP (30) each control step.
 
@@ -197,29 +264,43 @@ class CentroidalMpcSolver:
         f_now = sol.first_forces
 
     Counts its solves and fallbacks (``n_solves``, ``n_fallbacks``).
+
+    Args:
+        config: the MPC's parameters.
+        gravity: (3,) [m/s^2]; normal: (3,) contact normal of every foot.
+        resolve_period: time between two solves [s], if known: the warm start is the
+            previous plan advanced by ``resolve_period / dt`` steps (interpolated).
+            None: the previous plan as it is, right when solves come much faster than
+            ``dt`` (100 Hz against 0.05 s: measured 10 OSQP iterations instead of 30 with
+            a whole-step shift).
+
+    Raises:
+        ValueError: a bad configuration field, or a backend that is not installed.
     """
 
-    def __init__(self, config: MpcConfig, *, gravity=GRAVITY, normal=(0.0, 0.0, 1.0)):
-        from pydrake.solvers import OsqpSolver, SolverOptions
-
+    def __init__(self, config: MpcConfig, *, gravity=GRAVITY, normal=(0.0, 0.0, 1.0),
+                 resolve_period: float | None = None):
         config.validate()
+        if resolve_period is not None and not resolve_period >= 0:
+            raise ValueError(f"resolve_period must be >= 0, got {resolve_period}")
+        # Fraction of an MPC step the plan advances between solves (warm start).
+        self._advance = 0.0 if resolve_period is None else \
+            min(float(resolve_period) / config.dt, 1.0)
         self.config = config
         self.gravity = np.asarray(gravity, dtype=float)
-        self.inertia_body = np.diag(np.asarray(config.inertia, dtype=float))
+        self.inertia_body = check_inertia(np.diag(np.asarray(config.inertia, dtype=float)))
         self.N_face, self.b_face = friction_pyramid(config.mu, normal, config.f_min,
                                                     config.f_max)
         self.normal = np.asarray(normal, dtype=float)
+        n, o, t = tangent_basis(self.normal)
+        self._basis = np.column_stack([o, t, n])  # world <- contact frame
         self._weights = config.state_weights()
         self._w_f = np.asarray(config.w_f, dtype=float)
-        self._solver = OsqpSolver()
-        self._options = SolverOptions()
-        sid = OsqpSolver.id()
-        self._options.SetOption(sid, "eps_abs", float(config.osqp_eps_abs))
-        self._options.SetOption(sid, "eps_rel", float(config.osqp_eps_rel))
-        self._options.SetOption(sid, "max_iter", int(config.osqp_max_iter))
-        self._options.SetOption(sid, "polishing", int(bool(config.osqp_polish)))
-        self._options.SetOption(sid, "verbose", 0)
-        self._programs: dict[int, _DrakeOsqpProgram] = {}
+        self._state_weights = np.tile(self._weights, int(config.horizon))
+        self.backend = make_backend(config.backend, config.qp_options())
+        # Per contact count: constraint rows C, d and force weights (built once).
+        self._rows: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._columns: dict[bytes, np.ndarray] = {}
         self._previous: MpcSolution | None = None
         self.n_solves = 0
         self.n_fallbacks = 0
@@ -249,39 +330,53 @@ class CentroidalMpcSolver:
         if schedule.shape != (n_feet, K):
             raise ValueError(f"schedule must have shape ({n_feet}, {K}), got {schedule.shape}")
         try:
-            A, b = prediction_matrices(cfg.mass, self.inertia_body, p0, v0, R0, w0, feet,
-                                       cfg.dt, K, cfg.variant, self.gravity)
-            x_ref = self.reference_vector(reference, np.asarray(R0, dtype=float))
+            p0, v0, R0, w0, feet_k = self._checked_state(p0, v0, R0, w0, feet)
+            x_ref = self.reference_vector(reference, R0)
         except ValueError as err:
             return self._fallback(schedule, f"invalid_input: {err}", t_start, K, n_feet)
         if not schedule.any():
             return self._fallback(schedule, "no_stance_foot", t_start, K, n_feet)
-        qp = assemble_qp(A, b, x_ref, self._weights, self._w_f, schedule, self.N_face,
-                         self.b_face)
-        x, status, iters = self._solve_qp(qp)
+        RB, b = prediction_factors(cfg.mass, self.inertia_body, p0, v0, R0, w0, feet_k,
+                                   cfg.dt, K, cfg.variant, self.gravity)
+        key = schedule.tobytes()
+        columns = self._columns.get(key)
+        if columns is None:
+            columns = self._columns[key] = stance_columns(schedule)
+        As = condensed_matrix(RB, K, columns)
+        C, d, force_weights = self._constraint_rows(len(columns) // 3)
+        qp = qp_from_columns(As, b, x_ref, self._state_weights, force_weights, C, d, columns)
+        t_built = time.perf_counter()
+        guess = self._warm_start(columns, n_feet) if self.backend.warm_starts else None
+        result = self.backend.solve(qp, guess)
+        t_solved = time.perf_counter()
+        x, status = result.x, result.status
         if self.inject_failure:
             x, status = None, "injected_failure"
         if x is None:
-            return self._fallback(schedule, status, t_start, K, n_feet, A, b)
-        f_full = np.zeros(A.shape[1])
-        f_full[qp.columns] = x
-        forces = f_full.reshape(K, n_feet, 3)
-        viol = friction_violation(forces, schedule.T, cfg.mu, self.normal, cfg.f_min,
-                                  cfg.f_max)
-        if not np.all(np.isfinite(forces)) or viol > cfg.constraint_tolerance:
+            return self._fallback(schedule, status, t_start, K, n_feet, RB, b)
+        viol = float((C @ x - d).max())  # NaN if x is not finite
+        if not viol <= cfg.constraint_tolerance:
             return self._fallback(schedule, f"{status}_violates_constraints", t_start, K,
-                                  n_feet, A, b)
-        # Project tiny ADMM residuals onto the bounds so what leaves here satisfies (5).
-        forces = self._project(forces, schedule)
+                                  n_feet, RB, b)
+        f_full = np.zeros(3 * n_feet * K)
+        f_full[columns] = x
+        forces = f_full.reshape(K, n_feet, 3)
+        if viol > 0.0:
+            # Project tiny residuals onto the bounds so what leaves here satisfies (5).
+            forces = self._project(forces, schedule)
+            x = forces.reshape(-1)[columns]
         sol = MpcSolution(
             forces=forces,
-            states=(A @ forces.reshape(-1) + b).reshape(K, STATE_DIM),
+            states=(As @ x + b).reshape(K, STATE_DIM),
             status=status,
             fallback=False,
             solve_time_s=time.perf_counter() - t_start,
-            iterations=iters,
-            n_vars=len(qp.columns),
+            iterations=result.iterations,
+            n_vars=len(columns),
             schedule=schedule,
+            build_time_s=t_built - t_start,
+            qp_time_s=t_solved - t_built,
+            n_constraints=len(d),
         )
         self._previous = sol
         return sol
@@ -291,47 +386,73 @@ class CentroidalMpcSolver:
         K = self.config.horizon
         p, v = np.asarray(ref.p, float), np.asarray(ref.v, float)
         R, w = np.asarray(ref.R, float), np.asarray(ref.w, float)
-        for name, arr, shape in (("p", p, (K, 3)), ("v", v, (K, 3)), ("R", R, (K, 3, 3)),
-                                 ("w", w, (K, 3))):
-            if arr.shape != shape:
-                raise ValueError(f"reference.{name} must have shape {shape}, got {arr.shape}")
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"reference.{name} contains non-finite values")
-        dtheta = np.array([log_so3(R[k] @ R0.T) for k in range(K)])
-        return np.stack([p, v, dtheta, w], axis=1).reshape(-1)
+        ok = (p.shape == (K, 3) and v.shape == (K, 3) and R.shape == (K, 3, 3)
+              and w.shape == (K, 3) and np.isfinite(p.sum() + v.sum() + R.sum() + w.sum()))
+        if not ok:
+            for name, arr, shape in (("p", p, (K, 3)), ("v", v, (K, 3)), ("R", R, (K, 3, 3)),
+                                     ("w", w, (K, 3))):
+                if arr.shape != shape:
+                    raise ValueError(
+                        f"reference.{name} must have shape {shape}, got {arr.shape}")
+                if not np.all(np.isfinite(arr)):
+                    raise ValueError(f"reference.{name} contains non-finite values")
+        x_ref = np.empty((K, 4, 3))
+        x_ref[:, 0], x_ref[:, 1], x_ref[:, 3] = p, v, w
+        x_ref[:, 2] = log_so3_batch(R @ np.asarray(R0, dtype=float).T)
+        return x_ref.reshape(-1)
 
     # ------------------------------------------------------------------------------
-    def _solve_qp(self, qp: QpData):
-        n = len(qp.columns)
-        prog = self._programs.get(n)
-        if prog is None or prog.C.shape != qp.C.shape or not np.array_equal(prog.C, qp.C):
-            prog = _DrakeOsqpProgram(n, qp.C)
-            self._programs[n] = prog
-        prog.cost.evaluator().UpdateCoefficients(qp.H, qp.g, 0.0, is_convex=True)
-        prog.constraint.evaluator().UpdateUpperBound(qp.d)
-        guess = None
-        if self._previous is not None:
-            guess = self._shifted_previous_guess(qp.columns)
-        result = self._solver.Solve(prog.prog, guess, self._options)
-        details = result.get_solver_details()
-        iters = int(details.iter)
-        status_val = int(details.status_val)
-        if not result.is_success():
-            return None, f"osqp_failed({result.get_solution_result().name})", iters
-        x = result.GetSolution(prog.x)
-        if not np.all(np.isfinite(x)):
-            return None, "osqp_nonfinite", iters
-        return x, ("solved" if status_val == 1 else "solved_inaccurate"), iters
+    def _checked_state(self, p0, v0, R0, w0, feet):
+        """The state as float arrays; on anything wrong, prediction_matrices' ValueError."""
+        p0, v0, R0, w0, feet = (np.asarray(a, dtype=float) for a in (p0, v0, R0, w0, feet))
+        K = self.config.horizon
+        # One finite check for all (a NaN or inf anywhere makes the sum non-finite).
+        ok = (p0.shape == (3,) and v0.shape == (3,) and R0.shape == (3, 3)
+              and w0.shape == (3,) and feet.shape[-1:] == (3,)
+              and (feet.ndim == 2 or (feet.ndim == 3 and feet.shape[0] == K))
+              and feet.shape[-2] >= 1
+              and np.isfinite(p0.sum() + v0.sum() + R0.sum() + w0.sum() + feet.sum())
+              and is_rotation(R0))
+        if not ok:
+            # The full checks, for the message that names the argument (never returns).
+            cfg = self.config
+            prediction_matrices(cfg.mass, self.inertia_body, p0, v0, R0, w0, feet, cfg.dt,
+                                K, cfg.variant, self.gravity)
+            raise ValueError("invalid state")  # pragma: no cover
+        if feet.ndim == 2:
+            feet = np.broadcast_to(feet, (K,) + feet.shape)
+        return p0, v0, R0, w0, feet
 
-    def _shifted_previous_guess(self, columns) -> np.ndarray:
+    def _constraint_rows(self, n_contacts: int):
+        rows = self._rows.get(n_contacts)
+        if rows is None:
+            # Shared by every QP of this size: backends must not modify them (they stay
+            # writable because DAQP's wrapper takes writable buffers only).
+            C = np.kron(np.eye(n_contacts), self.N_face.T)
+            d = np.tile(self.b_face, n_contacts)
+            wf = np.tile(self._w_f, n_contacts)
+            rows = self._rows[n_contacts] = (C, d, wf)
+        return rows
+
+    def _warm_start(self, columns, n_feet: int) -> np.ndarray | None:
+        """The previous plan advanced by ``resolve_period`` (interpolated), at ``columns``."""
+        if self._previous is None:
+            return None
         prev = self._previous.forces
-        shifted = np.concatenate([prev[1:], prev[-1:]], axis=0).reshape(-1)
-        return shifted[columns]
+        K = self.config.horizon
+        if prev.shape != (K, n_feet, 3):
+            return None
+        flat = prev.reshape(-1)
+        if self._advance == 0.0:
+            return flat[columns]
+        # Force index c of step k and of step min(k + 1, K - 1).
+        nu = 3 * n_feet
+        later = flat[np.minimum(columns + nu, nu * K - nu + columns % nu)]
+        return (1.0 - self._advance) * flat[columns] + self._advance * later
 
     def _project(self, forces, schedule):
-        """Clip ADMM residuals (at most ``constraint_tolerance``) so (5) holds exactly."""
-        n, o, t = tangent_basis(self.normal)
-        basis = np.column_stack([o, t, n])  # world <- contact frame
+        """Clip residuals (at most ``constraint_tolerance``) so (5) holds exactly."""
+        basis = self._basis
         local = forces @ basis  # (K, n_feet, 3) in (o, t, n)
         fn = np.clip(local[..., 2], self.config.f_min, self.config.f_max)
         lim = self.config.mu * fn
@@ -340,7 +461,7 @@ class CentroidalMpcSolver:
         local[~schedule.T] = 0.0
         return local @ basis.T
 
-    def _fallback(self, schedule, status, t_start, K, n_feet, A=None, b=None) -> MpcSolution:
+    def _fallback(self, schedule, status, t_start, K, n_feet, RB=None, b=None) -> MpcSolution:
         cfg = self.config
         self.n_fallbacks += 1
         forces = None
@@ -358,8 +479,10 @@ class CentroidalMpcSolver:
             status_src = "static"
         else:
             status_src = "shifted"
-        states = (A @ forces.reshape(-1) + b).reshape(K, STATE_DIM) if A is not None else \
-            np.zeros((K, STATE_DIM))
+        if RB is not None:
+            states = (condensed_matrix(RB, K) @ forces.reshape(-1) + b).reshape(K, STATE_DIM)
+        else:
+            states = np.zeros((K, STATE_DIM))
         sol = MpcSolution(forces=forces, states=states, status=f"{status}; fallback={status_src}",
                           fallback=True, solve_time_s=time.perf_counter() - t_start,
                           schedule=schedule)

@@ -15,17 +15,21 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_qmpc.core.foothold import FootholdConfig, horizon_footholds, swing_trajectory, \
-    touchdown_footholds
+from drake_qmpc.core.foothold import (
+    FootholdConfig,
+    horizon_footholds,
+    swing_trajectory,
+    touchdown_footholds,
+)
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LegGeometry,
     foot_positions_base,
-    leg_ik_all,
-    leg_jacobians_base,
+    leg_ik_with_rates,
 )
 from drake_qmpc.core.mpc_qp import MpcReference
+from drake_qmpc.core.so3 import hat
 from drake_qmpc.core.trajectories import BodyReference
 from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
 
@@ -34,6 +38,11 @@ from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
 LEG_REFERENCE_SIZE = 52
 Q_REF, QD_REF = slice(0, 12), slice(12, 24)
 P_FOOT_REF, V_FOOT_REF, STANCE = slice(24, 36), slice(36, 48), slice(48, 52)
+
+# Damping of the leg references' least-squares joint velocities [m^2].
+_DLS_DAMPING = 1e-4
+# Update ticks of the body reference sampled at once (0.2 s at 500 Hz).
+_REFERENCE_BLOCK = 100
 
 
 @dataclass
@@ -78,6 +87,11 @@ class ReferenceGenerator(LeafSystem):
         p_BH[:, 1] += np.asarray(geometry.abad_to_hip)
         self._p_BH = p_BH
         self._swing_height = float(gait.config.swing_height)
+        self._foot_offset = np.array([0.0, 0.0, geometry.foot_radius])
+        # The body reference sampled ahead on this system's update grid: the leg
+        # references need it at every tick (see _ReferenceAt).
+        self._period = float(period)
+        self._block: tuple[np.ndarray, np.ndarray] | None = None
 
         self._state_port = self.DeclareVectorInputPort("estimated_state", NX)
         self._feet_port = self.DeclareVectorInputPort("foot_positions", 12)
@@ -130,14 +144,17 @@ class ReferenceGenerator(LeafSystem):
         return MpcCommand(0.0, ref, np.ones((4, K), bool), np.zeros((K, 4, 3)))
 
     def _CalcBodyReference(self, context, output: BasicVector):
-        s = self._ref.eval(context.get_time())
-        output.SetFromVector(np.concatenate([s.p_WC, s.rpy, s.v_WC, s.w_WB_W]))
+        output.SetFromVector(self._ReferenceAt(context.get_time()))
 
     def _CalcCommand(self, context, output: AbstractValue):
-        t = context.get_time()
+        output.set_value(self.CalcMpcCommand(
+            context.get_time(), np.asarray(self._state_port.Eval(context)),
+            np.asarray(self._feet_port.Eval(context)).reshape(4, 3)))
+
+    def CalcMpcCommand(self, t: float, x: np.ndarray, feet: np.ndarray) -> MpcCommand:
+        """The ``mpc_command`` at time t for the estimated state x (37,) and the feet's
+        contact points (4, 3) [m]: references x_1..x_K, schedule and footholds."""
         K, dt = self._K, self._dt
-        x = np.asarray(self._state_port.Eval(context))
-        feet = np.asarray(self._feet_port.Eval(context)).reshape(4, 3)
         s = unpack_state(x)
         samples = self._ref.eval_many(t + dt * np.arange(K + 1))
         schedule = self._gait.contact_schedule(t, dt, K)
@@ -146,7 +163,7 @@ class ReferenceGenerator(LeafSystem):
             samples.v_WC[0], float(samples.w_WB_W[0, 2]), self._foothold, self._p_BH)
         reference = MpcReference(p=samples.p_WC[1:], v=samples.v_WC[1:], R=samples.R_WB[1:],
                                  w=samples.w_WB_W[1:])
-        output.set_value(MpcCommand(t, reference, schedule, feet_k))
+        return MpcCommand(t, reference, schedule, feet_k)
 
     def _CalcLegReference(self, context, output: BasicVector):
         output.SetFromVector(self.CalcLegReference(
@@ -166,15 +183,13 @@ class ReferenceGenerator(LeafSystem):
         R = quat_wxyz_to_rotation(s["quat"])
         p, v, w = s["p"], s["v"], s["w"]
         gs = self._gait.evaluate(t)
-        stance = np.asarray(gs.in_stance, dtype=bool)
-        r = self._geom.foot_radius
+        stance = gs.in_stance
         target = feet.copy()  # contact points, world
         vel = np.zeros((4, 3))
-        if not np.all(stance):
-            ref_now = self._ref.eval(t)
-            footholds = touchdown_footholds(self._gait, t, p, R, v, ref_now.v_WC,
-                                            float(ref_now.w_WB_W[2]), self._foothold,
-                                            self._p_BH)
+        if not stance.all():
+            ref_now = self._ReferenceAt(t)  # [p, rpy, v, w]
+            footholds = touchdown_footholds(self._gait, t, p, R, v, ref_now[6:9],
+                                            float(ref_now[11]), self._foothold, self._p_BH)
             liftoff = book[4:].reshape(4, 3)
             swing = ~stance
             pos_s, vel_s, _ = swing_trajectory(liftoff[swing], footholds[swing],
@@ -182,24 +197,18 @@ class ReferenceGenerator(LeafSystem):
                                                self._gait.swing_duration)
             target[swing] = pos_s
             vel[swing] = vel_s
-        centers = target + np.array([0.0, 0.0, r])
-        rel = centers - p
+        rel = target + self._foot_offset - p  # foot centers relative to the base
         p_B = rel @ R  # R^T (p_F - p) row-wise
-        v_B = (vel - v - np.cross(w, rel)) @ R
-        q_ref = leg_ik_all(p_B, self._geom)
-        J = leg_jacobians_base(q_ref, self._geom)  # (4, 3, 3)
-        qd_ref = np.zeros(12)
-        for i in range(4):
-            # Damped least squares keeps qdot_ref bounded near the stretched-leg singularity.
-            Ji = J[i]
-            qd_ref[3 * i:3 * i + 3] = np.linalg.solve(Ji.T @ Ji + 1e-4 * np.eye(3), Ji.T @ v_B[i])
+        v_B = (vel - v - rel @ hat(w).T) @ R  # R^T (v_F - v - w x (p_F - p))
+        # Damped least squares keeps qdot_ref bounded near the stretched-leg singularity.
+        q_ref, qd_ref = leg_ik_with_rates(p_B, v_B, _DLS_DAMPING, self._geom)
         out = np.empty(LEG_REFERENCE_SIZE)
         out[Q_REF] = q_ref
         out[QD_REF] = qd_ref
         out[P_FOOT_REF] = p_B.reshape(-1)
         out[V_FOOT_REF] = v_B.reshape(-1)
         out[STANCE] = stance
-        if not np.all(np.isfinite(out)):
+        if not np.isfinite(out.sum()):
             # Never hand a NaN reference downstream: fall back to "hold the legs where they are".
             out[Q_REF] = s["q"]
             out[QD_REF] = 0.0
@@ -207,3 +216,28 @@ class ReferenceGenerator(LeafSystem):
             out[V_FOOT_REF] = 0.0
             out = np.nan_to_num(out)
         return out
+
+    def _ReferenceAt(self, t: float) -> np.ndarray:
+        """[p_WC, rpy, v_WC, w_WB_W] (12,) of the body reference at t, as its eval(t).
+
+        The leg references are evaluated at this system's update times ``k * period``:
+        those are read from a block of samples taken ahead by one ``eval_many`` (the same
+        interpolation at the same times, so the same numbers); any other time is
+        evaluated directly.
+        """
+        block = self._block
+        if block is not None:
+            times, rows = block
+            j = round((t - times[0]) / self._period)
+            if 0 <= j < len(times) and times[j] == t:
+                return rows[j]
+        times = self._period * (round(t / self._period) + np.arange(_REFERENCE_BLOCK))
+        if times[0] != t:
+            s = self._ref.eval(t)
+            return np.concatenate([s.p_WC, s.rpy, s.v_WC, s.w_WB_W])
+        s = self._ref.eval_many(times)
+        rows = np.concatenate([s.p_WC, s.rpy, s.v_WC, s.w_WB_W], axis=1)
+        rows.setflags(write=False)
+        self._block = (times, rows)
+        return rows[0]
+

@@ -9,8 +9,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LegGeometry,
-    foot_positions_base,
-    leg_jacobians_base,
+    foot_positions_and_jacobians,
 )
 from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
 from drake_qmpc.systems.reference import (
@@ -79,28 +78,18 @@ def calc_joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
     q, qd = s["q"], s["qd"]
     R = quat_wxyz_to_rotation(s["quat"])
     stance = leg_ref[STANCE] > 0.5
-    e_q = leg_ref[Q_REF] - q
-    e_qd = leg_ref[QD_REF] - qd
-    J_B = leg_jacobians_base(q, geom)  # (4, 3, 3) d p_BF / d q_leg
-    stance12 = np.repeat(stance, 3)
-    kp = np.where(stance12, np.tile(gains.kp_stance, 4), np.tile(gains.kp_swing, 4))
-    kd = np.where(stance12, np.tile(gains.kd_stance, 4), np.tile(gains.kd_swing, 4))
-    tau = kp * e_q + kd * e_qd  # Eq. (7)
-    f = np.asarray(forces, dtype=float).reshape(4, 3)
-    f_B = f @ R  # R^T f, forces in the base frame
-    p_B = foot_positions_base(q, geom)
-    v_B = np.einsum("lij,lj->li", J_B, qd.reshape(4, 3))
-    p_ref = leg_ref[P_FOOT_REF].reshape(4, 3)
-    v_ref = leg_ref[V_FOOT_REF].reshape(4, 3)
-    f_imp = np.asarray(gains.kp_cartesian) * (p_ref - p_B) + \
-        np.asarray(gains.kd_cartesian) * (v_ref - v_B)
-    for i in range(4):
-        sl = slice(3 * i, 3 * i + 3)
-        if stance[i]:
-            # Eq. (8): tau_ff = -J^T f, with J = R J_B the world-frame foot Jacobian.
-            tau[sl] -= J_B[i].T @ f_B[i]
-        else:
-            tau[sl] += J_B[i].T @ f_imp[i]
+    stance3 = stance[:, None]
+    p_B, J_B = foot_positions_and_jacobians(q, geom)  # (4, 3), (4, 3, 3) d p_BF / d q_leg
+    kp = np.where(stance3, np.asarray(gains.kp_stance), np.asarray(gains.kp_swing)).reshape(12)
+    kd = np.where(stance3, np.asarray(gains.kd_stance), np.asarray(gains.kd_swing)).reshape(12)
+    tau = kp * (leg_ref[Q_REF] - q) + kd * (leg_ref[QD_REF] - qd)  # Eq. (7)
+    v_B = (J_B @ qd.reshape(4, 3, 1))[:, :, 0]
+    f_imp = np.asarray(gains.kp_cartesian) * (leg_ref[P_FOOT_REF].reshape(4, 3) - p_B) + \
+        np.asarray(gains.kd_cartesian) * (leg_ref[V_FOOT_REF].reshape(4, 3) - v_B)
+    # Stance: Eq. (8), tau_ff = -J^T f with J = R J_B the world-frame foot Jacobian, i.e.
+    # -J_B^T (R^T f); swing: the impedance force J_B^T f_imp. R^T f row-wise is f @ R.
+    f_leg = np.where(stance3, -(np.asarray(forces, dtype=float).reshape(4, 3) @ R), f_imp)
+    tau += (J_B.transpose(0, 2, 1) @ f_leg[:, :, None]).reshape(12)
     return tau
 
 

@@ -265,3 +265,55 @@ def test_bad_input_raises_value_error_naming_argument(robot, kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         prediction_matrices(**args)
+
+
+def _linearized_rollout(m, IB, p0, v0, R0, w0, feet_k, f, dt, g=G):
+    """Step-by-step Eqs. (9)-(11), (18), (21) and (26) (the proposed model), one k at a
+    time: an independent check of the condensed, block-Toeplitz implementation."""
+    I0 = R0 @ IB @ R0.T
+    Q = hat(w0) @ I0 - hat(I0 @ w0)
+    P = hat(w0) @ Q.T
+    dp, dv, dth, dw = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    out = []
+    for k in range(len(f)):
+        tau = sum(np.cross(r - p0, fi) for r, fi in zip(feet_k[k], f[k]))
+        wdot = np.linalg.solve(I0, tau - m * hat(g) @ dp - Q @ dw + P @ dth
+                               - hat(w0) @ I0 @ w0)
+        pdd = f[k].sum(axis=0) / m + g
+        dp = dp + dt * (v0 + dv) + 0.5 * dt**2 * pdd
+        dv = dv + dt * pdd
+        dth = dth + dt * (w0 + dw) + 0.5 * dt**2 * wdot
+        dw = dw + dt * wdot
+        out.append(np.concatenate([p0 + dp, v0 + dv, dth, w0 + dw]))
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("K", [1, 7, 25, 40])
+def test_long_horizons_equal_the_step_by_step_recursion(robot, K):
+    rng = np.random.default_rng(10 + K)
+    m, IB = robot["mass"], robot["inertia"]
+    p0, v0 = np.array([0.05, -0.02, 0.3]), np.array([0.4, 0.1, -0.05])
+    R0 = rpy_to_rotation([0.15, -0.1, 0.8])
+    w0 = np.array([0.5, -0.4, 0.7])
+    feet_k = robot["feet"] + rng.normal(scale=0.03, size=(K, 4, 3))
+    f = balanced_forces(m, robot["feet"], K, rng, noise=8.0)
+    A, b = prediction_matrices(m, IB, p0, v0, R0, w0, feet_k, 0.05, K, "proposed")
+    X = A @ f.reshape(-1) + b
+    np.testing.assert_allclose(X, _linearized_rollout(m, IB, p0, v0, R0, w0, feet_k, f, 0.05),
+                               rtol=1e-10, atol=1e-10)
+
+
+def test_factors_give_the_columns_of_the_prediction(robot):
+    from drake_qmpc.core.centroidal import condensed_matrix, prediction_factors
+
+    K = 6
+    args = (robot["mass"], robot["inertia"], np.array([0.0, 0.0, 0.3]), np.array([0.2, 0, 0]),
+            rpy_to_rotation([0.1, 0.1, 0.1]), np.array([0.2, 0.3, -0.1]))
+    feet_k = np.tile(robot["feet"], (K, 1, 1))
+    for variant in ("proposed", "convex"):
+        A, b = prediction_matrices(*args, feet_k, 0.05, K, variant)
+        RB, b2 = prediction_factors(*args, feet_k, 0.05, K, variant, G)
+        np.testing.assert_array_equal(condensed_matrix(RB, K), A)
+        np.testing.assert_array_equal(b2, b)
+        cols = np.array([0, 1, 2, 9, 10, 11, 30, 31, 32, 70])
+        np.testing.assert_array_equal(condensed_matrix(RB, K, cols), A[:, cols])

@@ -130,3 +130,56 @@ def test_schedule_shape_checked(robot):
     with pytest.raises(ValueError, match="schedule"):
         mpc.solve(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
                   np.ones((4, 3), bool), standing_reference())
+
+
+def test_log_so3_batch_matches_log_so3():
+    from drake_qmpc.core.mpc_qp import log_so3_batch
+    from drake_qmpc.core.so3 import exp_so3, log_so3
+
+    rng = np.random.default_rng(11)
+    axes = rng.normal(size=(40, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    # Generic angles, the series branch near zero, and the axis branch near pi.
+    angles = np.concatenate([rng.uniform(0, 3.0, 20), [0.0, 1e-9, 5e-5, 2e-4],
+                             np.pi - np.array([0.0, 1e-6, 5e-4, 2e-3]),
+                             rng.uniform(0, np.pi, 8)])
+    R = np.array([exp_so3(a * u) for a, u in zip(angles, axes)])
+    expected = np.array([log_so3(Rk) for Rk in R])
+    np.testing.assert_allclose(log_so3_batch(R), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_plan_states_are_the_prediction_of_its_forces(robot):
+    cfg = MpcConfig(mass=robot["mass"])
+    mpc = CentroidalMpcSolver(cfg)
+    sched = trot_schedule()
+    p0, v0, R0, w0 = (np.array([0.01, 0, 0.29]), np.array([0.2, 0, 0]),
+                      rpy_to_rotation([0.05, -0.03, 0.1]), np.array([0.1, 0, 0.2]))
+    sol = mpc.solve(p0, v0, R0, w0, robot["feet"], sched, standing_reference())
+    A, b = prediction_matrices(cfg.mass, np.diag(cfg.inertia), p0, v0, R0, w0, robot["feet"],
+                               cfg.dt, K)
+    np.testing.assert_allclose(sol.states.reshape(-1), A @ sol.forces.reshape(-1) + b,
+                               rtol=1e-12, atol=1e-12)
+    assert sol.n_constraints == 6 * sched.sum()
+
+
+def test_bad_rotation_names_r0_and_bad_resolve_period_raises(robot):
+    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
+    sol = mpc.solve(np.array([0, 0, 0.3]), np.zeros(3), 2 * np.eye(3), np.zeros(3),
+                    robot["feet"], trot_schedule(), standing_reference())
+    assert sol.fallback and "R0" in sol.status
+    with pytest.raises(ValueError, match="resolve_period"):
+        CentroidalMpcSolver(MpcConfig(), resolve_period=-0.01)
+
+
+def test_warm_start_follows_the_previous_plan(robot):
+    """Solved at 100 Hz against a 0.05 s step, the previous plan is the warm start as it is;
+    with resolve_period = dt it is shifted by one whole step."""
+    args = (np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
+            np.ones((4, K), bool), standing_reference())
+    columns = np.arange(12 * K)
+    for period, shift in ((None, 0), (0.05, 1)):
+        mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]), resolve_period=period)
+        plan = mpc.solve(*args).forces
+        guess = mpc._warm_start(columns, 4).reshape(K, 4, 3)
+        expected = np.concatenate([plan[shift:], plan[K - shift:]]) if shift else plan
+        np.testing.assert_allclose(guess, expected)

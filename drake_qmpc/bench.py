@@ -1,0 +1,406 @@
+"""``qmpc bench``: how long the MPC update and the closed loop take (issue 6).
+
+Two parts:
+
+1. **MPC update.** A closed-loop simulation of each recorded sequence (``trot``: the first
+   seconds of ``diagrams/trot_straight.yaml``, a standing start, the acceleration and the
+   cruise; ``stand``: of ``stand_attitude.yaml``, standing while the attitude reference
+   moves) gives consecutive robot states at the MPC's 100 Hz. For every horizon K, the
+   MPC command of each state is rebuilt as the ``ReferenceGenerator`` builds it, and for
+   every variant and QP backend a fresh :class:`~drake_qmpc.core.mpc_qp.CentroidalMpcSolver`
+   runs the whole sequence in order (so warm starts see what they see in the loop). Each
+   call is timed whole (state and reference in, prediction, QP assembly, solve, forces
+   out), and its forces are compared with a high-accuracy Clarabel solve of the same QP.
+2. **Closed loop.** The simulation of each scenario file, timed: ``rtf`` is simulated
+   seconds per wall second, with the MPC at the scenario's 100 Hz.
+
+A benchmark is not a test: nothing here asserts a timing. ``tests/test_bench.py`` runs a
+tiny smoke configuration to keep the command working.
+"""
+
+import argparse
+import dataclasses
+import json
+import math
+import platform
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drake_qmpc.errors import QmpcError
+
+#: Recorded sequences: name -> scenario file whose closed loop provides the states.
+SEQUENCES = {"trot": "trot_straight", "stand": "stand_attitude"}
+HORIZONS = (5, 10, 20, 40)
+VARIANTS = ("proposed", "convex")
+#: The paper's figures (Sec. IV-A, C++ with qpOASES) and MIT's C++ convex MPC built here.
+PAPER_MS = {"mean": 0.089, "max": 0.18}
+MIT_CPP_MS = {"trot K=10": 0.25, "stand K=10": 0.48, "trot K=5": 0.058}
+
+
+@dataclass
+class BenchConfig:
+    """What ``qmpc bench`` measures (the command-line options)."""
+
+    # Consecutive MPC instances per sequence (100 per simulated second).
+    instances: int = 600
+    # Horizons K [steps] of the MPC rows.
+    horizons: list[int] = field(default_factory=lambda: list(HORIZONS))
+    # QP backends of the MPC rows (None: every backend installed here).
+    backends: list[str] | None = None
+    variants: list[str] = field(default_factory=lambda: list(VARIANTS))
+    sequences: list[str] = field(default_factory=lambda: list(SEQUENCES))
+    # Instances compared with the Clarabel reference per row, evenly spaced (0: all; None:
+    # all up to K = 10, 100 beyond, where one reference solve takes 10-200 ms).
+    ref_samples: int | None = None
+    # Wall-time budget of one MPC row [s]; a row stops early (and says so) past it.
+    row_budget_s: float = 30.0
+    # Scenario files whose closed loop is timed (None: all of diagrams/), and a cap on
+    # their simulated duration [s] (0: the scenario's own).
+    sim_scenarios: list[str] | None = None
+    sim_duration: float = 0.0
+    # Backends of the timed closed loops.
+    sim_backends: list[str] = field(default_factory=lambda: ["osqp"])
+
+
+# ----------------------------------------------------------------------------------
+# Recorded sequences and the MPC instances built from them
+# ----------------------------------------------------------------------------------
+
+
+@dataclass
+class RecordedSequence:
+    """Consecutive plant states of a closed-loop run, at the MPC's rate."""
+
+    name: str
+    scenario: object  # drake_qmpc.scenario.Scenario
+    times: np.ndarray  # (n,) [s]
+    states: np.ndarray  # (n, 37) plant-layout states
+    mass: float  # the plant's total mass, the MPC's m [kg]
+
+
+def record_sequence(name: str, instances: int) -> RecordedSequence:
+    """Simulate the sequence's scenario long enough for ``instances`` MPC updates.
+
+    A trotting scenario stands until its gait's ``start_time``: those updates are left
+    out, so a ``trot`` row is about trotting only.
+    """
+    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+    from drake_qmpc.scenario import load_scenario
+
+    scenario = load_scenario(SEQUENCES[name])
+    period = scenario.mpc_period
+    skip = max(0.0, scenario.gait.start_time) if scenario.gait.name != "stand" else 0.0
+    full = scenario.sim_duration()
+    if skip + instances * period > full + 1e-9:
+        raise QmpcError(f"--instances {instances}: the {name} sequence ({SEQUENCES[name]}) "
+                        f"has at most {int((full - skip) / period)}")
+    scenario = dataclasses.replace(scenario, duration=skip + instances * period)
+    qd = MakeQuadrupedDiagram(scenario)
+    result = SimulateQuadruped(qd, stop_on_fall=False)
+    log = result.logs["plant_state"]
+    # The plant state is logged at the MPC's rate from t = 0.
+    keep = np.flatnonzero(log["t"] >= skip - 1e-9)[:instances]
+    return RecordedSequence(name=name, scenario=scenario, times=log["t"][keep],
+                            states=log["x"][keep], mass=qd.mpc.solver.config.mass)
+
+
+def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
+    """The arguments of ``CentroidalMpcSolver.solve`` for every recorded state, with the
+    command the closed loop's ReferenceGenerator would send at horizon K."""
+    from drake_qmpc.core.foothold import FootholdConfig
+    from drake_qmpc.core.gait import Gait, GaitConfig
+    from drake_qmpc.systems.estimator import contact_points_world, quat_wxyz_to_rotation
+    from drake_qmpc.systems.reference import ReferenceGenerator
+
+    sc = seq.scenario
+    generator = ReferenceGenerator(
+        sc.make_reference(), Gait(GaitConfig(**dataclasses.asdict(sc.gait))),
+        horizon=horizon, dt=sc.mpc.dt, period=sc.reference_period,
+        foothold=FootholdConfig(**dataclasses.asdict(sc.foothold)))
+    out = []
+    for t, x in zip(seq.times, seq.states):
+        feet = contact_points_world(x)
+        cmd = generator.CalcMpcCommand(float(t), x, feet)
+        out.append((x[4:7].copy(), x[22:25].copy(), quat_wxyz_to_rotation(x[0:4]),
+                    x[19:22].copy(), cmd.feet, cmd.schedule, cmd.reference))
+    return out
+
+
+# ----------------------------------------------------------------------------------
+# MPC rows
+# ----------------------------------------------------------------------------------
+
+
+def mpc_config(seq: RecordedSequence, variant: str, horizon: int, backend: str, **kw):
+    """The sequence's MPC configuration with the bench's variant, horizon and backend."""
+    cfg = dataclasses.replace(seq.scenario.mpc, variant=variant, horizon=horizon,
+                              backend=backend, mass=seq.mass, **kw)
+    cfg.validate()
+    return cfg
+
+
+def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str,
+                     horizon: int, indices: np.ndarray) -> dict[int, np.ndarray]:
+    """High-accuracy Clarabel plans of the instances ``indices``: the interior point to
+    1e-10, then one KKT solve on its active set (kept only if it verifies the KKT
+    conditions). Without that polish Clarabel itself is ~1 N off at K = 40 (objective
+    ~1e6, Hessian condition ~1e8; measured KKT residual 4e-4 against DAQP's 1e-9).
+    Instances where even it falls back are left out."""
+    from drake_qmpc.core.mpc_qp import CentroidalMpcSolver
+
+    solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, "clarabel",
+                                            clarabel_tol=1e-10, qp_refine=True))
+    refs = {}
+    for i in indices:
+        sol = solver.solve(*instances[i])
+        if not sol.fallback:
+            refs[int(i)] = sol.forces
+    return refs
+
+
+def time_mpc_row(seq: RecordedSequence, instances: list[tuple], variant: str, horizon: int,
+                 backend: str, refs: dict[int, np.ndarray], budget_s: float) -> dict:
+    """Run the whole sequence through a fresh solver, timing every update."""
+    from drake_qmpc.core.mpc_qp import CentroidalMpcSolver
+
+    solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, backend))
+    # Untimed: one instance per contact count, so the once-per-size setup (Drake builds a
+    # MathematicalProgram per QP size) stays out of the per-call numbers.
+    seen = set()
+    for inst in instances:
+        n = int(np.count_nonzero(inst[5]))
+        if n not in seen:
+            seen.add(n)
+            solver.solve(*inst)
+    total, build, qp, n_vars, n_cons, errs = [], [], [], [], [], []
+    fallbacks = 0
+    start = time.perf_counter()
+    for i, inst in enumerate(instances):
+        t0 = time.perf_counter()
+        sol = solver.solve(*inst)
+        total.append(time.perf_counter() - t0)
+        build.append(sol.build_time_s)
+        qp.append(sol.qp_time_s)
+        n_vars.append(sol.n_vars)
+        n_cons.append(sol.n_constraints)
+        fallbacks += bool(sol.fallback)
+        if i in refs:
+            errs.append(float(np.max(np.abs(sol.forces - refs[i]))))
+        if time.perf_counter() - start > budget_s:
+            break
+    ms = np.array(total) * 1e3
+    return {
+        "kind": "mpc", "sequence": seq.name, "variant": variant, "backend": backend,
+        "horizon": horizon, "dt": float(seq.scenario.mpc.dt), "instances": len(ms),
+        "n_vars": int(np.median(n_vars)), "n_vars_max": int(max(n_vars)),
+        "n_constraints": int(np.median(n_cons)), "n_constraints_max": int(max(n_cons)),
+        "median_ms": float(np.median(ms)), "p99_ms": float(np.percentile(ms, 99)),
+        "max_ms": float(ms.max()), "mean_ms": float(ms.mean()),
+        "build_ms_median": float(np.median(build) * 1e3),
+        "solve_ms_median": float(np.median(qp) * 1e3),
+        "max_force_err_N": float(max(errs)) if errs else math.nan,
+        "ref_samples": len(errs), "fallbacks": fallbacks,
+        "truncated": len(ms) < len(instances),
+    }
+
+
+# ----------------------------------------------------------------------------------
+# Closed-loop rows
+# ----------------------------------------------------------------------------------
+
+
+def time_simulation(name: str, variant: str, backend: str, duration: float) -> dict:
+    """Simulate a scenario file and time it (building the diagram is not timed)."""
+    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+    from drake_qmpc.scenario import load_scenario
+
+    scenario = load_scenario(name).with_controller(variant)
+    scenario = dataclasses.replace(scenario, mpc=dataclasses.replace(scenario.mpc,
+                                                                       backend=backend))
+    if duration > 0:
+        scenario = dataclasses.replace(scenario,
+                                       duration=min(duration, scenario.sim_duration()))
+    qd = MakeQuadrupedDiagram(scenario)
+    result = SimulateQuadruped(qd)
+    solve_ms = result.logs["solve_info"]["x"][1:, 0] * 1e3
+    return {
+        "kind": "sim", "scenario": name, "variant": variant, "backend": backend,
+        "horizon": int(scenario.mpc.horizon), "mpc_period_s": float(scenario.mpc_period),
+        "sim_s": float(result.sim_time_s), "wall_s": float(result.wall_time_s),
+        "rtf": float(result.sim_time_s / result.wall_time_s), "fell": bool(result.fell),
+        "mpc_median_ms": float(np.median(solve_ms)) if solve_ms.size else math.nan,
+        "mpc_fallbacks": int(result.mpc_fallbacks),
+    }
+
+
+# ----------------------------------------------------------------------------------
+# Driver, table and command line
+# ----------------------------------------------------------------------------------
+
+
+def run_bench(cfg: BenchConfig, emit) -> list[dict]:
+    """Measure everything ``cfg`` asks for; ``emit(row)`` is called as rows complete."""
+    from drake_qmpc.core.qp_backends import available_backends, check_backend
+    from drake_qmpc.scenario import list_scenarios
+
+    backends = cfg.backends if cfg.backends is not None else available_backends()
+    for name in list(backends) + list(cfg.sim_backends):
+        try:
+            check_backend(name)
+        except ValueError as err:
+            raise QmpcError(str(err)) from err
+    for name in cfg.sequences:
+        if name not in SEQUENCES:
+            raise QmpcError(f"unknown sequence {name!r}; choose from {sorted(SEQUENCES)}")
+    sims = cfg.sim_scenarios if cfg.sim_scenarios is not None else list(list_scenarios())
+    rows = []
+
+    def out(row):
+        rows.append(row)
+        emit(row)
+
+    for seq_name in cfg.sequences:
+        seq = record_sequence(seq_name, cfg.instances)
+        for K in cfg.horizons:
+            instances = mpc_instances(seq, K)
+            n = len(instances)
+            samples = cfg.ref_samples
+            if samples is None:
+                samples = 0 if K <= 10 else 100
+            count = n if samples <= 0 else min(n, samples)
+            indices = np.unique(np.linspace(0, n - 1, count).round().astype(int))
+            for variant in cfg.variants:
+                refs = reference_forces(seq, instances, variant, K, indices)
+                for backend in backends:
+                    out(time_mpc_row(seq, instances, variant, K, backend, refs,
+                                     cfg.row_budget_s))
+    for name in sims:
+        for variant in cfg.variants:
+            for backend in cfg.sim_backends:
+                out(time_simulation(name, variant, backend, cfg.sim_duration))
+    return rows
+
+
+def format_row(row: dict) -> str:
+    """One line of the table."""
+    if row["kind"] == "mpc":
+        err = row["max_force_err_N"]
+        return (f"{row['sequence']:<6} {row['variant']:<9} {row['backend']:<10} "
+                f"{row['horizon']:>3} {row['n_vars']:>5} {row['n_constraints']:>5} "
+                f"{row['median_ms']:>8.3f} {row['p99_ms']:>8.3f} {row['max_ms']:>8.3f} "
+                f"{row['build_ms_median']:>8.3f} {row['solve_ms_median']:>8.3f} "
+                f"{err:>9.2e} {row['instances']:>5}{'*' if row['truncated'] else ''}")
+    return (f"{row['scenario']:<22} {row['variant']:<9} {row['backend']:<10} "
+            f"{row['horizon']:>3} {row['sim_s']:>7.2f} {row['wall_s']:>7.2f} "
+            f"{row['rtf']:>6.2f} {row['mpc_median_ms']:>8.3f}{'  FELL' if row['fell'] else ''}")
+
+
+MPC_HEADER = (f"{'seq':<6} {'variant':<9} {'backend':<10} {'K':>3} {'vars':>5} {'cons':>5} "
+              f"{'med ms':>8} {'p99 ms':>8} {'max ms':>8} {'build':>8} {'solve':>8} "
+              f"{'err N':>9} {'n':>5}")
+SIM_HEADER = (f"{'scenario':<22} {'variant':<9} {'backend':<10} {'K':>3} {'sim s':>7} "
+              f"{'wall s':>7} {'rtf':>6} {'mpc ms':>8}")
+
+
+def _csv(kind):
+    def parse(text: str):
+        items = [s.strip() for s in text.split(",") if s.strip()]
+        return [kind(s) for s in items]
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def make_parser() -> argparse.ArgumentParser:
+    d = BenchConfig()
+    p = _Parser(prog="qmpc bench", description=__doc__.split("\n\n")[0])
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object per line instead of the table")
+    p.add_argument("--instances", type=int, default=d.instances,
+                   help=f"consecutive MPC updates per sequence (default {d.instances})")
+    p.add_argument("--horizons", type=_csv(int), default=d.horizons,
+                   help="comma-separated horizons K (default 5,10,20,40)")
+    p.add_argument("--backends", type=_csv(str), default=None,
+                   help="comma-separated QP backends (default: every installed one)")
+    p.add_argument("--variants", type=_csv(str), default=d.variants,
+                   help="comma-separated MPC variants (default proposed,convex)")
+    p.add_argument("--sequences", type=_csv(str), default=d.sequences,
+                   help="comma-separated recorded sequences (default trot,stand)")
+    p.add_argument("--ref-samples", type=int, default=d.ref_samples,
+                   help="instances per row checked against the Clarabel reference, 0 for "
+                        "all (default: all up to K = 10, 100 beyond)")
+    p.add_argument("--row-budget", type=float, default=d.row_budget_s,
+                   help=f"wall seconds per MPC row before it stops early "
+                        f"(default {d.row_budget_s:g})")
+    p.add_argument("--sim-scenarios", type=_csv(str), default=None,
+                   help="comma-separated scenario files to time in closed loop "
+                        "(default: all of diagrams/; '' for none)")
+    p.add_argument("--sim-duration", type=float, default=d.sim_duration,
+                   help="cap on each closed loop's simulated time [s] (default: full)")
+    p.add_argument("--sim-backends", type=_csv(str), default=d.sim_backends,
+                   help="comma-separated backends of the closed loops (default osqp)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``qmpc bench``; returns the exit code (2 on a bad option)."""
+    parser = make_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:
+        return int(exit_.code or 0)
+    cfg = BenchConfig(instances=args.instances, horizons=args.horizons,
+                      backends=args.backends, variants=args.variants,
+                      sequences=args.sequences, ref_samples=args.ref_samples,
+                      row_budget_s=args.row_budget, sim_scenarios=args.sim_scenarios,
+                      sim_duration=args.sim_duration, sim_backends=args.sim_backends)
+    try:
+        _check(cfg)
+        if not args.json:
+            print(f"qmpc bench: {platform.processor() or platform.machine()}, "
+                  f"Python {platform.python_version()}; paper (C++, qpOASES): "
+                  f"{PAPER_MS['mean']} ms mean, {PAPER_MS['max']} ms max", flush=True)
+        state = {"header": None}
+
+        def emit(row):
+            if args.json:
+                print(json.dumps(row), flush=True)
+                return
+            header = MPC_HEADER if row["kind"] == "mpc" else SIM_HEADER
+            if state["header"] != header:
+                print("\n" + header, flush=True)
+                state["header"] = header
+            print(format_row(row), flush=True)
+
+        run_bench(cfg, emit)
+    except QmpcError as err:
+        print(f"qmpc: error: {' '.join(str(err).split())}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _check(cfg: BenchConfig) -> None:
+    from drake_qmpc.core.centroidal import VARIANTS as KNOWN_VARIANTS
+
+    if cfg.instances < 1:
+        raise QmpcError(f"--instances must be >= 1, got {cfg.instances}")
+    if not cfg.horizons or min(cfg.horizons) < 1:
+        raise QmpcError(f"--horizons must be positive integers, got {cfg.horizons}")
+    for v in cfg.variants:
+        if v not in KNOWN_VARIANTS:
+            raise QmpcError(f"unknown variant {v!r}; choose from {KNOWN_VARIANTS}")
+    if not cfg.row_budget_s > 0:
+        raise QmpcError(f"--row-budget must be > 0, got {cfg.row_budget_s}")
+    if cfg.sim_duration < 0:
+        raise QmpcError(f"--sim-duration must be >= 0, got {cfg.sim_duration}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

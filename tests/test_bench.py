@@ -1,0 +1,65 @@
+"""``qmpc bench`` smoke run: a few instances, to keep the command working.
+
+A benchmark is not a test: nothing here looks at a timing.
+"""
+
+import json
+import math
+
+from drake_qmpc import bench
+
+MPC_KEYS = {"variant", "backend", "horizon", "n_vars", "n_constraints", "median_ms", "p99_ms",
+            "max_ms", "build_ms_median", "solve_ms_median", "max_force_err_N"}
+SIM_KEYS = {"scenario", "variant", "backend", "sim_s", "wall_s", "rtf", "fell"}
+
+
+def test_tiny_bench_prints_json_rows(capsys):
+    code = bench.main(["--json", "--instances", "4", "--horizons", "5", "--backends", "osqp",
+                       "--variants", "proposed", "--sequences", "trot",
+                       "--sim-scenarios", "stand", "--sim-duration", "0.1"])
+    assert code == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    mpc = [r for r in rows if r["kind"] == "mpc"]
+    sim = [r for r in rows if r["kind"] == "sim"]
+    assert len(mpc) == 1 and len(sim) == 1
+    row = mpc[0]
+    assert MPC_KEYS <= row.keys()
+    assert (row["variant"], row["backend"], row["horizon"]) == ("proposed", "osqp", 5)
+    assert row["instances"] == 4 and row["ref_samples"] == 4 and row["fallbacks"] == 0
+    # The trot sequence starts after the standing start: two feet down, 3 forces each.
+    assert row["n_vars"] % 3 == 0 and 6 * 5 <= row["n_vars"] <= 12 * 5
+    assert row["n_constraints"] == 2 * row["n_vars"]
+    assert row["max_force_err_N"] < 1.0
+    assert all(math.isfinite(row[k]) and row[k] > 0 for k in ("median_ms", "max_ms"))
+    assert SIM_KEYS <= sim[0].keys()
+    assert sim[0]["scenario"] == "stand" and sim[0]["sim_s"] > 0 and not sim[0]["fell"]
+
+
+def test_table_output_and_bad_options(capsys, monkeypatch):
+    assert bench.main(["--instances", "2", "--horizons", "5", "--backends", "osqp",
+                       "--variants", "convex", "--sequences", "stand",
+                       "--sim-scenarios", ""]) == 0
+    out = capsys.readouterr().out
+    assert "med ms" in out and "stand  convex    osqp" in out
+    assert bench.main(["--backends", "gurobi"]) == 2
+    assert "backend" in capsys.readouterr().err
+    assert bench.main(["--instances", "0"]) == 2
+    assert bench.main(["--sequences", "gallop", "--sim-scenarios", ""]) == 2
+    assert "gallop" in capsys.readouterr().err
+    # An optional backend that is not installed: one clear line, exit code 2.
+    from drake_qmpc.core import qp_backends
+
+    monkeypatch.setitem(qp_backends._REQUIRES, "daqp", "no_such_package_xyz")
+    assert bench.main(["--backends", "daqp", "--sim-scenarios", ""]) == 2
+    assert "drake_qmpc[fast]" in capsys.readouterr().err
+
+
+def test_qmpc_bench_passes_its_options_through(capsys):
+    from drake_qmpc.cli import main
+
+    assert main(["bench", "--json", "--instances", "2", "--horizons", "5", "--backends",
+                 "osqp", "--variants", "proposed", "--sequences", "stand",
+                 "--sim-scenarios", ""]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert len(rows) == 1 and rows[0]["kind"] == "mpc"
+    assert main(["bench", "--instances", "0"]) == 2
