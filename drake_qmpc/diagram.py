@@ -244,12 +244,13 @@ def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
     context = simulator.get_mutable_context()
     plant_context = qd.plant.GetMyMutableContextFromRoot(context)
     SetStandingState(qd.plant, plant_context)
-    base = qd.plant.GetBodyByName(BASE_BODY_NAME)
     state = {"fell": False, "t_fall": None, "last_progress": -1.0, "last_check": -1.0}
     min_z = fall.min_height_frac * NOMINAL_BASE_HEIGHT
     monitor_sys = qd.diagram.GetSubsystemByName("monitor")
 
-    check_period = 0.005  # [s] of sim time between fall checks (cheap enough, fast enough)
+    check_period = 0.01  # [s] of sim time between fall checks (a fall takes far longer)
+    monitor_context = monitor_sys.GetMyContextFromRoot(context)
+    body_port = monitor_sys.GetOutputPort("body_contact")
 
     def monitor(root_context):
         t = root_context.get_time()
@@ -259,12 +260,11 @@ def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
         if progress is not None and t - state["last_progress"] >= 0.1:
             state["last_progress"] = t
             progress(t)
-        pc = qd.plant.GetMyContextFromRoot(root_context)
-        X = qd.plant.EvalBodyPoseInWorld(pc, base)
-        z = X.translation()[2]
-        tilt = np.arccos(np.clip(X.rotation().matrix()[2, 2], -1.0, 1.0))
-        body = monitor_sys.GetOutputPort("body_contact").Eval(
-            monitor_sys.GetMyContextFromRoot(root_context))[0] > 0.5
+        qw, qx, qy, qz, _, _, z = qd.plant.GetPositions(plant_context)[:7]
+        # Angle between body z and world z: R[2, 2] = 1 - 2 (x^2 + y^2) of the unit quaternion.
+        n2 = qw * qw + qx * qx + qy * qy + qz * qz
+        tilt = np.arccos(np.clip(1.0 - 2.0 * (qx * qx + qy * qy) / n2, -1.0, 1.0))
+        body = body_port.Eval(monitor_context)[0] > 0.5
         if z < min_z or tilt > fall.max_tilt or body or not np.isfinite(z):
             state["fell"] = True
             state["t_fall"] = t

@@ -88,3 +88,16 @@ def test_nonfinite_measurement_keeps_previous_estimate(plant_and_context):
 def test_bad_config_named():
     with pytest.raises(ValueError, match="period"):
         StateEstimator(EstimatorConfig(period=0.0))
+
+
+def test_quaternion_to_rotation_matches_drake():
+    from pydrake.common.eigen_geometry import Quaternion
+
+    from drake_qmpc.systems.estimator import quat_wxyz_to_rotation
+
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q = rng.normal(size=4)
+        R = Quaternion(q / np.linalg.norm(q)).rotation()
+        np.testing.assert_allclose(quat_wxyz_to_rotation(3.0 * q), R, atol=1e-12)
+    assert np.all(np.isnan(quat_wxyz_to_rotation(np.zeros(4))))
