@@ -151,12 +151,13 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     P[idx, np.arange(12)] = 1.0
     to_actuation = builder.AddNamedSystem("to_actuation", MatrixGain(P))
 
-    pushes = builder.AddNamedSystem("pushes", PushApplier(
-        scenario.pushes, plant.GetBodyByName(BASE_BODY_NAME).index()))
-
     c = builder.Connect
     c(plant.get_state_output_port(), estimator.GetInputPort("plant_state"))
-    c(pushes.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    pushes = None
+    if scenario.pushes:  # the plant evaluates this input every step: only wire it if used
+        pushes = builder.AddNamedSystem("pushes", PushApplier(
+            scenario.pushes, plant.GetBodyByName(BASE_BODY_NAME).index()))
+        c(pushes.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     estimate = estimator.GetOutputPort("estimated_state")
     if scenario.faults.nan_state:
         injector = builder.AddNamedSystem("state_faults", StateFaultInjector(
@@ -179,6 +180,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     loggers = {}
     for name, (sys_name, port, period) in _LOGS.items():
         system = systems[sys_name]
+        if system is None:
+            continue
         out = system.get_state_output_port() if port == "state" and sys_name == "plant" \
             else system.GetOutputPort(port)
         logger = LogVectorOutput(out, builder, publish_period=period or scenario.mpc_period)
