@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -22,24 +23,22 @@ from pydrake.systems.framework import (
 )
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSink
 
-from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.foothold import FootholdConfig
+from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.mpc_qp import MpcConfig
+from drake_qmpc.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.robot import (
+    BASE_BODY_NAME,
     NOMINAL_BASE_HEIGHT,
     AddQuadruped,
-    BASE_BODY_NAME,
     SetStandingState,
     actuator_input_indices,
 )
-from drake_qmpc.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.estimator import StateEstimator
 from drake_qmpc.systems.mpc import CentroidalMpc
 from drake_qmpc.systems.reference import ReferenceGenerator
 from drake_qmpc.systems.torque import TorqueController
-
-import dataclasses
 
 
 class BodyContactMonitor(LeafSystem):

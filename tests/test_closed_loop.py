@@ -4,12 +4,14 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.gait import GaitConfig
-from drake_qmpc.core.so3 import rpy_to_rotation  # noqa: F401
+from drake_qmpc.core.so3 import (
+    rotation_to_rpy,
+    rpy_to_rotation,  # noqa: F401
+)
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import ReferenceConfig, Scenario
 from drake_qmpc.systems.estimator import quat_wxyz_to_rotation
-from drake_qmpc.core.so3 import rotation_to_rpy
 
 _cache = {}
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_qmpc.core.so3 import exp_so3, hat
+from drake_qmpc.core.so3 import exp_so3
 
 
 def srb_derivatives(mass, inertia_body, state, forces, feet, gravity=(0.0, 0.0, -9.81)):

@@ -137,7 +137,7 @@ def test_proposed_is_closer_to_nonlinear_rollout_than_convex(robot):
         for variant in errs:
             A, b = prediction_matrices(m, IB, p0, np.zeros(3), R0, w0, feet, dt, K, variant)
             X = unpack_states(A @ f.reshape(-1) + b, K)
-            rms = lambda e: float(np.sqrt(np.mean(np.sum(e**2, axis=1))))  # noqa: E731
+            rms = lambda e: float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
             errs[variant].append((rms(X["dtheta"] - truth["dtheta"]), rms(X["omega"] - truth["w"])))
     e_prop, e_conv = np.array(errs["proposed"]), np.array(errs["convex"])
     print("rms errors [dtheta, omega] proposed:", e_prop.mean(0), "convex:", e_conv.mean(0))

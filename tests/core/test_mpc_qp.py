@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
 
-from drake_qmpc.core.friction import friction_violation
-from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference, assemble_qp
 from drake_qmpc.core.centroidal import prediction_matrices
-from drake_qmpc.core.friction import friction_pyramid
+from drake_qmpc.core.friction import friction_pyramid, friction_violation
+from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference, assemble_qp
 from drake_qmpc.core.so3 import rpy_to_rotation
 
 K = 10

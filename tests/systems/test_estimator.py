@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from drake_qmpc.robot import CalcFootPositionsInWorld, FOOT_RADIUS
+from drake_qmpc.robot import FOOT_RADIUS, CalcFootPositionsInWorld
 from drake_qmpc.systems.estimator import EstimatorConfig, SensorNoise, StateEstimator
 from tests.systems.conftest import standing_state
 

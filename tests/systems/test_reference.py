@@ -1,5 +1,4 @@
 import numpy as np
-import pytest
 
 from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.leg_kinematics import foot_positions_base

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_qmpc.robot import GetFootBodies, P_CF_C, joint_velocity_indices
+from drake_qmpc.robot import P_CF_C, GetFootBodies, joint_velocity_indices
 from drake_qmpc.systems.reference import LEG_REFERENCE_SIZE, Q_REF, QD_REF, STANCE
 from drake_qmpc.systems.torque import TorqueController, TorqueGains
 from tests.systems.conftest import standing_state
@@ -88,5 +88,5 @@ def test_nonfinite_input_holds_last_good_command(plant_and_context):
     x_bad = x.copy()
     x_bad[0] = np.inf
     x_bad[25:37] = 1.0
-    tau, ctx2 = run_update(TorqueController(), x_bad, leg_ref, forces)
+    tau, _ = run_update(TorqueController(), x_bad, leg_ref, forces)
     np.testing.assert_allclose(tau, -TorqueGains().safe_damping * np.ones(12))
