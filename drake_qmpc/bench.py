@@ -152,8 +152,11 @@ def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str
     Instances where even it falls back are left out."""
     from drake_qmpc.core.mpc_qp import CentroidalMpcSolver
 
-    solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, "clarabel",
-                                            clarabel_tol=1e-10, qp_refine=True))
+    from drake_qmpc.core.qp_backends import QpOptions
+
+    qp = dataclasses.replace(seq.scenario.mpc.qp, clarabel_tol=1e-10, refine=True)
+    assert isinstance(qp, QpOptions)
+    solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, "clarabel", qp=qp))
     refs = {}
     for i in indices:
         sol = solver.solve(*instances[i])

@@ -71,24 +71,9 @@ class MpcConfig:
     # QP backend: "osqp" (Drake MathematicalProgram + OsqpSolver), "clarabel" (Drake
     # ClarabelSolver), or from the optional extra [fast]: "daqp", "proxsuite".
     backend: str = "osqp"
-    # OSQP options (names as OSQP's settings), chosen by `qmpc bench` (docs/performance.md):
-    # loose tolerances suffice because the solution is refined on OSQP's active set.
-    osqp_eps_abs: float = 1e-3
-    osqp_eps_rel: float = 1e-3
-    osqp_max_iter: int = 4000
-    # OSQP's own polishing (OSQP skips it when no constraint is active; see qp_refine).
-    osqp_polish: bool = False
-    # Update rho every this many iterations (0 = OSQP's timing-based rule, not repeatable).
-    osqp_adaptive_rho_interval: int = 25
-    # Ruiz equilibration passes (0 = none: faster setup, same iterations here).
-    osqp_scaling: int = 0
-    # Check termination every this many iterations.
-    osqp_check_termination: int = 10
-    # Polish the answers of OSQP, ProxQP and Clarabel by a KKT solve on their active set
-    # (qp_backends.refine_on_active_set); DAQP's are exact already.
-    qp_refine: bool = True
-    # Clarabel's gap and feasibility tolerances (backend "clarabel").
-    clarabel_tol: float = 1e-8
+    # Backend options (OSQP tolerances and rho rule, active-set refinement, Clarabel
+    # tolerance), chosen by `qmpc bench` (docs/performance.md).
+    qp: QpOptions = field(default_factory=QpOptions)
     # A returned plan may violate (5) by at most this much [N] before it is rejected.
     constraint_tolerance: float = 0.5
 
@@ -115,24 +100,11 @@ class MpcConfig:
         if np.min(self.w_f) <= 0:
             raise ValueError("w_f must be positive (it makes the QP strictly convex)")
         check_backend(self.backend)
-        for name in ("osqp_max_iter", "osqp_adaptive_rho_interval", "osqp_scaling",
-                     "osqp_check_termination"):
-            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 0:
-                raise ValueError(f"{name} must be a nonnegative integer, got "
-                                 f"{getattr(self, name)}")
-        for name in ("osqp_eps_abs", "osqp_eps_rel", "clarabel_tol"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        self.qp.validate()
 
     def qp_options(self) -> QpOptions:
         """The backend options of this configuration."""
-        return QpOptions(
-            osqp_eps_abs=float(self.osqp_eps_abs), osqp_eps_rel=float(self.osqp_eps_rel),
-            osqp_max_iter=int(self.osqp_max_iter), osqp_polish=bool(self.osqp_polish),
-            osqp_adaptive_rho_interval=int(self.osqp_adaptive_rho_interval),
-            osqp_scaling=int(self.osqp_scaling),
-            osqp_check_termination=int(self.osqp_check_termination),
-            refine=bool(self.qp_refine), clarabel_tol=float(self.clarabel_tol))
+        return self.qp
 
     def state_weights(self) -> np.ndarray:
         """(12,) diagonal of W_k, in the order of x_k = [p, pdot, dtheta, omega]."""

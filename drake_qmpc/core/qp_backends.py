@@ -26,7 +26,6 @@ Clarabel backend does the same from its slacks: at long horizons an interior poi
 stops short along those directions (K = 40, tolerance 1e-10: KKT residual ~4e-4, ~1 N).
 """
 
-from __future__ import annotations
 
 import importlib.util
 from dataclasses import dataclass
@@ -90,6 +89,17 @@ class QpOptions:
     # Clarabel: gap and feasibility tolerances.
     clarabel_tol: float = 1e-8
 
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad option (as ``qp.NAME``)."""
+        for name in ("osqp_max_iter", "osqp_adaptive_rho_interval", "osqp_scaling",
+                     "osqp_check_termination"):
+            val = getattr(self, name)
+            if int(val) != val or val < 0:
+                raise ValueError(f"qp.{name} must be a nonnegative integer, got {val}")
+        for name in ("osqp_eps_abs", "osqp_eps_rel", "proxsuite_eps_abs", "clarabel_tol"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"qp.{name} must be >= 0, got {getattr(self, name)}")
+
 
 def backend_available(name: str) -> bool:
     """True if backend ``name`` can be used here (its optional package is installed)."""
@@ -115,7 +125,7 @@ def check_backend(name: str) -> None:
         )
 
 
-def make_backend(name: str, options: QpOptions | None = None) -> QpBackend:
+def make_backend(name: str, options: QpOptions | None = None) -> "QpBackend":
     """The backend called ``name`` (one of :data:`BACKENDS`).
 
     Raises:

@@ -3,6 +3,7 @@ import pytest
 
 from drake_qmpc.core.centroidal import prediction_matrices
 from drake_qmpc.core.friction import friction_pyramid, friction_violation
+from drake_qmpc.core.qp_backends import QpOptions
 from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference, assemble_qp
 from drake_qmpc.core.so3 import rpy_to_rotation
 
@@ -64,8 +65,8 @@ def test_trot_swing_feet_get_exactly_zero_and_faces_hold(robot):
 
 def test_qp_matches_unconstrained_closed_form_when_constraints_inactive(robot):
     """With loose bounds and an interior optimum, OSQP must find H^-1 g."""
-    cfg = MpcConfig(mass=robot["mass"], mu=5.0, f_min=0.0, f_max=1e4, osqp_eps_abs=1e-7,
-                    osqp_eps_rel=1e-7)
+    cfg = MpcConfig(mass=robot["mass"], mu=5.0, f_min=0.0, f_max=1e4,
+                    qp=QpOptions(osqp_eps_abs=1e-7, osqp_eps_rel=1e-7))
     mpc = CentroidalMpcSolver(cfg)
     p0, v0, R0, w0 = np.array([0, 0, 0.28]), np.zeros(3), np.eye(3), np.zeros(3)
     sched = np.ones((4, K), bool)
