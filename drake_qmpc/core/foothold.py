@@ -39,17 +39,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.leg_kinematics import hip_pitch_positions_base
 
-DEFAULT_P_BH = np.array(
-    [
-        [0.19, 0.15, 0.0],  # FL
-        [0.19, -0.15, 0.0],  # FR
-        [-0.19, 0.15, 0.0],  # RL
-        [-0.19, -0.15, 0.0],  # RR
-    ]
-)
-"""(4, 3) hip-pitch joint positions in the base frame B [m]: the ab/ad joints at
-(±0.19, ±0.07, 0) plus the 0.08 m lateral offset of the hip. Read-only."""
+DEFAULT_P_BH = hip_pitch_positions_base()
+"""(4, 3) hip-pitch joint positions in the base frame B [m] of the default leg geometry
+(the URDF's): (±0.19, ±0.15, 0). Read-only."""
 DEFAULT_P_BH.flags.writeable = False
 
 

@@ -388,6 +388,17 @@ def _ik(px: float, py: float, pz: float, i: int, c: _Consts) -> tuple[float, flo
     return (q0, q1, q2)
 
 
+def hip_pitch_positions_base(geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """Hip-pitch joint positions in the base frame: where the Raibert heuristic centres a foot.
+
+    Returns:
+        (4, 3) the abad joints plus each leg's lateral abad-to-hip offset [m].
+    """
+    p = geom.p_BH.copy()
+    p[:, 1] += np.array(geom.abad_to_hip)
+    return p
+
+
 def nominal_foot_positions_base(
     geom: LegGeometry = DEFAULT_GEOMETRY, hip_to_foot: float = NOMINAL_HIP_TO_FOOT
 ) -> np.ndarray:
@@ -400,8 +411,7 @@ def nominal_foot_positions_base(
     Returns:
         (4, 3) foot centers in the base frame [m].
     """
-    p = geom.p_BH.copy()
-    p[:, 1] += np.array(geom.abad_to_hip)
+    p = hip_pitch_positions_base(geom)
     p[:, 2] -= hip_to_foot
     return p
 

@@ -15,9 +15,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foot_positions_base
 from drake_qmpc.core.so3 import exp_so3, rotation_to_rpy
 
-# Layout of the estimated state: the plant's own x = [q; v] (documented in robot.py).
-NQ, NV = 19, 18
-NX = NQ + NV
+# The estimated state has the plant's own layout x = [q; v] (documented in robot.py).
+from drake_qmpc.robot import NQ, NV, NX  # noqa: F401  (re-exported for the systems)
 
 
 @dataclass

@@ -26,6 +26,7 @@ from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LegGeometry,
     foot_positions_base,
+    hip_pitch_positions_base,
     leg_ik_with_rates,
 )
 from drake_qmpc.core.mpc_qp import MpcReference
@@ -82,10 +83,7 @@ class ReferenceGenerator(LeafSystem):
         self._dt = float(dt)
         self._foothold = foothold or FootholdConfig()
         self._geom = geometry
-        # Hip-pitch joints in the base frame: where the Raibert heuristic centres a foot.
-        p_BH = geometry.p_BH.copy()
-        p_BH[:, 1] += np.asarray(geometry.abad_to_hip)
-        self._p_BH = p_BH
+        self._p_BH = hip_pitch_positions_base(geometry)
         self._swing_height = float(gait.config.swing_height)
         self._foot_offset = np.array([0.0, 0.0, geometry.foot_radius])
         # The body reference sampled ahead on this system's update grid: the leg
