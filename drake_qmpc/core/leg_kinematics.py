@@ -184,10 +184,15 @@ def foot_positions_base(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -
     Returns:
         (4, 3) foot centers in the base frame, rows in :data:`LEG_NAMES` order [m].
     """
-    q = _as_q12(q12).tolist()
+    return np.array(foot_positions_floats(_as_q12(q12).tolist(), geom))
+
+
+def foot_positions_floats(q12: list[float], geom: LegGeometry = DEFAULT_GEOMETRY) -> list[tuple]:
+    """:func:`foot_positions_base` on plain floats, for the 500 Hz paths: 12 joint angles
+    (a list; not checked) -> four (x, y, z) foot centers in the base frame [m]."""
     c = _consts(geom)
-    return np.array([_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], i, c, False)[0]
-                     for i in range(4)])
+    return [_fk_jac(q12[3 * i], q12[3 * i + 1], q12[3 * i + 2], i, c, False)[0]
+            for i in range(4)]
 
 
 def leg_jacobians_base(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
@@ -214,11 +219,24 @@ def foot_positions_and_jacobians(q12: np.ndarray, geom: LegGeometry = DEFAULT_GE
     Returns:
         (4, 3) foot centers in the base frame [m] and (4, 3, 3) Jacobians [m/rad].
     """
-    q = _as_q12(q12).tolist()
-    c = _consts(geom)
-    legs = [_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], i, c, True) for i in range(4)]
+    legs = fk_jac_floats(_as_q12(q12).tolist(), geom)
     return (np.array([leg[0] for leg in legs]),
             np.array([leg[1] for leg in legs]).reshape(4, 3, 3))
+
+
+def fk_jac_floats(q12: list[float], geom: LegGeometry = DEFAULT_GEOMETRY) -> list[tuple]:
+    """:func:`foot_positions_and_jacobians` on plain floats, for the 500 Hz paths.
+
+    Args:
+        q12: 12 joint angles in leg order [rad] (a list; not checked).
+        geom: leg geometry.
+
+    Returns:
+        Per leg, ``(p, J)``: the foot center (3 floats) [m] and the Jacobian (9 floats,
+        row-major) [m/rad].
+    """
+    c = _consts(geom)
+    return [_fk_jac(q12[3 * i], q12[3 * i + 1], q12[3 * i + 2], i, c, True) for i in range(4)]
 
 
 def leg_ik_all(p_feet_base: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
@@ -263,14 +281,31 @@ def leg_ik_with_rates(p_feet_base: np.ndarray, v_feet_base: np.ndarray,
                          f"{v.shape}")
     if not damping > 0:
         raise ValueError(f"damping must be > 0, got {damping}")
+    q_out, qd_out = ik_with_rates_floats(p.tolist(), v.tolist(), float(damping), geom)
+    return np.array(q_out), np.array(qd_out)
+
+
+def ik_with_rates_floats(p_rows: list, v_rows: list, damping: float,
+                         geom: LegGeometry = DEFAULT_GEOMETRY) -> tuple[list, list]:
+    """:func:`leg_ik_with_rates` on plain floats, for the 500 Hz paths.
+
+    Args:
+        p_rows, v_rows: four (x, y, z) foot centers [m] and velocities [m/s] in the base
+            frame (not checked).
+        damping: damping of the least squares [m^2], > 0 (not checked).
+        geom: leg geometry.
+
+    Returns:
+        12 joint angles [rad] and 12 joint velocities [rad/s], lists in leg order.
+    """
     c = _consts(geom)
     q_out, qd_out = [], []
-    for i, (row, vel) in enumerate(zip(p.tolist(), v.tolist())):
-        q = _ik(*row, i, c)
+    for i in range(4):
+        q = _ik(*p_rows[i], i, c)
         _, J = _fk_jac(*q, i, c, True)
         q_out += q
-        qd_out += _damped_solve(J, vel, float(damping))
-    return np.array(q_out), np.array(qd_out)
+        qd_out += _damped_solve(J, v_rows[i], damping)
+    return q_out, qd_out
 
 
 # -- the formulas, one leg on floats ------------------------------------------------------

@@ -7,9 +7,26 @@ convention, ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 _SMALL = 1e-8
+
+
+def quat_to_rotation_floats(quat_wxyz) -> tuple[float, ...]:
+    """Row-major rotation matrix (9 floats) of a (not necessarily unit) quaternion
+    [w, x, y, z] of floats; NaN for the zero quaternion. On plain floats: it runs several
+    times per 2 ms tick."""
+    w, x, y, z = quat_wxyz
+    n = w * w + x * x + y * y + z * z
+    s = 2.0 / n if n > 0.0 else math.nan
+    xx, yy, zz = s * x * x, s * y * y, s * z * z
+    xy, xz, yz = s * x * y, s * x * z, s * y * z
+    wx, wy, wz = s * w * x, s * w * y, s * w * z
+    return (1.0 - (yy + zz), xy - wz, xz + wy,
+            xy + wz, 1.0 - (xx + zz), yz - wx,
+            xz - wy, yz + wx, 1.0 - (xx + yy))
 
 
 def hat(v: np.ndarray) -> np.ndarray:

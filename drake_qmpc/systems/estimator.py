@@ -7,13 +7,14 @@ default) stand in for sensor error.
 """
 
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foot_positions_base
-from drake_qmpc.core.so3 import exp_so3, rotation_to_rpy
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foot_positions_floats
+from drake_qmpc.core.so3 import exp_so3, quat_to_rotation_floats, rotation_to_rpy
 
 # The estimated state has the plant's own layout x = [q; v] (documented in robot.py).
 from drake_qmpc.robot import NQ, NV, NX  # noqa: F401  (re-exported for the systems)
@@ -77,17 +78,7 @@ class SensorNoise:
 
 def quat_wxyz_to_rotation(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a (not necessarily unit) quaternion [w, x, y, z]."""
-    w, x, y, z = (float(v) for v in q)
-    n = w * w + x * x + y * y + z * z
-    s = 2.0 / n if n > 0.0 else float("nan")  # plain floats: this runs ~1500 times a second
-    xx, yy, zz = s * x * x, s * y * y, s * z * z
-    xy, xz, yz = s * x * y, s * x * z, s * y * z
-    wx, wy, wz = s * w * x, s * w * y, s * w * z
-    return np.array([
-        [1.0 - (yy + zz), xy - wz, xz + wy],
-        [xy + wz, 1.0 - (xx + zz), yz - wx],
-        [xz - wy, yz + wx, 1.0 - (xx + yy)],
-    ])
+    return np.array(quat_to_rotation_floats(np.asarray(q, dtype=float).tolist())).reshape(3, 3)
 
 
 def rotation_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
@@ -108,11 +99,16 @@ def unpack_state(x: np.ndarray) -> dict[str, np.ndarray]:
 
 def contact_points_world(x: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
     """(4, 3) ground contact points of the feet: sphere centers minus the radius along z."""
-    s = unpack_state(x)
-    R = quat_wxyz_to_rotation(s["quat"])
-    p = s["p"] + foot_positions_base(s["q"], geom) @ R.T
-    p[:, 2] -= geom.foot_radius
-    return p
+    xs = np.asarray(x, dtype=float).tolist()
+    r = quat_to_rotation_floats(xs[0:4])
+    px, py, pz = xs[4:7]
+    pz -= geom.foot_radius
+    out = []
+    for fx, fy, fz in foot_positions_floats(xs[7:19], geom):  # p + R p_BF
+        out.append((px + (r[0] * fx + r[1] * fy + r[2] * fz),
+                    py + (r[3] * fx + r[4] * fy + r[5] * fz),
+                    pz + (r[6] * fx + r[7] * fy + r[8] * fz)))
+    return np.array(out)
 
 
 class StateEstimator(LeafSystem):
@@ -141,6 +137,7 @@ class StateEstimator(LeafSystem):
         self._cfg.validate()
         self._noise = noise or SensorNoise()
         self._noise.validate()
+        self._noisy = self._noise.active
         self._geom = geometry
         fc = self._cfg.velocity_cutoff_hz
         self._alpha = 1.0 if fc <= 0 else 1.0 - np.exp(-2.0 * np.pi * fc * self._cfg.period)
@@ -166,22 +163,21 @@ class StateEstimator(LeafSystem):
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
 
     def _Update(self, context, discrete_state):
-        step = int(round(context.get_time() / self._cfg.period))
+        step = round(context.get_time() / self._cfg.period)
         meas = self._measure(context, step)
         prev = context.get_discrete_state(self._state_index).get_value()
         x = meas.copy()
-        a = self._alpha
         # Low-pass filter the velocities (the paper's filter on the estimated velocity).
-        x[NQ:] = prev[NQ:] + a * (meas[NQ:] - prev[NQ:])
-        if not np.all(np.isfinite(x)):
+        x[NQ:] = prev[NQ:] + self._alpha * (meas[NQ:] - prev[NQ:])
+        if not math.isfinite(x.sum()):
             # A corrupt measurement never enters the filter: keep the previous estimate.
-            x = prev.copy() if np.all(np.isfinite(prev)) else meas
+            x = prev.copy() if math.isfinite(prev.sum()) else meas
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
 
     def _measure(self, context, step: int) -> np.ndarray:
         x = np.array(self._plant_state_port.Eval(context), dtype=float)
         n = self._noise
-        if not n.active or not np.all(np.isfinite(x)):
+        if not self._noisy or not math.isfinite(x.sum()):
             return x
         rng = np.random.default_rng([n.seed, step])
         s = unpack_state(x)

@@ -9,39 +9,29 @@ references q_ref, qdot_ref by leg inverse kinematics.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_qmpc.core.foothold import (
-    FootholdConfig,
-    horizon_footholds,
-    swing_trajectory,
-    touchdown_footholds,
-)
+from drake_qmpc.core.foothold import FootholdConfig, horizon_footholds
 from drake_qmpc.core.gait import Gait
-from drake_qmpc.core.leg_kinematics import (
-    DEFAULT_GEOMETRY,
-    LegGeometry,
-    foot_positions_base,
-    hip_pitch_positions_base,
-    leg_ik_with_rates,
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, hip_pitch_positions_base
+from drake_qmpc.core.leg_reference import (  # noqa: F401  (the leg_reference layout)
+    LEG_REFERENCE_SIZE,
+    P_FOOT_REF,
+    Q_REF,
+    QD_REF,
+    STANCE,
+    V_FOOT_REF,
+    LegReferencePlanner,
 )
 from drake_qmpc.core.mpc_qp import MpcReference
-from drake_qmpc.core.so3 import hat
 from drake_qmpc.core.trajectories import BodyReference
-from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
+from drake_qmpc.systems.estimator import NX, unpack_state
 
-#: Layout of the ``leg_reference`` output: q_ref (12), qdot_ref (12), foot-center
-#: positions p_BF_ref (12) and velocities v_BF_ref (12) in the base frame, stance (4).
-LEG_REFERENCE_SIZE = 52
-Q_REF, QD_REF = slice(0, 12), slice(12, 24)
-P_FOOT_REF, V_FOOT_REF, STANCE = slice(24, 36), slice(36, 48), slice(48, 52)
-
-# Damping of the leg references' least-squares joint velocities [m^2].
-_DLS_DAMPING = 1e-4
 # Update ticks of the body reference sampled at once (0.2 s at 500 Hz).
 _REFERENCE_BLOCK = 100
 
@@ -84,8 +74,8 @@ class ReferenceGenerator(LeafSystem):
         self._foothold = foothold or FootholdConfig()
         self._geom = geometry
         self._p_BH = hip_pitch_positions_base(geometry)
-        self._swing_height = float(gait.config.swing_height)
-        self._foot_offset = np.array([0.0, 0.0, geometry.foot_radius])
+        self._legs = LegReferencePlanner(gait, gait.config.swing_height, self._foothold,
+                                         geometry)
         # The body reference sampled ahead on this system's update grid: the leg
         # references need it at every tick (see _ReferenceAt).
         self._period = float(period)
@@ -123,15 +113,14 @@ class ReferenceGenerator(LeafSystem):
             np.concatenate([stance, feet]))
 
     def _Update(self, context, discrete_state):
-        book = context.get_discrete_state(self._book).get_value().copy()
-        stance = self._gait.in_stance(context.get_time())
-        feet = np.asarray(self._feet_port.Eval(context)).reshape(4, 3)
-        liftoff = book[4:].reshape(4, 3)
+        book = context.get_discrete_state(self._book).get_value().tolist()
+        stance = self._gait.in_stance(context.get_time()).tolist()
+        feet = self._feet_port.Eval(context).tolist()
         # A foot in stance keeps updating its lift-off point; it freezes when it lifts.
-        liftoff[stance] = feet[stance]
-        if np.all(np.isfinite(liftoff)):
-            book[4:] = liftoff.reshape(-1)
-        book[:4] = stance
+        for i in range(4):
+            book[i] = float(stance[i])
+            if stance[i] and math.isfinite(feet[3 * i] + feet[3 * i + 1] + feet[3 * i + 2]):
+                book[4 + 3 * i:7 + 3 * i] = feet[3 * i:3 * i + 3]
         discrete_state.get_mutable_vector(self._book).SetFromVector(book)
 
     # -- outputs -------------------------------------------------------------------
@@ -175,45 +164,11 @@ class ReferenceGenerator(LeafSystem):
 
         Stance legs: the foot stays at its contact point (q_ref by IK of it in the
         estimated base frame, qdot_ref so that it does not move in world). Swing legs:
-        the swing trajectory from the lift-off point to the foothold planned now.
+        the swing trajectory from the lift-off point to the foothold planned now
+        (:class:`~drake_qmpc.core.leg_reference.LegReferencePlanner`).
         """
-        s = unpack_state(x)
-        R = quat_wxyz_to_rotation(s["quat"])
-        p, v, w = s["p"], s["v"], s["w"]
-        gs = self._gait.evaluate(t)
-        stance = gs.in_stance
-        target = feet.copy()  # contact points, world
-        vel = np.zeros((4, 3))
-        if not stance.all():
-            ref_now = self._ReferenceAt(t)  # [p, rpy, v, w]
-            footholds = touchdown_footholds(self._gait, t, p, R, v, ref_now[6:9],
-                                            float(ref_now[11]), self._foothold, self._p_BH)
-            liftoff = book[4:].reshape(4, 3)
-            swing = ~stance
-            pos_s, vel_s, _ = swing_trajectory(liftoff[swing], footholds[swing],
-                                               self._swing_height, gs.swing_phase[swing],
-                                               self._gait.swing_duration)
-            target[swing] = pos_s
-            vel[swing] = vel_s
-        rel = target + self._foot_offset - p  # foot centers relative to the base
-        p_B = rel @ R  # R^T (p_F - p) row-wise
-        v_B = (vel - v - rel @ hat(w).T) @ R  # R^T (v_F - v - w x (p_F - p))
-        # Damped least squares keeps qdot_ref bounded near the stretched-leg singularity.
-        q_ref, qd_ref = leg_ik_with_rates(p_B, v_B, _DLS_DAMPING, self._geom)
-        out = np.empty(LEG_REFERENCE_SIZE)
-        out[Q_REF] = q_ref
-        out[QD_REF] = qd_ref
-        out[P_FOOT_REF] = p_B.reshape(-1)
-        out[V_FOOT_REF] = v_B.reshape(-1)
-        out[STANCE] = stance
-        if not np.isfinite(out.sum()):
-            # Never hand a NaN reference downstream: fall back to "hold the legs where they are".
-            out[Q_REF] = s["q"]
-            out[QD_REF] = 0.0
-            out[P_FOOT_REF] = foot_positions_base(s["q"], self._geom).reshape(-1)
-            out[V_FOOT_REF] = 0.0
-            out = np.nan_to_num(out)
-        return out
+        ref_now = self._ReferenceAt(t)  # [p, rpy, v, w]
+        return self._legs(t, x, feet, book[4:].reshape(4, 3), ref_now[6:9], ref_now[11])
 
     def _ReferenceAt(self, t: float) -> np.ndarray:
         """[p_WC, rpy, v_WC, w_WB_W] (12,) of the body reference at t, as its eval(t).

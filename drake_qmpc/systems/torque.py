@@ -1,17 +1,15 @@
 """TorqueController: joint torques tau = tau_fb + tau_ff, Eqs. (6)-(8) of the paper."""
 
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_qmpc.core.leg_kinematics import (
-    DEFAULT_GEOMETRY,
-    LegGeometry,
-    foot_positions_and_jacobians,
-)
-from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, fk_jac_floats
+from drake_qmpc.core.so3 import quat_to_rotation_floats
+from drake_qmpc.systems.estimator import NX
 from drake_qmpc.systems.reference import (
     LEG_REFERENCE_SIZE,
     P_FOOT_REF,
@@ -74,23 +72,37 @@ def calc_joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
     Returns:
         (12,) joint torques in leg order [N m].
     """
-    s = unpack_state(x)
-    q, qd = s["q"], s["qd"]
-    R = quat_wxyz_to_rotation(s["quat"])
-    stance = leg_ref[STANCE] > 0.5
-    stance3 = stance[:, None]
-    p_B, J_B = foot_positions_and_jacobians(q, geom)  # (4, 3), (4, 3, 3) d p_BF / d q_leg
-    kp = np.where(stance3, np.asarray(gains.kp_stance), np.asarray(gains.kp_swing)).reshape(12)
-    kd = np.where(stance3, np.asarray(gains.kd_stance), np.asarray(gains.kd_swing)).reshape(12)
-    tau = kp * (leg_ref[Q_REF] - q) + kd * (leg_ref[QD_REF] - qd)  # Eq. (7)
-    v_B = (J_B @ qd.reshape(4, 3, 1))[:, :, 0]
-    f_imp = np.asarray(gains.kp_cartesian) * (leg_ref[P_FOOT_REF].reshape(4, 3) - p_B) + \
-        np.asarray(gains.kd_cartesian) * (leg_ref[V_FOOT_REF].reshape(4, 3) - v_B)
-    # Stance: Eq. (8), tau_ff = -J^T f with J = R J_B the world-frame foot Jacobian, i.e.
-    # -J_B^T (R^T f); swing: the impedance force J_B^T f_imp. R^T f row-wise is f @ R.
-    f_leg = np.where(stance3, -(np.asarray(forces, dtype=float).reshape(4, 3) @ R), f_imp)
-    tau += (J_B.transpose(0, 2, 1) @ f_leg[:, :, None]).reshape(12)
-    return tau
+    # On plain floats, leg by leg: at 3 joints a leg numpy's per-call overhead would be
+    # most of the cost of this 500 Hz function.
+    xs = np.asarray(x, dtype=float).tolist()
+    ref = np.asarray(leg_ref, dtype=float).tolist()
+    f = np.asarray(forces, dtype=float).tolist()
+    r = quat_to_rotation_floats(xs[0:4])
+    q, qd = xs[7:19], xs[25:37]
+    kpc, kdc = gains.kp_cartesian, gains.kd_cartesian
+    tau = []
+    for i, (p, J) in enumerate(fk_jac_floats(q, geom)):
+        j = 3 * i
+        stance = ref[STANCE.start + i] > 0.5
+        kp, kd = (gains.kp_stance, gains.kd_stance) if stance else \
+            (gains.kp_swing, gains.kd_swing)
+        if stance:
+            # Eq. (8): tau_ff = -J^T f with J = R J_B, i.e. -J_B^T (R^T f).
+            fx, fy, fz = f[j:j + 3]
+            g = (-(r[0] * fx + r[3] * fy + r[6] * fz), -(r[1] * fx + r[4] * fy + r[7] * fz),
+                 -(r[2] * fx + r[5] * fy + r[8] * fz))
+        else:
+            # Swing: the foot impedance force J_B^T f_imp, in the base frame.
+            q0, q1, q2 = qd[j:j + 3]
+            g = tuple(kpc[k] * (ref[P_FOOT_REF.start + j + k] - p[k])
+                      + kdc[k] * (ref[V_FOOT_REF.start + j + k]
+                                  - (J[3 * k] * q0 + J[3 * k + 1] * q1 + J[3 * k + 2] * q2))
+                      for k in range(3))
+        for k in range(3):
+            fb = kp[k] * (ref[Q_REF.start + j + k] - q[j + k]) + \
+                kd[k] * (ref[QD_REF.start + j + k] - qd[j + k])  # Eq. (7)
+            tau.append(fb + (J[k] * g[0] + J[3 + k] * g[1] + J[6 + k] * g[2]))
+    return np.array(tau)
 
 
 class TorqueController(LeafSystem):
@@ -137,13 +149,12 @@ class TorqueController(LeafSystem):
         leg_ref = np.asarray(self._leg_port.Eval(context))
         forces = np.asarray(self._force_port.Eval(context))
         lim = self._gains.effort_limit
-        fault = not (np.all(np.isfinite(x)) and np.all(np.isfinite(leg_ref))
-                     and np.all(np.isfinite(forces)))
+        # A sum is finite only if every term is (a finite overflow counts as a fault).
+        fault = not math.isfinite(x.sum() + leg_ref.sum() + forces.sum())
         tau = None
         if not fault:
-            with np.errstate(all="ignore"):
-                tau = calc_joint_torques(x, leg_ref, forces, self._gains, self._geom)
-            fault = not np.all(np.isfinite(tau))
+            tau = calc_joint_torques(x, leg_ref, forces, self._gains, self._geom)
+            fault = not math.isfinite(tau.sum())
         if fault:
             if prev[14] > 0.5:
                 tau = prev[:12].copy()  # hold the last good command

@@ -90,3 +90,39 @@ def test_nonfinite_input_holds_last_good_command(plant_and_context):
     x_bad[25:37] = 1.0
     tau, _ = run_update(TorqueController(), x_bad, leg_ref, forces)
     np.testing.assert_allclose(tau, -TorqueGains().safe_damping * np.ones(12))
+
+
+def test_swing_torque_is_pd_plus_foot_impedance(plant_and_context):
+    """Swing legs: joint PD plus J_B^T (K_p (p_ref - p_BF) + K_d (v_ref - v_BF)), against
+    the plant's foot positions and base-frame Jacobians."""
+    plant, pctx = plant_and_context
+    rng = np.random.default_rng(2)
+    q = np.tile([0.05, 0.9, -1.7], 4) + rng.normal(scale=0.1, size=12)
+    v = np.zeros(18)
+    v[6:] = rng.normal(scale=0.5, size=12)
+    x = standing_state(plant, pctx, rpy=(0.1, -0.15, 0.4), q=q, v=v)
+    gains = TorqueGains(kp_swing=[5.0, 6.0, 7.0], kd_swing=[0.3, 0.4, 0.5],
+                        kp_cartesian=[400.0, 500.0, 600.0], kd_cartesian=[8.0, 9.0, 10.0])
+    leg_ref = np.zeros(LEG_REFERENCE_SIZE)
+    leg_ref[Q_REF] = q + rng.normal(scale=0.05, size=12)
+    leg_ref[QD_REF] = rng.normal(scale=0.3, size=12)
+    leg_ref[24:36] = np.tile([0.0, 0.0, -0.28], 4) + rng.normal(scale=0.02, size=12)
+    leg_ref[36:48] = rng.normal(scale=0.2, size=12)
+    leg_ref[STANCE] = 0.0
+    tau, _ = run_update(TorqueController(gains), x, leg_ref, np.full(12, 100.0))
+
+    ctx = pctx.Clone()
+    plant.SetPositionsAndVelocities(ctx, x)
+    base = plant.GetBodyByName("base").body_frame()
+    vidx = joint_velocity_indices(plant)
+    expected = np.tile(gains.kp_swing, 4) * (leg_ref[Q_REF] - q) + \
+        np.tile(gains.kd_swing, 4) * (leg_ref[QD_REF] - v[6:])
+    for i, body in enumerate(GetFootBodies(plant)):
+        legs = slice(3 * i, 3 * i + 3)
+        p_BF = plant.CalcPointsPositions(ctx, body.body_frame(), P_CF_C, base)[:, 0]
+        J = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, body.body_frame(), P_CF_C, base, base)[:, vidx[legs]]
+        f_imp = np.array(gains.kp_cartesian) * (leg_ref[24:36][legs] - p_BF) + \
+            np.array(gains.kd_cartesian) * (leg_ref[36:48][legs] - J @ v[6:][legs])
+        expected[legs] += J.T @ f_imp
+    np.testing.assert_allclose(tau, np.clip(expected, -33.5, 33.5), atol=1e-9)

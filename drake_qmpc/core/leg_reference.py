@@ -1,0 +1,180 @@
+"""The legs' joint and foot references at one instant: the 500 Hz path of the motion generator.
+
+Stance feet stay at their contact points; swing feet follow
+:func:`~drake_qmpc.core.foothold.swing_trajectory` from their lift-off points to the
+footholds of :func:`~drake_qmpc.core.foothold.touchdown_footholds` (Raibert-style, from
+the actual position, attitude and velocity, as the paper's [4]); the foot targets are
+expressed in the estimated base frame and turned into ``q_ref`` by the legs' inverse
+kinematics and ``qdot_ref`` by damped least squares
+(:func:`~drake_qmpc.core.leg_kinematics.leg_ik_with_rates`).
+
+The composition runs on plain floats, four legs of three numbers: with numpy every one of
+its ~60 small operations costs about a microsecond, more than the arithmetic, and this
+runs 500 times per simulated second (118 -> 30 us a call, measured warm). The vectorized
+functions above stay the documented definitions; ``tests/core/test_leg_reference.py``
+checks this module against them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_qmpc.core.foothold import FootholdConfig
+from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.leg_kinematics import (
+    DEFAULT_GEOMETRY,
+    LegGeometry,
+    fk_jac_floats,
+    hip_pitch_positions_base,
+    ik_with_rates_floats,
+)
+from drake_qmpc.core.so3 import quat_to_rotation_floats
+
+#: Layout of a leg reference: q_ref (12), qdot_ref (12), foot-center positions p_BF_ref
+#: (12) and velocities v_BF_ref (12) in the base frame, stance (4).
+LEG_REFERENCE_SIZE = 52
+Q_REF, QD_REF = slice(0, 12), slice(12, 24)
+P_FOOT_REF, V_FOOT_REF, STANCE = slice(24, 36), slice(36, 48), slice(48, 52)
+
+#: Damping of the joint-velocity least squares [m^2].
+DLS_DAMPING = 1e-4
+
+
+def _smoothstep5(u: float) -> tuple[float, float]:
+    """10u^3 - 15u^4 + 6u^5 and its derivative (foothold._smoothstep5 on a float)."""
+    u2 = u * u
+    return u2 * u * (10.0 - 15.0 * u + 6.0 * u2), 30.0 * u2 * (1.0 - u) ** 2
+
+
+def swing_point(p0, p1, height: float, s: float, duration: float):
+    """Position and velocity of one swing foot: ``swing_trajectory`` for one foot.
+
+    Args:
+        p0, p1: lift-off and touchdown points (3 floats each) [m].
+        height: apex height above the higher endpoint [m].
+        s: swing progress (clipped to [0, 1]).
+        duration: swing duration [s], > 0.
+
+    Returns:
+        ``(pos, vel)``, 3 floats each [m], [m/s].
+    """
+    s = min(max(s, 0.0), 1.0)
+    fx, dfx = _smoothstep5(s)
+    z0, z1 = p0[2], p1[2]
+    z_apex = max(z0, z1) + height
+    if s <= 0.5:
+        start, delta, arg = z0, z_apex - z0, 2.0 * s - 0.0
+    else:
+        start, delta, arg = z_apex, z1 - z_apex, 2.0 * s - 1.0
+    fz, dfz = _smoothstep5(arg)
+    dx, dy = p1[0] - p0[0], p1[1] - p0[1]
+    rate = 1.0 / duration
+    rate_z = 2.0 / duration
+    return ((p0[0] + dx * fx, p0[1] + dy * fx, start + delta * fz),
+            (dx * rate * dfx, dy * rate * dfx, delta * rate_z * dfz))
+
+
+class LegReferencePlanner:
+    """Leg references (the layout above) from the estimated state, for one gait.
+
+    Args:
+        gait: the gait (schedule, phases, durations).
+        swing_height: apex of the swing above the higher endpoint [m].
+        foothold: parameters of the Raibert heuristic.
+        geometry: leg geometry (hips for the footholds, kinematics).
+    """
+
+    def __init__(self, gait: Gait, swing_height: float,
+                 foothold: FootholdConfig | None = None,
+                 geometry: LegGeometry = DEFAULT_GEOMETRY):
+        self._gait = gait
+        self._cfg = foothold or FootholdConfig()
+        self._geom = geometry
+        self._swing_height = float(swing_height)
+        self._radius = float(geometry.foot_radius)
+        self._p_BH = [tuple(row) for row in hip_pitch_positions_base(geometry).tolist()]
+
+    def __call__(self, t: float, x: np.ndarray, feet: np.ndarray, liftoff: np.ndarray,
+                 v_des: np.ndarray, yaw_rate_des: float) -> np.ndarray:
+        """The leg reference (52,) at time t.
+
+        Args:
+            t: time [s].
+            x: (37,) estimated state (plant layout).
+            feet: (4, 3) contact points of the feet in world [m].
+            liftoff: (4, 3) lift-off points of the feet in world [m] (swing feet start there).
+            v_des, yaw_rate_des: the body reference's velocity [m/s] and yaw rate [rad/s]
+                at t (for the footholds).
+
+        Returns:
+            (52,) finite; if a reference comes out non-finite, "hold the legs where they
+            are" (q_ref = q, zero rates) instead.
+        """
+        xs = x.tolist()
+        r = quat_to_rotation_floats(xs[0:4])
+        px, py, pz = xs[4:7]
+        wx, wy, wz = xs[19:22]
+        vx, vy, vz = xs[22:25]
+        gs = self._gait.evaluate(t)
+        stance = gs.in_stance.tolist()
+        targets = feet.tolist()
+        vels = [(0.0, 0.0, 0.0)] * 4
+        if not all(stance):
+            gait, cfg = self._gait, self._cfg
+            ttd = gs.time_to_touchdown.tolist()
+            phase = gs.swing_phase.tolist()
+            lift = liftoff.tolist()
+            vdx, vdy = float(v_des[0]), float(v_des[1])
+            yaw = float(yaw_rate_des)
+            # Raibert offset, the same for every foot (foothold.raibert_offset).
+            half_t = 0.5 * gait.stance_duration
+            c_h = 0.5 * (pz - cfg.ground_height) / cfg.gravity
+            ox = half_t * vx + cfg.k_raibert * (vx - vdx) + c_h * (vy * yaw)
+            oy = half_t * vy + cfg.k_raibert * (vy - vdy) + c_h * (vx * -yaw)
+            norm = math.sqrt(ox * ox + oy * oy)
+            scale = min(1.0, cfg.max_step / max(norm, 1e-300))
+            ox, oy = ox * scale, oy * scale
+            for i in range(4):
+                if stance[i]:
+                    continue
+                # The hip at touchdown (foothold.predict_hip_positions), plus the offset.
+                hx, hy, hz = self._p_BH[i]
+                rx = r[0] * hx + r[1] * hy + r[2] * hz
+                ry = r[3] * hx + r[4] * hy + r[5] * hz
+                tau = ttd[i]
+                c, s = math.cos(yaw * tau), math.sin(yaw * tau)
+                foothold = (px + tau * vdx + (c * rx - s * ry) + ox,
+                            py + tau * vdy + (s * rx + c * ry) + oy,
+                            cfg.ground_height)
+                targets[i], vels[i] = swing_point(lift[i], foothold, self._swing_height,
+                                                  phase[i], gait.swing_duration)
+        p_B, v_B = [], []
+        for (tx, ty, tz), (ux, uy, uz) in zip(targets, vels):
+            # Foot centre relative to the base, and its velocity relative to the base's
+            # motion, both rotated into the base frame: R^T (.).
+            ax, ay, az = tx - px, ty - py, tz + self._radius - pz
+            bx = ux - vx - (wy * az - wz * ay)
+            by = uy - vy - (wz * ax - wx * az)
+            bz = uz - vz - (wx * ay - wy * ax)
+            p_B.append((r[0] * ax + r[3] * ay + r[6] * az, r[1] * ax + r[4] * ay + r[7] * az,
+                        r[2] * ax + r[5] * ay + r[8] * az))
+            v_B.append((r[0] * bx + r[3] * by + r[6] * bz, r[1] * bx + r[4] * by + r[7] * bz,
+                        r[2] * bx + r[5] * by + r[8] * bz))
+        q_ref, qd_ref = ik_with_rates_floats(p_B, v_B, DLS_DAMPING, self._geom)
+        out = np.array(q_ref + qd_ref + [a for row in p_B for a in row]
+                       + [a for row in v_B for a in row] + [float(a) for a in stance])
+        if not math.isfinite(out.sum()):
+            out = self.hold(x, stance)
+        return out
+
+    def hold(self, x: np.ndarray, stance) -> np.ndarray:
+        """"Hold the legs where they are": q_ref = q, zero rates, the feet's current
+        positions; non-finite joint angles read as 0."""
+        q = np.nan_to_num(np.asarray(x[7:19], dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
+        out = np.zeros(LEG_REFERENCE_SIZE)
+        out[Q_REF] = q
+        out[P_FOOT_REF] = [a for p, _ in fk_jac_floats(q.tolist(), self._geom) for a in p]
+        out[STANCE] = np.asarray(stance, dtype=float)
+        return out
