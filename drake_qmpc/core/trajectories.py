@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
@@ -36,6 +36,7 @@ __all__ = [
     "REFERENCE_BUILDERS",
     "BodyReference",
     "BodySample",
+    "GridSampler",
     "StandAttitudeParams",
     "StandParams",
     "TrotCircleAttitudeParams",
@@ -224,6 +225,76 @@ class BodyReference:
             f"BodyReference(name={self.name!r}, duration={self.duration:.3f} s, "
             f"sample_period={self._h * 1e3:.3f} ms)"
         )
+
+
+class GridSampler:
+    """A :class:`BodyReference` read on the time grid ``j * period``, sampled ahead in blocks.
+
+    The motion generator reads the reference at every 500 Hz tick (the swing footholds) and
+    at the K + 1 points of every MPC horizon, all of them on its own update grid when the
+    MPC's dt and period are multiples of it. One :meth:`BodyReference.eval_many` per block of
+    ``block`` grid points (the same interpolation at the same times, so the same numbers)
+    replaces a call per read; a time more than 1 ns off the grid is evaluated directly.
+
+    Args:
+        reference: the reference.
+        period: grid spacing [s], > 0.
+        block: grid points sampled at once (the last few blocks are kept).
+    """
+
+    #: Columns of a row: p_WC, v_WC, rpy, rpy_dot, w_WB_W (3 each), R_WB (9, row-major).
+    COLUMNS: ClassVar[dict[str, slice]] = {"p_WC": slice(0, 3), "v_WC": slice(3, 6), "rpy": slice(6, 9),
+               "rpy_dot": slice(9, 12), "w_WB_W": slice(12, 15), "R_WB": slice(15, 24)}
+    _TOLERANCE = 1e-9  # [s]
+
+    def __init__(self, reference: BodyReference, period: float, block: int = 500) -> None:
+        if not period > 0.0:
+            raise ValueError(f"period must be > 0, got {period}")
+        self._ref = reference
+        self._period = float(period)
+        self._size = int(block)
+        self._blocks: dict[int, np.ndarray] = {}
+
+    @staticmethod
+    def _rows_of(s: BodySample) -> np.ndarray:
+        return np.hstack([s.p_WC, s.v_WC, s.rpy, s.rpy_dot, s.w_WB_W,
+                          s.R_WB.reshape(-1, 9)])
+
+    def _block(self, b: int) -> np.ndarray:
+        rows = self._blocks.get(b)
+        if rows is None:
+            if len(self._blocks) >= 4:
+                self._blocks.pop(min(self._blocks))
+            times = self._period * (b * self._size + np.arange(self._size))
+            rows = self._rows_of(self._ref.eval_many(times))
+            rows.setflags(write=False)
+            self._blocks[b] = rows
+        return rows
+
+    def row(self, t: float) -> np.ndarray:
+        """(24,) read-only row (see :attr:`COLUMNS`) of the reference at time t."""
+        j = round(t / self._period)
+        if abs(j * self._period - t) <= self._TOLERANCE and j >= 0:
+            b, i = divmod(j, self._size)
+            return self._block(b)[i]
+        return self._rows_of(self._ref.eval_many(np.array([float(t)])))[0]
+
+    def rows(self, times: np.ndarray) -> np.ndarray:
+        """(n, 24) rows of the reference at the times ``times`` (n,)."""
+        times = np.asarray(times, dtype=float)
+        j = np.round(times / self._period)
+        if times.size and j.min() >= 0 and \
+                np.abs(j * self._period - times).max() <= self._TOLERANCE:
+            b, i = np.divmod(j.astype(np.intp), self._size)
+            first, last = int(b[0]), int(b[-1])
+            if first == last:
+                return self._block(first)[i]
+            out = np.empty((times.size, 24))
+            for k in np.unique(b).tolist():
+                m = b == k
+                out[m] = self._block(k)[i[m]]
+            return out
+        return self._rows_of(self._ref.eval_many(times))
 
 
 # --------------------------------------------------------------------------------------

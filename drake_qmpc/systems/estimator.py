@@ -146,21 +146,22 @@ class StateEstimator(LeafSystem):
         x_default = np.zeros(NX)
         x_default[0] = 1.0
         self._state_index = self.DeclareDiscreteState(x_default)
+        # The feet's contact points are computed with the estimate (every consumer needs
+        # them every tick) and output straight from the state, like the estimate itself.
+        self._feet_index = self.DeclareDiscreteState(
+            contact_points_world(x_default, geometry).reshape(-1))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._cfg.period, offset_sec=0.0, update=self._Update)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        state_ticket = {self.discrete_state_ticket(self._state_index)}
-        self._estimated_port = self.DeclareVectorOutputPort(
-            "estimated_state", NX, self._CalcEstimate, prerequisites_of_calc=state_ticket)
-        self._feet_port = self.DeclareVectorOutputPort(
-            "foot_positions", 12, self._CalcFeet, prerequisites_of_calc=state_ticket)
+        self._estimated_port = self.DeclareStateOutputPort("estimated_state", self._state_index)
+        self._feet_port = self.DeclareStateOutputPort("foot_positions", self._feet_index)
         self._body_port = self.DeclareVectorOutputPort(
-            "body_state", 12, self._CalcBody, prerequisites_of_calc=state_ticket)
+            "body_state", 12, self._CalcBody,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
 
     # -- events ----------------------------------------------------------------------
     def _Initialize(self, context, discrete_state):
-        x = self._measure(context, step=0)
-        discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+        self._Store(discrete_state, self._measure(context, step=0))
 
     def _Update(self, context, discrete_state):
         step = round(context.get_time() / self._cfg.period)
@@ -172,7 +173,12 @@ class StateEstimator(LeafSystem):
         if not math.isfinite(x.sum()):
             # A corrupt measurement never enters the filter: keep the previous estimate.
             x = prev.copy() if math.isfinite(prev.sum()) else meas
+        self._Store(discrete_state, x)
+
+    def _Store(self, discrete_state, x: np.ndarray) -> None:
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._feet_index).SetFromVector(
+            contact_points_world(x, self._geom).reshape(-1))
 
     def _measure(self, context, step: int) -> np.ndarray:
         x = np.array(self._plant_state_port.Eval(context), dtype=float)
@@ -192,13 +198,6 @@ class StateEstimator(LeafSystem):
         return x
 
     # -- outputs ---------------------------------------------------------------------
-    def _CalcEstimate(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._state_index).get_value())
-
-    def _CalcFeet(self, context, output: BasicVector):
-        x = context.get_discrete_state(self._state_index).get_value()
-        output.SetFromVector(contact_points_world(x, self._geom).reshape(-1))
-
     def _CalcBody(self, context, output: BasicVector):
         x = context.get_discrete_state(self._state_index).get_value()
         s = unpack_state(x)

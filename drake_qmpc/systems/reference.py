@@ -29,11 +29,8 @@ from drake_qmpc.core.leg_reference import (  # noqa: F401  (the leg_reference la
     LegReferencePlanner,
 )
 from drake_qmpc.core.mpc_qp import MpcReference
-from drake_qmpc.core.trajectories import BodyReference
+from drake_qmpc.core.trajectories import BodyReference, GridSampler
 from drake_qmpc.systems.estimator import NX, unpack_state
-
-# Update ticks of the body reference sampled at once (0.2 s at 500 Hz).
-_REFERENCE_BLOCK = 100
 
 
 @dataclass
@@ -77,9 +74,8 @@ class ReferenceGenerator(LeafSystem):
         self._legs = LegReferencePlanner(gait, gait.config.swing_height, self._foothold,
                                          geometry)
         # The body reference sampled ahead on this system's update grid: the leg
-        # references need it at every tick (see _ReferenceAt).
-        self._period = float(period)
-        self._block: tuple[np.ndarray, np.ndarray] | None = None
+        # references need it at every tick, the MPC command on its horizon.
+        self._grid = GridSampler(body_reference, period)
 
         self._state_port = self.DeclareVectorInputPort("estimated_state", NX)
         self._feet_port = self.DeclareVectorInputPort("foot_positions", 12)
@@ -131,7 +127,8 @@ class ReferenceGenerator(LeafSystem):
         return MpcCommand(0.0, ref, np.ones((4, K), bool), np.zeros((K, 4, 3)))
 
     def _CalcBodyReference(self, context, output: BasicVector):
-        output.SetFromVector(self._ReferenceAt(context.get_time()))
+        row = self._ReferenceAt(context.get_time())
+        output.SetFromVector(np.concatenate([row[0:3], row[6:9], row[3:6], row[12:15]]))
 
     def _CalcCommand(self, context, output: AbstractValue):
         output.set_value(self.CalcMpcCommand(
@@ -143,13 +140,13 @@ class ReferenceGenerator(LeafSystem):
         contact points (4, 3) [m]: references x_1..x_K, schedule and footholds."""
         K, dt = self._K, self._dt
         s = unpack_state(x)
-        samples = self._ref.eval_many(t + dt * np.arange(K + 1))
+        rows = self._grid.rows(t + dt * np.arange(K + 1))  # x_0 .. x_K
+        p, v, w = rows[:, 0:3], rows[:, 3:6], rows[:, 12:15]
+        R = rows[:, 15:24].reshape(K + 1, 3, 3)
         schedule = self._gait.contact_schedule(t, dt, K)
-        feet_k = horizon_footholds(
-            self._gait, t, dt, K, feet, samples.p_WC[:K], samples.R_WB[:K], s["v"],
-            samples.v_WC[0], float(samples.w_WB_W[0, 2]), self._foothold, self._p_BH)
-        reference = MpcReference(p=samples.p_WC[1:], v=samples.v_WC[1:], R=samples.R_WB[1:],
-                                 w=samples.w_WB_W[1:])
+        feet_k = horizon_footholds(self._gait, t, dt, K, feet, p[:K], R[:K], s["v"], v[0],
+                                   float(w[0, 2]), self._foothold, self._p_BH)
+        reference = MpcReference(p=p[1:], v=v[1:], R=R[1:], w=w[1:])
         return MpcCommand(t, reference, schedule, feet_k)
 
     def _CalcLegReference(self, context, output: BasicVector):
@@ -167,30 +164,9 @@ class ReferenceGenerator(LeafSystem):
         the swing trajectory from the lift-off point to the foothold planned now
         (:class:`~drake_qmpc.core.leg_reference.LegReferencePlanner`).
         """
-        ref_now = self._ReferenceAt(t)  # [p, rpy, v, w]
-        return self._legs(t, x, feet, book[4:].reshape(4, 3), ref_now[6:9], ref_now[11])
+        ref_now = self._ReferenceAt(t)
+        return self._legs(t, x, feet, book[4:].reshape(4, 3), ref_now[3:6], ref_now[14])
 
     def _ReferenceAt(self, t: float) -> np.ndarray:
-        """[p_WC, rpy, v_WC, w_WB_W] (12,) of the body reference at t, as its eval(t).
-
-        The leg references are evaluated at this system's update times ``k * period``:
-        those are read from a block of samples taken ahead by one ``eval_many`` (the same
-        interpolation at the same times, so the same numbers); any other time is
-        evaluated directly.
-        """
-        block = self._block
-        if block is not None:
-            times, rows = block
-            j = round((t - times[0]) / self._period)
-            if 0 <= j < len(times) and times[j] == t:
-                return rows[j]
-        times = self._period * (round(t / self._period) + np.arange(_REFERENCE_BLOCK))
-        if times[0] != t:
-            s = self._ref.eval(t)
-            return np.concatenate([s.p_WC, s.rpy, s.v_WC, s.w_WB_W])
-        s = self._ref.eval_many(times)
-        rows = np.concatenate([s.p_WC, s.rpy, s.v_WC, s.w_WB_W], axis=1)
-        rows.setflags(write=False)
-        self._block = (times, rows)
-        return rows[0]
-
+        """(24,) row of the body reference at t (:attr:`GridSampler.COLUMNS`)."""
+        return self._grid.row(t)

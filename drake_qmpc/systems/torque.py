@@ -133,22 +133,23 @@ class TorqueController(LeafSystem):
         self._state_port = self.DeclareVectorInputPort("estimated_state", NX)
         self._leg_port = self.DeclareVectorInputPort("leg_reference", LEG_REFERENCE_SIZE)
         self._force_port = self.DeclareVectorInputPort("contact_forces", 12)
-        # [tau (12), fault count, fault flag, has_good (0/1)]
-        self._tau = self.DeclareDiscreteState(15)
+        # The held torques (12), output straight from the state, and the bookkeeping
+        # [fault count, fault flag, has_good (0/1)].
+        self._tau = self.DeclareDiscreteState(12)
+        self._faults = self.DeclareDiscreteState(3)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._gains.period, offset_sec=0.0,
                                                 update=self._Update)
-        ticket = {self.discrete_state_ticket(self._tau)}
-        self.DeclareVectorOutputPort("joint_torques", 12, self._CalcTorque,
-                                     prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("torque_info", TORQUE_INFO_SIZE, self._CalcInfo,
-                                     prerequisites_of_calc=ticket)
+        self.DeclareStateOutputPort("joint_torques", self._tau)
+        self.DeclareVectorOutputPort(
+            "torque_info", TORQUE_INFO_SIZE, self._CalcInfo,
+            prerequisites_of_calc={self.discrete_state_ticket(self._faults)})
 
     def _Update(self, context, discrete_state):
         prev = context.get_discrete_state(self._tau).get_value()
+        count, _, has_good = context.get_discrete_state(self._faults).get_value().tolist()
         x = np.asarray(self._state_port.Eval(context))
         leg_ref = np.asarray(self._leg_port.Eval(context))
         forces = np.asarray(self._force_port.Eval(context))
-        lim = self._gains.effort_limit
         # A sum is finite only if every term is (a finite overflow counts as a fault).
         fault = not math.isfinite(x.sum() + leg_ref.sum() + forces.sum())
         tau = None
@@ -156,20 +157,15 @@ class TorqueController(LeafSystem):
             tau = calc_joint_torques(x, leg_ref, forces, self._gains, self._geom)
             fault = not math.isfinite(tau.sum())
         if fault:
-            if prev[14] > 0.5:
-                tau = prev[:12].copy()  # hold the last good command
+            if has_good > 0.5:
+                tau = prev.copy()  # hold the last good command
             else:
                 qd = np.nan_to_num(x[25:37], nan=0.0, posinf=0.0, neginf=0.0)
                 tau = -self._gains.safe_damping * qd
-        out = np.empty(15)
-        out[:12] = np.clip(tau, -lim, lim)
-        out[12] = prev[12] + float(fault)
-        out[13] = float(fault)
-        out[14] = 1.0 if (prev[14] > 0.5 or not fault) else 0.0
-        discrete_state.get_mutable_vector(self._tau).SetFromVector(out)
-
-    def _CalcTorque(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._tau).get_value()[:12])
+        lim = self._gains.effort_limit
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(np.clip(tau, -lim, lim))
+        discrete_state.get_mutable_vector(self._faults).SetFromVector(
+            [count + fault, float(fault), 1.0 if (has_good > 0.5 or not fault) else 0.0])
 
     def _CalcInfo(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._tau).get_value()[12:14])
+        output.SetFromVector(context.get_discrete_state(self._faults).get_value()[:2])
