@@ -142,6 +142,11 @@ class MpcSolution:
         """(n_feet, 3) forces to apply now, f_0."""
         return self.forces[0]
 
+    def __deepcopy__(self, memo) -> "MpcSolution":
+        # A plan is never modified once made. Drake copies abstract state and port values
+        # by deep copy (several times per MPC update); sharing this one is the same.
+        return self
+
 
 def assemble_qp(A, b, x_ref, weights, w_f, schedule, N_face, b_face) -> QpData:
     """Cost and constraints of (30) in the stance forces only.

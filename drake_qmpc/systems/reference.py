@@ -42,6 +42,10 @@ class MpcCommand:
     schedule: np.ndarray  # (4, K) bool, True = stance at step k
     feet: np.ndarray  # (K, 4, 3) world contact points over the horizon [m]
 
+    def __deepcopy__(self, memo) -> MpcCommand:
+        # Never modified once made: Drake's deep copies of port values may share it.
+        return self
+
 
 class ReferenceGenerator(LeafSystem):
     """Body references over the horizon, contact schedule, swing feet and joint references.
