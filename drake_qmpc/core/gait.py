@@ -47,6 +47,8 @@ _STANDARD_OFFSETS = {
 _EPS = 1e-9
 # Arrays of times up to this size are remembered by Gait.evaluate (an MPC horizon).
 _MEMO_MAX_TIMES = 64
+_ALL_STANCE = np.ones(4, dtype=bool)
+_ALL_STANCE.setflags(write=False)
 
 
 @dataclass
@@ -183,26 +185,34 @@ class Gait:
             scalar ``t`` or up to 64 times its arrays are read-only (they are shared
             between calls).
         """
-        if np.ndim(t) == 0:
+        if isinstance(t, float) or np.ndim(t) == 0:
             key = float(t)
-        else:
-            t = np.asarray(t, dtype=float)
-            if t.size > _MEMO_MAX_TIMES:
-                return self._evaluate(t)
-            key = (t.shape, t.tobytes())
+            state = self._memo.get(key)
+            if state is None:
+                state = self._evaluate_scalar(key) if math.isfinite(key) else \
+                    self._frozen(self._evaluate(key))
+                self._remember(key, state)
+            return state
+        t = np.asarray(t, dtype=float)
+        if t.size > _MEMO_MAX_TIMES:
+            return self._evaluate(t)
+        key = (t.shape, t.tobytes())
         state = self._memo.get(key)
         if state is None:
-            if isinstance(key, float):
-                state = self._evaluate_scalar(key) if math.isfinite(key) else \
-                    self._evaluate(key)
-            else:
-                state = self._evaluate(t)
-            for value in vars(state).values():
-                value.setflags(write=False)
-            if len(self._memo) >= 8:
-                self._memo.clear()
-            self._memo[key] = state
+            state = self._frozen(self._evaluate(t))
+            self._remember(key, state)
         return state
+
+    @staticmethod
+    def _frozen(state: GaitState) -> GaitState:
+        for value in vars(state).values():
+            value.setflags(write=False)
+        return state
+
+    def _remember(self, key, state: GaitState) -> None:
+        if len(self._memo) >= 8:
+            self._memo.clear()
+        self._memo[key] = state
 
     def _evaluate_scalar(self, t: float) -> GaitState:
         """:meth:`_evaluate` for one finite time, on floats (the same operations, so the
@@ -216,9 +226,11 @@ class Gait:
             cycles = tau / T + offset
             phase.append(min(max(cycles - math.floor(cycles + _EPS), 0.0), 1.0 - _EPS))
         if self._static:
-            inf, zero = [math.inf] * 4, [0.0] * 4
-            return GaitState(np.array(phase), np.ones(4, dtype=bool), np.array(zero),
-                             np.array(zero), np.array(inf), np.array(inf))
+            # Everything but the phase is constant: [phase, stance_phase, swing_phase,
+            # time_to_touchdown, time_to_liftoff] as the rows of one read-only array.
+            rows = np.array([phase, [0.0] * 4, [0.0] * 4, [math.inf] * 4, [math.inf] * 4])
+            rows.setflags(write=False)
+            return GaitState(rows[0], _ALL_STANCE, rows[1], rows[2], rows[3], rows[4])
         duty = cfg.duty_factor
         t_stance, t_swing = self.stance_duration, self.swing_duration
         stance, ttl, ttd, st_phase, sw_phase = [], [], [], [], []
@@ -240,8 +252,11 @@ class Gait:
                 st_phase.append(0.0)
                 sw_phase.append(min(max((ph - duty) / (1.0 - duty), 0.0), 1.0))
             stance.append(in_stance)
-        return GaitState(np.array(phase), np.array(stance, dtype=bool), np.array(st_phase),
-                         np.array(sw_phase), np.array(ttd), np.array(ttl))
+        rows = np.array([phase, st_phase, sw_phase, ttd, ttl])
+        rows.setflags(write=False)
+        flags = np.array(stance, dtype=bool)
+        flags.setflags(write=False)
+        return GaitState(rows[0], flags, rows[1], rows[2], rows[3], rows[4])
 
     def _evaluate(self, t: float | np.ndarray) -> GaitState:
         cfg = self._config

@@ -345,21 +345,29 @@ def test_grid_sampler_reads_the_reference_on_and_off_its_grid():
     from drake_qmpc.core.trajectories import GridSampler, trot_circle_attitude
 
     ref = trot_circle_attitude()
-    grid = GridSampler(ref, 0.002, block=50)
+    grid = GridSampler(ref, 0.002, window=50)
     cols = GridSampler.COLUMNS
 
     def rows_of(times):
         s = ref.eval_many(np.asarray(times, dtype=float))
         return np.hstack([s.p_WC, s.v_WC, s.rpy, s.rpy_dot, s.w_WB_W, s.R_WB.reshape(-1, 9)])
 
-    # Horizons that cross blocks, in and out of order, past the end; ticks of a clock that
-    # accumulates rounding (0.01 * n is not exactly n * 0.002 * 5); off-grid times.
-    for times in (1.3 + 0.05 * np.arange(11), (0.01 * np.arange(0, 200, 7))[::-1],
-                  ref.duration - 0.1 + 0.05 * np.arange(6), [0.0013, 2.7771, -0.5]):
+    # Horizons longer than the window, past the end; ticks of a clock that accumulates
+    # rounding (0.01 * n is not exactly n * 0.002 * 5); uneven, decreasing and off-grid times.
+    for times in (1.3 + 0.05 * np.arange(11), 0.01 * np.arange(0, 200, 7),
+                  ref.duration - 0.1 + 0.05 * np.arange(6), [0.0, 0.004, 0.01],
+                  [0.4, 0.2], [0.0013, 2.7771, -0.5]):
         np.testing.assert_allclose(grid.rows(times), rows_of(times), rtol=1e-12, atol=1e-12)
         for t in np.atleast_1d(times):
             np.testing.assert_allclose(grid.row(float(t)), rows_of([t])[0], rtol=1e-12,
                                        atol=1e-12)
     R = grid.row(3.0)[cols["R_WB"]].reshape(3, 3)
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
-    assert len(grid._blocks) <= 4  # old blocks are dropped
+    # A controller's reads (ticks, then a horizon from each 10 ms) resample rarely.
+    grid = GridSampler(ref, 0.002, window=500)
+    for k in range(1000):
+        t = 0.002 * k
+        grid.row(t)
+        if k % 5 == 0:
+            grid.rows(t + 0.05 * np.arange(11))
+    assert grid.windows_sampled <= 5
