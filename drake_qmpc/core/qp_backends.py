@@ -297,7 +297,7 @@ class DrakeOsqpBackend(_DrakeBackend):
         iters = int(details.iter)
         if not result.is_success():
             return QpResult(None, f"osqp_failed({result.get_solution_result().name})", iters)
-        x = result.GetSolution(prog.x)
+        x = result.get_x_val()  # the program holds only x, in order
         y = np.asarray(details.y)
         # OSQP's polishing rule for an upper bound: active if u - Cx < y.
         active = (qp.d - qp.C @ x) < y if y.shape == qp.d.shape else None
@@ -329,7 +329,7 @@ class DrakeClarabelBackend(_DrakeBackend):
         if not result.is_success():
             return QpResult(None, f"clarabel_failed({result.get_solution_result().name})",
                             iters)
-        x = result.GetSolution(prog.x)
+        x = result.get_x_val()  # the program holds only x, in order
         # An interior point ends ~tol inside the active rows: take them from the slacks.
         active = (qp.d - qp.C @ x) < 1e3 * self.options.clarabel_tol * np.maximum(1.0, np.abs(qp.d))
         return self._finish(qp, x, "solved", iters, active)
