@@ -277,22 +277,34 @@ class DrakeOsqpBackend(_DrakeBackend):
 
         super().__init__(options)
         self._solver = OsqpSolver()
-        self._options = SolverOptions()
-        sid = OsqpSolver.id()
         o = options
-        self._options.SetOption(sid, "eps_abs", float(o.osqp_eps_abs))
-        self._options.SetOption(sid, "eps_rel", float(o.osqp_eps_rel))
-        self._options.SetOption(sid, "max_iter", int(o.osqp_max_iter))
-        self._options.SetOption(sid, "polishing", int(bool(o.osqp_polish)))
-        self._options.SetOption(sid, "adaptive_rho_interval",
-                                int(o.osqp_adaptive_rho_interval))
-        self._options.SetOption(sid, "scaling", int(o.osqp_scaling))
-        self._options.SetOption(sid, "check_termination", int(o.osqp_check_termination))
-        self._options.SetOption(sid, "verbose", 0)
+        values = {"eps_abs": float(o.osqp_eps_abs), "eps_rel": float(o.osqp_eps_rel),
+                  "max_iter": int(o.osqp_max_iter), "polishing": int(bool(o.osqp_polish)),
+                  "adaptive_rho_interval": int(o.osqp_adaptive_rho_interval),
+                  "scaling": int(o.osqp_scaling),
+                  "check_termination": int(o.osqp_check_termination), "verbose": 0}
+        tight = dict(values, eps_abs=1e-7, eps_rel=1e-7, polishing=1, check_termination=25)
+        self._options, self._tight_options = SolverOptions(), SolverOptions()
+        for opts, vals in ((self._options, values), (self._tight_options, tight)):
+            for key, value in vals.items():
+                opts.SetOption(OsqpSolver.id(), key, value)
 
     def solve(self, qp: QpData, guess: np.ndarray | None = None) -> QpResult:
         prog = self._program(qp)
-        result = self._solver.Solve(prog.prog, guess, self._options)
+        result = self._run(prog, qp, guess, self._options)
+        if result.x is not None and self.options.refine and not result.refined:
+            # The refinement found no KKT point near OSQP's active set (measured: convex
+            # variant at K = 40, where the Hessian's condition is ~1e8): rather than hand
+            # back an iterate that can be tens of newtons off, carry on from it to tight
+            # tolerances with OSQP's own polishing, and refine again.
+            tight = self._run(prog, qp, result.x, self._tight_options)
+            tight.iterations += result.iterations
+            if tight.x is not None:
+                return tight
+        return result
+
+    def _run(self, prog: "_CachedProgram", qp: QpData, guess, options) -> QpResult:
+        result = self._solver.Solve(prog.prog, guess, options)
         details = result.get_solver_details()
         iters = int(details.iter)
         if not result.is_success():

@@ -174,3 +174,24 @@ def test_default_backend_is_drake_osqp():
     assert MpcConfig().backend == "osqp"
     backend = CentroidalMpcSolver(MpcConfig()).backend
     assert isinstance(backend, qp_backends.DrakeOsqpBackend) and backend.warm_starts
+
+
+def test_osqp_carries_on_to_tight_tolerances_when_the_refinement_fails(robot, monkeypatch):
+    """If no KKT point is found near OSQP's active set, the answer is not OSQP's loose
+    iterate (tens of newtons off along the internal forces) but a tight, polished solve."""
+    qp = mpc_qp(robot, TROT, seed=4, mu=0.05, f_max=80.0)
+    x_ref = reference_solution(qp)
+    loose = make_backend("osqp", QpOptions(refine=False)).solve(qp)
+    assert np.max(np.abs(loose.x - x_ref)) > 1.0  # what the escalation is for
+    calls = []
+    real = qp_backends.refine_on_active_set
+
+    def first_fails(qp_, active, **kw):
+        calls.append(1)
+        return None if len(calls) == 1 else real(qp_, active, **kw)
+
+    monkeypatch.setattr(qp_backends, "refine_on_active_set", first_fails)
+    result = make_backend("osqp").solve(qp)
+    assert len(calls) == 2 and result.refined
+    assert result.iterations > loose.iterations
+    assert np.max(np.abs(result.x - x_ref)) < 1e-3
