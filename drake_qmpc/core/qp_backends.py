@@ -21,7 +21,10 @@ whenever no constraint is active, which is the common case here (~90 % of the tr
 instances at K = 10). So the OSQP and ProxQP backends hand their iterate and duals to
 :func:`refine_on_active_set`, which does what OSQP's polishing does (Stellato et al.
 2020, Sec. 4.3) in numpy: solve the equality-constrained QP on the detected active set
-and keep the result only if it is primal feasible with nonnegative multipliers. The
+and keep the result only if it is primal feasible with nonnegative multipliers. When it
+finds no such point (measured: the convex variant at K = 40, Hessian condition ~1e8,
+where OSQP's eps = 1e-3 iterate was 21 N off), the OSQP backend carries on from its
+iterate to eps = 1e-7 with OSQP's own polishing and refines again (0.03 N there). The
 Clarabel backend does the same from its slacks: at long horizons an interior point also
 stops short along those directions (K = 40, tolerance 1e-10: KKT residual ~4e-4, ~1 N).
 """
