@@ -151,7 +151,6 @@ def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str
     ~1e6, Hessian condition ~1e8; measured KKT residual 4e-4 against DAQP's 1e-9).
     Instances where even it falls back are left out."""
     from drake_qmpc.core.mpc_qp import CentroidalMpcSolver
-
     from drake_qmpc.core.qp_backends import QpOptions
 
     qp = dataclasses.replace(seq.scenario.mpc.qp, clarabel_tol=1e-10, refine=True)
@@ -240,6 +239,55 @@ def time_simulation(name: str, variant: str, backend: str, duration: float) -> d
     }
 
 
+def time_bare_plant(duration: float = 3.0) -> dict:
+    """The plant alone, held standing by Drake's C++ joint PID (no Python in the loop):
+    what this machine simulates at the moment, for reading the closed-loop rtf of the same
+    run (the host's speed here varies by 20 % over an hour)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.controllers import PidController
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
+
+    from drake_qmpc.robot import (
+        NQ,
+        NX,
+        Q_JOINTS,
+        AddQuadruped,
+        PlantConfig,
+        SetStandingState,
+        actuator_input_indices,
+    )
+
+    builder = DiagramBuilder()
+    plant, _, _ = AddQuadruped(builder, PlantConfig())
+    select = np.zeros((24, NX))  # joint positions and velocities of x = [q; v]
+    select[:12, Q_JOINTS] = np.eye(12)
+    select[12:, NQ + 6:NQ + 18] = np.eye(12)
+    to_actuation = np.zeros((plant.num_actuators(), 12))
+    to_actuation[actuator_input_indices(plant), np.arange(12)] = 1.0
+    context = plant.CreateDefaultContext()
+    SetStandingState(plant, context)
+    desired = select @ plant.GetPositionsAndVelocities(context)
+    sel = builder.AddSystem(MatrixGain(select))
+    pid = builder.AddSystem(PidController(np.full(12, 80.0), np.zeros(12), np.full(12, 2.0)))
+    ref = builder.AddSystem(ConstantVectorSource(desired))
+    act = builder.AddSystem(MatrixGain(to_actuation))
+    builder.Connect(plant.get_state_output_port(), sel.get_input_port())
+    builder.Connect(sel.get_output_port(), pid.get_input_port_estimated_state())
+    builder.Connect(ref.get_output_port(), pid.get_input_port_desired_state())
+    builder.Connect(pid.get_output_port_control(), act.get_input_port())
+    builder.Connect(act.get_output_port(), plant.get_actuation_input_port())
+    simulator = Simulator(builder.Build())
+    SetStandingState(plant, plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()))
+    simulator.Initialize()
+    wall = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - wall
+    return {"kind": "plant", "scenario": "bare_plant", "variant": "-", "backend": "-",
+            "horizon": 0, "sim_s": float(duration), "wall_s": float(wall),
+            "rtf": float(duration / wall), "fell": False, "mpc_median_ms": math.nan}
+
+
 # ----------------------------------------------------------------------------------
 # Driver, table and command line
 # ----------------------------------------------------------------------------------
@@ -281,6 +329,8 @@ def run_bench(cfg: BenchConfig, emit) -> list[dict]:
                 for backend in backends:
                     out(time_mpc_row(seq, instances, variant, K, backend, refs,
                                      cfg.row_budget_s))
+    if sims:
+        out(time_bare_plant())
     for name in sims:
         for variant in cfg.variants:
             for backend in cfg.sim_backends:

@@ -21,7 +21,9 @@ def test_tiny_bench_prints_json_rows(capsys):
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     mpc = [r for r in rows if r["kind"] == "mpc"]
     sim = [r for r in rows if r["kind"] == "sim"]
-    assert len(mpc) == 1 and len(sim) == 1
+    plant = [r for r in rows if r["kind"] == "plant"]
+    assert len(mpc) == 1 and len(sim) == 1 and len(plant) == 1
+    assert plant[0]["scenario"] == "bare_plant" and plant[0]["rtf"] > 0
     row = mpc[0]
     assert MPC_KEYS <= row.keys()
     assert (row["variant"], row["backend"], row["horizon"]) == ("proposed", "osqp", 5)
