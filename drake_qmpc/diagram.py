@@ -44,11 +44,15 @@ from drake_qmpc.systems.torque import TorqueController
 class BodyContactMonitor(LeafSystem):
     """Flags contact between the robot's body (not its feet) and the ground.
 
+    A geometry query of the current poses (SceneGraph's point-pair penetrations): no
+    contact solve, and it reads the poses, not the plant's contact results (those are not
+    sampled at each step; see ``robot.AddQuadruped``).
+
     .. pydrake_system::
 
         name: BodyContactMonitor
         input_ports:
-        - contact_results
+        - geometry_query
         output_ports:
         - body_contact
     """
@@ -56,23 +60,19 @@ class BodyContactMonitor(LeafSystem):
     def __init__(self, plant: MultibodyPlant):
         super().__init__()
         from pydrake.common.value import AbstractValue
-        from pydrake.multibody.plant import ContactResults
+        from pydrake.geometry import QueryObject
 
-        self._base_index = plant.GetBodyByName(BASE_BODY_NAME).index()
-        self._inspector_plant = plant
-        self._port = self.DeclareAbstractInputPort("contact_results",
-                                                   AbstractValue.Make(ContactResults()))
+        self._body_geometries = set(plant.GetCollisionGeometriesForBody(
+            plant.GetBodyByName(BASE_BODY_NAME)))
+        self._port = self.DeclareAbstractInputPort("geometry_query",
+                                                   AbstractValue.Make(QueryObject()))
         self.DeclareVectorOutputPort("body_contact", 1, self._Calc)
 
     def _Calc(self, context, output):
-        results = self._port.Eval(context)
-        touching = 0.0
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            if self._base_index in (info.bodyA_index(), info.bodyB_index()):
-                touching = 1.0
-                break
-        output.SetAtIndex(0, touching)
+        body = self._body_geometries
+        touching = any(pair.id_A in body or pair.id_B in body
+                       for pair in self._port.Eval(context).ComputePointPairPenetration())
+        output.SetAtIndex(0, float(touching))
 
 
 @dataclass
@@ -172,7 +172,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     c(mpc.GetOutputPort("contact_forces"), torque.GetInputPort("contact_forces"))
     c(torque.GetOutputPort("joint_torques"), to_actuation.get_input_port())
     c(to_actuation.get_output_port(), plant.get_actuation_input_port())
-    c(plant.get_contact_results_output_port(), monitor.GetInputPort("contact_results"))
+    c(scene_graph.get_query_output_port(), monitor.GetInputPort("geometry_query"))
 
     systems = {"plant": plant, "estimator": estimator, "reference": reference, "mpc": mpc,
                "torque": torque, "monitor": monitor, "pushes": pushes}

@@ -223,6 +223,11 @@ def AddQuadruped(
             time_step=config.time_step,
             contact_model=config.contact_model,
             discrete_contact_approximation=config.discrete_contact_approximation,
+            # Outputs computed from the state when asked, not stored at every step: nothing
+            # here reads contact results or reaction forces at 1 kHz, and the stored
+            # samples cost ~8 % of a closed-loop trot (the step becomes an unrestricted
+            # update, after which the simulator re-collects every system's witnesses).
+            use_sampled_output_ports=False,
         ),
         builder,
     )
