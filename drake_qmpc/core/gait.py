@@ -32,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_qmpc.core.grid import GridWindow
+
 LEG_NAMES = ("FL", "FR", "RL", "RR")
 """Leg order of every (4, ...) array: front-left, front-right, rear-left, rear-right."""
 
@@ -144,6 +146,7 @@ class Gait:
         # controller tick asks for the same times several times (lift-off bookkeeping,
         # swing legs, footholds; the MPC's schedule and its horizon footholds).
         self._memo: dict[object, GaitState] = {}
+        self._grid: GridWindow | None = None
 
     @property
     def config(self) -> GaitConfig:
@@ -185,15 +188,25 @@ class Gait:
             scalar ``t`` or up to 64 times its arrays are read-only (they are shared
             between calls).
         """
+        grid = self._grid
         if isinstance(t, float) or np.ndim(t) == 0:
             key = float(t)
             state = self._memo.get(key)
             if state is None:
-                state = self._evaluate_scalar(key) if math.isfinite(key) else \
-                    self._frozen(self._evaluate(key))
+                row = grid.row(key) if grid is not None else None
+                if row is not None:
+                    state = self._unpack(row)
+                elif math.isfinite(key):
+                    state = self._evaluate_scalar(key)
+                else:
+                    state = self._frozen(self._evaluate(key))
                 self._remember(key, state)
             return state
         t = np.asarray(t, dtype=float)
+        if grid is not None and t.ndim == 1:
+            rows = grid.rows(t)
+            if rows is not None:
+                return self._unpack(rows)
         if t.size > _MEMO_MAX_TIMES:
             return self._evaluate(t)
         key = (t.shape, t.tobytes())
@@ -202,6 +215,24 @@ class Gait:
             state = self._frozen(self._evaluate(t))
             self._remember(key, state)
         return state
+
+    def sample_on_grid(self, period: float, window: int = 500) -> None:
+        """Serve the times on the grid ``j * period`` (a controller's ticks and the MPC's
+        horizon points) from windows of ``window`` grid points evaluated at once
+        (:class:`~drake_qmpc.core.grid.GridWindow`); other times as before."""
+        self._grid = GridWindow(self._packed, period, window)
+
+    def _packed(self, times: np.ndarray) -> np.ndarray:
+        s = self._evaluate(times)
+        return np.hstack([s.phase, s.in_stance, s.stance_phase, s.swing_phase,
+                          s.time_to_touchdown, s.time_to_liftoff])
+
+    @staticmethod
+    def _unpack(rows: np.ndarray) -> GaitState:
+        stance = rows[..., 4:8] > 0.5
+        stance.setflags(write=False)
+        return GaitState(rows[..., 0:4], stance, rows[..., 8:12], rows[..., 12:16],
+                         rows[..., 16:20], rows[..., 20:24])
 
     @staticmethod
     def _frozen(state: GaitState) -> GaitState:

@@ -32,6 +32,8 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from drake_qmpc.core.grid import GridWindow
+
 __all__ = [
     "REFERENCE_BUILDERS",
     "BodyReference",
@@ -228,14 +230,9 @@ class BodyReference:
 
 
 class GridSampler:
-    """A :class:`BodyReference` read on the time grid ``j * period``, sampled ahead.
-
-    The motion generator reads the reference at every 500 Hz tick (the swing footholds) and
-    at the K + 1 points of every MPC horizon, all of them on its own update grid when the
-    MPC's dt and period are multiples of it. It holds a window of ``window`` consecutive
-    grid samples from one :meth:`BodyReference.eval_many` (the same interpolation at the
-    same times, so the same numbers) and samples a new window when a read leaves it; a
-    time more than 1 ns off the grid is evaluated directly.
+    """A :class:`BodyReference` read on the time grid ``j * period`` through a
+    :class:`~drake_qmpc.core.grid.GridWindow` (one ``eval_many`` per window of grid points;
+    a time off the grid is evaluated directly).
 
     Args:
         reference: the reference.
@@ -247,60 +244,34 @@ class GridSampler:
     COLUMNS: ClassVar[dict[str, slice]] = {
         "p_WC": slice(0, 3), "v_WC": slice(3, 6), "rpy": slice(6, 9), "rpy_dot": slice(9, 12),
         "w_WB_W": slice(12, 15), "R_WB": slice(15, 24)}
-    _TOLERANCE = 1e-9  # [s]
 
     def __init__(self, reference: BodyReference, period: float, window: int = 500) -> None:
-        if not period > 0.0:
-            raise ValueError(f"period must be > 0, got {period}")
         self._ref = reference
-        self._period = float(period)
-        self._size = int(window)
-        self._start = 0
-        self._rows = np.empty((0, 24))
-        self.windows_sampled = 0
+        self._grid = GridWindow(lambda times: self._rows_of(reference.eval_many(times)),
+                                period, window)
+
+    @property
+    def windows_sampled(self) -> int:
+        return self._grid.windows_evaluated
 
     @staticmethod
     def _rows_of(s: BodySample) -> np.ndarray:
         return np.hstack([s.p_WC, s.v_WC, s.rpy, s.rpy_dot, s.w_WB_W,
                           s.R_WB.reshape(-1, 9)])
 
-    def _window(self, first: int, last: int) -> np.ndarray:
-        """The held samples, resampled to start at grid index ``first`` unless they
-        already cover ``first .. last``."""
-        if first < self._start or last >= self._start + len(self._rows):
-            n = max(self._size, last - first + 1)
-            rows = self._rows_of(self._ref.eval_many(self._period * (first + np.arange(n))))
-            rows.setflags(write=False)
-            self._start, self._rows = first, rows
-            self.windows_sampled += 1
-        return self._rows
-
-    def _index(self, t: float) -> int | None:
-        j = round(t / self._period)
-        return j if j >= 0 and abs(j * self._period - t) <= self._TOLERANCE else None
-
     def row(self, t: float) -> np.ndarray:
         """(24,) read-only row (see :attr:`COLUMNS`) of the reference at time t."""
-        j = self._index(t)
-        if j is None:
+        row = self._grid.row(t)
+        if row is None:
             return self._rows_of(self._ref.eval_many(np.array([float(t)])))[0]
-        return self._window(j, j)[j - self._start]
+        return row
 
     def rows(self, times: np.ndarray) -> np.ndarray:
-        """(n, 24) rows of the reference at the increasing times ``times`` (n,); rows
-        are a read-only view when every time is on the grid, evenly spaced."""
+        """(n, 24) rows of the reference at the times ``times`` (n,); a read-only view
+        when they are evenly spaced on the grid."""
         times = np.asarray(times, dtype=float)
-        n = times.size
-        first = self._index(float(times[0])) if n else None
-        last = self._index(float(times[-1])) if n else None
-        if first is not None and last is not None and (n == 1 or (last - first) % (n - 1) == 0):
-            step = (last - first) // (n - 1) if n > 1 else 1
-            j = first + step * np.arange(n)
-            if step > 0 and np.abs(j * self._period - times).max() <= self._TOLERANCE:
-                rows = self._window(first, last)
-                i = first - self._start
-                return rows[i:i + step * (n - 1) + 1:step]
-        return self._rows_of(self._ref.eval_many(times))
+        rows = self._grid.rows(times)
+        return self._rows_of(self._ref.eval_many(times)) if rows is None else rows
 
 
 # --------------------------------------------------------------------------------------

@@ -69,14 +69,16 @@ class ReferenceGenerator(LeafSystem):
                  geometry: LegGeometry = DEFAULT_GEOMETRY):
         super().__init__()
         self._ref = body_reference
-        self._gait = gait
+        # Its own copy of the gait, read on this system's update grid (Gait.sample_on_grid).
+        self._gait = Gait(gait.config)
+        self._gait.sample_on_grid(period)
         self._K = int(horizon)
         self._dt = float(dt)
         self._foothold = foothold or FootholdConfig()
         self._geom = geometry
         self._p_BH = hip_pitch_positions_base(geometry)
-        self._legs = LegReferencePlanner(gait, gait.config.swing_height, self._foothold,
-                                         geometry)
+        self._legs = LegReferencePlanner(self._gait, gait.config.swing_height,
+                                         self._foothold, geometry)
         # The body reference sampled ahead on this system's update grid: the leg
         # references need it at every tick, the MPC command on its horizon.
         self._grid = GridSampler(body_reference, period)

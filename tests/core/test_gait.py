@@ -204,3 +204,26 @@ def test_scalar_fast_path_equals_vector_path():
             for f in dataclasses.fields(a):
                 np.testing.assert_array_equal(np.asarray(getattr(a, f.name)),
                                               np.asarray(getattr(b, f.name))[0], err_msg=f.name)
+
+
+def test_gait_read_on_a_grid_equals_direct_evaluation():
+    from drake_qmpc.core.gait import Gait, GaitConfig
+
+    for name in ("trot", "stand"):
+        cfg = GaitConfig(name=name, start_time=0.3)
+        plain, gridded = Gait(cfg), Gait(cfg)
+        gridded.sample_on_grid(0.002, window=100)
+        fields = ("phase", "in_stance", "stance_phase", "swing_phase", "time_to_touchdown",
+                  "time_to_liftoff")
+        for k in range(0, 1500, 7):
+            t = 0.002 * k
+            for times in (t, 0.01 * (k // 5) + 0.05 * np.arange(10), t + 0.0007,
+                          np.array([t, t + 0.004, t + 0.02])):
+                a, b = plain.evaluate(times), gridded.evaluate(times)
+                for f in fields:
+                    np.testing.assert_allclose(getattr(b, f), getattr(a, f), rtol=1e-12,
+                                               atol=1e-12, err_msg=f"{name} {f} at {times}")
+                assert getattr(b, "in_stance").dtype == bool
+        np.testing.assert_array_equal(gridded.contact_schedule(1.3, 0.05, 10),
+                                      plain.contact_schedule(1.3, 0.05, 10))
+        assert gridded._grid.windows_evaluated > 1  # the window moved with the reads
