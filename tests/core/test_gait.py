@@ -223,7 +223,7 @@ def test_gait_read_on_a_grid_equals_direct_evaluation():
                 for f in fields:
                     np.testing.assert_allclose(getattr(b, f), getattr(a, f), rtol=1e-12,
                                                atol=1e-12, err_msg=f"{name} {f} at {times}")
-                assert getattr(b, "in_stance").dtype == bool
+                assert b.in_stance.dtype == bool
         np.testing.assert_array_equal(gridded.contact_schedule(1.3, 0.05, 10),
                                       plain.contact_schedule(1.3, 0.05, 10))
         assert gridded._grid.windows_evaluated > 1  # the window moved with the reads
