@@ -87,6 +87,9 @@ class QpOptions:
     osqp_check_termination: int = 10
     # Polish the OSQP, ProxQP and Clarabel answers on their active set (module docstring).
     refine: bool = True
+    # OSQP (with refine): first try the warm start's active set (the rows the previous
+    # plan holds at equality) by one KKT solve; only if that is not the optimum, run OSQP.
+    active_set_hot_start: bool = True
     # ProxQP: absolute tolerance.
     proxsuite_eps_abs: float = 1e-6
     # Clarabel: gap and feasibility tolerances.
@@ -269,6 +272,12 @@ class _DrakeBackend(QpBackend):
         return prog
 
 
+# Rows within this (relative to max(1, |d|)) of their bound count as active in a warm start.
+_HOT_START_TOL = 1e-6
+# Active-set corrections tried from a warm start before OSQP is run.
+_HOT_START_PASSES = 3
+
+
 class DrakeOsqpBackend(_DrakeBackend):
     """Drake's ``MathematicalProgram`` + ``OsqpSolver``, warm-started, refined."""
 
@@ -293,6 +302,14 @@ class DrakeOsqpBackend(_DrakeBackend):
                 opts.SetOption(OsqpSolver.id(), key, value)
 
     def solve(self, qp: QpData, guess: np.ndarray | None = None) -> QpResult:
+        if self.options.active_set_hot_start and self.options.refine and guess is not None:
+            # The previous plan's tight rows as the predicted active set: a KKT point found
+            # from it (refine_on_active_set verifies the KKT conditions) is the optimum of
+            # this strictly convex QP, the one OSQP would be polished to.
+            tight = qp.C @ guess - qp.d >= -_HOT_START_TOL * np.maximum(1.0, np.abs(qp.d))
+            x = refine_on_active_set(qp, tight, max_passes=_HOT_START_PASSES)
+            if x is not None:
+                return QpResult(x, "solved", 0, refined=True)
         prog = self._program(qp)
         result = self._run(prog, qp, guess, self._options)
         if result.x is not None and self.options.refine and not result.refined:

@@ -195,3 +195,23 @@ def test_osqp_carries_on_to_tight_tolerances_when_the_refinement_fails(robot, mo
     assert len(calls) == 2 and result.refined
     assert result.iterations > loose.iterations
     assert np.max(np.abs(result.x - x_ref)) < 1e-3
+
+
+def test_osqp_hot_start_from_the_previous_active_set(robot):
+    """A warm start whose tight rows are the optimum's active set is answered by one KKT
+    solve (no OSQP iteration); one whose active set is wrong still goes to OSQP, and both
+    end at the optimum."""
+    qp = mpc_qp(robot, TROT, seed=4, mu=0.05, f_max=80.0)  # several active rows
+    x_ref = reference_solution(qp)
+    backend = make_backend("osqp")
+    hot = backend.solve(qp, x_ref + 1e-9)
+    assert hot.iterations == 0 and hot.refined and hot.status == "solved"
+    np.testing.assert_allclose(hot.x, x_ref, atol=1e-3)  # the reference is an interior point
+    # The unconstrained optimum as the guess: no row tight, the wrong active set.
+    free = np.linalg.solve(qp.H, -qp.g)
+    assert np.max(qp.C @ free - qp.d) > 1.0
+    cold = backend.solve(qp, free)
+    assert cold.iterations > 0
+    np.testing.assert_allclose(cold.x, x_ref, atol=1e-3)
+    off = make_backend("osqp", QpOptions(active_set_hot_start=False)).solve(qp, x_ref)
+    assert off.iterations > 0
