@@ -307,6 +307,9 @@ class DrakeOsqpBackend(_DrakeBackend):
             # from it (refine_on_active_set verifies the KKT conditions) is the optimum of
             # this strictly convex QP, the one OSQP would be polished to.
             tight = qp.C @ guess - qp.d >= -_HOT_START_TOL * np.maximum(1.0, np.abs(qp.d))
+            # A row of a force the previous plan did not have (zero: a foot that was not
+            # in stance at that step) says nothing about this one: leave it out.
+            tight &= (np.abs(qp.C) @ np.abs(guess)) > 0.0
             x = refine_on_active_set(qp, tight, max_passes=_HOT_START_PASSES)
             if x is not None:
                 return QpResult(x, "solved", 0, refined=True)
