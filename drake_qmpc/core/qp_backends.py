@@ -320,10 +320,10 @@ class DrakeOsqpBackend(_DrakeBackend):
             # variant at K = 40, where the Hessian's condition is ~1e8): rather than hand
             # back an iterate that can be tens of newtons off, carry on from it to tight
             # tolerances with OSQP's own polishing, and refine again.
-            tight = self._run(prog, qp, result.x, self._tight_options)
-            tight.iterations += result.iterations
-            if tight.x is not None:
-                return tight
+            polished = self._run(prog, qp, result.x, self._tight_options)
+            polished.iterations += result.iterations
+            if polished.x is not None:
+                return polished
         return result
 
     def _run(self, prog: "_CachedProgram", qp: QpData, guess, options) -> QpResult:

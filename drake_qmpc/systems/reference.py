@@ -75,7 +75,6 @@ class ReferenceGenerator(LeafSystem):
         self._K = int(horizon)
         self._dt = float(dt)
         self._foothold = foothold or FootholdConfig()
-        self._geom = geometry
         self._p_BH = hip_pitch_positions_base(geometry)
         self._legs = LegReferencePlanner(self._gait, gait.config.swing_height,
                                          self._foothold, geometry)

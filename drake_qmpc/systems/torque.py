@@ -8,9 +8,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, fk_jac_floats
-from drake_qmpc.core.so3 import quat_to_rotation_floats
-from drake_qmpc.systems.estimator import NX
-from drake_qmpc.systems.reference import (
+from drake_qmpc.core.leg_reference import (
     LEG_REFERENCE_SIZE,
     P_FOOT_REF,
     Q_REF,
@@ -18,6 +16,8 @@ from drake_qmpc.systems.reference import (
     STANCE,
     V_FOOT_REF,
 )
+from drake_qmpc.core.so3 import quat_to_rotation_floats
+from drake_qmpc.systems.estimator import NX
 
 #: Layout of ``torque_info``: [fault count, fault flag of the latest update (0/1)].
 TORQUE_INFO_SIZE = 2
