@@ -1,4 +1,4 @@
-"""``qmpc bench``: how long the MPC update and the closed loop take (issue 6).
+"""``qmpc bench``: how long the MPC update and the closed loop take.
 
 Two parts:
 
@@ -105,26 +105,26 @@ def record_sequence(name: str, instances: int) -> RecordedSequence:
     # The plant state is logged at the MPC's rate from t = 0.
     keep = np.flatnonzero(log["t"] >= skip - 1e-9)[:instances]
     return RecordedSequence(name=name, scenario=scenario, times=log["t"][keep],
-                            states=log["x"][keep], mass=qd.mpc.solver.config.mass)
+                            states=log["x"][keep], mass=qd.mpc.config.mass)
 
 
 def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
     """The arguments of ``CentroidalMpcSolver.solve`` for every recorded state, with the
-    command the closed loop's ReferenceGenerator would send at horizon K."""
+    command the closed loop's motion generator would send at horizon K."""
     from drake_qmpc.core.foothold import FootholdConfig
     from drake_qmpc.core.gait import Gait, GaitConfig
+    from drake_qmpc.core.motion import MotionGenerator
     from drake_qmpc.systems.estimator import contact_points_world, quat_wxyz_to_rotation
-    from drake_qmpc.systems.reference import ReferenceGenerator
 
     sc = seq.scenario
-    generator = ReferenceGenerator(
+    generator = MotionGenerator(
         sc.make_reference(), Gait(GaitConfig(**dataclasses.asdict(sc.gait))),
         horizon=horizon, dt=sc.mpc.dt, period=sc.reference_period,
         foothold=FootholdConfig(**dataclasses.asdict(sc.foothold)))
     out = []
     for t, x in zip(seq.times, seq.states):
         feet = contact_points_world(x)
-        cmd = generator.CalcMpcCommand(float(t), x, feet)
+        cmd = generator.mpc_command(float(t), x[22:25], feet)
         out.append((x[4:7].copy(), x[22:25].copy(), quat_wxyz_to_rotation(x[0:4]),
                     x[19:22].copy(), cmd.feet, cmd.schedule, cmd.reference))
     return out
@@ -157,8 +157,9 @@ def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str
     assert isinstance(qp, QpOptions)
     solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, "clarabel", qp=qp))
     refs = {}
+    sol = None
     for i in indices:
-        sol = solver.solve(*instances[i])
+        sol = solver.solve(*instances[i], previous=sol)
         if not sol.fallback:
             refs[int(i)] = sol.forces
     return refs
@@ -173,17 +174,18 @@ def time_mpc_row(seq: RecordedSequence, instances: list[tuple], variant: str, ho
     # Untimed: one instance per contact count, so the once-per-size setup (Drake builds a
     # MathematicalProgram per QP size) stays out of the per-call numbers.
     seen = set()
+    sol = None  # the previous plan, as the closed loop's Context holds it
     for inst in instances:
         n = int(np.count_nonzero(inst[5]))
         if n not in seen:
             seen.add(n)
-            solver.solve(*inst)
+            sol = solver.solve(*inst, previous=sol)
     total, build, qp, n_vars, n_cons, errs = [], [], [], [], [], []
     fallbacks = 0
     start = time.perf_counter()
     for i, inst in enumerate(instances):
         t0 = time.perf_counter()
-        sol = solver.solve(*inst)
+        sol = solver.solve(*inst, previous=sol)
         total.append(time.perf_counter() - t0)
         build.append(sol.build_time_s)
         qp.append(sol.qp_time_s)
@@ -294,7 +296,19 @@ def time_bare_plant(duration: float = 3.0) -> dict:
 
 
 def run_bench(cfg: BenchConfig, emit) -> list[dict]:
-    """Measure everything ``cfg`` asks for; ``emit(row)`` is called as rows complete."""
+    """Measure everything ``cfg`` asks for; ``emit(row)`` is called as rows complete.
+
+    BLAS runs single-threaded throughout: the MPC's matrices are small (~100 x 100) and a
+    multi-threaded BLAS only contends with the simulator on a 2-core machine (measured:
+    QP assembly 4.6 ms -> 0.5 ms), as in every simulation (``SimulateQuadruped``).
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _run_bench(cfg, emit)
+
+
+def _run_bench(cfg: BenchConfig, emit) -> list[dict]:
     from drake_qmpc.core.qp_backends import available_backends, check_backend
     from drake_qmpc.scenario import list_scenarios
 

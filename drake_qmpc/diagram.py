@@ -10,19 +10,15 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import (
-    Diagram,
-    DiagramBuilder,
-    EventStatus,
-    LeafSystem,
-)
-from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSink
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, EventStatus
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.mpc_qp import MpcConfig
@@ -32,47 +28,13 @@ from drake_qmpc.robot import (
     NOMINAL_BASE_HEIGHT,
     AddQuadruped,
     SetStandingState,
-    actuator_input_indices,
 )
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.estimator import StateEstimator
+from drake_qmpc.systems.monitors import FallMonitor
 from drake_qmpc.systems.mpc import CentroidalMpc
 from drake_qmpc.systems.reference import ReferenceGenerator
 from drake_qmpc.systems.torque import TorqueController
-
-
-class BodyContactMonitor(LeafSystem):
-    """Flags contact between the robot's body (not its feet) and the ground.
-
-    A geometry query of the current poses (SceneGraph's point-pair penetrations): no
-    contact solve, and it reads the poses, not the plant's contact results (those are not
-    sampled at each step; see ``robot.AddQuadruped``).
-
-    .. pydrake_system::
-
-        name: BodyContactMonitor
-        input_ports:
-        - geometry_query
-        output_ports:
-        - body_contact
-    """
-
-    def __init__(self, plant: MultibodyPlant):
-        super().__init__()
-        from pydrake.common.value import AbstractValue
-        from pydrake.geometry import QueryObject
-
-        self._body_geometries = set(plant.GetCollisionGeometriesForBody(
-            plant.GetBodyByName(BASE_BODY_NAME)))
-        self._port = self.DeclareAbstractInputPort("geometry_query",
-                                                   AbstractValue.Make(QueryObject()))
-        self.DeclareVectorOutputPort("body_contact", 1, self._Calc)
-
-    def _Calc(self, context, output):
-        body = self._body_geometries
-        touching = any(pair.id_A in body or pair.id_B in body
-                       for pair in self._port.Eval(context).ComputePointPairPenetration())
-        output.SetAtIndex(0, float(touching))
 
 
 @dataclass
@@ -86,6 +48,7 @@ class QuadrupedDiagram:
     reference: ReferenceGenerator
     mpc: CentroidalMpc
     torque: TorqueController
+    monitor: FallMonitor
     loggers: dict[str, VectorLogSink]
     scenario: Scenario
     visualizer: object = None
@@ -142,13 +105,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     mpc = builder.AddNamedSystem("mpc", CentroidalMpc(
         mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure))
     torque = builder.AddNamedSystem("torque", TorqueController(scenario.torque))
-    monitor = builder.AddNamedSystem("monitor", BodyContactMonitor(plant))
-
-    # Leg-order torques -> the plant's actuation vector.
-    idx = actuator_input_indices(plant)
-    P = np.zeros((plant.num_actuators(), 12))
-    P[idx, np.arange(12)] = 1.0
-    to_actuation = builder.AddNamedSystem("to_actuation", MatrixGain(P))
+    monitor = builder.AddNamedSystem("monitor", FallMonitor(
+        plant, base_body_name=BASE_BODY_NAME, nominal_height=NOMINAL_BASE_HEIGHT))
 
     c = builder.Connect
     c(plant.get_state_output_port(), estimator.GetInputPort("plant_state"))
@@ -170,8 +128,9 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     c(estimate, torque.GetInputPort("estimated_state"))
     c(reference.GetOutputPort("leg_reference"), torque.GetInputPort("leg_reference"))
     c(mpc.GetOutputPort("contact_forces"), torque.GetInputPort("contact_forces"))
-    c(torque.GetOutputPort("joint_torques"), to_actuation.get_input_port())
-    c(to_actuation.get_output_port(), plant.get_actuation_input_port())
+    # The plant's actuation input is in leg order (robot.VerifyStateLayout checks it).
+    c(torque.GetOutputPort("joint_torques"), plant.get_actuation_input_port())
+    c(plant.get_state_output_port(), monitor.GetInputPort("plant_state"))
     c(scene_graph.get_query_output_port(), monitor.GetInputPort("geometry_query"))
 
     systems = {"plant": plant, "estimator": estimator, "reference": reference, "mpc": mpc,
@@ -199,23 +158,13 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     diagram.set_name(f"quadruped_{scenario.name}")
     return QuadrupedDiagram(diagram=diagram, plant=plant, scene_graph=scene_graph,
                             estimator=estimator, reference=reference, mpc=mpc, torque=torque,
-                            loggers=loggers, scenario=scenario, visualizer=visualizer,
+                            monitor=monitor, loggers=loggers, scenario=scenario, visualizer=visualizer,
                             duration=scenario.sim_duration(body_reference))
 
 
 @dataclass
-class FallCriteria:
-    """When a run counts as a fall and stops early."""
-
-    # Base height below this fraction of the nominal height [-].
-    min_height_frac: float = 0.6
-    # Tilt (angle between body z and world z) above this [rad].
-    max_tilt: float = 1.0
-
-
-@dataclass
 class SimulationResult:
-    """What a simulation produced."""
+    """What a simulation produced (read from its Context at the end)."""
 
     logs: dict[str, dict[str, np.ndarray]]  # name -> {"t": (N,), "x": (N, n)}
     sim_time_s: float
@@ -224,63 +173,67 @@ class SimulationResult:
     fall_time_s: float | None
     mpc_solves: int
     mpc_fallbacks: int
-    extra: dict = field(default_factory=dict)
+
+
+def SetInitialState(qd: QuadrupedDiagram, context: Context) -> None:
+    """Put the robot in ``context`` (the diagram's) standing level at rest."""
+    SetStandingState(qd.plant, qd.plant.GetMyMutableContextFromRoot(context))
+
+
+def ReadResult(qd: QuadrupedDiagram, context: Context, *, wall_time_s: float = 0.0
+               ) -> SimulationResult:
+    """The logs, counters and fall of a simulation, from its root ``context``."""
+    logs = {}
+    for name, logger in qd.loggers.items():
+        log = logger.FindLog(context)
+        logs[name] = {"t": np.array(log.sample_times()), "x": np.array(log.data()).T}
+    n_solves, n_fallbacks = qd.mpc.GetCounters(context)
+    fell, t_fall = qd.monitor.GetFall(qd.monitor.GetMyContextFromRoot(context))
+    return SimulationResult(logs=logs, sim_time_s=context.get_time(), wall_time_s=wall_time_s,
+                            fell=fell, fall_time_s=t_fall, mpc_solves=n_solves,
+                            mpc_fallbacks=n_fallbacks)
 
 
 def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
                       fall: FallCriteria | None = None, progress=None,
                       stop_on_fall: bool = True) -> SimulationResult:
-    """Simulate from the standing state and collect the logs.
+    """Simulate from the standing state, in a fresh Context, and collect the results.
+
+    The diagram is a description: every simulation gets its own Context, so simulating
+    one diagram twice gives the same results twice.
 
     Args:
         qd: the built diagram.
         duration: simulated time [s]; the scenario's by default.
-        fall: fall criteria; a fall ends the run early (``fell=True``).
+        fall: fall criteria (the FallMonitor's defaults if None).
         progress: optional callable(t_sim) called about every 0.1 s of sim time.
+        stop_on_fall: a fall ends the run early (``fell=True`` either way).
     """
-    fall = fall or FallCriteria()
     duration = qd.duration if duration is None else float(duration)
     if not duration > 0:
         raise ValueError(f"duration must be > 0, got {duration}")
     simulator = Simulator(qd.diagram)
     context = simulator.get_mutable_context()
-    plant_context = qd.plant.GetMyMutableContextFromRoot(context)
-    SetStandingState(qd.plant, plant_context)
-    state = {"fell": False, "t_fall": None, "last_progress": -1.0, "last_check": -1.0}
-    min_z = fall.min_height_frac * NOMINAL_BASE_HEIGHT
-    monitor_sys = qd.diagram.GetSubsystemByName("monitor")
+    SetInitialState(qd, context)
+    monitor_context = qd.monitor.GetMyMutableContextFromRoot(context)
+    qd.monitor.SetCriteria(monitor_context, fall or FallCriteria(), stop_on_fall=stop_on_fall)
+    if progress is not None:
+        last = [-1.0]
 
-    check_period = 0.01  # [s] of sim time between fall checks (a fall takes far longer)
-    monitor_context = monitor_sys.GetMyContextFromRoot(context)
-    body_port = monitor_sys.GetOutputPort("body_contact")
-
-    def monitor(root_context):
-        t = root_context.get_time()
-        if t - state["last_check"] < check_period and t < duration:
+        def report(root_context):
+            t = root_context.get_time()
+            if t - last[0] >= 0.1:
+                last[0] = t
+                progress(t)
             return EventStatus.Succeeded()
-        state["last_check"] = t
-        if progress is not None and t - state["last_progress"] >= 0.1:
-            state["last_progress"] = t
-            progress(t)
-        qw, qx, qy, qz, _, _, z = qd.plant.GetPositions(plant_context)[:7]
-        # Angle between body z and world z: R[2, 2] = 1 - 2 (x^2 + y^2) of the unit quaternion.
-        n2 = qw * qw + qx * qx + qy * qy + qz * qz
-        tilt = np.arccos(np.clip(1.0 - 2.0 * (qx * qx + qy * qy) / n2, -1.0, 1.0))
-        body = body_port.Eval(monitor_context)[0] > 0.5
-        if z < min_z or tilt > fall.max_tilt or body or not np.isfinite(z):
-            state["fell"] = True
-            state["t_fall"] = t
-            if stop_on_fall:
-                return EventStatus.ReachedTermination(qd.diagram, "fell")
-        return EventStatus.Succeeded()
 
-    simulator.set_monitor(monitor)
+        simulator.set_monitor(report)
     simulator.set_target_realtime_rate(0.0)
     if qd.visualizer is not None:
         qd.visualizer.StartRecording(False)
     from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(limits=1):  # see drake_qmpc/__init__.py
+    with threadpool_limits(limits=1):  # small matrices: a multi-threaded BLAS only contends
         simulator.Initialize()
         wall = time.perf_counter()
         simulator.AdvanceTo(duration)
@@ -288,11 +241,4 @@ def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
     if qd.visualizer is not None:
         qd.visualizer.StopRecording()
         qd.visualizer.PublishRecording()
-    logs = {}
-    for name, logger in qd.loggers.items():
-        log = logger.FindLog(context)
-        logs[name] = {"t": np.array(log.sample_times()), "x": np.array(log.data()).T}
-    solver = qd.mpc.solver
-    return SimulationResult(logs=logs, sim_time_s=context.get_time(), wall_time_s=wall,
-                            fell=state["fell"], fall_time_s=state["t_fall"],
-                            mpc_solves=solver.n_solves, mpc_fallbacks=solver.n_fallbacks)
+    return ReadResult(qd, context, wall_time_s=wall)

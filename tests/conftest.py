@@ -13,3 +13,17 @@ FEET = np.array(
 @pytest.fixture
 def robot():
     return {"mass": MASS, "inertia": INERTIA.copy(), "feet": FEET.copy()}
+
+
+def qp_of_schedule(A, b, x_ref, state_weights, w_f, schedule, N_face, b_face):
+    """The QP (30) of the full prediction ``X = A f + b`` for a contact schedule, built from
+    the MPC's own pieces (stance columns, constraint rows, assembly)."""
+    from drake_qmpc.core.mpc_qp import assemble_qp, constraint_rows, stance_columns
+
+    schedule = np.asarray(schedule, dtype=bool)
+    K = schedule.shape[1]
+    columns = stance_columns(schedule)
+    n = len(columns) // 3
+    C, d = constraint_rows(N_face, b_face, n)
+    return assemble_qp(np.asarray(A)[:, columns], b, x_ref, np.tile(state_weights, K),
+                       np.tile(w_f, n), C, d, columns)

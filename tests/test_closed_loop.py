@@ -43,7 +43,7 @@ def true_pose(res):
 
 def check_forces(qd, res):
     """The commanded forces satisfy the pyramid and bounds at every MPC call."""
-    cfg = qd.mpc.solver.config
+    cfg = qd.mpc.config
     f = res.logs["contact_forces"]["x"].reshape(-1, 4, 3)
     stance = res.logs["solve_info"]["x"][:, 6:10] > 0.5
     assert len(f) >= int(res.sim_time_s / 0.01) - 1

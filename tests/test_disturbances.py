@@ -52,7 +52,7 @@ def test_unknown_payload_is_carried_but_not_modelled():
     m0 = qd0.plant.CalcTotalMass(qd0.plant.CreateDefaultContext())
     m = qd.plant.CalcTotalMass(qd.plant.CreateDefaultContext())
     assert m == pytest.approx(m0 + 3.0)
-    assert qd.mpc.solver.config.mass == pytest.approx(m0)  # the controller does not know
+    assert qd.mpc.config.mass == pytest.approx(m0)  # the controller does not know
     # The heavier robot sags further below the reference than the nominal one.
     z0 = base_xyz(res0)[1][-20:, 2].mean()
     z = base_xyz(res)[1][-20:, 2].mean()

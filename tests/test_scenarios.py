@@ -24,7 +24,11 @@ def test_scenario_loads_and_builds(name):
     qd = MakeQuadrupedDiagram(scenario)
     assert qd.duration == pytest.approx(scenario.sim_duration(reference))
     assert {"body_state", "body_reference", "solve_info", "contact_forces"} <= set(qd.loggers)
-    assert qd.mpc.solver is not None
+    # The MPC runs the scenario's settings, with the plant's mass (no payload here).
+    assert (qd.mpc.config.variant, qd.mpc.config.horizon, qd.mpc.config.dt) == \
+        (scenario.mpc.variant, scenario.mpc.horizon, scenario.mpc.dt)
+    assert qd.mpc.config.mass == pytest.approx(
+        qd.plant.CalcTotalMass(qd.plant.CreateDefaultContext()))
 
 
 @pytest.mark.parametrize(

@@ -102,28 +102,54 @@ class MpcConfig:
         check_backend(self.backend)
         self.qp.validate()
 
-    def qp_options(self) -> QpOptions:
-        """The backend options of this configuration."""
-        return self.qp
-
     def state_weights(self) -> np.ndarray:
         """(12,) diagonal of W_k, in the order of x_k = [p, pdot, dtheta, omega]."""
         return np.concatenate([self.w_p, self.w_pdot, self.w_theta, self.w_omega]).astype(float)
 
 
-@dataclass
+def _read_only(*arrays) -> None:
+    """Freeze the arrays of an immutable value (copies shared by Drake stay unchanged)."""
+    for a in arrays:
+        if isinstance(a, np.ndarray):
+            a.setflags(write=False)
+
+
+@dataclass(frozen=True)
 class MpcReference:
-    """Reference states over the horizon, k = 1..K, world frame."""
+    """Reference states over the horizon, k = 1..K, world frame (immutable)."""
 
     p: np.ndarray  # (K, 3) CoM positions [m]
     v: np.ndarray  # (K, 3) CoM velocities [m/s]
     R: np.ndarray  # (K, 3, 3) orientations R_WB
     w: np.ndarray  # (K, 3) angular velocities w_WB_W [rad/s]
 
+    def __post_init__(self) -> None:
+        _read_only(self.p, self.v, self.R, self.w)
 
-@dataclass
+    def __deepcopy__(self, memo) -> "MpcReference":
+        return self  # immutable: a copy may share it
+
+
+@dataclass(frozen=True)
+class MpcCommand:
+    """What the MPC needs from the motion generator at one time (immutable; the value of
+    the ``mpc_command`` port)."""
+
+    time: float  # [s]
+    reference: MpcReference  # states x_1..x_K to track
+    schedule: np.ndarray  # (n_feet, K) bool, True = stance at step k
+    feet: np.ndarray  # (K, n_feet, 3) world contact points over the horizon [m]
+
+    def __post_init__(self) -> None:
+        _read_only(self.schedule, self.feet)
+
+    def __deepcopy__(self, memo) -> "MpcCommand":
+        return self  # immutable: a copy may share it
+
+
+@dataclass(frozen=True)
 class MpcSolution:
-    """The MPC's answer: the whole force plan and what it predicts."""
+    """The MPC's answer: the whole force plan and what it predicts (immutable)."""
 
     forces: np.ndarray  # (K, n_feet, 3) world contact forces [N], zero for swing feet
     states: np.ndarray  # (K, 12) predicted x_1..x_K = [p, pdot, dtheta, omega]
@@ -142,31 +168,13 @@ class MpcSolution:
         """(n_feet, 3) forces to apply now, f_0."""
         return self.forces[0]
 
+    def __post_init__(self) -> None:
+        _read_only(self.forces, self.states, self.schedule)
+
     def __deepcopy__(self, memo) -> "MpcSolution":
-        # A plan is never modified once made. Drake copies abstract state and port values
+        # Immutable (frozen, read-only arrays). Drake copies abstract state and port values
         # by deep copy (several times per MPC update); sharing this one is the same.
         return self
-
-
-def assemble_qp(A, b, x_ref, weights, w_f, schedule, N_face, b_face) -> QpData:
-    """Cost and constraints of (30) in the stance forces only.
-
-    Args:
-        A, b: prediction X = A f + b, (12K, 3 n_feet K) and (12K,).
-        x_ref: (12K,) stacked reference states.
-        weights: (12,) diagonal of W_k (same for every k).
-        w_f: (3,) diagonal of W_f per force.
-        schedule: (n_feet, K) bool contact schedule (True = stance).
-        N_face, b_face: (3, 6), (6,) of Eq. (5) for a stance foot.
-    """
-    schedule = np.asarray(schedule, dtype=bool)
-    K = schedule.shape[1]
-    columns = stance_columns(schedule)
-    n_contacts = len(columns) // 3
-    C = np.kron(np.eye(n_contacts), N_face.T)
-    d = np.tile(b_face, n_contacts)
-    return qp_from_columns(np.asarray(A)[:, columns], b, x_ref, np.tile(weights, K),
-                           np.tile(w_f, n_contacts), C, d, columns)
 
 
 def stance_columns(schedule: np.ndarray) -> np.ndarray:
@@ -175,15 +183,25 @@ def stance_columns(schedule: np.ndarray) -> np.ndarray:
     return (np.flatnonzero(stance)[:, None] * 3 + np.arange(3)).reshape(-1)
 
 
-def qp_from_columns(As, b, x_ref, state_weights, force_weights, C, d, columns) -> QpData:
-    """The QP (30) from the stance columns ``As`` of A: ``H = 2 (As^T W As + W_f)``,
-    ``g = 2 As^T W (b - x_ref)``.
+def constraint_rows(N_face: np.ndarray, b_face: np.ndarray, n_contacts: int
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (5) for ``n_contacts`` stance forces: ``C f_s <= d``, (6 n, 3 n) and (6 n,).
+
+    Args:
+        N_face, b_face: (3, 6), (6,) of one stance foot (:func:`friction_pyramid`).
+    """
+    return np.kron(np.eye(n_contacts), N_face.T), np.tile(b_face, n_contacts)
+
+
+def assemble_qp(As, b, x_ref, state_weights, force_weights, C, d, columns) -> QpData:
+    """The QP (30) in the stance forces only, from the stance columns ``As`` of A:
+    ``H = 2 (As^T W As + W_f)``, ``g = 2 As^T W (b - x_ref)``.
 
     Args:
         As: (12K, n) stance columns of A; b, x_ref: (12K,).
         state_weights: (12K,) diagonal of W; force_weights: (n,) diagonal of W_f.
         C, d: (m, n), (m,) constraint rows of the stance feet.
-        columns: (n,) the stance columns' indices into f.
+        columns: (n,) the stance columns' indices into f (:func:`stance_columns`).
     """
     WA = As * state_weights[:, None]
     H = As.T @ WA
@@ -234,35 +252,29 @@ def static_forces(schedule, mass: float, f_min: float, f_max: float,
 class CentroidalMpcSolver:
     """Builds and solves the MPC QP (30) each control step.
 
+    A description, not a memory: the previous plan (warm start, fallback shift) is an
+    argument of :meth:`solve` and the new plan its result, so the caller keeps the MPC's
+    state (the ``CentroidalMpc`` system keeps it in its Context). What the object holds
+    is fixed by the configuration, or a cache of pure functions of it (the constraint
+    rows per contact count, the backend's programs per QP size).
+
     Usage::
 
         mpc = CentroidalMpcSolver(MpcConfig(variant="proposed"))
         sol = mpc.solve(p0, v0, R0, w0, feet, schedule, reference)
+        sol = mpc.solve(p0, v0, R0, w0, feet, schedule, reference, previous=sol)
         f_now = sol.first_forces
-
-    Counts its solves and fallbacks (``n_solves``, ``n_fallbacks``).
 
     Args:
         config: the MPC's parameters.
         gravity: (3,) [m/s^2]; normal: (3,) contact normal of every foot.
-        resolve_period: time between two solves [s], if known: the warm start is the
-            previous plan advanced by ``resolve_period / dt`` steps (interpolated).
-            None: the previous plan as it is, right when solves come much faster than
-            ``dt`` (100 Hz against 0.05 s: measured 10 OSQP iterations instead of 30 with
-            a whole-step shift).
 
     Raises:
         ValueError: a bad configuration field, or a backend that is not installed.
     """
 
-    def __init__(self, config: MpcConfig, *, gravity=GRAVITY, normal=(0.0, 0.0, 1.0),
-                 resolve_period: float | None = None):
+    def __init__(self, config: MpcConfig, *, gravity=GRAVITY, normal=(0.0, 0.0, 1.0)):
         config.validate()
-        if resolve_period is not None and not resolve_period >= 0:
-            raise ValueError(f"resolve_period must be >= 0, got {resolve_period}")
-        # Fraction of an MPC step the plan advances between solves (warm start).
-        self._advance = 0.0 if resolve_period is None else \
-            min(float(resolve_period) / config.dt, 1.0)
         self.config = config
         self.gravity = np.asarray(gravity, dtype=float)
         self.inertia_body = check_inertia(np.diag(np.asarray(config.inertia, dtype=float)))
@@ -274,18 +286,27 @@ class CentroidalMpcSolver:
         self._weights = config.state_weights()
         self._w_f = np.asarray(config.w_f, dtype=float)
         self._state_weights = np.tile(self._weights, int(config.horizon))
-        self.backend = make_backend(config.backend, config.qp_options())
-        # Per contact count: constraint rows C, d and force weights (built once).
+        self.backend = make_backend(config.backend, config.qp)
+        # Caches (pure functions of the configuration): constraint rows C, d and force
+        # weights per contact count; stance columns per schedule.
         self._rows: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._columns: dict[bytes, np.ndarray] = {}
-        self._previous: MpcSolution | None = None
-        self.n_solves = 0
-        self.n_fallbacks = 0
-        # Test hook: when True the next solves are treated as failed (fault injection).
-        self.inject_failure = False
+
+    def initial_plan(self, n_feet: int = 4) -> MpcSolution:
+        """The plan before the first solve: the weight spread over all feet, with status
+        ``"initial"`` (not a fallback: nothing has been solved yet)."""
+        K = self.config.horizon
+        schedule = np.ones((n_feet, K), bool)
+        cfg = self.config
+        return MpcSolution(forces=static_forces(schedule, cfg.mass, cfg.f_min, cfg.f_max,
+                                                self.gravity),
+                           states=np.zeros((K, STATE_DIM)), status="initial", fallback=False,
+                           solve_time_s=0.0, schedule=schedule)
 
     # ------------------------------------------------------------------------------
-    def solve(self, p0, v0, R0, w0, feet, schedule, reference: MpcReference) -> MpcSolution:
+    def solve(self, p0, v0, R0, w0, feet, schedule, reference: MpcReference, *,
+              previous: MpcSolution | None = None, inject_failure: bool = False
+              ) -> MpcSolution:
         """One MPC update: predict, assemble, solve; never raises on a bad solve.
 
         Args:
@@ -294,6 +315,10 @@ class CentroidalMpcSolver:
             feet: (n_feet, 3) or (K, n_feet, 3) world contact points [m].
             schedule: (n_feet, K) bool, True where the foot is in stance at step k.
             reference: states x_1..x_K to track.
+            previous: the plan of the previous update (its forces warm-start the QP and,
+                shifted by one step, are the fallback), or None before the first solve.
+            inject_failure: treat the solve as failed (fault injection in tests and
+                robustness studies).
 
         Returns:
             The optimal plan, or a plan with ``fallback=True`` and the reason in ``status``.
@@ -301,8 +326,12 @@ class CentroidalMpcSolver:
         cfg = self.config
         K = cfg.horizon
         t_start = time.perf_counter()
-        self.n_solves += 1
+        if previous is not None and previous.status == "initial":
+            previous = None  # the placeholder of initial_plan() is not a solved plan
         schedule = np.asarray(schedule, dtype=bool)
+        if schedule.flags.writeable:  # the plan keeps it: a frozen copy, not the caller's
+            schedule = schedule.copy()
+            schedule.setflags(write=False)
         n_feet = np.asarray(feet).shape[-2]
         if schedule.shape != (n_feet, K):
             raise ValueError(f"schedule must have shape ({n_feet}, {K}), got {schedule.shape}")
@@ -310,9 +339,10 @@ class CentroidalMpcSolver:
             p0, v0, R0, w0, feet_k = self._checked_state(p0, v0, R0, w0, feet)
             x_ref = self.reference_vector(reference, R0)
         except ValueError as err:
-            return self._fallback(schedule, f"invalid_input: {err}", t_start, K, n_feet)
+            return self._fallback(previous, schedule, f"invalid_input: {err}", t_start, K,
+                                  n_feet)
         if not schedule.any():
-            return self._fallback(schedule, "no_stance_foot", t_start, K, n_feet)
+            return self._fallback(previous, schedule, "no_stance_foot", t_start, K, n_feet)
         RB, b = prediction_factors(cfg.mass, self.inertia_body, p0, v0, R0, w0, feet_k,
                                    cfg.dt, K, cfg.variant, self.gravity)
         key = schedule.tobytes()
@@ -321,20 +351,23 @@ class CentroidalMpcSolver:
             columns = self._columns[key] = stance_columns(schedule)
         As = condensed_matrix(RB, K, columns)
         C, d, force_weights = self._constraint_rows(len(columns) // 3)
-        qp = qp_from_columns(As, b, x_ref, self._state_weights, force_weights, C, d, columns)
+        qp = assemble_qp(As, b, x_ref, self._state_weights, force_weights, C, d, columns)
         t_built = time.perf_counter()
-        guess = self._warm_start(columns, n_feet) if self.backend.warm_starts else None
+        guess = None
+        if self.backend.warm_starts and previous is not None \
+                and previous.forces.shape == (K, n_feet, 3):
+            guess = previous.forces.reshape(-1)[columns]
         result = self.backend.solve(qp, guess)
         t_solved = time.perf_counter()
         x, status = result.x, result.status
-        if self.inject_failure:
+        if inject_failure:
             x, status = None, "injected_failure"
         if x is None:
-            return self._fallback(schedule, status, t_start, K, n_feet, RB, b)
+            return self._fallback(previous, schedule, status, t_start, K, n_feet, RB, b)
         viol = float((C @ x - d).max())  # NaN if x is not finite
         if not viol <= cfg.constraint_tolerance:
-            return self._fallback(schedule, f"{status}_violates_constraints", t_start, K,
-                                  n_feet, RB, b)
+            return self._fallback(previous, schedule, f"{status}_violates_constraints",
+                                  t_start, K, n_feet, RB, b)
         f_full = np.zeros(3 * n_feet * K)
         f_full[columns] = x
         forces = f_full.reshape(K, n_feet, 3)
@@ -342,7 +375,7 @@ class CentroidalMpcSolver:
             # Project tiny residuals onto the bounds so what leaves here satisfies (5).
             forces = self._project(forces, schedule)
             x = forces.reshape(-1)[columns]
-        sol = MpcSolution(
+        return MpcSolution(
             forces=forces,
             states=(As @ x + b).reshape(K, STATE_DIM),
             status=status,
@@ -355,8 +388,6 @@ class CentroidalMpcSolver:
             qp_time_s=t_solved - t_built,
             n_constraints=len(d),
         )
-        self._previous = sol
-        return sol
 
     def reference_vector(self, ref: MpcReference, R0: np.ndarray) -> np.ndarray:
         """Stack x_k^ref = [p, pdot, dtheta_ref = log(R_ref_k R0^T), omega] for k = 1..K."""
@@ -405,27 +436,10 @@ class CentroidalMpcSolver:
         if rows is None:
             # Shared by every QP of this size: backends must not modify them (they stay
             # writable because DAQP's wrapper takes writable buffers only).
-            C = np.kron(np.eye(n_contacts), self.N_face.T)
-            d = np.tile(self.b_face, n_contacts)
+            C, d = constraint_rows(self.N_face, self.b_face, n_contacts)
             wf = np.tile(self._w_f, n_contacts)
             rows = self._rows[n_contacts] = (C, d, wf)
         return rows
-
-    def _warm_start(self, columns, n_feet: int) -> np.ndarray | None:
-        """The previous plan advanced by ``resolve_period`` (interpolated), at ``columns``."""
-        if self._previous is None:
-            return None
-        prev = self._previous.forces
-        K = self.config.horizon
-        if prev.shape != (K, n_feet, 3):
-            return None
-        flat = prev.reshape(-1)
-        if self._advance == 0.0:
-            return flat[columns]
-        # Force index c of step k and of step min(k + 1, K - 1).
-        nu = 3 * n_feet
-        later = flat[np.minimum(columns + nu, nu * K - nu + columns % nu)]
-        return (1.0 - self._advance) * flat[columns] + self._advance * later
 
     def _project(self, forces, schedule):
         """Clip residuals (at most ``constraint_tolerance``) so (5) holds exactly."""
@@ -438,15 +452,16 @@ class CentroidalMpcSolver:
         local[~schedule.T] = 0.0
         return local @ basis.T
 
-    def _fallback(self, schedule, status, t_start, K, n_feet, RB=None, b=None) -> MpcSolution:
+    def _fallback(self, previous, schedule, status, t_start, K, n_feet, RB=None, b=None
+                  ) -> MpcSolution:
         cfg = self.config
-        self.n_fallbacks += 1
         forces = None
         static = static_forces(schedule, cfg.mass, cfg.f_min, cfg.f_max, self.gravity)
-        if self._previous is not None and self._previous.forces.shape == (K, n_feet, 3):
+        if previous is not None and previous.forces.shape == (K, n_feet, 3):
             # The previous plan one step on; its last step filled with the static weight
             # distribution, so consecutive fallbacks end in it rather than in the plan's tail.
-            shifted = np.concatenate([self._previous.forces[1:], static[-1:]])
+            # (Successive fallbacks keep shifting the same plan forward in time.)
+            shifted = np.concatenate([previous.forces[1:], static[-1:]])
             viol = friction_violation(shifted, schedule.T, cfg.mu, self.normal, cfg.f_min,
                                       cfg.f_max)
             if viol <= 1e-9:
@@ -460,9 +475,6 @@ class CentroidalMpcSolver:
             states = (condensed_matrix(RB, K) @ forces.reshape(-1) + b).reshape(K, STATE_DIM)
         else:
             states = np.zeros((K, STATE_DIM))
-        sol = MpcSolution(forces=forces, states=states, status=f"{status}; fallback={status_src}",
-                          fallback=True, solve_time_s=time.perf_counter() - t_start,
-                          schedule=schedule)
-        # Successive fallbacks keep shifting the same plan forward in time.
-        self._previous = sol
-        return sol
+        return MpcSolution(forces=forces, states=states,
+                           status=f"{status}; fallback={status_src}", fallback=True,
+                           solve_time_s=time.perf_counter() - t_start, schedule=schedule)

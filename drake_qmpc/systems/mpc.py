@@ -6,9 +6,14 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcSolution, static_forces
+from drake_qmpc.core.mpc_qp import (
+    CentroidalMpcSolver,
+    MpcCommand,
+    MpcConfig,
+    MpcReference,
+    MpcSolution,
+)
 from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
-from drake_qmpc.systems.reference import MpcCommand
 
 #: Layout of ``solve_info``: [solve_time_s, fallback (0/1), n_vars, iterations,
 #: n_solves, n_fallbacks, contact schedule at step 0 (4, 1 = stance)].
@@ -32,6 +37,10 @@ class CentroidalMpc(LeafSystem):
     ``contact_forces`` (12,) are f_0 of the latest plan, per foot in world (leg order),
     the forces the ground applies to the feet [N]. ``plan`` is the whole
     :class:`~drake_qmpc.core.mpc_qp.MpcSolution` with its status and solve time.
+
+    State (all in the Context): the latest plan (abstract; the next solve's warm start and
+    fallback) and the counters [n_solves, n_fallbacks] (discrete). Parameter: the fault
+    windows, ``((start, end), ...)`` [s], inside which every solve is treated as failed.
     """
 
     def __init__(self, config: MpcConfig, *, period: float = 0.01, failure_windows=()):
@@ -39,19 +48,19 @@ class CentroidalMpc(LeafSystem):
         config.validate()
         if not period > 0:
             raise ValueError(f"mpc period must be > 0, got {period}")
-        self._cfg = config
         self._solver = CentroidalMpcSolver(config)
-        # Fault injection (tests, robustness studies): solves in these windows "fail".
-        self._failure_windows = list(failure_windows)
         self._state_port = self.DeclareVectorInputPort("estimated_state", NX)
-        self._command_port = self.DeclareAbstractInputPort(
-            "mpc_command", AbstractValue.Make(MpcCommand(0.0, None, None, None)))
         K = config.horizon
-        initial = MpcSolution(
-            forces=static_forces(np.ones((4, K), bool), config.mass, config.f_min,
-                                 config.f_max),
-            states=np.zeros((K, 12)), status="initial", fallback=False, solve_time_s=0.0)
+        empty = MpcReference(p=np.zeros((K, 3)), v=np.zeros((K, 3)),
+                             R=np.tile(np.eye(3), (K, 1, 1)), w=np.zeros((K, 3)))
+        self._command_port = self.DeclareAbstractInputPort(
+            "mpc_command", AbstractValue.Make(
+                MpcCommand(0.0, empty, np.ones((4, K), bool), np.zeros((K, 4, 3)))))
+        initial = self._solver.initial_plan()
         self._plan = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self._counters = self.DeclareDiscreteState(2)  # [n_solves, n_fallbacks]
+        windows = tuple((float(w.start), float(w.end)) for w in failure_windows)
+        self._failures = self.DeclareAbstractParameter(AbstractValue.Make(windows))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=period, offset_sec=0.0,
                                                     update=self._Solve)
         # Lets tests and tools run one solve on demand (ExecuteForcedEvents).
@@ -61,13 +70,30 @@ class CentroidalMpc(LeafSystem):
                                      prerequisites_of_calc=ticket)
         self.DeclareAbstractOutputPort("plan", lambda: AbstractValue.Make(initial),
                                        self._CalcPlan, prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("solve_info", SOLVE_INFO_SIZE, self._CalcInfo,
-                                     prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "solve_info", SOLVE_INFO_SIZE, self._CalcInfo,
+            prerequisites_of_calc={self.abstract_state_ticket(self._plan),
+                                   self.discrete_state_ticket(self._counters)})
 
     @property
-    def solver(self) -> CentroidalMpcSolver:
-        """The numpy/Drake QP core (its counters, and the fault-injection hook)."""
-        return self._solver
+    def config(self) -> MpcConfig:
+        """The MPC's configuration (mass, weights, horizon, backend)."""
+        return self._solver.config
+
+    def GetCounters(self, context) -> tuple[int, int]:
+        """(n_solves, n_fallbacks) so far in ``context`` (this system's or the root's)."""
+        n_solves, n_fallbacks = self._Mine(context).get_discrete_state(
+            self._counters).get_value()
+        return int(n_solves), int(n_fallbacks)
+
+    def SetFailureWindows(self, context, windows) -> None:
+        """Replace the fault windows ``((start, end), ...)`` [s] in ``context``."""
+        value = tuple((float(a), float(b)) for a, b in windows)
+        self._Mine(context).get_mutable_abstract_parameter(self._failures).set_value(value)
+
+    def _Mine(self, context):
+        # This system's context, from it or from the root context of its diagram.
+        return self.GetMyMutableContextFromRoot(context)
 
     def _Solve(self, context, state):
         x = np.asarray(self._state_port.Eval(context))
@@ -77,10 +103,15 @@ class CentroidalMpc(LeafSystem):
             R0 = quat_wxyz_to_rotation(s["quat"]) if np.all(np.isfinite(s["quat"])) \
                 else np.full((3, 3), np.nan)
         t = context.get_time()
-        self._solver.inject_failure = any(w.start <= t < w.end for w in self._failure_windows)
+        windows = context.get_abstract_parameter(self._failures).get_value()
+        previous: MpcSolution = context.get_abstract_state(self._plan).get_value()
         sol = self._solver.solve(s["p"], s["v"], R0, s["w"], cmd.feet, cmd.schedule,
-                                 cmd.reference)
+                                 cmd.reference, previous=previous,
+                                 inject_failure=any(a <= t < b for a, b in windows))
         state.get_mutable_abstract_state(self._plan).set_value(sol)
+        n_solves, n_fallbacks = context.get_discrete_state(self._counters).get_value()
+        state.get_mutable_discrete_state(self._counters).SetFromVector(
+            [n_solves + 1, n_fallbacks + sol.fallback])
 
     def _CalcForces(self, context, output: BasicVector):
         sol: MpcSolution = context.get_abstract_state(self._plan).get_value()
@@ -91,7 +122,8 @@ class CentroidalMpc(LeafSystem):
 
     def _CalcInfo(self, context, output: BasicVector):
         sol: MpcSolution = context.get_abstract_state(self._plan).get_value()
-        stance0 = np.ones(4) if sol.schedule is None else sol.schedule[:, 0].astype(float)
+        stance0 = sol.schedule[:, 0].astype(float)
+        n_solves, n_fallbacks = context.get_discrete_state(self._counters).get_value()
         output.SetFromVector(np.concatenate([
-            [sol.solve_time_s, float(sol.fallback), sol.n_vars, sol.iterations,
-             self._solver.n_solves, self._solver.n_fallbacks], stance0]))
+            [sol.solve_time_s, float(sol.fallback), sol.n_vars, sol.iterations, n_solves,
+             n_fallbacks], stance0]))

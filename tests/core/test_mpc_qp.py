@@ -4,8 +4,9 @@ import pytest
 from drake_qmpc.core.centroidal import prediction_matrices
 from drake_qmpc.core.friction import friction_pyramid, friction_violation
 from drake_qmpc.core.qp_backends import QpOptions
-from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference, assemble_qp
+from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference
 from drake_qmpc.core.so3 import rpy_to_rotation
+from tests.conftest import qp_of_schedule
 
 K = 10
 
@@ -45,9 +46,10 @@ def test_trot_swing_feet_get_exactly_zero_and_faces_hold(robot):
     cfg = MpcConfig(mass=robot["mass"], f_max=100.0)
     mpc = CentroidalMpcSolver(cfg)
     sched = trot_schedule()
-    ref = standing_reference()
-    ref.v[:] = [0.5, 0, 0]
-    ref.p[:, 0] = 0.5 * 0.05 * np.arange(1, K + 1)
+    p = np.tile([0.0, 0.0, 0.3], (K, 1))
+    p[:, 0] = 0.5 * 0.05 * np.arange(1, K + 1)
+    ref = MpcReference(p=p, v=np.tile([0.5, 0.0, 0.0], (K, 1)), R=np.tile(np.eye(3), (K, 1, 1)),
+                       w=np.zeros((K, 3)))
     sol = mpc.solve(np.array([0, 0, 0.29]), np.array([0.2, 0, 0]),
                     rpy_to_rotation([0.05, -0.03, 0.1]), np.array([0.1, 0, 0.2]),
                     robot["feet"], sched, ref)
@@ -75,7 +77,7 @@ def test_qp_matches_unconstrained_closed_form_when_constraints_inactive(robot):
     A, b = prediction_matrices(cfg.mass, np.diag(cfg.inertia), p0, v0, R0, w0, robot["feet"],
                                cfg.dt, K)
     N, bf = friction_pyramid(cfg.mu, (0, 0, 1), cfg.f_min, cfg.f_max)
-    qp = assemble_qp(A, b, mpc.reference_vector(ref, R0), cfg.state_weights(),
+    qp = qp_of_schedule(A, b, mpc.reference_vector(ref, R0), cfg.state_weights(),
                      np.asarray(cfg.w_f), sched, N, bf)
     x_star = np.linalg.solve(qp.H, -qp.g)
     assert np.all(qp.C @ x_star <= qp.d)  # the closed form is feasible: constraints inactive
@@ -88,7 +90,6 @@ def test_no_stance_foot_gives_flagged_fallback_not_exception(robot):
                     np.zeros((4, K), bool), standing_reference())
     assert sol.fallback and "no_stance_foot" in sol.status
     assert np.all(sol.forces == 0.0) and np.all(np.isfinite(sol.forces))
-    assert mpc.n_fallbacks == 1 and mpc.n_solves == 1
 
 
 def test_failed_solve_falls_back_to_shifted_previous_plan(robot):
@@ -96,13 +97,31 @@ def test_failed_solve_falls_back_to_shifted_previous_plan(robot):
     args = (np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
             np.ones((4, K), bool), standing_reference())
     good = mpc.solve(*args)
-    mpc.inject_failure = True
-    bad = mpc.solve(*args)
+    bad = mpc.solve(*args, previous=good, inject_failure=True)
     assert bad.fallback and "injected_failure" in bad.status and "shifted" in bad.status
     np.testing.assert_allclose(bad.forces[:-1], good.forces[1:])
-    mpc.inject_failure = False
-    assert not mpc.solve(*args).fallback
-    assert mpc.n_fallbacks == 1 and mpc.n_solves == 3
+    # A second failure shifts the fallback plan on; without a previous plan: static.
+    worse = mpc.solve(*args, previous=bad, inject_failure=True)
+    np.testing.assert_allclose(worse.forces[:-2], good.forces[2:])
+    static = mpc.solve(*args, inject_failure=True)
+    assert "static" in static.status
+    np.testing.assert_allclose(static.forces[..., 2], robot["mass"] * 9.81 / 4)
+    assert not mpc.solve(*args, previous=bad).fallback
+
+
+def test_solver_keeps_no_memory(robot):
+    """The same inputs give the same plan, whatever was solved before with this object."""
+    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
+    args = (np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
+            trot_schedule(), standing_reference())
+    first = mpc.solve(*args)
+    mpc.solve(np.array([0.1, 0, 0.25]), np.ones(3), np.eye(3), np.zeros(3), robot["feet"],
+              np.ones((4, K), bool), standing_reference(0.35), inject_failure=True)
+    again = mpc.solve(*args)
+    np.testing.assert_array_equal(again.forces, first.forces)
+    assert again.status == first.status
+    with pytest.raises(ValueError, match="read-only"):
+        again.forces[0, 0, 0] = 1.0  # a plan is immutable
 
 
 def test_nonfinite_state_gives_static_fallback(robot):
@@ -162,24 +181,23 @@ def test_plan_states_are_the_prediction_of_its_forces(robot):
     assert sol.n_constraints == 6 * sched.sum()
 
 
-def test_bad_rotation_names_r0_and_bad_resolve_period_raises(robot):
+def test_bad_rotation_names_r0(robot):
     mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
     sol = mpc.solve(np.array([0, 0, 0.3]), np.zeros(3), 2 * np.eye(3), np.zeros(3),
                     robot["feet"], trot_schedule(), standing_reference())
     assert sol.fallback and "R0" in sol.status
-    with pytest.raises(ValueError, match="resolve_period"):
-        CentroidalMpcSolver(MpcConfig(), resolve_period=-0.01)
 
 
-def test_warm_start_follows_the_previous_plan(robot):
-    """Solved at 100 Hz against a 0.05 s step, the previous plan is the warm start as it is;
-    with resolve_period = dt it is shifted by one whole step."""
+def test_warm_start_is_the_previous_plan(robot):
+    """The backend is given the previous plan's forces at this QP's stance columns (solves
+    at 100 Hz against a 0.05 s step: the plan as it is, not shifted), and none without."""
     args = (np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
             np.ones((4, K), bool), standing_reference())
-    columns = np.arange(12 * K)
-    for period, shift in ((None, 0), (0.05, 1)):
-        mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]), resolve_period=period)
-        plan = mpc.solve(*args).forces
-        guess = mpc._warm_start(columns, 4).reshape(K, 4, 3)
-        expected = np.concatenate([plan[shift:], plan[K - shift:]]) if shift else plan
-        np.testing.assert_allclose(guess, expected)
+    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
+    guesses = []
+    solve = mpc.backend.solve
+    mpc.backend.solve = lambda qp, guess=None: guesses.append(guess) or solve(qp, guess)
+    plan = mpc.solve(*args)
+    mpc.solve(*args, previous=plan)
+    assert guesses[0] is None
+    np.testing.assert_array_equal(guesses[1], plan.forces.reshape(-1))

@@ -11,7 +11,6 @@ from drake_qmpc.core.mpc_qp import (
     CentroidalMpcSolver,
     MpcConfig,
     MpcReference,
-    assemble_qp,
 )
 from drake_qmpc.core.qp_backends import (
     BACKENDS,
@@ -22,6 +21,7 @@ from drake_qmpc.core.qp_backends import (
     refine_on_active_set,
 )
 from drake_qmpc.core.so3 import rpy_to_rotation
+from tests.conftest import qp_of_schedule
 
 K = 10
 BACKEND_PARAMS = [
@@ -47,7 +47,7 @@ def mpc_qp(robot, schedule, *, seed=0, mu=0.5, f_min=1.0, f_max=160.0, variant="
                        w=np.zeros((K, 3)))
     x_ref = CentroidalMpcSolver(cfg).reference_vector(ref, R0)
     N, b_face = friction_pyramid(cfg.mu, (0, 0, 1), cfg.f_min, cfg.f_max)
-    return assemble_qp(A, b, x_ref, cfg.state_weights(), np.asarray(cfg.w_f), schedule, N,
+    return qp_of_schedule(A, b, x_ref, cfg.state_weights(), np.asarray(cfg.w_f), schedule, N,
                        b_face)
 
 

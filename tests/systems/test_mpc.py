@@ -2,9 +2,8 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.friction import friction_violation
-from drake_qmpc.core.mpc_qp import MpcConfig, MpcReference
+from drake_qmpc.core.mpc_qp import MpcCommand, MpcConfig, MpcReference
 from drake_qmpc.systems.mpc import CentroidalMpc
-from drake_qmpc.systems.reference import MpcCommand
 from tests.systems.conftest import standing_state
 
 FEET = np.array([[0.19, 0.15, 0.0], [0.19, -0.15, 0.0], [-0.19, 0.15, 0.0], [-0.19, -0.15, 0.0]])
@@ -48,3 +47,24 @@ def test_nan_state_gives_flagged_finite_fallback(plant_and_context):
     assert np.all(np.isfinite(mpc.GetOutputPort("contact_forces").Eval(ctx)))
     info = mpc.GetOutputPort("solve_info").Eval(ctx)
     assert info[1] == 1 and info[5] == 1
+
+
+def test_plan_and_counters_live_in_the_context(plant_and_context):
+    """Two contexts of one system: a solve in one changes nothing in the other; the fault
+    windows are a parameter of each context."""
+    plant, pctx = plant_and_context
+    mpc = CentroidalMpc(MpcConfig(mass=13.16), failure_windows=())
+    a, b = mpc.CreateDefaultContext(), mpc.CreateDefaultContext()
+    for ctx in (a, b):
+        mpc.GetInputPort("estimated_state").FixValue(ctx, standing_state(plant, pctx))
+        mpc.GetInputPort("mpc_command").FixValue(ctx, command())
+    mpc.ExecuteForcedEvents(a)
+    mpc.ExecuteForcedEvents(a)
+    assert mpc.GetCounters(a) == (2, 0) and mpc.GetCounters(b) == (0, 0)
+    assert mpc.GetOutputPort("plan").Eval(b).status == "initial"
+    mpc.SetFailureWindows(b, [(0.0, 1.0)])
+    mpc.ExecuteForcedEvents(b)
+    assert mpc.GetCounters(b) == (1, 1)
+    assert "injected_failure" in mpc.GetOutputPort("plan").Eval(b).status
+    mpc.ExecuteForcedEvents(a)
+    assert mpc.GetCounters(a) == (3, 0)

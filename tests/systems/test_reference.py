@@ -4,13 +4,13 @@ from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.leg_kinematics import foot_positions_base
 from drake_qmpc.core.trajectories import stand, trot_straight
 from drake_qmpc.systems.estimator import StateEstimator
-from drake_qmpc.systems.reference import (
+from drake_qmpc.core.leg_reference import (
     P_FOOT_REF,
     Q_REF,
     QD_REF,
     STANCE,
-    ReferenceGenerator,
 )
+from drake_qmpc.systems.reference import ReferenceGenerator
 from tests.systems.conftest import standing_state
 
 
@@ -24,7 +24,7 @@ def contexts(plant, pctx, system, x, t=0.0):
     ctx.SetTime(t)
     system.GetInputPort("estimated_state").FixValue(ctx, x)
     system.GetInputPort("foot_positions").FixValue(ctx, feet)
-    book = np.concatenate([system.gait.in_stance(t).astype(float), feet])
+    book = np.concatenate([system.motion.gait.in_stance(t).astype(float), feet])
     ctx.SetDiscreteState(0, book)
     return ctx, feet
 
@@ -57,7 +57,7 @@ def test_trot_command_reference_is_ahead_in_time(plant_and_context):
     expected = ref.eval_many(t + 0.05 * np.arange(1, 6))
     np.testing.assert_allclose(cmd.reference.p, expected.p_WC)
     np.testing.assert_allclose(cmd.reference.v, expected.v_WC)
-    np.testing.assert_array_equal(cmd.schedule, gen.gait.contact_schedule(t, 0.05, 5))
+    np.testing.assert_array_equal(cmd.schedule, gen.motion.gait.contact_schedule(t, 0.05, 5))
     # Exactly two feet in stance at every step of a trot.
     assert np.all(cmd.schedule.sum(axis=0) == 2)
     leg = gen.GetOutputPort("leg_reference").Eval(ctx)

@@ -1,0 +1,107 @@
+"""FallMonitor: whether the robot has fallen, kept in the Context, and the run's stop."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from drake_qmpc.core.fall import FallCriteria, is_fallen
+
+
+class FallMonitor(LeafSystem):
+    """Checks for a fall every ``period`` and, if asked, ends the simulation at one.
+
+    Body contact is a geometry query of the current poses (SceneGraph's point-pair
+    penetrations between the base's collision geometries and anything): no contact solve,
+    and no reliance on the plant's contact results (not sampled each step).
+
+    .. pydrake_system::
+
+        name: FallMonitor
+        input_ports:
+        - plant_state
+        - geometry_query
+        output_ports:
+        - body_contact
+        - fall
+
+    ``fall`` (2,) is [fell (0/1), time of the fall [s] (NaN before one)], the discrete
+    state. Parameters (numeric, per Context): [nominal base height [m], min_height_frac,
+    max_tilt [rad], stop_on_fall (0/1)].
+
+    Args:
+        plant: the finalized plant; base_body_name: the body that must not touch ground.
+        nominal_height: the standing base height [m].
+        criteria: default thresholds; period: time between checks [s].
+    """
+
+    def __init__(self, plant: MultibodyPlant, *, base_body_name: str, nominal_height: float,
+                 criteria: FallCriteria | None = None, period: float = 0.01,
+                 stop_on_fall: bool = True):
+        super().__init__()
+        criteria = criteria or FallCriteria()
+        criteria.validate()
+        self._body = frozenset(plant.GetCollisionGeometriesForBody(
+            plant.GetBodyByName(base_body_name)))
+        nq = plant.num_positions()
+        base = plant.GetBodyByName(base_body_name)
+        q0 = base.floating_positions_start()
+        self._quat = slice(q0, q0 + 4)
+        self._z = q0 + 6
+        self._state_port = self.DeclareVectorInputPort("plant_state",
+                                                       nq + plant.num_velocities())
+        self._query_port = self.DeclareAbstractInputPort("geometry_query",
+                                                         AbstractValue.Make(QueryObject()))
+        self._params = self.DeclareNumericParameter(BasicVector(
+            [float(nominal_height), criteria.min_height_frac, criteria.max_tilt,
+             float(stop_on_fall)]))
+        self._fall = self.DeclareDiscreteState([0.0, math.nan])
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0,
+                                                update=self._Check)
+        self.DeclareVectorOutputPort("body_contact", 1, self._CalcBodyContact)
+        self.DeclareStateOutputPort("fall", self._fall)
+
+    def SetCriteria(self, context, criteria: FallCriteria, *, stop_on_fall: bool) -> None:
+        """Set the thresholds and whether a fall ends the run, in ``context`` (this
+        system's)."""
+        criteria.validate()
+        params = context.get_mutable_numeric_parameter(self._params)
+        params.SetAtIndex(1, criteria.min_height_frac)
+        params.SetAtIndex(2, criteria.max_tilt)
+        params.SetAtIndex(3, float(stop_on_fall))
+
+    def GetFall(self, context) -> tuple[bool, float | None]:
+        """(fell, fall time [s] or None) in ``context`` (this system's)."""
+        fell, t_fall = context.get_discrete_state(self._fall).get_value()
+        return bool(fell > 0.5), (float(t_fall) if fell > 0.5 else None)
+
+    def _BodyTouches(self, context) -> bool:
+        body = self._body
+        return any(pair.id_A in body or pair.id_B in body
+                   for pair in self._query_port.Eval(context).ComputePointPairPenetration())
+
+    def _CalcBodyContact(self, context, output: BasicVector):
+        output.SetAtIndex(0, float(self._BodyTouches(context)))
+
+    def _Check(self, context, discrete_state):
+        if context.get_discrete_state(self._fall).GetAtIndex(0) > 0.5:
+            return EventStatus.DidNothing()
+        x = self._state_port.Eval(context)
+        height, min_frac, max_tilt, stop = \
+            context.get_numeric_parameter(self._params).get_value().tolist()
+        fallen = is_fallen(float(x[self._z]), x[self._quat].tolist(), False,
+                           nominal_height=height,
+                           criteria=FallCriteria(min_frac, max_tilt)) \
+            or self._BodyTouches(context)
+        if not fallen:
+            return EventStatus.DidNothing()
+        t = context.get_time()
+        discrete_state.get_mutable_vector(self._fall).SetFromVector([1.0, t])
+        if stop > 0.5:
+            return EventStatus.ReachedTermination(self, f"fell at t = {t:.3f} s")
+        return EventStatus.Succeeded()
