@@ -21,6 +21,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from drake_qmpc.core.so3 import wrap_angle
+
 __all__ = [
     "PLOT_FILES",
     "new_solve_rows",
@@ -55,10 +57,6 @@ PLOT_FILES = {
 }
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
-
-
 def _reference(runs: Mapping[str, Logs]) -> tuple[np.ndarray, np.ndarray]:
     """The longest logged ``body_reference`` (a run that fell stops early): t (N,), x (N, 12)."""
     logs = max(runs.values(), key=lambda lg: lg["body_reference"]["t"].size)
@@ -74,7 +72,7 @@ def _realized(logs: Logs, ref_t: np.ndarray, ref_x: np.ndarray) -> tuple[np.ndar
     t, x = logs["body_state"]["t"], np.array(logs["body_state"]["x"], dtype=float)
     if t.size:
         yaw_ref = np.interp(t, ref_t, ref_x[:, 5]) if ref_t.size else np.zeros_like(t)
-        x[:, 5] = yaw_ref + _wrap(x[:, 5] - yaw_ref)
+        x[:, 5] = yaw_ref + wrap_angle(x[:, 5] - yaw_ref)
     return t, x
 
 

@@ -57,7 +57,6 @@ __all__ = [
     "FOOT_BODY_NAMES",
     "FOOT_RADIUS",
     "JOINT_NAMES",
-    "LEG_NAMES",
     "NOMINAL_BASE_HEIGHT",
     "NQ",
     "NV",

@@ -36,7 +36,7 @@ from typing import Self
 
 import numpy as np
 
-from drake_qmpc.core.gait import LEG_NAMES
+from drake_qmpc.core.leg_kinematics import LEG_NAMES
 from drake_qmpc.core.metrics import solve_time_stats, tracking_errors
 from drake_qmpc.errors import ConfigError, QmpcError
 from drake_qmpc.plots import new_solve_rows, write_plots

@@ -100,16 +100,6 @@ def coupling_matrices(I0: np.ndarray, w0: np.ndarray) -> tuple[np.ndarray, np.nd
     return Q, w_hat @ Q.T
 
 
-def omitted_inertia_term(I0: np.ndarray, dtheta: np.ndarray, wdot: np.ndarray) -> np.ndarray:
-    """The term ``(dtheta^ I_0 - I_0 dtheta^) wdot`` that (23) drops to reach (24).
-
-    It is the only product of two unknowns in (23); it vanishes when I_x = I_y = I_z,
-    or when dtheta and wdot are along the same principal axis.
-    """
-    D = hat(dtheta) @ I0 - I0 @ hat(dtheta)
-    return D @ wdot
-
-
 def prediction_matrices(
     mass: float,
     inertia_body,
@@ -240,10 +230,8 @@ def prediction_factors(mass: float, I_B: np.ndarray, p0: np.ndarray, v0: np.ndar
 
     R = c.R_template.copy()  # (K+1, 12, 6): p, pdot rows filled, R[K] zero
     if variant == "proposed":
-        w_hat = _hat(w0)
-        Q = w_hat @ I0 - _hat(I0 @ w0)  # Eq. (23), as coupling_matrices
-        P = w_hat @ Q.T
-        gyro = w_hat @ (I0 @ w0)  # w0^ I_0 w0
+        Q, P = coupling_matrices(I0, w0)  # Eq. (23)
+        gyro = hat(w0) @ (I0 @ w0)  # w0^ I_0 w0
         # Eq. (25) solved for I_0 wdot_k, i.e. Eq. (26):
         #   I_0 wdot_k = M_k f_k - m g^ dp_k - Q dw_k + P dtheta_k - w0^ I_0 w0,
         # with dw_k = dt sum_{j<k} wdot_j and dtheta_k = dt^2 sum_{j<k}(k-j-1/2) wdot_j
@@ -259,7 +247,7 @@ def prediction_factors(mass: float, I_B: np.ndarray, p0: np.ndarray, v0: np.ndar
         rhs[0, :, 0:3] = I0_inv  # unit moment tau_0
         # Unit force sum F_0: dp_l = dt^2/m (l - 1/2) F_0 for l >= 1 enters (26)
         # through -m g^ dp_l.
-        g_hat = _hat(g)
+        g_hat = hat(g)
         rhs[1:, :, 3:6] = c.half_lags_dt2[1:] * (-(I0_inv @ g_hat))
         # Free motion (f = 0): dp_k = k dt v0 + dt^2 k^2 / 2 g, Eqs. (9)-(11), so
         # -m g^ dp_k = -k dt m g^ v0 (g^ g = 0), and (26) reads, times I_0,
@@ -372,13 +360,6 @@ def _gather_index(K: int, nu: int) -> np.ndarray:
     return index
 
 
-def _hat(v: np.ndarray) -> np.ndarray:
-    """hat(v) (see so3.hat) as one small product, for the 100 Hz path."""
-    return (v @ _LEVI_CIVITA).reshape(3, 3)
-
-
-_LEVI_CIVITA = np.array([hat(e) for e in np.eye(3)]).reshape(3, 9)
-_LEVI_CIVITA.setflags(write=False)
 _INVERSES: dict[bytes, np.ndarray] = {}
 
 

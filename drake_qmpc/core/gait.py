@@ -22,20 +22,17 @@ At the exact instant of an event the foot is already in its new state (stance at
 touchdown, swing at a lift-off). Phases within ``_EPS`` of an event count as past it, so
 step times built as ``t + k * dt`` in floating point land on the intended side.
 
-Legs are ordered FL, FR, RL, RR throughout (:data:`LEG_NAMES`).
+Legs are ordered FL, FR, RL, RR throughout
+(:data:`drake_qmpc.core.leg_kinematics.LEG_NAMES`).
 """
 
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from drake_qmpc.core.grid import GridWindow
-
-LEG_NAMES = ("FL", "FR", "RL", "RR")
-"""Leg order of every (4, ...) array: front-left, front-right, rear-left, rear-right."""
 
 # Standard phase offsets (FL, FR, RL, RR) of each named gait, in cycles.
 _STANDARD_OFFSETS = {
@@ -49,8 +46,6 @@ _STANDARD_OFFSETS = {
 _EPS = 1e-9
 # Arrays of times up to this size are remembered by Gait.evaluate (an MPC horizon).
 _MEMO_MAX_TIMES = 64
-_ALL_STANCE = np.ones(4, dtype=bool)
-_ALL_STANCE.setflags(write=False)
 
 
 @dataclass
@@ -130,8 +125,9 @@ class Gait:
 
     Every query takes a time ``t`` [s], a float or an array of any shape, and returns
     arrays of shape ``np.shape(t) + (4,)`` (the contact schedule is transposed to the
-    MPC's (4, K) layout). Evaluation is a handful of vectorized numpy operations, cheap
-    enough for a 500 Hz Python loop.
+    MPC's (4, K) layout). Evaluation is a handful of vectorized numpy operations (~25 us
+    for any number of times); a controller that reads the gait at its ticks and on its
+    MPC horizon serves them from a window evaluated at once (:meth:`sample_on_grid`).
 
     Args:
         config: the gait timing.
@@ -196,8 +192,6 @@ class Gait:
                 row = grid.row(key) if grid is not None else None
                 if row is not None:
                     state = self._unpack(row)
-                elif math.isfinite(key):
-                    state = self._evaluate_scalar(key)
                 else:
                     state = self._frozen(self._evaluate(key))
                 self._remember(key, state)
@@ -244,50 +238,6 @@ class Gait:
         if len(self._memo) >= 8:
             self._memo.clear()
         self._memo[key] = state
-
-    def _evaluate_scalar(self, t: float) -> GaitState:
-        """:meth:`_evaluate` for one finite time, on floats (the same operations, so the
-        same numbers: at four legs numpy's per-call overhead is most of the cost)."""
-        cfg = self._config
-        T = cfg.period
-        wait = max(cfg.start_time - t, 0.0)
-        tau = max(t - cfg.start_time, 0.0)
-        phase = []
-        for offset in self._offsets.tolist():
-            cycles = tau / T + offset
-            phase.append(min(max(cycles - math.floor(cycles + _EPS), 0.0), 1.0 - _EPS))
-        if self._static:
-            # Everything but the phase is constant: [phase, stance_phase, swing_phase,
-            # time_to_touchdown, time_to_liftoff] as the rows of one read-only array.
-            rows = np.array([phase, [0.0] * 4, [0.0] * 4, [math.inf] * 4, [math.inf] * 4])
-            rows.setflags(write=False)
-            return GaitState(rows[0], _ALL_STANCE, rows[1], rows[2], rows[3], rows[4])
-        duty = cfg.duty_factor
-        t_stance, t_swing = self.stance_duration, self.swing_duration
-        stance, ttl, ttd, st_phase, sw_phase = [], [], [], [], []
-        for ph in phase:
-            clock_swing = ph >= duty - _EPS
-            # A swing whose lift-off precedes start_time is skipped (the foot stays down).
-            skipped = clock_swing and (tau - (ph - duty) * T < -_EPS * T)
-            in_stance = (not clock_swing) or skipped or (wait > _EPS * T)
-            if in_stance:
-                ttl_i = wait + ((1.0 - ph + duty) * T if skipped else max(duty - ph, 0.0) * T)
-                ttl.append(ttl_i)
-                ttd.append(ttl_i + t_swing)
-                st_phase.append(min(max(1.0 - ttl_i / t_stance, 0.0), 1.0))
-                sw_phase.append(0.0)
-            else:
-                ttd_i = (1.0 - ph) * T
-                ttl.append(ttd_i + t_stance)
-                ttd.append(ttd_i)
-                st_phase.append(0.0)
-                sw_phase.append(min(max((ph - duty) / (1.0 - duty), 0.0), 1.0))
-            stance.append(in_stance)
-        rows = np.array([phase, st_phase, sw_phase, ttd, ttl])
-        rows.setflags(write=False)
-        flags = np.array(stance, dtype=bool)
-        flags.setflags(write=False)
-        return GaitState(rows[0], flags, rows[1], rows[2], rows[3], rows[4])
 
     def _evaluate(self, t: float | np.ndarray) -> GaitState:
         cfg = self._config
@@ -385,7 +335,3 @@ class Gait:
             raise ValueError(f"horizon must be an integer >= 1, got {horizon}")
         times = t + dt * np.arange(int(horizon))
         return self.evaluate(times).in_stance.T.copy()
-
-    def with_start_time(self, start_time: float) -> "Gait":
-        """A copy of this gait that stands until ``start_time`` [s]."""
-        return Gait(dataclasses.replace(self._config, start_time=start_time))

@@ -33,6 +33,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from drake_qmpc.core.so3 import wrap_angle
+
 #: Leg order used everywhere (x forward, y left, z up): front-left, front-right, rear-left,
 #: rear-right.
 LEG_NAMES: tuple[str, str, str, str] = ("FL", "FR", "RL", "RR")
@@ -405,9 +407,9 @@ def _ik(px: float, py: float, pz: float, i: int, c: _Consts) -> tuple[float, flo
     # the abad limits (the two differ by more than the 1.6 rad abad range).
     depth = math.sqrt(max(py * py + pz * pz - y * y, 0.0))
     angle_p = math.atan2(pz, py)
-    q0 = _wrap(angle_p - math.atan2(-depth, y))
+    q0 = wrap_angle(angle_p - math.atan2(-depth, y))
     if not lo[0] <= q0 <= hi[0]:
-        q0_up = _wrap(angle_p - math.atan2(depth, y))
+        q0_up = wrap_angle(angle_p - math.atan2(depth, y))
         q0 = q0_up if lo[0] <= q0_up <= hi[0] else min(max(q0, lo[0]), hi[0])
     # Leg-plane depth for the (possibly clipped) abad angle.
     z = -math.sin(q0) * py + math.cos(q0) * pz
@@ -464,11 +466,6 @@ def nominal_joint_positions(
         (12,) joint angles in leg order [rad].
     """
     return leg_ik_all(nominal_foot_positions_base(geom, hip_to_foot), geom)
-
-
-def _wrap(a: float) -> float:
-    """Angle wrapped to [-pi, pi) [rad]."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _wrap_into(a: float, lo: float, hi: float) -> float:

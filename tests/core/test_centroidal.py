@@ -4,11 +4,7 @@ import numpy as np
 import pytest
 
 from drake_qmpc.centroidal import prediction_matrices, unpack_states
-from drake_qmpc.core.centroidal import (
-    coupling_matrices,
-    omitted_inertia_term,
-    yaw_only_rotation,
-)
+from drake_qmpc.core.centroidal import coupling_matrices, yaw_only_rotation
 from drake_qmpc.core.rigid_body import srb_rollout
 from drake_qmpc.core.so3 import exp_so3, hat, rpy_to_rotation
 
@@ -168,7 +164,15 @@ def test_one_step_error_shrinks_with_dt(robot):
     assert np.all(errors[:-1] / errors[1:] > 3.0)
 
 
+def omitted_inertia_term(I0, dtheta, wdot):
+    """The term ``(dtheta^ I_0 - I_0 dtheta^) wdot`` that (23) drops to reach (24): the only
+    product of two unknowns in (23)."""
+    return (hat(dtheta) @ I0 - I0 @ hat(dtheta)) @ wdot
+
+
 def test_isotropic_inertia_omitted_term_vanishes():
+    """The paper's claim: the dropped term vanishes when I_x = I_y = I_z, or when dtheta and
+    wdot are along the same principal axis."""
     rng = np.random.default_rng(7)
     R0 = exp_so3(rng.normal(size=3))
     I0_iso = R0 @ (0.2 * np.eye(3)) @ R0.T

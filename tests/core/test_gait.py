@@ -3,14 +3,10 @@
 import numpy as np
 import pytest
 
-from drake_qmpc.core.gait import LEG_NAMES, Gait, GaitConfig
+from drake_qmpc.core.gait import Gait, GaitConfig
 
 FL, FR, RL, RR = range(4)
 PAPER_K, PAPER_DT = 10, 0.05  # the paper's horizon: 10 steps of 0.05 s = one 0.5 s cycle
-
-
-def test_leg_order():
-    assert LEG_NAMES == ("FL", "FR", "RL", "RR")
 
 
 def test_trot_schedule_from_cycle_start_is_the_closed_form():
@@ -187,23 +183,6 @@ def test_event_times_with_float_round_off_count_as_reached():
     np.testing.assert_array_equal(gait.in_stance(0.7 - 0.2), [True, False, False, True])
     np.testing.assert_array_equal(gait.in_stance(0.35 - 0.1), [False, True, True, False])
     assert gait.swing_phase(0.35 - 0.1)[FL] == pytest.approx(0.0, abs=1e-9)
-
-
-def test_scalar_fast_path_equals_vector_path():
-    """The 500 Hz scalar path of Gait.evaluate agrees with the vectorized one."""
-    import dataclasses
-
-    rng = np.random.default_rng(11)
-    for cfg in (GaitConfig(name="trot", start_time=0.5), GaitConfig(name="trot", duty_factor=0.6),
-                GaitConfig(name="stand"), GaitConfig(name="bound", period=0.4)):
-        gait = Gait(cfg)
-        times = np.concatenate([rng.uniform(-0.5, 5.0, 300), np.arange(0, 3, 0.05)])
-        for t in times:
-            a = gait._evaluate_scalar(float(t))
-            b = gait._evaluate(np.array([t]))
-            for f in dataclasses.fields(a):
-                np.testing.assert_array_equal(np.asarray(getattr(a, f.name)),
-                                              np.asarray(getattr(b, f.name))[0], err_msg=f.name)
 
 
 def test_gait_read_on_a_grid_equals_direct_evaluation():

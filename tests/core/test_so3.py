@@ -57,5 +57,10 @@ def test_rpy_rates_to_angular_velocity_against_finite_difference():
 
 
 def test_wrap_angle():
-    np.testing.assert_allclose(so3.wrap_angle([3 * np.pi / 2, -3 * np.pi / 2, 0.1]),
-                               [-np.pi / 2, np.pi / 2, 0.1])
+    angles = [3 * np.pi / 2, -3 * np.pi / 2, 0.1, np.pi, -np.pi, 7.0]
+    expected = [-np.pi / 2, np.pi / 2, 0.1, -np.pi, -np.pi, 7.0 - 2 * np.pi]
+    np.testing.assert_allclose(so3.wrap_angle(angles), expected, atol=1e-15)
+    # A float stays a float, with the same value as in an array.
+    for a, e in zip(angles, so3.wrap_angle(np.array(angles))):
+        w = so3.wrap_angle(a)
+        assert type(w) is float and w == e
