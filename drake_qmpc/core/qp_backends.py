@@ -355,7 +355,8 @@ class DrakeClarabelBackend(_DrakeBackend):
         tol = float(options.clarabel_tol)
         for key in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
             self._options.SetOption(sid, key, tol)
-        self._options.SetOption(sid, "verbose", False)
+        # Clarabel's bool settings are integer options in Drake (1.58 rejects a float or bool).
+        self._options.SetOption(sid, "verbose", 0)
 
     def solve(self, qp: QpData, guess: np.ndarray | None = None) -> QpResult:
         prog = self._program(qp)
