@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Regenerate diagrams/quadruped_diagram.{dot,svg} from the current code.
 
-Run after changing the diagram's systems or wiring (tests/test_diagram.py checks the
-committed .dot is current). Needs Graphviz's `dot` for the SVG (Debian: graphviz).
+Run after changing the diagram's systems, ports or wiring: tests/test_diagram.py checks that
+the committed .dot has the diagram's structure (systems, named ports, connections; the text
+itself differs between Drake releases). Needs Graphviz's `dot` for the SVG (Debian: graphviz).
 """
 
 from pathlib import Path
