@@ -15,6 +15,7 @@ import csv
 import dataclasses
 import hashlib
 import json
+import multiprocessing
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -193,7 +194,10 @@ def run_sweep(specs: list[dict], out_dir: Path, *, executor: Executor | None = N
     new_file = not csv_path.is_file()
     own = executor is None
     if own and todo:
-        executor = ProcessPoolExecutor(max_workers=max(1, jobs))
+        # Spawned, not forked: forking a process that holds threads can deadlock the child
+        # (Python 3.12+ warns; 3.14 no longer forks by default).
+        executor = ProcessPoolExecutor(max_workers=max(1, jobs),
+                                       mp_context=multiprocessing.get_context("spawn"))
     try:
         with csv_path.open("a", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=COLUMNS)
