@@ -1,9 +1,8 @@
 # Smoke scenario: stand still on four feet for 3 s.
 name: stand
 description: "Stand still on four feet for 3 s (smoke test)."
-reference:
-  name: stand
-  params: {duration: 3.0}
+reference: !StandParams
+  duration: 3.0
 gait:
   name: stand
 mpc:

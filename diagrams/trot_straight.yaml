@@ -3,8 +3,7 @@
 # 1 s settle and 1 s hold (24.5 s). The trot starts at 0.5 s, before the first acceleration.
 name: trot_straight
 description: "Sec. IV-B: trot 2 m forward, turn around, trot back, turn around (24.5 s, K = 5)."
-reference:
-  name: trot_straight
+reference: !TrotStraightParams {}
 gait:
   name: trot
   start_time: 0.5

@@ -111,16 +111,15 @@ def record_sequence(name: str, instances: int) -> RecordedSequence:
 def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
     """The arguments of ``CentroidalMpcSolver.solve`` for every recorded state, with the
     command the closed loop's motion generator would send at horizon K."""
-    from drake_qmpc.core.foothold import FootholdConfig
-    from drake_qmpc.core.gait import Gait, GaitConfig
+    from drake_qmpc.core.gait import Gait
     from drake_qmpc.core.motion import MotionGenerator
     from drake_qmpc.systems.estimator import contact_points_world, quat_wxyz_to_rotation
 
     sc = seq.scenario
     generator = MotionGenerator(
-        sc.make_reference(), Gait(GaitConfig(**dataclasses.asdict(sc.gait))),
+        sc.make_reference(), Gait(sc.gait),
         horizon=horizon, dt=sc.mpc.dt, period=sc.reference_period,
-        foothold=FootholdConfig(**dataclasses.asdict(sc.foothold)))
+        foothold=sc.foothold)
     out = []
     for t, x in zip(seq.times, seq.states):
         feet = contact_points_world(x)

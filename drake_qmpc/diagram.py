@@ -19,8 +19,7 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder, EventSta
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from drake_qmpc.core.fall import FallCriteria
-from drake_qmpc.core.foothold import FootholdConfig
-from drake_qmpc.core.gait import Gait, GaitConfig
+from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.mpc_qp import MpcConfig
 from drake_qmpc.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.robot import (
@@ -89,7 +88,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     plant.set_name("plant")
 
     body_reference = scenario.make_reference()
-    gait = Gait(GaitConfig(**dataclasses.asdict(scenario.gait)))
+    gait = Gait(scenario.gait)
     mpc_cfg: MpcConfig = dataclasses.replace(scenario.mpc)
     if scenario.mpc_mass_from_plant:
         # The controller does not know about the payload.
@@ -101,7 +100,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     reference = builder.AddNamedSystem("reference", ReferenceGenerator(
         body_reference, gait, horizon=mpc_cfg.horizon, dt=mpc_cfg.dt,
         period=scenario.reference_period,
-        foothold=FootholdConfig(**dataclasses.asdict(scenario.foothold))))
+        foothold=scenario.foothold))
     mpc = builder.AddNamedSystem("mpc", CentroidalMpc(
         mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure))
     torque = builder.AddNamedSystem("torque", TorqueController(scenario.torque))

@@ -34,13 +34,16 @@ class Push:
     # Torque on the base, in world [N m].
     torque: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
-    def validate(self, i: int) -> None:
-        if not (self.start >= 0 and self.duration > 0):
-            raise ConfigError(f"pushes[{i}]: need start >= 0 and duration > 0")
-        if len(self.force) != 3 or len(self.torque) != 3:
-            raise ConfigError(f"pushes[{i}]: force and torque need 3 values each")
-        if not np.all(np.isfinite(self.force + self.torque)):
-            raise ConfigError(f"pushes[{i}]: force and torque must be finite")
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
+        if not self.start >= 0:
+            raise ValueError(f"start must be >= 0, got {self.start}")
+        if not self.duration > 0:
+            raise ValueError(f"duration must be > 0, got {self.duration}")
+        for name in ("force", "torque"):
+            value = getattr(self, name)
+            if len(value) != 3 or not np.all(np.isfinite(value)):
+                raise ValueError(f"{name} must be 3 finite numbers, got {value}")
 
     @property
     def impulse(self) -> float:
@@ -58,8 +61,11 @@ class Payload:
     offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.05])
 
     def validate(self) -> None:
-        if not self.mass >= 0 or len(self.offset) != 3:
-            raise ConfigError("payload: mass must be >= 0 and offset have 3 values")
+        """Raise ValueError naming the first field out of range."""
+        if not self.mass >= 0:
+            raise ValueError(f"mass must be >= 0, got {self.mass}")
+        if len(self.offset) != 3 or not np.all(np.isfinite(self.offset)):
+            raise ValueError(f"offset must be 3 finite numbers, got {self.offset}")
 
 
 @dataclass
@@ -72,6 +78,15 @@ class FrictionPatch:
     # Effective foot-ground friction coefficient on the patch.
     friction: float = 0.2
 
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
+        if not self.friction > 0:
+            raise ValueError(f"friction must be > 0, got {self.friction}")
+        if len(self.center) != 2 or not np.all(np.isfinite(self.center)):
+            raise ValueError(f"center must be 2 finite numbers (x, y), got {self.center}")
+        if len(self.size) != 2 or not min(self.size) > 0:
+            raise ValueError(f"size must be 2 positive numbers (x, y), got {self.size}")
+
 
 @dataclass
 class Terrain:
@@ -80,20 +95,29 @@ class Terrain:
     # Effective foot-ground friction coefficient (Table I: 0.5).
     friction: float = 0.5
     patches: list[FrictionPatch] = field(default_factory=list)
-    # A step up (or down, if negative is not allowed: up only) of this height [m]
-    # starting at x = step_x [m] and covering everything beyond; 0 = flat.
+    # Height of a step up [m], in [0, 0.15] (no step down): the ground is raised by this
+    # much from x = step_x [m] on, everywhere beyond; 0 = flat ground.
     step_height: float = 0.0
     step_x: float = 1.0
 
     def validate(self) -> None:
-        if not self.friction > 0:
-            raise ConfigError(f"terrain.friction must be > 0, got {self.friction}")
-        for i, p in enumerate(self.patches):
-            if not p.friction > 0 or len(p.center) != 2 or len(p.size) != 2 or min(p.size) <= 0:
-                raise ConfigError(f"terrain.patches[{i}]: need friction > 0, center (2), "
-                                  "size (2) > 0")
+        """Raise ValueError naming the first field out of range."""
+        from drake_qmpc.robot import FOOT_FRICTION
+
+        for path, mu in [("friction", self.friction)] + [
+                (f"patches[{i}].friction", p.friction) for i, p in enumerate(self.patches)]:
+            if not 0 < mu < 2 * FOOT_FRICTION:
+                raise ValueError(f"{path} must be in (0, {2 * FOOT_FRICTION}) (reachable "
+                                 f"against the feet's {FOOT_FRICTION}), got {mu}")
+        for i, patch in enumerate(self.patches):
+            try:
+                patch.validate()
+            except ValueError as err:
+                raise ValueError(f"patches[{i}].{err}") from err
         if not 0 <= self.step_height <= 0.15:
-            raise ConfigError("terrain.step_height must be in [0, 0.15] m")
+            raise ValueError(f"step_height must be in [0, 0.15] m, got {self.step_height}")
+        if not np.isfinite(self.step_x):
+            raise ValueError(f"step_x must be finite, got {self.step_x}")
 
 
 @dataclass
@@ -102,6 +126,11 @@ class TimeWindow:
 
     start: float = 0.0
     end: float = 0.0
+
+    def validate(self) -> None:
+        """Raise ValueError unless 0 <= start < end."""
+        if not (self.start >= 0 and self.end > self.start):
+            raise ValueError(f"need 0 <= start < end, got start {self.start}, end {self.end}")
 
     def contains(self, t: float) -> bool:
         return self.start <= t < self.end
@@ -117,10 +146,13 @@ class Faults:
     nan_state: list[TimeWindow] = field(default_factory=list)
 
     def validate(self) -> None:
+        """Raise ValueError naming the first bad window."""
         for name in ("qp_failure", "nan_state"):
-            for i, w in enumerate(getattr(self, name)):
-                if not (w.start >= 0 and w.end > w.start):
-                    raise ConfigError(f"faults.{name}[{i}]: need 0 <= start < end")
+            for i, window in enumerate(getattr(self, name)):
+                try:
+                    window.validate()
+                except ValueError as err:
+                    raise ValueError(f"{name}[{i}]: {err}") from err
 
 
 def effective_to_ground_friction(mu_effective: float, mu_foot: float) -> float:

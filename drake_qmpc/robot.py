@@ -20,7 +20,7 @@ parent), not in the base frame.
 
 import logging
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -121,6 +121,30 @@ V_JOINTS = slice(6, 18)
 _GROUND_VISUAL_SIZE = (20.0, 20.0, 0.02)  # Thin box drawn under z = 0 [m].
 
 
+def _DefaultMultibodyPlantConfig() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(
+        # Discrete update period of the plant [s].
+        time_step=0.001,
+        # "point": the feet are spheres, the ground a half space.
+        contact_model="point",
+        # "lagged" (Drake's default; as fast as "sap" here, ~8.5x real time standing at
+        # 1 ms, and stable at 1-2 ms), "sap" or "similar". Not "tamsi": deprecated in
+        # Drake 1.51, removed after 2026-09-01.
+        discrete_contact_approximation="lagged",
+        # Outputs computed from the state when asked, not stored at every step: nothing
+        # here reads contact results or reaction forces at 1 kHz, and the stored samples
+        # cost ~8 % of a closed-loop trot (the step becomes an unrestricted update, after
+        # which the simulator re-collects every system's witnesses).
+        use_sampled_output_ports=False,
+    )
+
+
+#: The values of ``MultibodyPlantConfig.discrete_contact_approximation`` accepted here.
+DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "sap", "similar")
+#: The values of ``MultibodyPlantConfig.contact_model`` accepted here.
+CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
+
+
 @dataclass
 class PlantConfig:
     """How the MultibodyPlant and its ground are built.
@@ -129,15 +153,12 @@ class PlantConfig:
     see ``tests/test_robot.py`` and the numbers in the URDF header.
     """
 
-    # Discrete update period of the plant [s].
-    time_step: float = 0.001
-    # Discrete contact approximation: "lagged" (Drake's default; as fast as "sap" here,
-    # ~8.5x real time standing at 1 ms, and stable at 1-2 ms), "sap" or "similar". Not
-    # "tamsi": deprecated in Drake 1.51, removed after 2026-09-01.
-    discrete_contact_approximation: str = "lagged"
-    # Contact model: "point" (feet are spheres, the ground a half space).
-    contact_model: str = "point"
-    # Coulomb friction coefficient of the ground, static = dynamic [-] (Table I: mu 0.5).
+    # Drake's own plant options (time step, contact model and approximation, ...), as in
+    # Drake's hardware_sim scenarios; defaults: 1 ms, point contact, "lagged", outputs
+    # not sampled (see _DefaultMultibodyPlantConfig).
+    multibody: MultibodyPlantConfig = field(default_factory=_DefaultMultibodyPlantConfig)
+    # Coulomb friction coefficient of the ground, static = dynamic [-] (Table I: mu 0.5),
+    # used when no terrain is given (a scenario's terrain.friction replaces it).
     # Drake combines it with the URDF's 0.5 as 2 mu1 mu2 / (mu1 + mu2) = 0.5.
     ground_friction: float = 0.5
     # Point-contact stiffness of the ground [N/m]. Combines in series with the URDF's
@@ -150,16 +171,25 @@ class PlantConfig:
     # the sum with the URDF's 0.01 s).
     ground_relaxation_time: float = 0.01
 
-    def __post_init__(self) -> None:
-        if self.time_step <= 0.0:
-            raise ValueError(f"time_step must be > 0 (discrete plant), got {self.time_step}")
-        if self.discrete_contact_approximation not in ("lagged", "sap", "similar"):
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
+        mbp = self.multibody
+        if not mbp.time_step > 0.0:
             raise ValueError(
-                "discrete_contact_approximation must be 'lagged', 'sap' or 'similar', got "
-                f"{self.discrete_contact_approximation!r}"
-            )
-        if self.ground_friction < 0.0:
+                f"multibody.time_step must be > 0 (a discrete plant), got {mbp.time_step}")
+        if mbp.discrete_contact_approximation not in DISCRETE_CONTACT_APPROXIMATIONS:
+            raise ValueError(
+                f"multibody.discrete_contact_approximation must be one of "
+                f"{DISCRETE_CONTACT_APPROXIMATIONS}, got {mbp.discrete_contact_approximation!r}")
+        if mbp.contact_model not in CONTACT_MODELS:
+            raise ValueError(f"multibody.contact_model must be one of {CONTACT_MODELS}, got "
+                             f"{mbp.contact_model!r}")
+        if not self.ground_friction >= 0.0:
             raise ValueError(f"ground_friction must be >= 0, got {self.ground_friction}")
+        for name in ("ground_stiffness", "ground_hunt_crossley_dissipation",
+                     "ground_relaxation_time"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
 
 
 class _DropDeformableHalfSpaceWarning(logging.Filter):
@@ -210,6 +240,7 @@ def AddQuadruped(
             from the documented one.
     """
     config = config or PlantConfig()
+    config.validate()
     models = Path(models_dir) if models_dir is not None else DefaultModelsDir()
     package_xml = models / "package.xml"
     if not package_xml.is_file():
@@ -217,19 +248,7 @@ def AddQuadruped(
             f"robot model not found: {package_xml} does not exist (set models_dir= or "
             "DRAKE_QMPC_MODELS_DIR)"
         )
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(
-            time_step=config.time_step,
-            contact_model=config.contact_model,
-            discrete_contact_approximation=config.discrete_contact_approximation,
-            # Outputs computed from the state when asked, not stored at every step: nothing
-            # here reads contact results or reaction forces at 1 kHz, and the stored
-            # samples cost ~8 % of a closed-loop trot (the step becomes an unrestricted
-            # update, after which the simulator re-collects every system's witnesses).
-            use_sampled_output_ports=False,
-        ),
-        builder,
-    )
+    plant, scene_graph = AddMultibodyPlant(config.multibody, builder)
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(package_xml))
     (model_instance,) = parser.AddModels(url=QUADRUPED_URL)

@@ -1,18 +1,34 @@
 """Scenarios: every knob of a run in one typed dataclass, loaded from YAML.
 
-Loaded with Drake's ``yaml_load_typed`` (as Drake's ``hardware_sim`` example does), so a
-misspelled key is an error that names it.
+Loaded with Drake's ``yaml_load_typed`` (as Drake's ``hardware_sim`` example does). Before
+that, the parsed YAML is checked against the schema's type hints (:func:`check_yaml`), so
+that a wrong key or value is a :class:`~drake_qmpc.errors.ConfigError` naming the file and
+the field's full path, e.g. ``mpc.horizon: expected an integer, got 'ten'``. Each
+component's ``validate()`` then checks ranges; :meth:`Scenario.validate` prefixes its
+messages with the section (``mpc.horizon must be a positive integer, got 0``).
+
+The body reference is a tagged union (:data:`~drake_qmpc.core.trajectories.ReferenceParams`):
+the YAML tag names the trajectory's parameter class::
+
+    reference: !TrotStraightParams {cruise_speed: 0.4}
 """
 
 
 import dataclasses
+import types
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.mpc_qp import MpcConfig
-from drake_qmpc.core.trajectories import REFERENCE_BUILDERS, BodyReference, make_reference
+from drake_qmpc.core.trajectories import (
+    BodyReference,
+    ReferenceParams,
+    StandParams,
+    make_reference,
+)
 from drake_qmpc.disturbances import Faults, Payload, Push, Terrain
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robot import PlantConfig
@@ -20,17 +36,6 @@ from drake_qmpc.systems.estimator import EstimatorConfig, SensorNoise
 from drake_qmpc.systems.torque import TorqueGains
 
 CONTROLLERS = ("proposed", "convex")
-
-
-@dataclass
-class ReferenceConfig:
-    """Which offline body reference to follow (Sec. IV-A: generated offline)."""
-
-    # One of stand, trot_in_place, trot_straight, stand_attitude, trot_circle_attitude.
-    name: str = "stand"
-    # Overrides of the builder's parameters (see drake_qmpc.core.trajectories), e.g.
-    # {cruise_speed: 0.4}.
-    params: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -43,7 +48,10 @@ class Scenario:
     description: str = "Stand still on four feet."
     # Simulated time [s]; 0 means the length of the reference.
     duration: float = 0.0
-    reference: ReferenceConfig = field(default_factory=ReferenceConfig)
+    # The offline body reference (Sec. IV-A: generated offline): one parameter dataclass
+    # per trajectory, chosen by its YAML tag, e.g. `!TrotStraightParams {cruise_speed: 0.4}`
+    # (see drake_qmpc.core.trajectories).
+    reference: ReferenceParams = field(default_factory=StandParams)
     gait: GaitConfig = field(default_factory=lambda: GaitConfig(name="stand"))
     foothold: FootholdConfig = field(default_factory=FootholdConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)
@@ -66,37 +74,40 @@ class Scenario:
     faults: Faults = field(default_factory=Faults)
 
     def validate(self) -> None:
-        """Raise ConfigError naming the first bad value."""
-        if self.reference.name not in REFERENCE_BUILDERS:
-            raise ConfigError(f"reference.name: unknown reference {self.reference.name!r}; "
-                              f"choose one of {sorted(REFERENCE_BUILDERS)}")
-        if self.duration < 0:
+        """Raise ConfigError naming the first bad value by its path, e.g. ``mpc.horizon``.
+
+        Calls every section's ``validate()`` and prefixes its message with the section.
+        """
+        if not isinstance(self.reference, typing.get_args(ReferenceParams)):
+            raise ConfigError(
+                f"reference: expected one of "
+                f"{', '.join(c.__name__ for c in typing.get_args(ReferenceParams))}, "
+                f"got {type(self.reference).__name__}")
+        for name in ("duration", "mpc_period", "reference_period"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool):
+                raise ConfigError(f"{name}: expected a number, got {value!r}")
+        if not self.duration >= 0:
             raise ConfigError(f"duration must be >= 0, got {self.duration}")
         for name in ("mpc_period", "reference_period"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
-        for i, push in enumerate(self.pushes):
-            push.validate(i)
-        self.payload.validate()
-        self.terrain.validate()
-        self.faults.validate()
-        try:
-            self.sensor_noise.validate()
-            self.mpc.validate()
-            self.estimator.validate()
-            self.torque.validate()
-            # Re-run the dataclasses' own checks (YAML loading assigns fields one by one).
-            GaitConfig(**dataclasses.asdict(self.gait))
-            FootholdConfig(**dataclasses.asdict(self.foothold))
-            PlantConfig(**dataclasses.asdict(self.plant))
-        except (ValueError, TypeError) as err:
-            raise ConfigError(str(err)) from err
+        sections = [(name, getattr(self, name)) for name in (
+            "reference", "gait", "foothold", "mpc", "estimator", "torque", "plant")]
+        sections += [(f"pushes[{i}]", push) for i, push in enumerate(self.pushes)]
+        sections += [(name, getattr(self, name)) for name in (
+            "payload", "terrain", "sensor_noise", "faults")]
+        for path, section in sections:
+            _validate_section(path, section)
 
     def make_reference(self) -> BodyReference:
-        try:
-            return make_reference(self.reference.name, **self.reference.params)
-        except (ValueError, TypeError) as err:
-            raise ConfigError(f"reference.params: {err}") from err
+        """The body reference of :attr:`reference` (validated first).
+
+        Raises:
+            ConfigError: naming the bad parameter as ``reference.NAME``.
+        """
+        _validate_section("reference", self.reference)
+        return make_reference(self.reference)
 
     def sim_duration(self, reference: BodyReference | None = None) -> float:
         if self.duration > 0:
@@ -108,6 +119,178 @@ class Scenario:
             raise ConfigError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
         mpc = dataclasses.replace(self.mpc, variant=controller)
         return dataclasses.replace(self, mpc=mpc)
+
+
+def _validate_section(path: str, section) -> None:
+    """``section.validate()``, its ValueError (or TypeError, from a value of the wrong type
+    set in Python) re-raised as a ConfigError prefixed with ``path``."""
+    try:
+        section.validate()
+    except ValueError as err:  # ConfigError included
+        raise ConfigError(f"{path}.{err}") from err
+    except TypeError as err:
+        raise ConfigError(f"{path}: a value has the wrong type ({err})") from err
+
+
+# ---------------------------------------------------------------------------------------
+# Checking parsed YAML against the schema's type hints.
+
+_NONE = type(None)
+
+
+def _fields_of(schema: type) -> dict[str, object] | None:
+    """Field name -> type of a dataclass, or of a bound Drake config struct (its
+    ``__fields__``, as Drake's YAML loader reads it); None for other types."""
+    if dataclasses.is_dataclass(schema):
+        return {f.name: f.type for f in dataclasses.fields(schema)}
+    fields = getattr(schema, "__fields__", None)
+    if fields is not None and isinstance(schema, type):
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def _show(value) -> str:
+    """A YAML value as the user wrote it, short."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, dict):
+        tag = value.get("_tag")
+        return f"a mapping tagged {tag}" if tag else "a mapping"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _describe(schema, plural: bool = False) -> str:
+    """How a type reads in an error message: 'an integer', 'a list of numbers', ..."""
+    names = {bool: ("true or false", "booleans"), int: ("an integer", "integers"),
+             float: ("a number", "numbers"), str: ("a string", "strings")}
+    if schema in names:
+        return names[schema][plural]
+    origin, args = typing.get_origin(schema), typing.get_args(schema)
+    if origin in (list, typing.List):  # noqa: UP006
+        return "lists" if plural else f"a list of {_describe(args[0], plural=True)}"
+    if origin in (dict, typing.Dict):  # noqa: UP006
+        return "mappings" if plural else f"a mapping of names to {_describe(args[1], True)}"
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in args if a is not _NONE]
+        text = " or ".join(_describe(a, plural) for a in options)
+        return text + (" or null" if _NONE in args else "")
+    if _fields_of(schema) is not None:
+        return "mappings" if plural else f"a mapping (the fields of {schema.__name__})"
+    return getattr(schema, "__name__", str(schema))
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _check_primitive(value, schema) -> bool:
+    """Whether Drake's loader accepts ``value`` for a field of type ``schema`` (the rules of
+    ``pydrake.common.yaml``: int -> float, an integral float -> int, a numeric string
+    -> a number, 'true'/'false' -> bool; nothing else converts)."""
+    kind = type(value)
+    if kind is schema:
+        return True
+    if schema is float and kind is int:
+        return True
+    if schema is int and kind is float:
+        return value.is_integer()
+    if schema in (float, int) and kind is str:
+        try:
+            schema(value)
+        except ValueError:
+            return False
+        return True
+    if schema is bool and kind is str:
+        return value in ("true", "false")
+    return False
+
+
+def check_yaml(value, schema, path: str = "") -> str | None:
+    """The first place where parsed YAML does not fit a schema, or None if it fits.
+
+    Args:
+        value: the parsed YAML (``pydrake.common.yaml.yaml_load``: tags as ``_tag`` keys).
+        schema: the type it is loaded into (a dataclass, a bound Drake config struct,
+            ``list[T]``, ``dict[str, T]``, ``T | None``, a tagged union, a primitive).
+        path: where ``value`` sits, e.g. ``mpc.qp`` (empty at the top level).
+
+    Returns:
+        A message ``PATH: what was expected, got what`` (or ``PATH: unknown key (known:
+        ...)``), or None.
+    """
+    where = path or "the file"
+    if schema in (bool, int, float, str):
+        if _check_primitive(value, schema):
+            return None
+        return f"{where}: expected {_describe(schema)}, got {_show(value)}"
+    origin, args = typing.get_origin(schema), typing.get_args(schema)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and _NONE in args:
+            return None
+        options = [a for a in args if a is not _NONE]
+        if len(options) == 1:
+            return check_yaml(value, options[0], path)
+        return _check_tagged(value, options, path)
+    if origin in (list, typing.List):  # noqa: UP006
+        if not isinstance(value, list):
+            return f"{where}: expected {_describe(schema)}, got {_show(value)}"
+        for i, item in enumerate(value):
+            problem = check_yaml(item, args[0], f"{path}[{i}]")
+            if problem:
+                return problem
+        return None
+    if origin in (dict, typing.Dict):  # noqa: UP006
+        if not isinstance(value, dict) or "_tag" in value:
+            return f"{where}: expected {_describe(schema)}, got {_show(value)}"
+        for key, item in value.items():
+            problem = check_yaml(item, args[1], _join(path, str(key)))
+            if problem:
+                return problem
+        return None
+    fields = _fields_of(schema)
+    if fields is None:
+        return None  # a type Drake's loader handles on its own (Path, ndarray)
+    if not isinstance(value, dict):
+        return f"{where}: expected {_describe(schema)}, got {_show(value)}"
+    if "_tag" in value:
+        return f"{where}: unexpected tag {value['_tag']} (this field is always a " \
+               f"{schema.__name__}; write it without a tag)"
+    for key, item in value.items():
+        if key not in fields:
+            return f"{_join(path, str(key))}: unknown key (known: {', '.join(fields)})"
+        problem = check_yaml(item, fields[key], _join(path, key))
+        if problem:
+            return problem
+    return None
+
+
+def _check_tagged(value, options: list, path: str) -> str | None:
+    """A tagged union of classes: the tag names the class; no tag means the first."""
+    where = path or "the file"
+    tags = ", ".join(f"!{getattr(o, '__name__', o)}" for o in options)
+    if not isinstance(value, dict):
+        if any(_check_primitive(value, o) for o in options if o in (bool, int, float, str)):
+            return None
+        return f"{where}: expected a mapping tagged with one of {tags}, got {_show(value)}"
+    if "_tag" not in value:
+        return check_yaml(value, options[0], path)
+    tag = value["_tag"].lstrip("!")
+    for option in options:
+        if getattr(option, "__name__", None) == tag:
+            return check_yaml({k: v for k, v in value.items() if k != "_tag"}, option, path)
+    return f"{where}: unknown tag !{tag} (known: {tags})"
+
+
+def _yaml_syntax_message(err) -> str:
+    """One line for a PyYAML error: the problem and where."""
+    mark = getattr(err, "problem_mark", None)
+    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+    if mark is not None:
+        return f"invalid YAML at line {mark.line + 1}, column {mark.column + 1}: {problem}"
+    return f"invalid YAML: {problem}"
 
 
 def scenarios_dir() -> Path:
@@ -127,7 +310,8 @@ def load_scenario(name_or_path: str | Path) -> "Scenario":
     Raises:
         ConfigError: unknown scenario, unreadable file, unknown or mistyped key, bad value.
     """
-    from pydrake.common.yaml import yaml_load_typed
+    import yaml
+    from pydrake.common.yaml import yaml_load, yaml_load_typed
 
     path = Path(name_or_path)
     if not path.suffix:
@@ -139,10 +323,22 @@ def load_scenario(name_or_path: str | Path) -> "Scenario":
     if not path.is_file():
         raise ConfigError(f"scenario file not found: {path}")
     try:
+        raw = yaml_load(filename=str(path))
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: {_yaml_syntax_message(err)}") from None
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping of scenario fields, got {_show(raw)}")
+    problem = check_yaml(raw, Scenario)
+    if problem:
+        raise ConfigError(f"{path}: {problem}")
+    try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
-    except RuntimeError as err:
-        raise ConfigError(f"{path.name}: {err}") from err
-    except Exception as err:  # yaml syntax errors and type mismatches
-        raise ConfigError(f"{path.name}: {type(err).__name__}: {err}") from err
-    scenario.validate()
+    except Exception as err:  # anything check_yaml lets through
+        raise ConfigError(f"{path}: {type(err).__name__}: {err}") from err
+    try:
+        scenario.validate()
+    except ConfigError as err:
+        raise ConfigError(f"{path}: {err}") from err
     return scenario

@@ -44,7 +44,7 @@ def test_run_writes_to_the_default_folder_and_prints_a_summary(tmp_path, monkeyp
 BAD_YAML = {
     "malformed.yaml": ("name: x\nreference: [\n", "malformed.yaml"),
     "misspelled.yaml": ("name: x\ngaitt:\n  name: trot\n", "gaitt"),
-    "bad_param.yaml": ("reference:\n  name: stand\n  params: {durration: 2.0}\n", "durration"),
+    "bad_param.yaml": ("reference: !StandParams\n  durration: 2.0\n", "reference.durration"),
 }
 
 

@@ -8,9 +8,10 @@ from drake_qmpc.core.so3 import (
     rotation_to_rpy,
     rpy_to_rotation,  # noqa: F401
 )
+from drake_qmpc.core.trajectories import StandParams, TrotStraightParams
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
-from drake_qmpc.scenario import ReferenceConfig, Scenario
+from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.estimator import quat_wxyz_to_rotation
 
 _cache = {}
@@ -23,11 +24,11 @@ def run(kind, variant):
     if kind == "stand":
         sc = Scenario(duration=3.0)
     elif kind == "trot_in_place":
-        sc = Scenario(duration=4.0, reference=ReferenceConfig("trot_in_place"),
+        sc = Scenario(duration=4.0, reference=StandParams(),
                       gait=GaitConfig(name="trot", start_time=0.5))
     else:  # trot forward: 0.5 m/s^2 up to 0.5 m/s after 0.5 s of standing
         sc = Scenario(duration=4.0,
-                      reference=ReferenceConfig("trot_straight", {"settle_time": 0.5}),
+                      reference=TrotStraightParams(settle_time=0.5),
                       gait=GaitConfig(name="trot", start_time=0.5))
     qd = MakeQuadrupedDiagram(sc.with_controller(variant))
     res = SimulateQuadruped(qd)

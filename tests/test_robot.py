@@ -223,11 +223,19 @@ def test_body_touching_ground_is_reported(built):
     assert not any("foot" in n for n in names)
 
 
+def _PlantConfig(**multibody) -> robot.PlantConfig:
+    """The default PlantConfig with some fields of its MultibodyPlantConfig replaced."""
+    config = robot.PlantConfig()
+    for name, value in multibody.items():
+        setattr(config.multibody, name, value)
+    return config
+
+
 def test_bad_config_and_missing_models_raise(tmp_path):
-    with pytest.raises(ValueError, match="discrete_contact_approximation"):
-        robot.PlantConfig(discrete_contact_approximation="tamsi")
-    with pytest.raises(ValueError, match="time_step"):
-        robot.PlantConfig(time_step=0.0)
+    with pytest.raises(ValueError, match="multibody.discrete_contact_approximation"):
+        _PlantConfig(discrete_contact_approximation="tamsi").validate()
+    with pytest.raises(ValueError, match="multibody.time_step"):
+        robot.AddQuadruped(DiagramBuilder(), _PlantConfig(time_step=0.0))
     with pytest.raises(QmpcError, match="package.xml"):
         robot.AddQuadruped(DiagramBuilder(), models_dir=tmp_path)
 
@@ -280,7 +288,7 @@ def test_joint_pd_in_the_air_is_stable(time_step):
     the knee) would make Kd dt / I > 2, unstable; the 4.86e-3 kg m^2 reflected rotor inertia
     makes it converge. Without drake:rotor_inertia this test fails (|qdot| ~ 25-60 rad/s)."""
     simulator, plant, plant_context, logger = _MakePdSimulation(
-        robot.PlantConfig(time_step=time_step), feed_forward=False, log_period=time_step
+        _PlantConfig(time_step=time_step), feed_forward=False, log_period=time_step
     )
     q_nom = robot.NominalJointPositions()
     robot.SetStandingState(plant, plant_context, base_height=2.0, q_legs=q_nom + 0.1)
@@ -295,7 +303,7 @@ def test_joint_pd_in_the_air_is_stable(time_step):
 @pytest.mark.parametrize("approximation", ["lagged", "sap"])
 def test_stands_for_one_second_under_joint_pd(approximation):
     simulator, plant, plant_context, logger = _MakePdSimulation(
-        robot.PlantConfig(discrete_contact_approximation=approximation),
+        _PlantConfig(discrete_contact_approximation=approximation),
         feed_forward=True,
         log_period=0.005,
     )

@@ -291,7 +291,7 @@ def test_a_fall_is_a_result(tmp_path):
     weak = tmp_path / "weak.yaml"
     weak.write_text(
         "name: weak\ndescription: forces capped far below the weight\n"
-        "reference: {name: stand, params: {duration: 2.0}}\n"
+        "reference: !StandParams {duration: 2.0}\n"
         "gait: {name: stand}\nmpc: {f_min: 0.0, f_max: 2.0}\n"
     )
     out = tmp_path / "out"

@@ -1,12 +1,15 @@
-"""The scenario schema stays loadable by Drake's yaml_load_typed."""
+"""The scenario schema: loadable by Drake's yaml_load_typed, typed reference parameters,
+and every bad file a ConfigError naming the file and the field's full path."""
 
 import dataclasses
 
 import pytest
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from drake_qmpc.cli import main
+from drake_qmpc.core.trajectories import StandParams, TrotStraightParams
 from drake_qmpc.errors import ConfigError
-from drake_qmpc.scenario import Scenario, load_scenario
+from drake_qmpc.scenario import Scenario, check_yaml, list_scenarios, load_scenario
 
 
 def _walk(cls, seen=None):
@@ -44,3 +47,117 @@ def test_nested_keys_load_and_typos_are_named(tmp_path):
     bad.write_text("mpc: {horizn: 5}\n")
     with pytest.raises(ConfigError, match="horizn"):
         load_scenario(bad)
+
+
+def test_the_reference_is_chosen_by_its_tag(tmp_path):
+    sc = yaml_load_typed(schema=Scenario, data="reference: !TrotStraightParams {cruise_speed: 0.4}",
+                         defaults=Scenario())
+    assert sc.reference == TrotStraightParams(cruise_speed=0.4)
+    ref = sc.make_reference()
+    assert ref.name == "trot_straight"
+    # An untagged mapping is the union's first type, as in Drake's C++ loader.
+    sc = yaml_load_typed(schema=Scenario, data="reference: {duration: 2.0}", defaults=Scenario())
+    assert sc.reference == StandParams(duration=2.0)
+
+
+@pytest.mark.parametrize("name", sorted(list_scenarios()))
+def test_a_dumped_scenario_loads_back_the_same(tmp_path, name):
+    """run.py writes scenario.yaml with yaml_dump_typed: it must load back unchanged
+    (the reference's tag, Drake's MultibodyPlantConfig)."""
+    sc = load_scenario(name)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml_dump_typed(sc))
+    again = load_scenario(path)
+    assert type(again.reference) is type(sc.reference) and again.reference == sc.reference
+    assert yaml_dump_typed(again) == yaml_dump_typed(sc)
+
+
+# (YAML text, the message after "bad.yaml: ", exactly or as its start)
+BAD = {
+    "int_from_word": ("mpc: {horizon: ten}", "mpc.horizon: expected an integer, got 'ten'"),
+    "int_from_fraction": ("mpc: {qp: {osqp_max_iter: 1.5}}",
+                          "mpc.qp.osqp_max_iter: expected an integer, got 1.5"),
+    "list_from_scalar": ("mpc: {w_theta: 300.0}",
+                         "mpc.w_theta: expected a list of numbers, got 300.0"),
+    "number_from_word": ("pushes: [{start: soon}]",
+                         "pushes[0].start: expected a number, got 'soon'"),
+    "string_from_number": ("gait: {name: 3}", "gait.name: expected a string, got 3"),
+    "bool_from_number": ("mpc_mass_from_plant: 1",
+                         "mpc_mass_from_plant: expected true or false, got 1"),
+    "section_from_scalar": ("terrain: 0.3",
+                            "terrain: expected a mapping (the fields of Terrain), got 0.3"),
+    "empty_section": ("mpc:", "mpc: expected a mapping (the fields of MpcConfig), got null"),
+    "nested_typo": ("mpc: {qp: {osqp_eps: 1.0e-4}}",
+                    "mpc.qp.osqp_eps: unknown key (known: osqp_eps_abs, osqp_eps_rel,"),
+    "top_level_typo": ("gaitt: {name: trot}", "gaitt: unknown key (known: name, "),
+    "drake_struct_typo": ("plant: {multibody: {time_stp: 0.002}}",
+                          "plant.multibody.time_stp: unknown key (known: time_step, "),
+    "moved_key": ("plant: {time_step: 0.002}",
+                  "plant.time_step: unknown key (known: multibody, "),
+    "unknown_tag": ("reference: !Gallop {}", (
+        "reference: unknown tag !Gallop (known: !StandParams, !TrotStraightParams, "
+        "!StandAttitudeParams, !TrotCircleAttitudeParams)")),
+    "reference_typo": ("reference: !TrotStraightParams {cruise_sped: 0.4}",
+                       "reference.cruise_sped: unknown key (known: settle_time, "),
+    "tag_on_plain_section": ("gait: !GaitConfig {name: trot}",
+                             "gait: unexpected tag !GaitConfig"),
+    "old_reference_layout": ("reference: {name: stand, params: {duration: 3.0}}",
+                             "reference.name: unknown key (known: duration, "),
+    # Values of the right type but out of range: validate(), prefixed with the section.
+    "range": ("mpc: {horizon: 0}", "mpc.horizon must be a positive integer, got 0"),
+    "range_nested": ("mpc: {qp: {osqp_eps_abs: -1.0}}",
+                     "mpc.qp.osqp_eps_abs must be >= 0, got -1.0"),
+    "range_reference": ("reference: !TrotStraightParams {cruise_speed: -0.4}",
+                        "reference.cruise_speed must be > 0, got -0.4"),
+    "range_list_item": ("pushes: [{}, {duration: 0.0}]",
+                        "pushes[1].duration must be > 0, got 0.0"),
+    "range_drake_struct": ("plant: {multibody: {discrete_contact_approximation: tamsi}}",
+                           "plant.multibody.discrete_contact_approximation must be one of"),
+    "range_top_level": ("mpc_period: 0.0", "mpc_period must be > 0, got 0.0"),
+    "range_gait": ("gait: {duty_factor: 1.5}", "gait.duty_factor must be in (0, 1]"),
+    "range_sensor_noise": ("sensor_noise: {position: -1.0}",
+                           "sensor_noise.position must be >= 0, got -1.0"),
+    "syntax": ("reference: [", "invalid YAML at line 2, column 1: "),
+    "not_a_mapping": ("- 1\n- 2", "expected a mapping of scenario fields, got [1, 2]"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_a_bad_file_names_the_file_the_section_and_the_field(tmp_path, case):
+    text, expected = BAD[case]
+    path = tmp_path / "bad.yaml"
+    path.write_text(text + "\n")
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path}: {expected}"), message
+
+
+def test_check_yaml_accepts_what_drake_converts():
+    ok = {"duration": 1, "mpc": {"dt": "5e-2", "horizon": 10.0, "qp": {"refine": "true"}},
+          "gait": {"phase_offsets": None}, "pushes": [], "reference": {"_tag": "!StandParams"}}
+    assert check_yaml(ok, Scenario) is None
+    sc = yaml_load_typed(schema=Scenario, data="duration: 1\nmpc: {dt: 5e-2, horizon: 10.0}",
+                         defaults=Scenario())
+    assert sc.mpc.dt == 0.05 and sc.mpc.horizon == 10
+
+
+def test_a_bad_value_set_in_python_is_named_too():
+    sc = Scenario()
+    sc.mpc.w_theta = 300.0
+    with pytest.raises(ConfigError, match=r"^mpc\.w_theta must be 3 nonnegative weights"):
+        sc.validate()
+    sc = Scenario(reference=TrotStraightParams(yaw_rate=0.0))
+    with pytest.raises(ConfigError, match=r"^reference\.yaw_rate must be > 0"):
+        sc.make_reference()
+
+
+def test_qmpc_run_of_a_bad_file_exits_2_with_one_line(tmp_path, capsys):
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: bad\nmpc:\n  horizon: ten\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-replay"]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines()
+           if ln.strip() and not ln.startswith("WARNING:drake")]
+    assert err == [f"qmpc: error: {path}: mpc.horizon: expected an integer, got 'ten'"]
+    assert not (tmp_path / "out").exists()

@@ -35,7 +35,7 @@ def test_scenario_loads_and_builds(name):
     ("name", "reference", "gait", "horizon"),
     [
         ("stand", "stand", "stand", 10),
-        ("trot_in_place", "trot_in_place", "trot", 10),
+        ("trot_in_place", "stand", "trot", 10),  # the standing reference, trotting
         # Sec. IV-A: K = 10 (one 0.5 s gait cycle), except 5 for trotting in straight lines.
         ("trot_straight", "trot_straight", "trot", 5),
         ("stand_attitude", "stand_attitude", "stand", 10),

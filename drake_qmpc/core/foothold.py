@@ -49,11 +49,8 @@ DEFAULT_P_BH.flags.writeable = False
 
 @dataclass
 class FootholdConfig:
-    """Parameters of the Raibert foothold heuristic (the Raibert formula of the module doc).
-
-    Raises:
-        ValueError: naming the offending field, if a value is out of range.
-    """
+    """Parameters of the Raibert foothold heuristic (the Raibert formula of the module doc),
+    checked by :meth:`validate`."""
 
     # Raibert velocity-feedback gain k on (v - v_des) [s] (MIT Cheetah: 0.03).
     k_raibert: float = 0.03
@@ -64,7 +61,8 @@ class FootholdConfig:
     # Magnitude of gravity in the centripetal term h / (2 g) [m/s^2].
     gravity: float = 9.81
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
         if not (math.isfinite(self.k_raibert) and self.k_raibert >= 0.0):
             raise ValueError(f"k_raibert must be finite and >= 0 [s], got {self.k_raibert}")
         if not (math.isfinite(self.max_step) and self.max_step > 0.0):

@@ -50,11 +50,7 @@ _MEMO_MAX_TIMES = 64
 
 @dataclass
 class GaitConfig:
-    """Timing of a periodic gait.
-
-    Raises:
-        ValueError: naming the offending field, if a value is out of range.
-    """
+    """Timing of a periodic gait (checked by :meth:`validate`, which :class:`Gait` calls)."""
 
     # Gait name: "stand" (all feet always in stance), "trot", "pace" or "bound".
     name: str = "trot"
@@ -71,7 +67,8 @@ class GaitConfig:
     # Time before which every foot is in stance (standing start) [s].
     start_time: float = 0.0
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
         if self.name not in _STANDARD_OFFSETS:
             raise ValueError(f"name must be one of {sorted(_STANDARD_OFFSETS)}, got {self.name!r}")
         if not (math.isfinite(self.period) and self.period > 0.0):
@@ -134,6 +131,7 @@ class Gait:
     """
 
     def __init__(self, config: GaitConfig = GaitConfig()) -> None:
+        config.validate()
         self._config = config
         self._offsets = config.offsets()
         # "stand" and a duty factor of 1 never lift a foot.

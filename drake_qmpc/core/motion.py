@@ -55,6 +55,7 @@ class MotionGenerator:
         self.horizon = int(horizon)
         self.dt = float(dt)
         self._foothold = foothold or FootholdConfig()
+        self._foothold.validate()
         self._p_BH = hip_pitch_positions_base(geometry)
         self._legs = LegReferencePlanner(self.gait, gait.config.swing_height,
                                          self._foothold, geometry)

@@ -81,26 +81,32 @@ class MpcConfig:
         """Raise ValueError naming the first bad field."""
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
-        if int(self.horizon) != self.horizon or self.horizon < 1:
+        if not (isinstance(self.horizon, (int, float, np.integer)) and
+                float(self.horizon).is_integer() and self.horizon >= 1):
             raise ValueError(f"horizon must be a positive integer, got {self.horizon}")
         for name in ("dt", "mass"):
             val = getattr(self, name)
             if not np.isfinite(val) or val <= 0:
-                raise ValueError(f"{name} must be positive, got {val}")
-        if len(self.inertia) != 3 or min(self.inertia) <= 0:
+                raise ValueError(f"{name} must be finite and > 0, got {val}")
+        inertia = np.asarray(self.inertia, dtype=float)
+        if inertia.shape != (3,) or not np.all(np.isfinite(inertia)) or np.any(inertia <= 0):
             raise ValueError(f"inertia must be 3 positive moments, got {self.inertia}")
         if not (self.mu >= 0 and np.isfinite(self.mu)):
             raise ValueError(f"mu must be nonnegative, got {self.mu}")
         if not (0.0 <= self.f_min <= self.f_max):
-            raise ValueError(f"need 0 <= f_min <= f_max, got {self.f_min}, {self.f_max}")
+            raise ValueError(f"f_min must be in [0, f_max = {self.f_max}], got {self.f_min}")
         for name in ("w_p", "w_pdot", "w_theta", "w_omega", "w_f"):
             w = np.asarray(getattr(self, name), dtype=float)
             if w.shape != (3,) or not np.all(np.isfinite(w)) or np.any(w < 0):
-                raise ValueError(f"{name} must be 3 nonnegative weights, got {list(w)}")
+                raise ValueError(f"{name} must be 3 nonnegative weights, got {getattr(self, name)}")
         if np.min(self.w_f) <= 0:
-            raise ValueError("w_f must be positive (it makes the QP strictly convex)")
+            raise ValueError(
+                f"w_f must be positive (it makes the QP strictly convex), got {self.w_f}")
         check_backend(self.backend)
-        self.qp.validate()
+        try:
+            self.qp.validate()
+        except ValueError as err:
+            raise ValueError(f"qp.{err}") from err
 
     def state_weights(self) -> np.ndarray:
         """(12,) diagonal of W_k, in the order of x_k = [p, pdot, dtheta, omega]."""

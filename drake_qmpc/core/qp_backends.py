@@ -96,15 +96,15 @@ class QpOptions:
     clarabel_tol: float = 1e-8
 
     def validate(self) -> None:
-        """Raise ValueError naming the first bad option (as ``qp.NAME``)."""
+        """Raise ValueError naming the first bad option."""
         for name in ("osqp_max_iter", "osqp_adaptive_rho_interval", "osqp_scaling",
                      "osqp_check_termination"):
             val = getattr(self, name)
             if int(val) != val or val < 0:
-                raise ValueError(f"qp.{name} must be a nonnegative integer, got {val}")
+                raise ValueError(f"{name} must be a nonnegative integer, got {val}")
         for name in ("osqp_eps_abs", "osqp_eps_rel", "proxsuite_eps_abs", "clarabel_tol"):
             if not getattr(self, name) >= 0:
-                raise ValueError(f"qp.{name} must be >= 0, got {getattr(self, name)}")
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
 
 
 def backend_available(name: str) -> bool:

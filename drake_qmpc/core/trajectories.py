@@ -6,10 +6,11 @@ once, deterministically, on a uniform time grid (1 ms by default) and stored as 
 controller then reads it with cheap vectorized linear interpolation (:meth:`BodyReference.eval_many`
 is called at 500 Hz for the 10 points of the MPC horizon).
 
-Scenarios (each built from a frozen dataclass of parameters, see :func:`make_reference`):
+Trajectories (each built from a dataclass of parameters, see :func:`make_reference` and the
+tagged union :data:`ReferenceParams` a scenario holds):
 
-- ``stand``: constant pose at ``(0, 0, h0)``, zero attitude.
-- ``trot_in_place``: the same reference as ``stand`` (the gait makes the robot trot).
+- ``stand``: constant pose at ``(0, 0, h0)``, zero attitude; also the reference of trotting
+  in place (the gait makes the robot trot).
 - ``trot_straight`` (Sec. IV-B): trot 2 m forward, turn around clockwise, trot back to the
   start, turn around counterclockwise. Trapezoidal speed and yaw-rate profiles.
 - ``stand_attitude`` (Sec. IV-C): while standing, roll, then pitch, then yaw oscillations,
@@ -24,11 +25,9 @@ with :func:`drake_qmpc.core.so3.wrap_angle` before comparing with a measured, wr
 The angular velocity ``w_WB_W`` is computed exactly from the interpolated angles and rates.
 """
 
-from __future__ import annotations
-
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar, get_args
 
 import numpy as np
 
@@ -39,16 +38,15 @@ __all__ = [
     "BodyReference",
     "BodySample",
     "GridSampler",
+    "ReferenceParams",
     "StandAttitudeParams",
     "StandParams",
     "TrotCircleAttitudeParams",
-    "TrotInPlaceParams",
     "TrotStraightParams",
     "make_reference",
     "stand",
     "stand_attitude",
     "trot_circle_attitude",
-    "trot_in_place",
     "trot_straight",
 ]
 
@@ -277,49 +275,50 @@ class GridSampler:
 # --------------------------------------------------------------------------------------
 # Parameters of the builders
 # --------------------------------------------------------------------------------------
+#
+# One dataclass per trajectory. A scenario's ``reference`` is one of them (the tagged union
+# :data:`ReferenceParams`), so a YAML file selects the trajectory by the tag, e.g.
+# ``reference: !TrotStraightParams {cruise_speed: 0.4}``. They are plain (not frozen)
+# dataclasses because Drake's YAML loader assigns fields one by one; ``validate()``
+# checks them, and every builder calls it.
 
 
 def _require_positive(obj: Any, *names: str) -> None:
     for n in names:
         value = getattr(obj, n)
         if not value > 0.0:
-            raise ValueError(f"{type(obj).__name__}.{n} must be > 0, got {value}")
+            raise ValueError(f"{n} must be > 0, got {value}")
 
 
 def _require_nonnegative(obj: Any, *names: str) -> None:
     for n in names:
         value = getattr(obj, n)
         if not value >= 0.0:
-            raise ValueError(f"{type(obj).__name__}.{n} must be >= 0, got {value}")
+            raise ValueError(f"{n} must be >= 0, got {value}")
 
 
-@dataclass(frozen=True)
+@dataclass
 class StandParams:
-    """Parameters of :func:`stand`."""
+    """Parameters of :func:`stand`: a constant pose, also the body reference of trotting
+    in place (the gait, not the reference, makes the robot step)."""
+
+    #: Name of the trajectory (and of the :class:`BodyReference` it builds).
+    name: ClassVar[str] = "stand"
 
     duration: float = 5.0  # length of the reference [s]
     base_height: float = 0.30  # nominal CoM height h0 above the ground [m]
     sample_period: float = 0.001  # largest spacing of the stored grid [s]
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
         _require_positive(self, "duration", "base_height", "sample_period")
 
 
-@dataclass(frozen=True)
-class TrotInPlaceParams:
-    """Parameters of :func:`trot_in_place`."""
-
-    duration: float = 10.0  # length of the reference [s]
-    base_height: float = 0.30  # nominal CoM height h0 above the ground [m]
-    sample_period: float = 0.001  # largest spacing of the stored grid [s]
-
-    def __post_init__(self) -> None:
-        _require_positive(self, "duration", "base_height", "sample_period")
-
-
-@dataclass(frozen=True)
+@dataclass
 class TrotStraightParams:
     """Parameters of :func:`trot_straight` (Sec. IV-B)."""
+
+    name: ClassVar[str] = "trot_straight"
 
     settle_time: float = 1.0  # standing still at the start [s]
     distance: float = 2.0  # length of each straight leg [m]
@@ -332,7 +331,8 @@ class TrotStraightParams:
     base_height: float = 0.30  # nominal CoM height h0 above the ground [m]
     sample_period: float = 0.001  # largest spacing of the stored grid [s]
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
         _require_positive(
             self,
             "distance",
@@ -346,7 +346,7 @@ class TrotStraightParams:
         _require_nonnegative(self, "settle_time", "pause_time", "hold_time")
 
 
-@dataclass(frozen=True)
+@dataclass
 class StandAttitudeParams:
     """Parameters of :func:`stand_attitude` (Sec. IV-C).
 
@@ -354,6 +354,8 @@ class StandAttitudeParams:
     ``e`` that rises 0 -> 1 over ``ramp_time``, stays at 1 for ``full_periods`` periods and
     falls 1 -> 0 over ``ramp_time`` (see :func:`stand_attitude`).
     """
+
+    name: ClassVar[str] = "stand_attitude"
 
     settle_time: float = 1.0  # standing still before the first oscillation [s]
     roll_amplitude: float = np.pi / 7  # full amplitude of the roll oscillation [rad]
@@ -370,7 +372,8 @@ class StandAttitudeParams:
     base_height: float = 0.30  # nominal CoM height h0 above the ground [m]
     sample_period: float = 0.001  # largest spacing of the stored grid [s]
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
         _require_positive(self, "period", "full_periods", "ramp_time", "base_height")
         _require_positive(self, "sample_period")
         _require_nonnegative(
@@ -384,13 +387,15 @@ class StandAttitudeParams:
         )
 
 
-@dataclass(frozen=True)
+@dataclass
 class TrotCircleAttitudeParams:
     """Parameters of :func:`trot_circle_attitude` (Sec. IV-D).
 
     The circle starts at the origin with heading +x and has its center at ``(0, radius)``,
     so the robot turns counterclockwise with its yaw along the tangent.
     """
+
+    name: ClassVar[str] = "trot_circle_attitude"
 
     settle_time: float = 1.0  # standing still at the start [s]
     radius: float = 1.0  # radius of the circle [m]
@@ -407,7 +412,8 @@ class TrotCircleAttitudeParams:
     base_height: float = 0.30  # nominal CoM height h0 above the ground [m]
     sample_period: float = 0.001  # largest spacing of the stored grid [s]
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
         _require_positive(
             self, "radius", "speed", "speed_ramp_time", "laps", "period", "attitude_ramp_time"
         )
@@ -416,14 +422,20 @@ class TrotCircleAttitudeParams:
         move_time = self.laps * 2.0 * np.pi * self.radius / self.speed + self.speed_ramp_time
         if move_time < 2.0 * self.speed_ramp_time:
             raise ValueError(
-                "TrotCircleAttitudeParams: the lap(s) are too short for the speed ramps; "
-                "increase laps or radius, lower speed, or shorten speed_ramp_time"
+                "laps: the lap(s) are too short for the speed ramps; increase laps or "
+                "radius, lower speed, or shorten speed_ramp_time"
             )
         if move_time < 2.0 * self.attitude_ramp_time:
             raise ValueError(
-                "TrotCircleAttitudeParams: the motion is shorter than the two attitude ramps; "
+                "attitude_ramp_time: the motion is shorter than the two attitude ramps; "
                 "shorten attitude_ramp_time"
             )
+
+
+ReferenceParams = StandParams | TrotStraightParams | StandAttitudeParams | TrotCircleAttitudeParams
+"""The parameters of any trajectory: a tagged union, as Drake's YAML loader reads it (the
+tag names the class, e.g. ``!TrotStraightParams {}``; an untagged mapping is the first,
+:class:`StandParams`)."""
 
 
 # --------------------------------------------------------------------------------------
@@ -522,7 +534,8 @@ _P = TypeVar("_P")
 
 
 def _resolve(cls: type[_P], params: _P | None, overrides: dict[str, Any]) -> _P:
-    """Start from ``params`` (or the defaults) and replace the fields named in ``overrides``."""
+    """Start from ``params`` (or the defaults), replace the fields named in ``overrides``,
+    and validate the result."""
     if params is None:
         params = cls()
     elif not isinstance(params, cls):
@@ -531,11 +544,15 @@ def _resolve(cls: type[_P], params: _P | None, overrides: dict[str, Any]) -> _P:
     unknown = sorted(set(overrides) - known)
     if unknown:
         raise ValueError(f"unknown {cls.__name__} parameter(s) {unknown}; known: {sorted(known)}")
-    return replace(params, **overrides)  # type: ignore[type-var]
+    params = replace(params, **overrides)  # type: ignore[type-var]
+    params.validate()  # type: ignore[attr-defined]
+    return params
 
 
 def stand(params: StandParams | None = None, /, **overrides: Any) -> BodyReference:
     """Standing still: CoM at ``(0, 0, h0)``, zero attitude, for ``duration``.
+
+    It is also the body reference of trotting in place: the gait makes the robot step.
 
     Args:
         params: the parameters; defaults to ``StandParams()``.
@@ -543,19 +560,7 @@ def stand(params: StandParams | None = None, /, **overrides: Any) -> BodyReferen
     """
     prm = _resolve(StandParams, params, overrides)
     t = _grid(prm.duration, prm.sample_period)
-    return BodyReference(t, *_standing_arrays(t.size, prm.base_height), name="stand")
-
-
-def trot_in_place(params: TrotInPlaceParams | None = None, /, **overrides: Any) -> BodyReference:
-    """Trotting in place: the same constant reference as :func:`stand`; the gait does the rest.
-
-    Args:
-        params: the parameters; defaults to ``TrotInPlaceParams()``.
-        **overrides: fields of :class:`TrotInPlaceParams` to replace.
-    """
-    prm = _resolve(TrotInPlaceParams, params, overrides)
-    t = _grid(prm.duration, prm.sample_period)
-    return BodyReference(t, *_standing_arrays(t.size, prm.base_height), name="trot_in_place")
+    return BodyReference(t, *_standing_arrays(t.size, prm.base_height), name=prm.name)
 
 
 def trot_straight(params: TrotStraightParams | None = None, /, **overrides: Any) -> BodyReference:
@@ -716,30 +721,43 @@ def trot_circle_attitude(
 
 REFERENCE_BUILDERS: dict[str, Callable[..., BodyReference]] = {
     "stand": stand,
-    "trot_in_place": trot_in_place,
     "trot_straight": trot_straight,
     "stand_attitude": stand_attitude,
     "trot_circle_attitude": trot_circle_attitude,
 }
-"""Scenario name -> builder; each builder takes its params dataclass or keyword overrides."""
+"""Trajectory name -> builder; each builder takes its params dataclass or keyword overrides."""
+
+_BUILDER_OF_PARAMS: dict[type, Callable[..., BodyReference]] = {
+    params: REFERENCE_BUILDERS[params.name] for params in get_args(ReferenceParams)
+}
 
 
-def make_reference(name: str, **params: Any) -> BodyReference:
-    """Build the body reference of a scenario by name.
+def make_reference(params: ReferenceParams | str, /, **overrides: Any) -> BodyReference:
+    """Build a body reference from its parameters, or by name.
 
     Args:
-        name: one of ``stand, trot_in_place, trot_straight, stand_attitude,
-            trot_circle_attitude``.
-        **params: fields of that builder's parameter dataclass to override, e.g.
+        params: a parameter dataclass of :data:`ReferenceParams` (which selects the
+            trajectory), or the name of a trajectory, one of ``stand, trot_straight,
+            stand_attitude, trot_circle_attitude`` (its default parameters).
+        **overrides: fields of that parameter dataclass to replace, e.g.
             ``make_reference("trot_straight", cruise_speed=0.4)``.
 
     Raises:
-        ValueError: for an unknown name or an unknown or invalid parameter.
+        ValueError: for an unknown name or type, or an unknown or invalid parameter.
     """
+    if isinstance(params, str):
+        try:
+            builder = REFERENCE_BUILDERS[params]
+        except KeyError:
+            raise ValueError(
+                f"unknown reference name {params!r}; expected one of {sorted(REFERENCE_BUILDERS)}"
+            ) from None
+        return builder(**overrides)
     try:
-        builder = REFERENCE_BUILDERS[name]
+        builder = _BUILDER_OF_PARAMS[type(params)]
     except KeyError:
         raise ValueError(
-            f"unknown reference name {name!r}; expected one of {sorted(REFERENCE_BUILDERS)}"
+            f"reference parameters must be one of "
+            f"{[c.__name__ for c in _BUILDER_OF_PARAMS]}, got {type(params).__name__}"
         ) from None
-    return builder(**params)
+    return builder(params, **overrides)

@@ -32,9 +32,9 @@ class EstimatorConfig:
 
     def validate(self) -> None:
         if not self.period > 0:
-            raise ValueError(f"estimator.period must be > 0, got {self.period}")
+            raise ValueError(f"period must be > 0, got {self.period}")
         if self.velocity_cutoff_hz < 0:
-            raise ValueError("estimator.velocity_cutoff_hz must be >= 0")
+            raise ValueError(f"velocity_cutoff_hz must be >= 0, got {self.velocity_cutoff_hz}")
 
 
 @dataclass
@@ -65,10 +65,10 @@ class SensorNoise:
     def validate(self) -> None:
         for name in self._STDS:
             if not getattr(self, name) >= 0:
-                raise ValueError(f"sensor_noise.{name} must be >= 0")
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         for name in self._BIASES:
             if len(getattr(self, name)) != 3:
-                raise ValueError(f"sensor_noise.{name} must have 3 values")
+                raise ValueError(f"{name} must have 3 values, got {getattr(self, name)}")
 
     @property
     def active(self) -> bool:

@@ -49,14 +49,14 @@ class TorqueGains:
 
     def validate(self) -> None:
         if not self.period > 0:
-            raise ValueError(f"torque.period must be > 0, got {self.period}")
+            raise ValueError(f"period must be > 0, got {self.period}")
         for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing", "kp_cartesian",
                      "kd_cartesian"):
             val = np.asarray(getattr(self, name), dtype=float)
             if val.shape != (3,) or np.any(val < 0) or not np.all(np.isfinite(val)):
-                raise ValueError(f"torque.{name} must be 3 nonnegative numbers")
+                raise ValueError(f"{name} must be 3 nonnegative numbers, got {getattr(self, name)}")
         if not self.effort_limit > 0:
-            raise ValueError("torque.effort_limit must be > 0")
+            raise ValueError(f"effort_limit must be > 0, got {self.effort_limit}")
 
 
 def calc_joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,

@@ -130,7 +130,7 @@ def test_static_stance_duration_is_rejected():
 )
 def test_config_validation_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
-        FootholdConfig(**kwargs)
+        FootholdConfig(**kwargs).validate()
 
 
 def test_touchdown_footholds_chain_prediction_and_plan():

@@ -158,7 +158,9 @@ def test_vectorized_evaluation_matches_scalar_calls():
 )
 def test_config_validation_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
-        GaitConfig(**kwargs)
+        GaitConfig(**kwargs).validate()
+    with pytest.raises(ValueError, match=field):
+        Gait(GaitConfig(**kwargs))
 
 
 def test_contact_schedule_rejects_bad_arguments():

@@ -15,7 +15,6 @@ from drake_qmpc.core.trajectories import (
     stand,
     stand_attitude,
     trot_circle_attitude,
-    trot_in_place,
     trot_straight,
 )
 
@@ -102,9 +101,8 @@ def test_constructor_rejects_bad_grids():
 # ------------------------------------------------------------------------ stand and trot
 
 
-@pytest.mark.parametrize("builder", [stand, trot_in_place])
-def test_constant_references(builder):
-    ref = builder(duration=2.0, base_height=0.28)
+def test_constant_reference():
+    ref = stand(duration=2.0, base_height=0.28)
     assert ref.duration == pytest.approx(2.0)
     s = _grid_samples(ref)
     np.testing.assert_array_equal(s.p_WC, np.tile([0.0, 0.0, 0.28], (ref.times.size, 1)))
@@ -316,7 +314,6 @@ def test_continuity_of_positions_and_velocities(refs):
 def test_make_reference_names_and_errors():
     assert set(REFERENCE_BUILDERS) == {
         "stand",
-        "trot_in_place",
         "trot_straight",
         "stand_attitude",
         "trot_circle_attitude",
@@ -334,6 +331,18 @@ def test_make_reference_names_and_errors():
         stand(TrotStraightParams())
     with pytest.raises(ValueError, match="too short"):
         trot_circle_attitude(laps=0.01)
+
+
+def test_make_reference_from_parameters():
+    ref = make_reference(TrotStraightParams(cruise_speed=0.4))
+    assert ref.name == "trot_straight"
+    assert np.abs(ref.eval_many(ref.times).v_WC).max() == pytest.approx(0.4, abs=1e-9)
+    assert make_reference(StandAttitudeParams(), settle_time=2.0).duration == pytest.approx(
+        make_reference("stand_attitude").duration + 1.0)
+    with pytest.raises(ValueError, match="cruise_speed must be > 0"):
+        make_reference(TrotStraightParams(cruise_speed=0.0))
+    with pytest.raises(ValueError, match="must be one of.*got object"):
+        make_reference(object())  # type: ignore[arg-type]
 
 
 def test_references_are_deterministic():
