@@ -111,9 +111,11 @@ def record_sequence(name: str, instances: int) -> RecordedSequence:
 def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
     """The arguments of ``CentroidalMpcSolver.solve`` for every recorded state, with the
     command the closed loop's motion generator would send at horizon K."""
+    from drake_qmpc.core.estimation import contact_points_world
     from drake_qmpc.core.gait import Gait
+    from drake_qmpc.core.layout import STATE
     from drake_qmpc.core.motion import MotionGenerator
-    from drake_qmpc.systems.estimator import contact_points_world, quat_wxyz_to_rotation
+    from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
     sc = seq.scenario
     generator = MotionGenerator(
@@ -123,9 +125,10 @@ def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
     out = []
     for t, x in zip(seq.times, seq.states):
         feet = contact_points_world(x)
-        cmd = generator.mpc_command(float(t), x[22:25], feet)
-        out.append((x[4:7].copy(), x[22:25].copy(), quat_wxyz_to_rotation(x[0:4]),
-                    x[19:22].copy(), cmd.feet, cmd.schedule, cmd.reference))
+        s = STATE.unpack(np.array(x))
+        cmd = generator.mpc_command(float(t), s["v"], feet)
+        out.append((s["p"], s["v"], quat_wxyz_to_rotation(s["quat"]), s["w"], cmd.feet,
+                    cmd.schedule, cmd.reference))
     return out
 
 
@@ -249,10 +252,8 @@ def time_bare_plant(duration: float = 3.0) -> dict:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
+    from drake_qmpc.core.layout import STATE
     from drake_qmpc.robot import (
-        NQ,
-        NX,
-        Q_JOINTS,
         AddQuadruped,
         PlantConfig,
         SetStandingState,
@@ -261,9 +262,9 @@ def time_bare_plant(duration: float = 3.0) -> dict:
 
     builder = DiagramBuilder()
     plant, _, _ = AddQuadruped(builder, PlantConfig())
-    select = np.zeros((24, NX))  # joint positions and velocities of x = [q; v]
-    select[:12, Q_JOINTS] = np.eye(12)
-    select[12:, NQ + 6:NQ + 18] = np.eye(12)
+    select = np.zeros((24, STATE.size))  # joint positions and velocities of x = [q; v]
+    select[:12, STATE.q] = np.eye(12)
+    select[12:, STATE.qd] = np.eye(12)
     to_actuation = np.zeros((plant.num_actuators(), 12))
     to_actuation[actuator_input_indices(plant), np.arange(12)] = 1.0
     context = plant.CreateDefaultContext()

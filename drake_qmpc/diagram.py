@@ -21,7 +21,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.mpc_qp import MpcConfig
-from drake_qmpc.disturbances import PushApplier, StateFaultInjector
+from drake_qmpc.systems.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.robot import (
     BASE_BODY_NAME,
     NOMINAL_BASE_HEIGHT,

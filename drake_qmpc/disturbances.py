@@ -1,11 +1,12 @@
-"""Disturbances and faults as scenario options, and the Drake systems that apply them.
+"""Disturbances and faults as scenario options (the systems that apply them are in
+:mod:`drake_qmpc.systems.disturbances`).
 
 - ``pushes``: external wrenches on the base through the plant's
-  ``applied_spatial_force`` input (:class:`PushApplier`).
+  ``applied_spatial_force`` input (``PushApplier``).
 - ``payload``: an extra mass welded to the base that the controller does not know about.
 - ``terrain``: ground friction, patches of other friction, a step.
 - ``faults``: QP failures and non-finite estimates injected in time windows
-  (:class:`StateFaultInjector`, and ``CentroidalMpc``'s failure windows).
+  (``StateFaultInjector``, and ``CentroidalMpc``'s failure windows).
 
 Sensor noise is the scenario's ``sensor_noise`` (:class:`drake_qmpc.systems.estimator.SensorNoise`).
 """
@@ -14,10 +15,6 @@ Sensor noise is the scenario's ``sensor_noise`` (:class:`drake_qmpc.systems.esti
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.errors import ConfigError
 
@@ -166,70 +163,11 @@ def effective_to_ground_friction(mu_effective: float, mu_foot: float) -> float:
     return mu_effective * mu_foot / (2 * mu_foot - mu_effective)
 
 
-class PushApplier(LeafSystem):
-    """Applies the scenario's pushes to the base.
-
-    .. pydrake_system::
-
-        name: PushApplier
-        output_ports:
-        - spatial_forces
-        - wrench
-    """
-
-    def __init__(self, pushes: list[Push], base_body_index):
-        super().__init__()
-        self._pushes = list(pushes)
-        self._base = base_body_index
-        self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._CalcForces, prerequisites_of_calc={self.time_ticket()})
-        self.DeclareVectorOutputPort("wrench", 6, self._CalcWrench,
-                                     prerequisites_of_calc={self.time_ticket()})
-
-    def wrench_at(self, t: float) -> np.ndarray:
-        """[torque (3), force (3)] applied at time t, world frame."""
-        w = np.zeros(6)
-        for p in self._pushes:
-            if p.start <= t < p.start + p.duration:
-                w[:3] += p.torque
-                w[3:] += p.force
-        return w
-
-    def _CalcForces(self, context, output: AbstractValue):
-        w = self.wrench_at(context.get_time())
-        f = ExternallyAppliedSpatialForce()
-        f.body_index = self._base
-        f.p_BoBq_B = np.zeros(3)  # the base origin is its CoM
-        f.F_Bq_W = SpatialForce(w[:3], w[3:])
-        output.set_value([f])
-
-    def _CalcWrench(self, context, output: BasicVector):
-        output.SetFromVector(self.wrench_at(context.get_time()))
-
-
-class StateFaultInjector(LeafSystem):
-    """Passes the estimated state through, or NaN inside the fault windows.
-
-    .. pydrake_system::
-
-        name: StateFaultInjector
-        input_ports:
-        - estimated_state_in
-        output_ports:
-        - estimated_state
-    """
-
-    def __init__(self, size: int, windows: list[TimeWindow]):
-        super().__init__()
-        self._windows = list(windows)
-        self._in = self.DeclareVectorInputPort("estimated_state_in", size)
-        self.DeclareVectorOutputPort("estimated_state", size, self._Calc)
-
-    def _Calc(self, context, output: BasicVector):
-        t = context.get_time()
-        x = self._in.Eval(context)
-        if any(w.contains(t) for w in self._windows):
-            output.SetFromVector(np.full(len(x), np.nan))
-        else:
-            output.SetFromVector(x)
+def push_wrench(pushes, t: float) -> np.ndarray:
+    """[torque (3), force (3)] in world that the pushes apply at time t [N m, N]."""
+    w = np.zeros(6)
+    for p in pushes:
+        if p.start <= t < p.start + p.duration:
+            w[:3] += p.torque
+            w[3:] += p.force
+    return w

@@ -49,6 +49,8 @@ from drake_qmpc.core.leg_kinematics import (
     NOMINAL_BASE_HEIGHT,
     nominal_joint_positions,
 )
+from drake_qmpc.core.layout import JOINT_NAMES as STATE_JOINT_NAMES
+from drake_qmpc.core.layout import STATE
 from drake_qmpc.errors import QmpcError
 
 __all__ = [
@@ -93,9 +95,8 @@ QUADRUPED_URL = f"package://{PACKAGE_NAME}/quadruped.urdf"
 #: Name of the floating base body (also the name Drake gives its floating joint).
 BASE_BODY_NAME = "base"
 #: The 12 joints in leg order: FL abad, FL hip_pitch, FL knee, FR ..., RL ..., RR ...
-JOINT_NAMES: tuple[str, ...] = tuple(
-    f"{leg}_{j}" for leg in LEG_NAMES for j in ("hip_abad", "hip_pitch", "knee")
-)
+#: (the names of the state layout, drake_qmpc.core.layout.STATE).
+JOINT_NAMES: tuple[str, ...] = STATE_JOINT_NAMES
 #: The 12 JointActuators, in the same order.
 ACTUATOR_NAMES: tuple[str, ...] = tuple(f"{j}_motor" for j in JOINT_NAMES)
 #: Bodies carrying the foot spheres (there is no separate foot body), in leg order.
@@ -106,17 +107,15 @@ P_CF_C.setflags(write=False)
 #: Foot-sphere radius [m]; on flat ground the contact point is this far below the center.
 FOOT_RADIUS: float = DEFAULT_GEOMETRY.foot_radius
 
-#: Plant state sizes: positions, velocities, full state.
-NQ, NV = 7 + 12, 6 + 12
-NX = NQ + NV
+#: Plant state sizes: positions, velocities, full state (of the layout STATE).
+NQ = STATE.w.start
+NV = STATE.size - NQ
+NX = STATE.size
 #: Slices of q: base quaternion (w, x, y, z), base position p_WB in W, joint angles.
-Q_BASE_QUAT = slice(0, 4)
-Q_BASE_POS = slice(4, 7)
-Q_JOINTS = slice(7, 19)
-#: Slices of v: w_WB expressed in W, v_WB expressed in W, joint rates.
-V_BASE_ANG = slice(0, 3)
-V_BASE_LIN = slice(3, 6)
-V_JOINTS = slice(6, 18)
+Q_BASE_QUAT, Q_BASE_POS, Q_JOINTS = STATE.quat, STATE.p, STATE.q
+#: Slices of v (of v, not of x = [q; v]): w_WB_W, v_WB_W, joint rates.
+V_BASE_ANG, V_BASE_LIN, V_JOINTS = (slice(s.start - NQ, s.stop - NQ)
+                                    for s in (STATE.w, STATE.v, STATE.qd))
 
 _GROUND_VISUAL_SIZE = (20.0, 20.0, 0.02)  # Thin box drawn under z = 0 [m].
 

@@ -136,7 +136,7 @@ def run_spec(spec: dict) -> dict:
     from drake_qmpc.core.metrics import tracking_errors
     from drake_qmpc.core.so3 import rotation_to_rpy
     from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-    from drake_qmpc.systems.estimator import quat_wxyz_to_rotation
+    from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
     row = {k: spec.get(k, "") for k in COLUMNS}
     t0 = time.perf_counter()

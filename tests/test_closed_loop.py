@@ -5,6 +5,7 @@ import pytest
 
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.so3 import (
+    quat_wxyz_to_rotation,
     rotation_to_rpy,
     rpy_to_rotation,  # noqa: F401
 )
@@ -12,7 +13,6 @@ from drake_qmpc.core.trajectories import StandParams, TrotStraightParams
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import Scenario
-from drake_qmpc.systems.estimator import quat_wxyz_to_rotation
 
 _cache = {}
 

@@ -16,7 +16,8 @@ from drake_qmpc.disturbances import (
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import Scenario
-from drake_qmpc.systems.estimator import SensorNoise, contact_points_world
+from drake_qmpc.core.estimation import contact_points_world
+from drake_qmpc.systems.estimator import SensorNoise
 
 
 def simulate(**kwargs):

@@ -23,6 +23,7 @@ import numpy as np
 
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LegGeometry,
@@ -32,11 +33,10 @@ from drake_qmpc.core.leg_kinematics import (
 )
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 
-#: Layout of a leg reference: q_ref (12), qdot_ref (12), foot-center positions p_BF_ref
-#: (12) and velocities v_BF_ref (12) in the base frame, stance (4).
-LEG_REFERENCE_SIZE = 52
-Q_REF, QD_REF = slice(0, 12), slice(12, 24)
-P_FOOT_REF, V_FOOT_REF, STANCE = slice(24, 36), slice(36, 48), slice(48, 52)
+# The leg reference's layout (drake_qmpc.core.layout.LEG_REFERENCE), by block.
+LEG_REFERENCE_SIZE = LEG_REFERENCE.size
+Q_REF, QD_REF, STANCE = LEG_REFERENCE.q_ref, LEG_REFERENCE.qd_ref, LEG_REFERENCE.stance
+P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
 
 #: Damping of the joint-velocity least squares [m^2].
 DLS_DAMPING = 1e-4

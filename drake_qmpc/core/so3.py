@@ -188,3 +188,16 @@ def wrap_angle(a):
     if not isinstance(a, float):
         a = np.asarray(a)
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def quat_wxyz_to_rotation(q) -> np.ndarray:
+    """Rotation matrix (3, 3) of a (not necessarily unit) quaternion [w, x, y, z]."""
+    return np.array(quat_to_rotation_floats(np.asarray(q, dtype=float).tolist())).reshape(3, 3)
+
+
+def rotation_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion [w, x, y, z] with w >= 0 of a rotation matrix."""
+    from pydrake.math import RotationMatrix
+
+    q = RotationMatrix(np.asarray(R, dtype=float)).ToQuaternion().wxyz()
+    return q if q[0] >= 0 else -q

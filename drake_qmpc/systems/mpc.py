@@ -13,11 +13,8 @@ from drake_qmpc.core.mpc_qp import (
     MpcReference,
     MpcSolution,
 )
-from drake_qmpc.systems.estimator import NX, quat_wxyz_to_rotation, unpack_state
-
-#: Layout of ``solve_info``: [solve_time_s, fallback (0/1), n_vars, iterations,
-#: n_solves, n_fallbacks, contact schedule at step 0 (4, 1 = stance)].
-SOLVE_INFO_SIZE = 10
+from drake_qmpc.core.layout import CONTACT_FORCES, SOLVE_INFO, STATE, VectorLayout
+from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
 
 class CentroidalMpc(LeafSystem):
@@ -36,20 +33,23 @@ class CentroidalMpc(LeafSystem):
 
     ``contact_forces`` (12,) are f_0 of the latest plan, per foot in world (leg order),
     the forces the ground applies to the feet [N]. ``plan`` is the whole
-    :class:`~drake_qmpc.core.mpc_qp.MpcSolution` with its status and solve time.
+    :class:`~drake_qmpc.core.mpc_qp.MpcSolution` with its status and solve time;
+    ``solve_info`` its summary (:data:`~drake_qmpc.core.layout.SOLVE_INFO`).
 
     State (all in the Context): the latest plan (abstract; the next solve's warm start and
     fallback) and the counters [n_solves, n_fallbacks] (discrete). Parameter: the fault
     windows, ``((start, end), ...)`` [s], inside which every solve is treated as failed.
     """
 
-    def __init__(self, config: MpcConfig, *, period: float = 0.01, failure_windows=()):
+    def __init__(self, config: MpcConfig, *, period: float = 0.01, failure_windows=(),
+                 layout: VectorLayout = STATE):
         super().__init__()
         config.validate()
         if not period > 0:
             raise ValueError(f"mpc period must be > 0, got {period}")
         self._solver = CentroidalMpcSolver(config)
-        self._state_port = self.DeclareVectorInputPort("estimated_state", NX)
+        self._layout = layout
+        self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
         K = config.horizon
         empty = MpcReference(p=np.zeros((K, 3)), v=np.zeros((K, 3)),
                              R=np.tile(np.eye(3), (K, 1, 1)), w=np.zeros((K, 3)))
@@ -66,12 +66,12 @@ class CentroidalMpc(LeafSystem):
         # Lets tests and tools run one solve on demand (ExecuteForcedEvents).
         self.DeclareForcedUnrestrictedUpdateEvent(self._Solve)
         ticket = {self.abstract_state_ticket(self._plan)}
-        self.DeclareVectorOutputPort("contact_forces", 12, self._CalcForces,
+        self.DeclareVectorOutputPort("contact_forces", CONTACT_FORCES.size, self._CalcForces,
                                      prerequisites_of_calc=ticket)
         self.DeclareAbstractOutputPort("plan", lambda: AbstractValue.Make(initial),
                                        self._CalcPlan, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort(
-            "solve_info", SOLVE_INFO_SIZE, self._CalcInfo,
+            "solve_info", SOLVE_INFO.size, self._CalcInfo,
             prerequisites_of_calc={self.abstract_state_ticket(self._plan),
                                    self.discrete_state_ticket(self._counters)})
 
@@ -98,7 +98,7 @@ class CentroidalMpc(LeafSystem):
     def _Solve(self, context, state):
         x = np.asarray(self._state_port.Eval(context))
         cmd: MpcCommand = self._command_port.Eval(context)
-        s = unpack_state(x)
+        s = self._layout.unpack(x)
         with np.errstate(all="ignore"):
             R0 = quat_wxyz_to_rotation(s["quat"]) if np.all(np.isfinite(s["quat"])) \
                 else np.full((3, 3), np.nan)
@@ -122,8 +122,10 @@ class CentroidalMpc(LeafSystem):
 
     def _CalcInfo(self, context, output: BasicVector):
         sol: MpcSolution = context.get_abstract_state(self._plan).get_value()
-        stance0 = sol.schedule[:, 0].astype(float)
         n_solves, n_fallbacks = context.get_discrete_state(self._counters).get_value()
-        output.SetFromVector(np.concatenate([
-            [sol.solve_time_s, float(sol.fallback), sol.n_vars, sol.iterations, n_solves,
-             n_fallbacks], stance0]))
+        info, L = np.empty(SOLVE_INFO.size), SOLVE_INFO
+        info[L.solve_time_s], info[L.fallback] = sol.solve_time_s, float(sol.fallback)
+        info[L.n_vars], info[L.iterations] = sol.n_vars, sol.iterations
+        info[L.n_solves], info[L.n_fallbacks] = n_solves, n_fallbacks
+        info[L.stance] = sol.schedule[:, 0]
+        output.SetFromVector(info)

@@ -12,11 +12,10 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.layout import BODY_STATE, FOOT_POSITIONS, LEG_REFERENCE, STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry
-from drake_qmpc.core.leg_reference import LEG_REFERENCE_SIZE
 from drake_qmpc.core.motion import MotionGenerator
 from drake_qmpc.core.trajectories import BodyReference
-from drake_qmpc.systems.estimator import NX, unpack_state
 
 
 class ReferenceGenerator(LeafSystem):
@@ -34,20 +33,22 @@ class ReferenceGenerator(LeafSystem):
         - body_reference
 
     ``mpc_command`` is a :class:`~drake_qmpc.core.mpc_qp.MpcCommand`; ``leg_reference``
-    (52,) the layout of :mod:`drake_qmpc.core.leg_reference`; ``body_reference`` (12,) is
-    [p_ref, rpy_ref, v_ref, w_ref] at the current time.
+    (52,) has the layout :data:`~drake_qmpc.core.layout.LEG_REFERENCE`; ``body_reference``
+    (12,) is [p_ref, rpy_ref, v_ref, w_ref] at the current time
+    (:data:`~drake_qmpc.core.layout.BODY_STATE`).
 
     State: the swing legs' bookkeeping [was_stance (4), lift-off points (12)] (discrete).
     """
 
     def __init__(self, body_reference: BodyReference, gait: Gait, *, horizon: int, dt: float,
                  period: float = 0.002, foothold: FootholdConfig | None = None,
-                 geometry: LegGeometry = DEFAULT_GEOMETRY):
+                 geometry: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE):
         super().__init__()
         self._motion = MotionGenerator(body_reference, gait, horizon=horizon, dt=dt,
                                        period=period, foothold=foothold, geometry=geometry)
-        self._state_port = self.DeclareVectorInputPort("estimated_state", NX)
-        self._feet_port = self.DeclareVectorInputPort("foot_positions", 12)
+        self._v = layout.v
+        self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
+        self._feet_port = self.DeclareVectorInputPort("foot_positions", FOOT_POSITIONS.size)
         self._book = self.DeclareDiscreteState(16)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0,
                                                 update=self._Update)
@@ -56,9 +57,9 @@ class ReferenceGenerator(LeafSystem):
         self._command_port = self.DeclareAbstractOutputPort(
             "mpc_command", lambda: AbstractValue.Make(empty), self._CalcCommand)
         self._leg_port = self.DeclareVectorOutputPort(
-            "leg_reference", LEG_REFERENCE_SIZE, self._CalcLegReference)
+            "leg_reference", LEG_REFERENCE.size, self._CalcLegReference)
         self._body_port = self.DeclareVectorOutputPort(
-            "body_reference", 12, self._CalcBodyReference,
+            "body_reference", BODY_STATE.size, self._CalcBodyReference,
             prerequisites_of_calc={self.time_ticket()})
 
     @property
@@ -79,9 +80,9 @@ class ReferenceGenerator(LeafSystem):
         output.SetFromVector(self._motion.body_reference_at(context.get_time()))
 
     def _CalcCommand(self, context, output: AbstractValue):
-        s = unpack_state(np.asarray(self._state_port.Eval(context)))
+        v_WB = np.asarray(self._state_port.Eval(context))[self._v]
         output.set_value(self._motion.mpc_command(
-            context.get_time(), s["v"],
+            context.get_time(), v_WB,
             np.asarray(self._feet_port.Eval(context)).reshape(4, 3)))
 
     def _CalcLegReference(self, context, output: BasicVector):

@@ -23,7 +23,8 @@ from drake_qmpc.core.leg_reference import (
     swing_point,
 )
 from drake_qmpc.core.so3 import exp_so3, hat, quat_to_rotation_floats
-from drake_qmpc.systems.estimator import contact_points_world, rotation_to_quat_wxyz
+from drake_qmpc.core.estimation import contact_points_world
+from drake_qmpc.core.so3 import rotation_to_quat_wxyz
 
 
 def composed_reference(gait, cfg, t, x, feet, liftoff, v_des, yaw_rate, swing_height):

@@ -93,7 +93,7 @@ def test_bad_config_named():
 def test_quaternion_to_rotation_matches_drake():
     from pydrake.common.eigen_geometry import Quaternion
 
-    from drake_qmpc.systems.estimator import quat_wxyz_to_rotation
+    from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
     rng = np.random.default_rng(5)
     for _ in range(20):

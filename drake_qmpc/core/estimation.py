@@ -1,0 +1,85 @@
+"""The state estimator's math (pure numpy): measurement error, the velocity filter, and
+the feet's contact points from an estimate.
+
+Like the paper's estimator (motion capture fused with an IMU, Sec. IV-A) the estimate is
+the measured base pose and twist and joint state, with low-pass filtered velocities;
+optional Gaussian noise and constant biases (seeded) stand in for sensor error.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_qmpc.core.layout import STATE, VectorLayout
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foot_positions_floats
+from drake_qmpc.core.so3 import (
+    exp_so3,
+    quat_to_rotation_floats,
+    quat_wxyz_to_rotation,
+    rotation_to_quat_wxyz,
+)
+
+
+def low_pass_gain(cutoff_hz: float, period: float) -> float:
+    """Gain alpha of the first-order low-pass ``y += alpha (u - y)`` sampled at ``period``
+    [s] with cutoff ``cutoff_hz`` [Hz]; 1 (no filter) for a cutoff of 0."""
+    return 1.0 if cutoff_hz <= 0 else 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * period)
+
+
+def filtered_estimate(previous: np.ndarray, measured: np.ndarray, alpha: float,
+                      layout: VectorLayout = STATE) -> np.ndarray:
+    """The next estimate: the measured pose, velocities low-pass filtered (gain alpha).
+
+    A non-finite measurement never enters the filter: the previous estimate is kept (or,
+    if that is not finite either, the measurement).
+
+    Args:
+        previous, measured: plant-layout states; alpha: :func:`low_pass_gain`.
+    """
+    x = np.array(measured, dtype=float)
+    v = slice(layout.w.start, layout.size)  # the velocities [w, v, qd]
+    x[v] = previous[v] + alpha * (measured[v] - previous[v])
+    if not math.isfinite(x.sum()):
+        x = np.array(previous, dtype=float) if math.isfinite(float(np.sum(previous))) \
+            else np.array(measured, dtype=float)
+    return x
+
+
+def perturbed_measurement(x: np.ndarray, noise, step: int,
+                          layout: VectorLayout = STATE) -> np.ndarray:
+    """The state x with the sensor error of ``noise`` (a ``SensorNoise``) at sample
+    ``step``: the noise is drawn from the stream (seed, step), so a run is reproducible
+    and two runs of one seed agree whatever else ran before."""
+    x = np.array(x, dtype=float)
+    if not math.isfinite(x.sum()):
+        return x
+    rng = np.random.default_rng([noise.seed, step])
+    L = layout
+    n_joints = L.q.stop - L.q.start
+    dR = exp_so3(np.asarray(noise.orientation_bias) + noise.orientation * rng.normal(size=3))
+    x[L.quat] = rotation_to_quat_wxyz(dR @ quat_wxyz_to_rotation(x[L.quat]))
+    x[L.p] += np.asarray(noise.position_bias) + noise.position * rng.normal(size=3)
+    x[L.q] += noise.joint_position * rng.normal(size=n_joints)
+    x[L.w] += np.asarray(noise.angular_velocity_bias) + \
+        noise.angular_velocity * rng.normal(size=3)
+    x[L.v] += noise.linear_velocity * rng.normal(size=3)
+    x[L.qd] += noise.joint_velocity * rng.normal(size=n_joints)
+    return x
+
+
+def contact_points_world(x: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY,
+                         layout: VectorLayout = STATE) -> np.ndarray:
+    """(4, 3) ground contact points of the feet in world: ``p_WB + R_WB p_BF`` (the foot
+    sphere's center) minus the foot radius along z, from a plant-layout state x."""
+    xs = np.asarray(x, dtype=float).tolist()
+    r = quat_to_rotation_floats(xs[layout.quat])
+    px, py, pz = xs[layout.p]
+    pz -= geom.foot_radius
+    out = []
+    for fx, fy, fz in foot_positions_floats(xs[layout.q], geom):
+        out.append((px + (r[0] * fx + r[1] * fy + r[2] * fz),
+                    py + (r[3] * fx + r[4] * fy + r[5] * fz),
+                    pz + (r[6] * fx + r[7] * fy + r[8] * fz)))
+    return np.array(out)

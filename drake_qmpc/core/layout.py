@@ -1,0 +1,122 @@
+"""Named layouts of the vectors on the diagram's ports and in its logs.
+
+One :class:`VectorLayout` per kind of vector: the plant state (and the estimate, which has
+its layout), the body state, the leg reference, per-foot vectors, the MPC's solve info.
+Code indexes a vector by block name (``x[STATE.q]``), never by literal slices, and the
+log files take their column names from here, so a robot with another joint count changes
+only the layout it is built with (:func:`plant_state_layout`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from drake_qmpc.core.leg_kinematics import LEG_NAMES
+
+_XYZ = ("x", "y", "z")
+
+
+class VectorLayout:
+    """Named consecutive blocks of a flat vector, and a name for every entry.
+
+    Each block is an attribute holding its ``slice`` (``layout.q``); ``columns`` names
+    the entries in order (the log files' column names).
+
+    Args:
+        name: what the vector is (for messages).
+        blocks: (block name, entry names) in order.
+    """
+
+    def __init__(self, name: str, blocks: Sequence[tuple[str, Sequence[str]]]):
+        self.name = name
+        columns: list[str] = []
+        self.blocks: dict[str, slice] = {}
+        for block, entries in blocks:
+            if block in self.blocks or hasattr(VectorLayout, block):
+                raise ValueError(f"{name}: block name {block!r} is taken")
+            self.blocks[block] = slice(len(columns), len(columns) + len(entries))
+            columns += list(entries)
+        if len(set(columns)) != len(columns):
+            raise ValueError(f"{name}: column names must be unique")
+        self.columns: tuple[str, ...] = tuple(columns)
+        self.size = len(columns)
+        for block, sl in self.blocks.items():
+            setattr(self, block, sl)
+
+    def __repr__(self) -> str:
+        blocks = ", ".join(f"{b}[{s.start}:{s.stop}]" for b, s in self.blocks.items())
+        return f"VectorLayout({self.name!r}, size={self.size}: {blocks})"
+
+    def unpack(self, x) -> dict:
+        """``{block: x[slice]}`` (views of an array)."""
+        return {block: x[sl] for block, sl in self.blocks.items()}
+
+
+def joint_names(legs: Sequence[str] = LEG_NAMES,
+                joints: Sequence[str] = ("hip_abad", "hip_pitch", "knee")) -> tuple[str, ...]:
+    """Joint names in leg order: ``FL_hip_abad, FL_hip_pitch, FL_knee, FR_...``."""
+    return tuple(f"{leg}_{j}" for leg in legs for j in joints)
+
+
+def plant_state_layout(joints: Sequence[str]) -> VectorLayout:
+    """The state x = [q; v] of a quaternion floating base followed by ``joints``:
+    ``quat`` (w, x, y, z), ``p`` (p_WB in W), ``q`` (joint angles), ``w`` (w_WB_W), ``v``
+    (v_WB_W), ``qd`` (joint rates). The estimate has the same layout."""
+    return VectorLayout("plant_state", [
+        ("quat", ("qw", "qx", "qy", "qz")), ("p", _XYZ), ("q", tuple(joints)),
+        ("w", ("wx", "wy", "wz")), ("v", ("vx", "vy", "vz")),
+        ("qd", tuple(f"{j}_dot" for j in joints))])
+
+
+def per_foot(name: str, prefix: str, legs: Sequence[str] = LEG_NAMES) -> VectorLayout:
+    """(3 n_legs,) vectors of one 3-vector per foot, leg by leg (``prefix_FL_x``, ...)."""
+    return VectorLayout(name, [(leg, tuple(f"{prefix}_{leg}_{a}" for a in _XYZ))
+                               for leg in legs])
+
+
+#: Joint names of the 12-joint quadruped, in leg order.
+JOINT_NAMES = joint_names()
+#: The plant state and the estimate (37,).
+STATE = plant_state_layout(JOINT_NAMES)
+#: Body state and body reference for logs and plots (12,): [p, rpy, v, w].
+BODY_STATE = VectorLayout("body_state", [
+    ("p", _XYZ), ("rpy", ("roll", "pitch", "yaw")), ("v", ("vx", "vy", "vz")),
+    ("w", ("wx", "wy", "wz"))])
+#: The feet's contact points p_WF in world (12,).
+FOOT_POSITIONS = per_foot("foot_positions", "p")
+#: The MPC's forces f_0 on the feet in world (12,).
+CONTACT_FORCES = per_foot("contact_forces", "f")
+#: The MPC's ``solve_info`` (10,).
+SOLVE_INFO = VectorLayout("solve_info", [
+    ("solve_time_s", ("solve_time_s",)), ("fallback", ("fallback",)),
+    ("n_vars", ("n_vars",)), ("iterations", ("iterations",)),
+    ("n_solves", ("n_solves",)), ("n_fallbacks", ("n_fallbacks",)),
+    ("stance", tuple(f"stance_{leg}" for leg in LEG_NAMES))])
+#: The legs' references (52,): q_ref, qdot_ref, foot-center positions p_BF_ref and
+#: velocities v_BF_ref in the base frame, stance flags.
+LEG_REFERENCE = VectorLayout("leg_reference", [
+    ("q_ref", tuple(f"{j}_ref" for j in JOINT_NAMES)),
+    ("qd_ref", tuple(f"{j}_dot_ref" for j in JOINT_NAMES)),
+    ("p_foot", tuple(f"p_BF_{leg}_{a}_ref" for leg in LEG_NAMES for a in _XYZ)),
+    ("v_foot", tuple(f"v_BF_{leg}_{a}_ref" for leg in LEG_NAMES for a in _XYZ)),
+    ("stance", tuple(f"stance_{leg}" for leg in LEG_NAMES))])
+#: Joint torques in leg order (12,).
+JOINT_TORQUES = VectorLayout("joint_torques", [("tau", tuple(f"{j}_tau" for j in JOINT_NAMES))])
+#: The torque controller's ``torque_info`` (2,).
+TORQUE_INFO = VectorLayout("torque_info", [("fault_count", ("fault_count",)),
+                                           ("fault_flag", ("fault_flag",))])
+#: The fall monitor's outputs.
+BODY_CONTACT = VectorLayout("body_contact", [("body_contact", ("body_contact",))])
+FALL = VectorLayout("fall", [("fell", ("fell",)), ("fall_time_s", ("fall_time_s",))])
+#: An external wrench on the base [torque (3), force (3)] in world.
+WRENCH = VectorLayout("push_wrench", [("torque", ("tx", "ty", "tz")),
+                                      ("force", ("fx", "fy", "fz"))])
+
+#: The layout of every logged signal, by log name (drake_qmpc.diagram's loggers).
+LOG_LAYOUTS: dict[str, VectorLayout] = {
+    "plant_state": STATE, "body_state": BODY_STATE, "body_reference": BODY_STATE,
+    "contact_forces": CONTACT_FORCES, "solve_info": SOLVE_INFO,
+    "joint_torques": JOINT_TORQUES, "torque_info": TORQUE_INFO,
+    "leg_reference": LEG_REFERENCE, "body_contact": BODY_CONTACT, "push_wrench": WRENCH,
+    "fall": FALL,
+}

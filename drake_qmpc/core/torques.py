@@ -1,0 +1,99 @@
+"""Joint torques of the paper's Eqs. (6)-(8) (plain floats: they run at 500 Hz)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, fk_jac_floats
+from drake_qmpc.core.so3 import quat_to_rotation_floats
+
+_Q_REF, _QD_REF = LEG_REFERENCE.q_ref.start, LEG_REFERENCE.qd_ref.start
+_P_FOOT, _V_FOOT = LEG_REFERENCE.p_foot.start, LEG_REFERENCE.v_foot.start
+_STANCE = LEG_REFERENCE.stance.start
+
+
+def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains,
+                  geom: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE
+                  ) -> np.ndarray:
+    """Eqs. (6)-(8) for stance legs, PD plus foot impedance for swing legs, unclipped.
+
+    ``tau = tau_fb + tau_ff`` per joint: the joint PD of Eq. (7),
+    ``tau_fb = K_p (q_ref - q) + K_d (qdot_ref - qdot)``, plus, for a stance leg, Eq. (8)
+    ``tau_ff = -J^T f`` (J the foot Jacobian in world, f the MPC's force of the ground on
+    the foot), and for a swing leg ``J_B^T f_imp`` with the Cartesian foot impedance
+    ``f_imp = K_p^c (p_ref - p) + K_d^c (v_ref - J_B qdot)`` in the base frame.
+
+    Args:
+        x: estimated state (the plant layout ``layout``).
+        leg_ref: (52,) the ``leg_reference`` (:data:`~drake_qmpc.core.layout.LEG_REFERENCE`).
+        forces: (12,) f_opt per foot in world [N] (ground on foot).
+        gains: the gains (a ``TorqueGains``: per-joint ``kp_stance``, ``kd_stance``,
+            ``kp_swing``, ``kd_swing``, per-axis ``kp_cartesian``, ``kd_cartesian``).
+
+    Returns:
+        (12,) joint torques in leg order [N m].
+    """
+    # On plain floats, leg by leg: at 3 joints a leg numpy's per-call overhead would be
+    # most of the cost of this 500 Hz function.
+    xs = np.asarray(x, dtype=float).tolist()
+    ref = np.asarray(leg_ref, dtype=float).tolist()
+    f = np.asarray(forces, dtype=float).tolist()
+    r = quat_to_rotation_floats(xs[layout.quat])
+    q, qd = xs[layout.q], xs[layout.qd]
+    kpc, kdc = gains.kp_cartesian, gains.kd_cartesian
+    tau = []
+    for i, (p, J) in enumerate(fk_jac_floats(q, geom)):
+        j = 3 * i
+        stance = ref[_STANCE + i] > 0.5
+        kp, kd = (gains.kp_stance, gains.kd_stance) if stance else \
+            (gains.kp_swing, gains.kd_swing)
+        if stance:
+            # Eq. (8): tau_ff = -J^T f with J = R J_B, i.e. -J_B^T (R^T f).
+            fx, fy, fz = f[j:j + 3]
+            g = (-(r[0] * fx + r[3] * fy + r[6] * fz), -(r[1] * fx + r[4] * fy + r[7] * fz),
+                 -(r[2] * fx + r[5] * fy + r[8] * fz))
+        else:
+            # Swing: the foot impedance force J_B^T f_imp, in the base frame.
+            q0, q1, q2 = qd[j:j + 3]
+            g = tuple(kpc[k] * (ref[_P_FOOT + j + k] - p[k])
+                      + kdc[k] * (ref[_V_FOOT + j + k]
+                                  - (J[3 * k] * q0 + J[3 * k + 1] * q1 + J[3 * k + 2] * q2))
+                      for k in range(3))
+        for k in range(3):
+            fb = kp[k] * (ref[_Q_REF + j + k] - q[j + k]) + \
+                kd[k] * (ref[_QD_REF + j + k] - qd[j + k])  # Eq. (7)
+            tau.append(fb + (J[k] * g[0] + J[3 + k] * g[1] + J[6 + k] * g[2]))
+    return np.array(tau)
+
+
+def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains,
+                    previous: np.ndarray, has_good: bool,
+                    geom: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE
+                    ) -> tuple[np.ndarray, bool]:
+    """:func:`joint_torques` clipped to ``gains.effort_limit``, never non-finite.
+
+    If an input or the result is not finite (a finite overflow counts too), the last good
+    command ``previous`` is held, or, before there is one (``has_good`` False), the
+    joints are damped with ``gains.safe_damping``.
+
+    Returns:
+        The torques (12,) [N m] and whether this update was a fault.
+    """
+    # A sum is finite only if every term is.
+    fault = not math.isfinite(float(np.sum(x) + np.sum(leg_ref) + np.sum(forces)))
+    tau = None
+    if not fault:
+        tau = joint_torques(x, leg_ref, forces, gains, geom, layout)
+        fault = not math.isfinite(float(tau.sum()))
+    if fault:
+        if has_good:
+            tau = np.array(previous, dtype=float)
+        else:
+            qd = np.nan_to_num(np.asarray(x, dtype=float)[layout.qd], nan=0.0, posinf=0.0,
+                               neginf=0.0)
+            tau = -gains.safe_damping * qd
+    lim = gains.effort_limit
+    return np.clip(tau, -lim, lim), fault

@@ -1,0 +1,79 @@
+"""The Drake systems that apply the scenario's disturbances and faults
+(:mod:`drake_qmpc.disturbances` holds their configuration)."""
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_qmpc.core.layout import WRENCH
+from drake_qmpc.disturbances import push_wrench
+
+
+class PushApplier(LeafSystem):
+    """Applies the scenario's pushes to the base.
+
+    .. pydrake_system::
+
+        name: PushApplier
+        output_ports:
+        - spatial_forces
+        - wrench
+    """
+
+    def __init__(self, pushes, base_body_index):
+        super().__init__()
+        self._pushes = list(pushes)
+        self._base = base_body_index
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._CalcForces, prerequisites_of_calc={self.time_ticket()})
+        self.DeclareVectorOutputPort("wrench", WRENCH.size, self._CalcWrench,
+                                     prerequisites_of_calc={self.time_ticket()})
+
+    def wrench_at(self, t: float) -> np.ndarray:
+        """[torque (3), force (3)] applied at time t, world frame."""
+        return push_wrench(self._pushes, t)
+
+    def _CalcForces(self, context, output: AbstractValue):
+        w = self.wrench_at(context.get_time())
+        f = ExternallyAppliedSpatialForce()
+        f.body_index = self._base
+        f.p_BoBq_B = np.zeros(3)  # the base origin is its CoM
+        f.F_Bq_W = SpatialForce(w[:3], w[3:])
+        output.set_value([f])
+
+    def _CalcWrench(self, context, output: BasicVector):
+        output.SetFromVector(self.wrench_at(context.get_time()))
+
+
+class StateFaultInjector(LeafSystem):
+    """Passes the estimated state through, or NaN inside the fault windows.
+
+    .. pydrake_system::
+
+        name: StateFaultInjector
+        input_ports:
+        - estimated_state_in
+        output_ports:
+        - estimated_state
+
+    Parameter: the fault windows ``((start, end), ...)`` [s] (abstract, per Context).
+    """
+
+    def __init__(self, size: int, windows):
+        super().__init__()
+        value = tuple((float(w.start), float(w.end)) for w in windows)
+        self._windows = self.DeclareAbstractParameter(AbstractValue.Make(value))
+        self._in = self.DeclareVectorInputPort("estimated_state_in", size)
+        self.DeclareVectorOutputPort("estimated_state", size, self._Calc)
+
+    def _Calc(self, context, output: BasicVector):
+        t = context.get_time()
+        x = self._in.Eval(context)
+        windows = context.get_abstract_parameter(self._windows).get_value()
+        if any(a <= t < b for a, b in windows):
+            output.SetFromVector(np.full(len(x), np.nan))
+        else:
+            output.SetFromVector(x)
