@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.gait import GaitConfig
+from drake_qmpc.core.layout import SOLVE_INFO, STATE
 from drake_qmpc.core.so3 import (
     quat_wxyz_to_rotation,
     rotation_to_rpy,
@@ -14,13 +15,8 @@ from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import Scenario
 
-_cache = {}
-
-
 def run(kind, variant):
-    key = (kind, variant)
-    if key in _cache:
-        return _cache[key]
+    """Simulate one of the three short closed loops with one controller."""
     if kind == "stand":
         sc = Scenario(duration=3.0)
     elif kind == "trot_in_place":
@@ -31,22 +27,20 @@ def run(kind, variant):
                       reference=TrotStraightParams(settle_time=0.5),
                       gait=GaitConfig(name="trot", start_time=0.5))
     qd = MakeQuadrupedDiagram(sc.with_controller(variant))
-    res = SimulateQuadruped(qd)
-    _cache[key] = (qd, res)
-    return qd, res
+    return qd, SimulateQuadruped(qd)
 
 
 def true_pose(res):
     x = res.logs["plant_state"]["x"]
-    rpy = np.array([rotation_to_rpy(quat_wxyz_to_rotation(q)) for q in x[:, 0:4]])
-    return res.logs["plant_state"]["t"], x[:, 4:7], rpy
+    rpy = np.array([rotation_to_rpy(quat_wxyz_to_rotation(q)) for q in x[:, STATE.quat]])
+    return res.logs["plant_state"]["t"], x[:, STATE.p], rpy
 
 
 def check_forces(qd, res):
     """The commanded forces satisfy the pyramid and bounds at every MPC call."""
     cfg = qd.mpc.config
     f = res.logs["contact_forces"]["x"].reshape(-1, 4, 3)
-    stance = res.logs["solve_info"]["x"][:, 6:10] > 0.5
+    stance = res.logs["solve_info"]["x"][:, SOLVE_INFO.stance] > 0.5
     assert len(f) >= int(res.sim_time_s / 0.01) - 1
     fz = f[..., 2]
     tol = 1e-9
@@ -54,7 +48,7 @@ def check_forces(qd, res):
     assert np.all(np.abs(f[..., 1]) <= cfg.mu * fz + tol)
     assert np.all(fz[stance] >= cfg.f_min - tol) and np.all(fz[stance] <= cfg.f_max + tol)
     assert np.all(f[~stance] == 0.0)
-    assert np.all(res.logs["solve_info"]["x"][:, 1] == 0), "no fallback expected"
+    assert np.all(res.logs["solve_info"]["x"][:, SOLVE_INFO.fallback] == 0), "no fallback"
 
 
 @pytest.mark.parametrize("variant", ["proposed", "convex"])

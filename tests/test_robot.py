@@ -3,7 +3,6 @@ contact geometry, and a short standing simulation under explicit joint PD."""
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -312,10 +311,7 @@ def test_stands_for_one_second_under_joint_pd(approximation):
     p_WF0 = robot.CalcFootPositionsInWorld(plant, plant_context)
     simulator.Initialize()
 
-    start = time.perf_counter()
     simulator.AdvanceTo(1.0)
-    wall = time.perf_counter() - start
-    print(f"\n[{approximation}] 1 s standing: real-time factor {1.0 / wall:.1f}")
 
     x = logger.FindLog(context).data()
     assert np.all(np.isfinite(x))

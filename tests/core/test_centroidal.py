@@ -136,7 +136,6 @@ def test_proposed_is_closer_to_nonlinear_rollout_than_convex(robot):
             rms = lambda e: float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
             errs[variant].append((rms(X["dtheta"] - truth["dtheta"]), rms(X["omega"] - truth["w"])))
     e_prop, e_conv = np.array(errs["proposed"]), np.array(errs["convex"])
-    print("rms errors [dtheta, omega] proposed:", e_prop.mean(0), "convex:", e_conv.mean(0))
     # dtheta closer on every trial (RMS over the horizon); both clearly closer on average.
     # (omega is not closer on every trial: with ~1 rad/s spin about all axes the linearized
     # gyroscopic term Q dw - P dtheta drifts by the end of a 0.5 s horizon.)

@@ -78,11 +78,15 @@ def test_nonfinite_measurement_keeps_previous_estimate(plant_and_context):
     x = standing_state(plant, pctx)
     est.GetInputPort("plant_state").FixValue(ctx, x)
     step(est, ctx)
+    before = np.array(est.GetOutputPort("estimated_state").Eval(ctx))
+    feet_before = np.array(est.GetOutputPort("foot_positions").Eval(ctx))
     bad = x.copy()
     bad[5] = np.nan
     est.GetInputPort("plant_state").FixValue(ctx, bad)
     step(est, ctx)
-    assert np.all(np.isfinite(est.GetOutputPort("estimated_state").Eval(ctx)))
+    # The corrupt sample never enters the filter: the previous estimate is kept as it was.
+    np.testing.assert_array_equal(est.GetOutputPort("estimated_state").Eval(ctx), before)
+    np.testing.assert_array_equal(est.GetOutputPort("foot_positions").Eval(ctx), feet_before)
 
 
 def test_bad_config_named():
