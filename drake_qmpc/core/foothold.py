@@ -1,18 +1,20 @@
-"""Raibert-style foothold planner and swing-foot trajectories (pure numpy).
+"""Raibert-style footholds and swing-foot trajectories.
 
 The paper (Sec. IV) uses "a heuristic online foot trajectory planner [...] which
 calculates the foot trajectories based on the actual position, attitude, and velocity of
 the robot", following MIT Cheetah 3 (ref. [4], Di Carlo et al. 2018). This module is that
 planner:
 
-* :func:`predict_hip_positions` projects the hips to the touchdown time with the base
-  moving at a given velocity and yaw rate;
-* :func:`plan_footholds` adds the Raibert offset to the projected hips (the Raibert
-  formula below) and puts the footholds on the ground;
-* :func:`touchdown_footholds` chains the two for the current state (swing-foot control);
+* :func:`predict_hip_position` projects a hip to its touchdown time with the base moving
+  at a given velocity and yaw rate;
+* :func:`raibert_offset` is the Raibert formula below, the foothold's offset from that hip;
+* :func:`swing_trajectory` interpolates a swing foot from lift-off to touchdown;
 * :func:`horizon_footholds` gives the contact points over the MPC horizon, the
-  ``feet=(K, n_feet, 3)`` argument of the MPC's ``prediction_matrices``;
-* :func:`swing_trajectory` interpolates a swing foot from lift-off to touchdown.
+  ``feet=(K, n_feet, 3)`` argument of the MPC's ``prediction_matrices`` (100 Hz).
+
+The legs' 500 Hz path (:mod:`drake_qmpc.core.leg_reference`) composes the same three
+functions for the swing feet. They run on plain floats, one hip or foot at a time: with
+three numbers a point numpy's ~1 us per call would be most of the cost.
 
 The foothold of a foot whose projected hip at touchdown is ``p_hip`` is (the "Raibert
 formula" referred to below)
@@ -34,12 +36,14 @@ Raibert's velocity feedback, the third leans the support into a turn.
 
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.leg_kinematics import hip_pitch_positions_base
+from drake_qmpc.core.trajectories import quintic_smoothstep
 
 DEFAULT_P_BH = hip_pitch_positions_base()
 """(4, 3) hip-pitch joint positions in the base frame B [m] of the default leg geometry
@@ -73,187 +77,128 @@ class FootholdConfig:
             raise ValueError(f"gravity must be finite and > 0 [m/s^2], got {self.gravity}")
 
 
-_CROSS_SIGNS = np.array([1.0, -1.0])
-
-
-def _predict_hips(
-    p_WB: np.ndarray,
-    R_WB: np.ndarray,
-    v_W: np.ndarray,
+def predict_hip_position(
+    p_WB: Sequence[float],
+    R_WB: Sequence[float],
+    v_W: Sequence[float],
     yaw_rate: float,
-    tau: np.ndarray,
-    p_BH: np.ndarray,
-) -> np.ndarray:
-    """Batched hip prediction: p_WB (n,3) or (3,), R_WB (n,3,3) or (3,3), tau (n,),
-    p_BH (n,3) -> (n,3).
-
-    ``Rz(yaw_rate tau) R_WB p_BH``: the hip offset in world, rotated about z by the yaw
-    accumulated over tau (the rotation is applied to the vector, not built as a matrix).
-    """
-    if R_WB.ndim == 2:
-        r = p_BH @ R_WB.T  # R_WB p_BH row-wise, (n, 3)
-    else:
-        r = (R_WB @ p_BH[:, :, None])[:, :, 0]
-    angle = yaw_rate * tau
-    c, s = np.cos(angle), np.sin(angle)
-    out = p_WB + tau[:, None] * v_W
-    out[:, 0] += c * r[:, 0] - s * r[:, 1]
-    out[:, 1] += s * r[:, 0] + c * r[:, 1]
-    out[:, 2] += r[:, 2]
-    return out
-
-
-def predict_hip_positions(
-    p_WB: np.ndarray,
-    R_WB: np.ndarray,
-    v_W: np.ndarray,
-    yaw_rate: float,
-    dt: float | np.ndarray,
-    p_BH: np.ndarray = DEFAULT_P_BH,
-) -> np.ndarray:
-    """World positions of the hips after ``dt``, for a base moving at constant velocity.
+    dt: float,
+    p_BH: Sequence[float],
+) -> tuple[float, float, float]:
+    """World position of one hip after ``dt``, for a base moving at constant velocity.
 
     The base translates at the constant world velocity ``v_W`` and yaws at the constant
     rate ``yaw_rate`` (first order, as MIT Cheetah's planner):
-    ``p_WH_i = p_WB + dt_i v_W + Rz(yaw_rate dt_i) R_WB p_BH_i``.
+    ``p_WH = p_WB + dt v_W + Rz(yaw_rate dt) R_WB p_BH``.
 
     Args:
-        p_WB: (3,) base position in the world [m].
-        R_WB: (3, 3) base orientation; pass ``rot_z(yaw)`` to ignore roll and pitch.
-        v_W: (3,) base velocity in the world [m/s] (MIT uses the desired velocity here).
+        p_WB: base position in the world (3 floats) [m].
+        R_WB: base orientation, the rotation matrix's 9 entries row-major
+            (``R.ravel()``); ``rot_z(yaw).ravel()`` ignores roll and pitch.
+        v_W: base velocity in the world (3 floats) [m/s] (MIT uses the desired velocity).
         yaw_rate: base yaw rate [rad/s].
-        dt: prediction time [s], scalar or (4,) per leg (e.g. ``time_to_touchdown``).
-        p_BH: (4, 3) hip positions in the base frame [m].
+        dt: prediction time [s] (e.g. the leg's ``time_to_touchdown``).
+        p_BH: the hip in the base frame (3 floats) [m] (a row of ``DEFAULT_P_BH``).
 
     Returns:
-        (4, 3) predicted hip positions in the world [m].
+        The hip's world position (3 floats) [m].
     """
-    p_BH = np.asarray(p_BH, dtype=float)
-    n = p_BH.shape[0]
-    tau = np.broadcast_to(np.asarray(dt, dtype=float), (n,))
-    return _predict_hips(
-        np.asarray(p_WB, dtype=float).reshape(3), np.asarray(R_WB, dtype=float).reshape(3, 3),
-        np.asarray(v_W, dtype=float).reshape(3), float(yaw_rate), tau, p_BH
-    )
+    hx, hy, hz = p_BH
+    r = R_WB
+    # R_WB p_BH, then rotated about z by the yaw accumulated over dt.
+    rx = r[0] * hx + r[1] * hy + r[2] * hz
+    ry = r[3] * hx + r[4] * hy + r[5] * hz
+    rz = r[6] * hx + r[7] * hy + r[8] * hz
+    c, s = math.cos(yaw_rate * dt), math.sin(yaw_rate * dt)
+    return (p_WB[0] + dt * v_W[0] + (c * rx - s * ry),
+            p_WB[1] + dt * v_W[1] + (s * rx + c * ry),
+            p_WB[2] + dt * v_W[2] + rz)
 
 
 def raibert_offset(
-    v_W: np.ndarray,
-    v_des_W: np.ndarray,
+    v_W: Sequence[float],
+    v_des_W: Sequence[float],
     yaw_rate_des: float,
     stance_duration: float,
-    base_height: float | np.ndarray,
+    base_height: float,
     cfg: FootholdConfig = FootholdConfig(),
-) -> np.ndarray:
+) -> tuple[float, float]:
     """Horizontal foothold offset from the projected hip, the Raibert formula (clamped).
 
     Args:
-        v_W: (3,) measured base velocity in the world [m/s].
-        v_des_W: (3,) desired base velocity in the world [m/s].
+        v_W: measured base velocity in the world (x, y used) [m/s].
+        v_des_W: desired base velocity in the world (x, y used) [m/s].
         yaw_rate_des: desired yaw rate [rad/s].
         stance_duration: stance duration T_st [s], finite and >= 0.
-        base_height: base height above the ground h [m], scalar or (n,).
+        base_height: base height above the ground h [m].
         cfg: heuristic parameters.
 
     Returns:
-        (3,) offset (z = 0) [m], or (n, 3) if ``base_height`` is an (n,) array.
+        The offset's x and y [m].
 
     Raises:
         ValueError: if ``stance_duration`` is not finite and >= 0 (e.g. a static gait's inf).
     """
     if not (math.isfinite(stance_duration) and stance_duration >= 0.0):
         raise ValueError(f"stance_duration must be finite and >= 0 [s], got {stance_duration}")
-    v = np.asarray(v_W, dtype=float).reshape(3)[:2]
-    v_des = np.asarray(v_des_W, dtype=float).reshape(3)[:2]
-    h = np.asarray(base_height, dtype=float)
-    # (v x w_des)_xy with w_des = (0, 0, yaw_rate_des).
-    v_cross_w = v[::-1] * (yaw_rate_des * _CROSS_SIGNS)
-    offset_xy = (0.5 * stance_duration) * v + cfg.k_raibert * (v - v_des) \
-        + (0.5 * h[..., None] / cfg.gravity) * v_cross_w
-    norm = np.sqrt((offset_xy * offset_xy).sum(axis=-1))
-    scale = np.minimum(1.0, cfg.max_step / np.maximum(norm, 1e-300))
-    offset = np.zeros(offset_xy.shape[:-1] + (3,))
-    offset[..., :2] = offset_xy * scale[..., None]
-    return offset
+    vx, vy = v_W[0], v_W[1]
+    half_t = 0.5 * stance_duration
+    c_h = 0.5 * base_height / cfg.gravity
+    # (v x w_des)_xy = (v_y, -v_x) yaw_rate_des.
+    ox = half_t * vx + cfg.k_raibert * (vx - v_des_W[0]) + c_h * (vy * yaw_rate_des)
+    oy = half_t * vy + cfg.k_raibert * (vy - v_des_W[1]) + c_h * (vx * -yaw_rate_des)
+    norm = math.sqrt(ox * ox + oy * oy)
+    scale = min(1.0, cfg.max_step / max(norm, 1e-300))
+    return ox * scale, oy * scale
 
 
-def plan_footholds(
-    p_hips_W: np.ndarray,
-    v_W: np.ndarray,
-    v_des_W: np.ndarray,
-    yaw_rate_des: float,
-    stance_duration: float,
-    base_height: float,
-    cfg: FootholdConfig = FootholdConfig(),
-) -> np.ndarray:
-    """Footholds on the ground from the hips at touchdown, the Raibert formula of the module doc.
+def swing_trajectory(
+    p_liftoff: Sequence[float],
+    p_touchdown: Sequence[float],
+    swing_height: float,
+    s: float,
+    swing_duration: float,
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Position and velocity of a swing foot at swing progress ``s``.
 
-    Args:
-        p_hips_W: (n, 3) predicted hip positions at touchdown in the world [m] (n = 4
-            usually; see :func:`predict_hip_positions`).
-        v_W: (3,) measured base velocity in the world [m/s].
-        v_des_W: (3,) desired base velocity in the world [m/s].
-        yaw_rate_des: desired yaw rate [rad/s].
-        stance_duration: stance duration T_st [s] (``Gait.stance_duration``).
-        base_height: base height above the ground h [m].
-        cfg: heuristic parameters.
-
-    Returns:
-        (n, 3) footholds in the world [m], with z = ``cfg.ground_height``.
-    """
-    p_hips_W = np.asarray(p_hips_W, dtype=float)
-    p = p_hips_W + raibert_offset(v_W, v_des_W, yaw_rate_des, stance_duration, base_height, cfg)
-    p[..., 2] = cfg.ground_height
-    return p
-
-
-def touchdown_footholds(
-    gait: Gait,
-    t: float,
-    p_WB: np.ndarray,
-    R_WB: np.ndarray,
-    v_W: np.ndarray,
-    v_des_W: np.ndarray,
-    yaw_rate_des: float,
-    cfg: FootholdConfig = FootholdConfig(),
-    p_BH: np.ndarray = DEFAULT_P_BH,
-) -> np.ndarray:
-    """Foothold of each foot's next touchdown, from the current state (for swing control).
-
-    The hips are projected to ``t + gait.time_to_touchdown(t)`` with the desired velocity
-    and yaw rate (:func:`predict_hip_positions`), then :func:`plan_footholds` is applied
-    with ``h = p_WB.z - ground_height``. For a static gait (no touchdown ever) the result
-    is the ground point below each current hip.
+    Horizontal: ``p_xy = p0 + (p1 - p0) f(s)`` with the quintic smoothstep
+    ``f(u) = 10u^3 - 15u^4 + 6u^5`` (zero velocity and acceleration at both ends).
+    Vertical: up from ``z0`` to the apex ``z_apex = max(z0, z1) + swing_height`` as
+    ``z0 + (z_apex - z0) f(2s)`` for s <= 1/2, then down to ``z1`` as
+    ``z_apex + (z1 - z_apex) f(2s - 1)``: the apex is reached at s = 1/2 and the vertical
+    velocity and acceleration are zero at lift-off, apex and touchdown; the profile is C2.
+    Time derivatives use ``ds/dt = 1 / swing_duration``. ``s`` is clipped to [0, 1].
 
     Args:
-        gait: the gait.
-        t: current time [s].
-        p_WB: (3,) base position [m].
-        R_WB: (3, 3) base orientation.
-        v_W: (3,) measured base velocity [m/s].
-        v_des_W: (3,) desired base velocity [m/s].
-        yaw_rate_des: desired yaw rate [rad/s].
-        cfg: heuristic parameters.
-        p_BH: (4, 3) hip positions in the base frame [m].
+        p_liftoff: lift-off point p0 (3 floats) [m].
+        p_touchdown: touchdown point p1 (3 floats) [m].
+        swing_height: apex height above the higher endpoint [m].
+        s: swing progress in [0, 1] (``Gait.swing_phase``).
+        swing_duration: duration of the swing [s], finite and > 0.
 
     Returns:
-        (4, 3) footholds in the world [m].
+        ``(pos, vel)``, 3 floats each: [m], [m/s].
+
+    Raises:
+        ValueError: if ``swing_duration`` is not finite and > 0.
     """
-    p_WB = np.asarray(p_WB, dtype=float).reshape(3)
-    if gait.is_static:
-        p = predict_hip_positions(p_WB, R_WB, v_W, 0.0, 0.0, p_BH)
-        p[:, 2] = cfg.ground_height
-        return p
-    hips = predict_hip_positions(p_WB, R_WB, v_des_W, yaw_rate_des, gait.time_to_touchdown(t), p_BH)
-    return plan_footholds(
-        hips,
-        v_W,
-        v_des_W,
-        yaw_rate_des,
-        gait.stance_duration,
-        p_WB[2] - cfg.ground_height,
-        cfg,
-    )
+    if not 0.0 < swing_duration < math.inf:
+        raise ValueError(f"swing_duration must be finite and > 0 [s], got {swing_duration}")
+    s = min(max(s, 0.0), 1.0)
+    fx, dfx = quintic_smoothstep(s)
+    z0, z1 = p_liftoff[2], p_touchdown[2]
+    z_apex = max(z0, z1) + swing_height
+    if s <= 0.5:
+        start, delta, arg = z0, z_apex - z0, 2.0 * s - 0.0
+    else:
+        start, delta, arg = z_apex, z1 - z_apex, 2.0 * s - 1.0
+    fz, dfz = quintic_smoothstep(arg)
+    x0, y0 = p_liftoff[0], p_liftoff[1]
+    dx, dy = p_touchdown[0] - x0, p_touchdown[1] - y0
+    rate = 1.0 / swing_duration  # d s / dt; d arg / dt is twice that
+    rate_z = 2.0 / swing_duration
+    return ((x0 + dx * fx, y0 + dy * fx, start + delta * fz),
+            (dx * rate * dfx, dy * rate * dfx, delta * rate_z * dfz))
 
 
 def horizon_footholds(
@@ -278,16 +223,17 @@ def horizon_footholds(
 
     * if the foot has been in stance at every step 0..k, its current contact point
       ``p_WF[i]`` (it has not lifted off yet);
-    * otherwise it swung at some step <= k; let ``t_td`` be the touchdown that ends its
-      latest such swing. The entry is the planned foothold of that touchdown, for the
-      swing steps (where it gets zero force; the position is only a placeholder, never
-      NaN) as for the stance steps from the touchdown step on, until the next lift-off.
+    * otherwise it swung at some step <= k; let ``t_td = t_s + time_to_touchdown(t_s)``,
+      with ``t_s`` the last step of its latest such swing, be the touchdown that ends
+      that swing. The entry is the planned foothold of that touchdown, for the swing
+      steps (where it gets zero force; the position is only a placeholder, never NaN) as
+      for the stance steps from the touchdown step on, until the next lift-off.
 
-    The foothold of a touchdown at ``t_td`` follows :func:`plan_footholds`, with the hip
-    predicted from the base reference at the step the foot lands on,
-    ``j = min(k_td, K-1)`` with ``k_td`` the first step with ``t_k >= t_td``:
-    ``p_hip = p_WB_ref[j] + (t_td - t_j) v_des + Rz(yaw_rate_des (t_td - t_j))
-    R_WB_ref[j] p_BH_i`` (exact for a constant-velocity reference; an extrapolation
+    The foothold of a touchdown at ``t_td`` is the Raibert formula (:func:`raibert_offset`)
+    from the hip (:func:`predict_hip_position`) predicted from the base reference at the
+    step the foot lands on, ``j = min(k_td, K-1)`` with ``k_td`` the first step with
+    ``t_k >= t_td``: ``p_hip = p_WB_ref[j] + (t_td - t_j) v_des + Rz(yaw_rate_des (t_td -
+    t_j)) R_WB_ref[j] p_BH_i`` (exact for a constant-velocity reference; an extrapolation
     when the touchdown lies past the horizon), and ``h = p_WB_ref[j].z - ground_height``.
     The Raibert term uses the current measured velocity ``v_W``.
 
@@ -325,107 +271,42 @@ def horizon_footholds(
     if p_BH.shape != (4, 3):
         raise ValueError(f"p_BH must have shape (4, 3), got {p_BH.shape}")
 
-    stance = gait.contact_schedule(t, dt, K).T  # (K, 4)
+    step_times = gait.step_times(t, dt, K)
+    steps = gait.evaluate(step_times)
     feet = np.broadcast_to(p_WF, (K, 4, 3)).copy()
-    if not np.any(~stance):
+    stance = steps.in_stance.T.tolist()  # per leg, per step
+    if all(map(all, stance)):
         return feet
-
-    steps = np.arange(K)
-    times = t + dt * steps
-    ttd = gait.time_to_touchdown(times)  # (K, 4)
-    # Index of the latest swing step at or before k (-1: no lift-off yet).
-    last_swing = np.maximum.accumulate(np.where(stance, -1, steps[:, None]), axis=0)
-    k_idx, leg = np.nonzero(last_swing >= 0)
-    src = last_swing[k_idx, leg]
-    t_td = times[src] + ttd[src, leg]
-
-    # Step the foot lands on; 1e-9 s tolerance as a touchdown at t_k belongs to step k.
-    k_td = np.ceil((t_td - t) / dt - 1e-9).astype(int)
-    j = np.minimum(k_td, K - 1)
-    tau = t_td - times[j]
-    hips = _predict_hips(
-        p_WB_ref[j],
-        R_WB_ref[j],
-        np.asarray(v_des_W, dtype=float).reshape(3),
-        float(yaw_rate_des),
-        tau,
-        p_BH[leg],
-    )
-    offsets = raibert_offset(
-        v_W, v_des_W, yaw_rate_des, gait.stance_duration, p_WB_ref[j, 2] - cfg.ground_height, cfg
-    )
-    footholds = hips + offsets
-    footholds[:, 2] = cfg.ground_height
-    feet[k_idx, leg] = footholds
+    times = step_times.tolist()
+    ttd = steps.time_to_touchdown.T.tolist()
+    p_ref, R_ref = p_WB_ref.tolist(), R_WB_ref.reshape(K, 9).tolist()
+    v = np.asarray(v_W, dtype=float).reshape(3).tolist()
+    v_des = np.asarray(v_des_W, dtype=float).reshape(3).tolist()
+    yaw_rate = float(yaw_rate_des)
+    ground = cfg.ground_height
+    offsets: dict[int, tuple[float, float]] = {}  # Raibert offset per landing step j
+    for leg, hip in enumerate(p_BH.tolist()):
+        in_stance, k = stance[leg], 0
+        while k < K:
+            if in_stance[k]:
+                k += 1
+                continue
+            # A swing from step k to step `last`; its foothold holds up to the next lift-off.
+            last = k
+            while last + 1 < K and not in_stance[last + 1]:
+                last += 1
+            end = last + 1
+            while end < K and in_stance[end]:
+                end += 1
+            t_td = times[last] + ttd[leg][last]
+            # The step the foot lands on; 1e-9 tolerance as a touchdown at t_k belongs to k.
+            j = min(math.ceil((t_td - t) / dt - 1e-9), K - 1)
+            hx, hy, _ = predict_hip_position(p_ref[j], R_ref[j], v_des, yaw_rate,
+                                             t_td - times[j], hip)
+            offset = offsets.get(j)
+            if offset is None:
+                offset = offsets[j] = raibert_offset(v, v_des, yaw_rate, gait.stance_duration,
+                                                     p_ref[j][2] - ground, cfg)
+            feet[k:end, leg] = (hx + offset[0], hy + offset[1], ground)
+            k = end
     return feet
-
-
-def _smoothstep5(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Quintic smoothstep 10u^3 - 15u^4 + 6u^5 and its first two derivatives in u."""
-    u2 = u * u
-    f = u2 * u * (10.0 - 15.0 * u + 6.0 * u2)
-    df = 30.0 * u2 * (1.0 - u) ** 2
-    ddf = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
-    return f, df, ddf
-
-
-def swing_trajectory(
-    p_liftoff: np.ndarray,
-    p_touchdown: np.ndarray,
-    swing_height: float | np.ndarray,
-    s: float | np.ndarray,
-    swing_duration: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Swing-foot position, velocity and acceleration at swing progress ``s``.
-
-    Horizontal: ``p_xy = p0 + (p1 - p0) f(s)`` with the quintic smoothstep
-    ``f(u) = 10u^3 - 15u^4 + 6u^5`` (zero velocity and acceleration at both ends).
-    Vertical: up from ``z0`` to the apex ``z_apex = max(z0, z1) + swing_height`` as
-    ``z0 + (z_apex - z0) f(2s)`` for s <= 1/2, then down to ``z1`` as
-    ``z_apex + (z1 - z_apex) f(2s - 1)``: the apex is reached at s = 1/2 and the vertical
-    velocity is zero at lift-off, apex and touchdown; the profile is C2.
-    Time derivatives use ``ds/dt = 1 / swing_duration``. ``s`` is clipped to [0, 1].
-
-    Args:
-        p_liftoff: (3,) or (n, 3) lift-off positions p0 [m].
-        p_touchdown: (3,) or (n, 3) touchdown positions p1 [m].
-        swing_height: apex height above the higher endpoint [m], scalar or (n,).
-        s: swing progress in [0, 1] (``Gait.swing_phase``), scalar or (n,).
-        swing_duration: duration of the swing [s], > 0.
-
-    Returns:
-        ``(pos, vel, acc)``, each (3,) or (n, 3): [m], [m/s], [m/s^2].
-
-    Raises:
-        ValueError: if ``swing_duration`` is not finite and > 0.
-    """
-    if not (math.isfinite(swing_duration) and swing_duration > 0.0):
-        raise ValueError(f"swing_duration must be finite and > 0 [s], got {swing_duration}")
-    p0 = np.asarray(p_liftoff, dtype=float)
-    p1 = np.asarray(p_touchdown, dtype=float)
-    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
-    height = np.asarray(swing_height, dtype=float)
-    shape = np.broadcast_shapes(p0.shape[:-1], p1.shape[:-1], s.shape, height.shape) + (3,)
-
-    # Every axis is start + delta * f(arg) with the quintic f: x, y from p0 to p1 with
-    # arg = s; z from z0 to the apex (arg = 2s) or from the apex to z1 (arg = 2s - 1).
-    z0, z1 = p0[..., 2], p1[..., 2]
-    z_apex = np.maximum(z0, z1) + height
-    rising = s <= 0.5
-    start = np.empty(shape)
-    delta = np.empty(shape)
-    arg = np.empty(shape)
-    start[..., :2] = p0[..., :2]
-    delta[..., :2] = p1[..., :2] - p0[..., :2]
-    arg[..., :2] = s[..., None]
-    start[..., 2] = np.where(rising, z0, z_apex)
-    delta[..., 2] = np.where(rising, z_apex - z0, z1 - z_apex)
-    arg[..., 2] = 2.0 * s - np.where(rising, 0.0, 1.0)
-    f, df, ddf = _smoothstep5(arg)
-    # d arg / dt: 1 / T horizontally, 2 / T vertically.
-    rate = _AXIS_RATE / swing_duration
-    slope = delta * rate
-    return start + delta * f, slope * df, slope * rate * ddf
-
-
-_AXIS_RATE = np.array([1.0, 1.0, 2.0])

@@ -327,9 +327,17 @@ class Gait:
         Raises:
             ValueError: if ``dt`` or ``horizon`` is out of range.
         """
+        return self.evaluate(self.step_times(t, dt, horizon)).in_stance.T.copy()
+
+    @staticmethod
+    def step_times(t: float, dt: float, horizon: int) -> np.ndarray:
+        """The times ``t + k dt``, k = 0..K-1, of the MPC horizon's steps [s], (K,).
+
+        Raises:
+            ValueError: if ``dt`` or ``horizon`` is out of range.
+        """
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be finite and > 0 [s], got {dt}")
         if int(horizon) != horizon or horizon < 1:
             raise ValueError(f"horizon must be an integer >= 1, got {horizon}")
-        times = t + dt * np.arange(int(horizon))
-        return self.evaluate(times).in_stance.T.copy()
+        return t + dt * np.arange(int(horizon))

@@ -1,18 +1,19 @@
 """The legs' joint and foot references at one instant: the 500 Hz path of the motion generator.
 
 Stance feet stay at their contact points; swing feet follow
-:func:`~drake_qmpc.core.foothold.swing_trajectory` from their lift-off points to the
-footholds of :func:`~drake_qmpc.core.foothold.touchdown_footholds` (Raibert-style, from
-the actual position, attitude and velocity, as the paper's [4]); the foot targets are
-expressed in the estimated base frame and turned into ``q_ref`` by the legs' inverse
-kinematics and ``qdot_ref`` by damped least squares
-(:func:`~drake_qmpc.core.leg_kinematics.leg_ik_with_rates`).
+:func:`~drake_qmpc.core.foothold.swing_trajectory` from their lift-off points to their
+footholds: the Raibert formula (:func:`~drake_qmpc.core.foothold.raibert_offset`) from the
+hip at touchdown (:func:`~drake_qmpc.core.foothold.predict_hip_position`), from the actual
+position, attitude and velocity, as the paper's [4]; the MPC's footholds over the horizon
+use the same two functions. The foot targets are expressed in the estimated base frame
+and turned into ``q_ref`` by the legs' inverse kinematics and ``qdot_ref`` by damped least
+squares (:func:`~drake_qmpc.core.leg_kinematics.leg_ik_with_rates`).
 
 The composition runs on plain floats, four legs of three numbers: with numpy every one of
 its ~60 small operations costs about a microsecond, more than the arithmetic, and this
-runs 500 times per simulated second (118 -> 30 us a call, measured warm). The vectorized
-functions above stay the documented definitions; ``tests/core/test_leg_reference.py``
-checks this module against them.
+runs 500 times per simulated second (118 -> 30 us a call, measured warm).
+``tests/core/test_leg_reference.py`` checks it against the same composition written with
+numpy's linear algebra.
 """
 
 from __future__ import annotations
@@ -21,7 +22,12 @@ import math
 
 import numpy as np
 
-from drake_qmpc.core.foothold import FootholdConfig
+from drake_qmpc.core.foothold import (
+    FootholdConfig,
+    predict_hip_position,
+    raibert_offset,
+    swing_trajectory,
+)
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import (
@@ -40,40 +46,6 @@ P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
 
 #: Damping of the joint-velocity least squares [m^2].
 DLS_DAMPING = 1e-4
-
-
-def _smoothstep5(u: float) -> tuple[float, float]:
-    """10u^3 - 15u^4 + 6u^5 and its derivative (foothold._smoothstep5 on a float)."""
-    u2 = u * u
-    return u2 * u * (10.0 - 15.0 * u + 6.0 * u2), 30.0 * u2 * (1.0 - u) ** 2
-
-
-def swing_point(p0, p1, height: float, s: float, duration: float):
-    """Position and velocity of one swing foot: ``swing_trajectory`` for one foot.
-
-    Args:
-        p0, p1: lift-off and touchdown points (3 floats each) [m].
-        height: apex height above the higher endpoint [m].
-        s: swing progress (clipped to [0, 1]).
-        duration: swing duration [s], > 0.
-
-    Returns:
-        ``(pos, vel)``, 3 floats each [m], [m/s].
-    """
-    s = min(max(s, 0.0), 1.0)
-    fx, dfx = _smoothstep5(s)
-    z0, z1 = p0[2], p1[2]
-    z_apex = max(z0, z1) + height
-    if s <= 0.5:
-        start, delta, arg = z0, z_apex - z0, 2.0 * s - 0.0
-    else:
-        start, delta, arg = z_apex, z1 - z_apex, 2.0 * s - 1.0
-    fz, dfz = _smoothstep5(arg)
-    dx, dy = p1[0] - p0[0], p1[1] - p0[1]
-    rate = 1.0 / duration
-    rate_z = 2.0 / duration
-    return ((p0[0] + dx * fx, p0[1] + dy * fx, start + delta * fz),
-            (dx * rate * dfx, dy * rate * dfx, delta * rate_z * dfz))
 
 
 class LegReferencePlanner:
@@ -126,30 +98,19 @@ class LegReferencePlanner:
             ttd = gs.time_to_touchdown.tolist()
             phase = gs.swing_phase.tolist()
             lift = liftoff.tolist()
-            vdx, vdy = float(v_des[0]), float(v_des[1])
+            v_des = np.asarray(v_des, dtype=float).tolist()
             yaw = float(yaw_rate_des)
-            # Raibert offset, the same for every foot (foothold.raibert_offset).
-            half_t = 0.5 * gait.stance_duration
-            c_h = 0.5 * (pz - cfg.ground_height) / cfg.gravity
-            ox = half_t * vx + cfg.k_raibert * (vx - vdx) + c_h * (vy * yaw)
-            oy = half_t * vy + cfg.k_raibert * (vy - vdy) + c_h * (vx * -yaw)
-            norm = math.sqrt(ox * ox + oy * oy)
-            scale = min(1.0, cfg.max_step / max(norm, 1e-300))
-            ox, oy = ox * scale, oy * scale
+            # The offset is the same for every foot; each foot's hip at its touchdown.
+            ox, oy = raibert_offset(xs[22:25], v_des, yaw, gait.stance_duration,
+                                    pz - cfg.ground_height, cfg)
+            p_WB = xs[4:7]
             for i in range(4):
                 if stance[i]:
                     continue
-                # The hip at touchdown (foothold.predict_hip_positions), plus the offset.
-                hx, hy, hz = self._p_BH[i]
-                rx = r[0] * hx + r[1] * hy + r[2] * hz
-                ry = r[3] * hx + r[4] * hy + r[5] * hz
-                tau = ttd[i]
-                c, s = math.cos(yaw * tau), math.sin(yaw * tau)
-                foothold = (px + tau * vdx + (c * rx - s * ry) + ox,
-                            py + tau * vdy + (s * rx + c * ry) + oy,
-                            cfg.ground_height)
-                targets[i], vels[i] = swing_point(lift[i], foothold, self._swing_height,
-                                                  phase[i], gait.swing_duration)
+                hx, hy, _ = predict_hip_position(p_WB, r, v_des, yaw, ttd[i], self._p_BH[i])
+                targets[i], vels[i] = swing_trajectory(
+                    lift[i], (hx + ox, hy + oy, cfg.ground_height), self._swing_height,
+                    phase[i], gait.swing_duration)
         p_B, v_B = [], []
         for (tx, ty, tz), (ux, uy, uz) in zip(targets, vels):
             # Foot centre relative to the base, and its velocity relative to the base's

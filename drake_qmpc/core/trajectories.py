@@ -44,6 +44,7 @@ __all__ = [
     "TrotCircleAttitudeParams",
     "TrotStraightParams",
     "make_reference",
+    "quintic_smoothstep",
     "stand",
     "stand_attitude",
     "trot_circle_attitude",
@@ -449,20 +450,33 @@ def _grid(duration: float, sample_period: float) -> np.ndarray:
     return np.linspace(0.0, duration, max(n, 2))
 
 
-def _smootherstep(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Quintic ramp S(x) = 10x^3 - 15x^4 + 6x^5 on x clipped to [0, 1].
+def quintic_smoothstep(x):
+    """The quintic smoothstep ``S(x) = 10x^3 - 15x^4 + 6x^5`` and its derivative ``S'(x)``.
 
-    Its first and second derivatives vanish at both ends, so a signal multiplied by it is
-    C2 where the ramp starts and ends.
+    S rises from S(0) = 0 to S(1) = 1 with zero first and second derivatives at both
+    ends, so a signal shaped by it is C2 where it starts and ends (the reference ramps
+    here, the swing feet of :func:`drake_qmpc.core.foothold.swing_trajectory`).
+
+    Args:
+        x: a float or an array, in [0, 1] (not clipped); a float stays on floats (the
+            500 Hz swing path).
+
+    Returns:
+        S(x) and S'(x), floats or arrays like ``x``.
+    """
+    x2 = x * x
+    return x2 * x * (10.0 - 15.0 * x + 6.0 * x2), 30.0 * x2 * (1.0 - x) ** 2
+
+
+def _smootherstep(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`quintic_smoothstep` on x clipped to [0, 1], and its integral.
 
     Returns:
         S, dS/dx, and the integral of S from 0 to x.
     """
     x = np.clip(x, 0.0, 1.0)
-    s = x**3 * (10.0 + x * (-15.0 + 6.0 * x))
-    ds = 30.0 * x**2 * (1.0 - x) ** 2
-    integral = x**4 * (2.5 + x * (-3.0 + x))
-    return s, ds, integral
+    s, ds = quintic_smoothstep(x)
+    return s, ds, x**4 * (2.5 + x * (-3.0 + x))
 
 
 def _envelope(tau: np.ndarray, length: float, ramp: float) -> tuple[np.ndarray, np.ndarray]:

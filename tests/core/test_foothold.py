@@ -7,11 +7,9 @@ from drake_qmpc.core.foothold import (
     DEFAULT_P_BH,
     FootholdConfig,
     horizon_footholds,
-    plan_footholds,
-    predict_hip_positions,
+    predict_hip_position,
     raibert_offset,
     swing_trajectory,
-    touchdown_footholds,
 )
 from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.so3 import rot_z, rpy_to_rotation
@@ -27,6 +25,21 @@ def _hips(yaw=0.0, p=(0.0, 0.0, H)):
     return np.asarray(p) + DEFAULT_P_BH @ rot_z(yaw).T
 
 
+def predict_hips(p_WB, R_WB, v_W, yaw_rate, dt, p_BH=DEFAULT_P_BH):
+    """The four hips of predict_hip_position, (4, 3); dt a scalar or one per leg."""
+    dt = np.broadcast_to(dt, (4,))
+    return np.array([predict_hip_position(p_WB, np.ravel(R_WB), v_W, yaw_rate, dt[i], p_BH[i])
+                     for i in range(4)])
+
+
+def plan_footholds(hips, v, v_des, yaw_rate, stance_duration, h, cfg=FootholdConfig()):
+    """Hips at touchdown plus the Raibert offset, on the ground, (4, 3)."""
+    ox, oy = raibert_offset(v, v_des, yaw_rate, stance_duration, h, cfg)
+    feet = np.array(hips, dtype=float) + [ox, oy, 0.0]
+    feet[:, 2] = cfg.ground_height
+    return feet
+
+
 # --- hip prediction -------------------------------------------------------------------
 
 
@@ -40,7 +53,7 @@ def test_default_hips_are_the_robot_hip_pitch_joints():
 
 def test_yawed_base_rotates_the_hip_offsets():
     p = np.array([1.0, -2.0, H])
-    hips = predict_hip_positions(p, rot_z(np.pi / 2), ZERO, 0.0, 0.0)
+    hips = predict_hips(p, rot_z(np.pi / 2), ZERO, 0.0, 0.0)
     # A quarter turn left maps base (x, y) to world (-y, x).
     np.testing.assert_allclose(hips[FL], p + [-0.15, 0.19, 0.0], atol=1e-12)
     np.testing.assert_allclose(hips[RR], p + [0.15, -0.19, 0.0], atol=1e-12)
@@ -49,7 +62,7 @@ def test_yawed_base_rotates_the_hip_offsets():
 def test_hip_prediction_translates_and_yaws_the_base():
     p, yaw, v, w = np.array([0.5, 0.2, H]), 0.3, np.array([0.4, -0.1, 0.0]), 0.8
     dt = np.array([0.0, 0.1, 0.2, 0.25])  # per leg
-    hips = predict_hip_positions(p, rot_z(yaw), v, w, dt)
+    hips = predict_hips(p, rot_z(yaw), v, w, dt)
     for i in range(4):
         expected = p + dt[i] * v + rot_z(yaw + w * dt[i]) @ DEFAULT_P_BH[i]
         np.testing.assert_allclose(hips[i], expected, atol=1e-12)
@@ -59,7 +72,7 @@ def test_custom_hip_offsets_are_used():
     p_BH = np.array(
         [[0.3, 0.1, -0.05], [0.3, -0.1, -0.05], [-0.3, 0.1, -0.05], [-0.3, -0.1, -0.05]]
     )
-    hips = predict_hip_positions(np.zeros(3), np.eye(3), ZERO, 0.0, 0.0, p_BH)
+    hips = predict_hips(np.zeros(3), np.eye(3), ZERO, 0.0, 0.0, p_BH)
     np.testing.assert_allclose(hips, p_BH)
 
 
@@ -95,10 +108,23 @@ def test_centripetal_term_puts_the_feet_outside_a_turn():
     # Forward at 1 m/s turning left at 1 rad/s: feet go right (-y) by h / (2 g).
     cfg = FootholdConfig(k_raibert=0.0)
     offset = raibert_offset([1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 1.0, 0.0, H, cfg)
-    np.testing.assert_allclose(offset, [0.0, -H / (2 * 9.81), 0.0])
+    np.testing.assert_allclose(offset, [0.0, -H / (2 * 9.81)])
     # Sideways (+y) while turning left: (v x w)_x = v_y w > 0.
     offset = raibert_offset([0.0, 1.0, 0.0], [0.0, 1.0, 0.0], 1.0, 0.0, H, cfg)
-    np.testing.assert_allclose(offset, [H / (2 * 9.81), 0.0, 0.0])
+    np.testing.assert_allclose(offset, [H / (2 * 9.81), 0.0])
+
+
+def test_raibert_offset_is_the_formula_of_the_module_doc():
+    """All three terms at once against the formula written with numpy's cross product."""
+    rng = np.random.default_rng(2)
+    cfg = FootholdConfig(k_raibert=0.04, max_step=10.0)
+    for _ in range(20):
+        v, v_des = rng.normal(size=3), rng.normal(size=3)
+        w, h = float(rng.normal()), float(rng.uniform(0.2, 0.4))
+        expected = (0.5 * T_ST * v + 0.04 * (v - v_des)
+                    + h / (2 * 9.81) * np.cross(v, [0.0, 0.0, w]))[:2]
+        np.testing.assert_allclose(raibert_offset(v, v_des, w, T_ST, h, cfg), expected,
+                                   rtol=1e-12, atol=1e-15)
 
 
 def test_offset_is_clamped_keeping_its_direction():
@@ -116,7 +142,7 @@ def test_offset_is_clamped_keeping_its_direction():
 
 def test_static_stance_duration_is_rejected():
     with pytest.raises(ValueError, match="stance_duration"):
-        plan_footholds(_hips(), ZERO, ZERO, 0.0, np.inf, H)
+        raibert_offset(ZERO, ZERO, 0.0, np.inf, H)
 
 
 @pytest.mark.parametrize(
@@ -131,20 +157,6 @@ def test_static_stance_duration_is_rejected():
 def test_config_validation_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         FootholdConfig(**kwargs).validate()
-
-
-def test_touchdown_footholds_chain_prediction_and_plan():
-    gait = Gait(GaitConfig(name="trot"))
-    t = 0.1  # FR and RL in swing, landing at 0.25; FL and RR land at 0.5
-    p, v = np.array([0.3, 0.1, H]), np.array([0.5, 0.0, 0.0])
-    feet = touchdown_footholds(gait, t, p, np.eye(3), v, v, 0.0)
-    t_td = np.array([0.5, 0.25, 0.25, 0.5])
-    expected = p + np.outer(t_td - t, v) + DEFAULT_P_BH + 0.5 * T_ST * v
-    expected[:, 2] = 0.0
-    np.testing.assert_allclose(feet, expected, atol=1e-12)
-    # A standing robot steps nowhere: the ground below its hips.
-    stand = touchdown_footholds(Gait(GaitConfig(name="stand")), t, p, np.eye(3), v, v, 0.0)
-    np.testing.assert_allclose(stand[:, :2], (p + DEFAULT_P_BH)[:, :2])
 
 
 # --- horizon footholds ----------------------------------------------------------------
@@ -268,50 +280,53 @@ P1 = np.array([0.25, 0.15, 0.03])
 T_SW = 0.25
 
 
+def swing(p0, p1, height, s, duration=T_SW):
+    """swing_trajectory at each progress in ``s``: positions and velocities, (n, 3) each."""
+    pos, vel = zip(*(swing_trajectory(p0, p1, height, float(si), duration)
+                     for si in np.atleast_1d(s)))
+    return np.array(pos), np.array(vel)
+
+
 def test_swing_endpoints_are_exact_with_zero_velocity():
-    for s, p in [(0.0, P0), (1.0, P1)]:
-        pos, vel, acc = swing_trajectory(P0, P1, 0.08, s, T_SW)
-        np.testing.assert_allclose(pos, p, atol=1e-15)
-        np.testing.assert_allclose(vel, 0.0, atol=1e-15)
-        np.testing.assert_allclose(acc[:2], 0.0, atol=1e-12)
+    for s, p in [(0.0, P0), (1.0, P1), (-0.2, P0), (1.3, P1)]:  # s clipped to [0, 1]
+        pos, vel = swing(P0, P1, 0.08, s)
+        np.testing.assert_allclose(pos[0], p, atol=1e-15)
+        np.testing.assert_allclose(vel[0], 0.0, atol=1e-15)
 
 
 def test_swing_apex_is_at_mid_swing_above_the_higher_end():
-    pos, vel, _ = swing_trajectory(P0, P1, 0.08, 0.5, T_SW)
-    assert pos[2] == pytest.approx(0.03 + 0.08)
-    assert vel[2] == pytest.approx(0.0, abs=1e-12)
-    np.testing.assert_allclose(pos[:2], 0.5 * (P0[:2] + P1[:2]))  # smoothstep(1/2) = 1/2
-    s = np.linspace(0.0, 1.0, 1001)
-    heights = swing_trajectory(P0, P1, 0.08, s, T_SW)[0][:, 2]
+    pos, vel = swing(P0, P1, 0.08, 0.5)
+    assert pos[0, 2] == pytest.approx(0.03 + 0.08)
+    assert vel[0, 2] == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(pos[0, :2], 0.5 * (P0[:2] + P1[:2]))  # smoothstep(1/2) = 1/2
+    heights = swing(P0, P1, 0.08, np.linspace(0.0, 1.0, 1001))[0][:, 2]
     assert heights.max() == pytest.approx(0.11)
     assert np.argmax(heights) == 500
     # Monotone up then down: no dip below the endpoints.
     assert np.all(np.diff(heights[:501]) >= 0) and np.all(np.diff(heights[500:]) <= 0)
 
 
-def test_swing_velocity_and_acceleration_are_time_derivatives():
+def test_swing_velocity_is_the_time_derivative():
     s = np.linspace(0.01, 0.99, 50)
     eps = 1e-6
-    _, vel, acc = swing_trajectory(P0, P1, 0.08, s, T_SW)
-    pos_p, vel_p, _ = swing_trajectory(P0, P1, 0.08, s + eps, T_SW)
-    pos_m, vel_m, _ = swing_trajectory(P0, P1, 0.08, s - eps, T_SW)
-    ds_dt = 1.0 / T_SW
-    np.testing.assert_allclose(vel, (pos_p - pos_m) / (2 * eps) * ds_dt, atol=1e-6)
-    np.testing.assert_allclose(acc, (vel_p - vel_m) / (2 * eps) * ds_dt, atol=1e-4)
+    _, vel = swing(P0, P1, 0.08, s)
+    pos_p, _ = swing(P0, P1, 0.08, s + eps)
+    pos_m, _ = swing(P0, P1, 0.08, s - eps)
+    np.testing.assert_allclose(vel, (pos_p - pos_m) / (2 * eps) / T_SW, atol=1e-6)
     assert np.abs(vel).max() > 0.5  # the check above is not vacuous
 
 
-def test_swing_is_vectorized_over_legs():
-    p0 = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0.02], [0.2, 0.2, 0.0]], dtype=float)
-    p1 = p0 + [[0.1, 0, 0], [0, 0.1, 0], [-0.1, 0, -0.02], [0.05, 0.05, 0.04]]
-    s = np.array([0.0, 0.3, 0.5, 0.8])
-    heights = np.array([0.05, 0.08, 0.1, 0.06])
-    pos, vel, acc = swing_trajectory(p0, p1, heights, s, T_SW)
-    assert pos.shape == vel.shape == acc.shape == (4, 3)
-    for i in range(4):
-        one = swing_trajectory(p0[i], p1[i], heights[i], s[i], T_SW)
-        for batch, single in zip((pos, vel, acc), one):
-            np.testing.assert_allclose(batch[i], single)
+def test_swing_is_c2_with_zero_acceleration_at_liftoff_apex_and_touchdown():
+    eps = 1e-5
+    # The acceleration by central differences of the velocity [m/s^2].
+    s = np.linspace(eps, 1.0 - eps, 2001)
+    acc = (swing(P0, P1, 0.08, s + eps)[1] - swing(P0, P1, 0.08, s - eps)[1]) / (2 * eps) / T_SW
+    assert np.abs(acc).max() > 10.0
+    for s_event in (eps, 0.5, 1.0 - eps):
+        i = int(np.argmin(np.abs(s - s_event)))
+        np.testing.assert_allclose(acc[i], 0.0, atol=0.05)
+    # Continuous: no jump between neighbouring samples (a C1-only profile jumps at the apex).
+    assert np.abs(np.diff(acc, axis=0)).max() < 0.05 * np.abs(acc).max()
 
 
 def test_swing_rejects_a_zero_duration():

@@ -1,15 +1,16 @@
-"""The 500 Hz leg-reference planner (plain floats) against the vectorized public functions."""
+"""The 500 Hz leg-reference planner (plain floats) against the same composition in numpy."""
 
 import numpy as np
 import pytest
 
-from drake_qmpc.core.foothold import FootholdConfig, swing_trajectory, touchdown_footholds
+from drake_qmpc.core.foothold import FootholdConfig, swing_trajectory
 from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     foot_positions_base,
     hip_pitch_positions_base,
-    leg_ik_with_rates,
+    leg_ik_all,
+    leg_jacobians_base,
     nominal_joint_positions,
 )
 from drake_qmpc.core.leg_reference import (
@@ -20,31 +21,40 @@ from drake_qmpc.core.leg_reference import (
     STANCE,
     V_FOOT_REF,
     LegReferencePlanner,
-    swing_point,
 )
-from drake_qmpc.core.so3 import exp_so3, hat, quat_to_rotation_floats
 from drake_qmpc.core.estimation import contact_points_world
-from drake_qmpc.core.so3 import rotation_to_quat_wxyz
+from drake_qmpc.core.so3 import exp_so3, quat_to_rotation_floats, rot_z, rotation_to_quat_wxyz
 
 
 def composed_reference(gait, cfg, t, x, feet, liftoff, v_des, yaw_rate, swing_height):
-    """The leg reference written with the vectorized functions (what the planner implements)."""
+    """The leg reference written with numpy's linear algebra (what the planner implements):
+    the hips by rotation matrices, the Raibert formula with a cross product, the base frame
+    by R^T and w x r, the joint rates by a linear solve. The swing curve and the inverse
+    kinematics are the library's (tested on their own)."""
     R = np.array(quat_to_rotation_floats(x[0:4].tolist())).reshape(3, 3)
     p, w, v = x[4:7], x[19:22], x[22:25]
     gs = gait.evaluate(t)
     stance = gs.in_stance
     target, vel = feet.copy(), np.zeros((4, 3))
     if not stance.all():
-        footholds = touchdown_footholds(gait, t, p, R, v, v_des, yaw_rate, cfg,
-                                        hip_pitch_positions_base())
-        swing = ~stance
-        pos_s, vel_s, _ = swing_trajectory(liftoff[swing], footholds[swing], swing_height,
-                                           gs.swing_phase[swing], gait.swing_duration)
-        target[swing], vel[swing] = pos_s, vel_s
+        h = p[2] - cfg.ground_height
+        offset = (0.5 * gait.stance_duration * v + cfg.k_raibert * (v - v_des)
+                  + h / (2.0 * cfg.gravity) * np.cross(v, [0.0, 0.0, yaw_rate]))
+        offset[2] = 0.0
+        offset *= min(1.0, cfg.max_step / np.linalg.norm(offset))
+        for i in np.flatnonzero(~stance):
+            tau = gs.time_to_touchdown[i]
+            hip = p + tau * v_des + rot_z(yaw_rate * tau) @ R @ hip_pitch_positions_base()[i]
+            foothold = hip + offset
+            foothold[2] = cfg.ground_height
+            target[i], vel[i] = swing_trajectory(liftoff[i], foothold, swing_height,
+                                                 gs.swing_phase[i], gait.swing_duration)
     rel = target + [0.0, 0.0, DEFAULT_GEOMETRY.foot_radius] - p
     p_B = rel @ R
-    v_B = (vel - v - rel @ hat(w).T) @ R
-    q_ref, qd_ref = leg_ik_with_rates(p_B, v_B, DLS_DAMPING)
+    v_B = (vel - v - np.cross(w, rel)) @ R
+    q_ref = leg_ik_all(p_B)
+    qd_ref = np.concatenate([np.linalg.solve(J.T @ J + DLS_DAMPING * np.eye(3), J.T @ vb)
+                             for J, vb in zip(leg_jacobians_base(q_ref), v_B)])
     return np.concatenate([q_ref, qd_ref, p_B.ravel(), v_B.ravel(), stance.astype(float)])
 
 
@@ -59,7 +69,7 @@ def random_state(rng):
 
 
 @pytest.mark.parametrize("gait_name", ["trot", "stand"])
-def test_planner_equals_the_vectorized_composition(gait_name):
+def test_planner_equals_the_numpy_composition(gait_name):
     rng = np.random.default_rng(3)
     gait = Gait(GaitConfig(name=gait_name, start_time=0.2))
     cfg = FootholdConfig()
@@ -79,15 +89,26 @@ def test_planner_equals_the_vectorized_composition(gait_name):
     assert swinging > 10 if gait_name == "trot" else swinging == 0
 
 
-def test_swing_point_equals_swing_trajectory():
-    rng = np.random.default_rng(4)
-    p0, p1 = rng.normal(size=(20, 3)), rng.normal(size=(20, 3))
-    s = np.concatenate([rng.uniform(-0.1, 1.1, size=18), [0.5, 1.0]])
-    pos, vel, _ = swing_trajectory(p0, p1, 0.08, s, 0.25)
-    for i in range(20):
-        pos_i, vel_i = swing_point(tuple(p0[i]), tuple(p1[i]), 0.08, float(s[i]), 0.25)
-        np.testing.assert_allclose(pos_i, pos[i], rtol=1e-14, atol=1e-14)
-        np.testing.assert_allclose(vel_i, vel[i], rtol=1e-14, atol=1e-14)
+def test_swing_foot_lands_on_the_raibert_foothold():
+    """Just before touchdown the swing foot is at its foothold: the hip at touchdown plus
+    half a stance of the velocity (level base, v = v_des, no turn)."""
+    gait = Gait(GaitConfig(name="trot"))
+    planner = LegReferencePlanner(gait, 0.08)
+    x = np.zeros(37)
+    x[0] = 1.0
+    x[4:7] = [0.3, 0.1, 0.3]
+    x[7:19] = nominal_joint_positions()
+    v = np.array([0.5, -0.2, 0.0])
+    x[22:25] = v
+    feet = contact_points_world(x)
+    t = 0.25 - 1e-4  # FR and RL swing from 0 to 0.25 s
+    out = planner(t, x, feet, feet, v, 0.0)
+    np.testing.assert_array_equal(out[STANCE], [1.0, 0.0, 0.0, 1.0])
+    p_B = out[P_FOOT_REF].reshape(4, 3)
+    for i in (1, 2):
+        foothold = x[4:7] + 1e-4 * v + hip_pitch_positions_base()[i] + 0.5 * 0.25 * v
+        foothold[2] = DEFAULT_GEOMETRY.foot_radius  # the foot centre above the ground
+        np.testing.assert_allclose(x[4:7] + p_B[i], foothold, atol=1e-9)
 
 
 def test_nonfinite_state_holds_the_legs():

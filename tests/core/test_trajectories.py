@@ -12,6 +12,7 @@ from drake_qmpc.core.trajectories import (
     StandAttitudeParams,
     TrotStraightParams,
     make_reference,
+    quintic_smoothstep,
     stand,
     stand_attitude,
     trot_circle_attitude,
@@ -19,6 +20,19 @@ from drake_qmpc.core.trajectories import (
 )
 
 H0 = 0.30
+
+
+def test_quintic_smoothstep():
+    x = np.linspace(0.0, 1.0, 101)
+    S, dS = quintic_smoothstep(x)
+    np.testing.assert_allclose(S, 10 * x**3 - 15 * x**4 + 6 * x**5, atol=1e-15)
+    np.testing.assert_allclose(dS, 30 * x**2 - 60 * x**3 + 30 * x**4, atol=1e-13)
+    assert S[0] == 0.0 and S[-1] == 1.0 and dS[0] == 0.0 and dS[-1] == 0.0
+    assert S[50] == pytest.approx(0.5)
+    # On a float it stays on floats, with the array's numbers.
+    for xi, si, dsi in zip(x.tolist(), S, dS):
+        f, df = quintic_smoothstep(xi)
+        assert type(f) is float and f == si and df == dsi
 
 
 @pytest.fixture(scope="module")
