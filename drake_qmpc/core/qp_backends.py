@@ -401,6 +401,13 @@ class ProxsuiteBackend(QpBackend):
     The warm-started solve on the reused workspace is fast but, on the ill-conditioned QPs
     of long horizons, does not always converge (measured at K = 20: ~4 % of a trot); such a
     solve is retried once on a fresh workspace from a cold start.
+
+    Unlike the other backends, its answer depends slightly on the QPs solved before with
+    the same object: the reused workspace keeps ProxQP's preconditioner and proximal
+    parameters (measured: up to 3e-3 N between two solve orders, within its tolerance). A
+    fresh workspace per solve removes that but costs ~10x (init ~0.7 ms); so two
+    simulations sharing one diagram agree to ~1e-3 N with this backend, exactly with
+    ``osqp`` (the default), ``clarabel`` and ``daqp``.
     """
 
     name = "proxsuite"
