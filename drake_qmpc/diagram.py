@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
@@ -227,7 +227,7 @@ def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
             return EventStatus.Succeeded()
 
         simulator.set_monitor(report)
-    simulator.set_target_realtime_rate(0.0)
+    ApplySimulatorConfig(qd.scenario.simulator, simulator)
     if qd.visualizer is not None:
         qd.visualizer.StartRecording(False)
     from threadpoolctl import threadpool_limits

@@ -20,6 +20,8 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pydrake.systems.analysis import SimulatorConfig
+
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.mpc_qp import MpcConfig
@@ -62,6 +64,10 @@ class Scenario:
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     torque: TorqueGains = field(default_factory=TorqueGains)
     plant: PlantConfig = field(default_factory=PlantConfig)
+    # Drake's simulator options. The diagram is discrete (no continuous state), so only
+    # target_realtime_rate (0 = as fast as possible; 1 to watch in Meshcat at real time)
+    # and publish_every_time_step matter; the integrator fields are unused.
+    simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
     # Use the plant's total mass in the MPC instead of mpc.mass (legs are light, not zero);
     # an unknown payload is never counted.
     mpc_mass_from_plant: bool = True
@@ -94,6 +100,7 @@ class Scenario:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         sections = [(name, getattr(self, name)) for name in (
             "reference", "gait", "foothold", "mpc", "estimator", "torque", "plant")]
+        sections.append(("simulator", _SimulatorChecks(self.simulator)))
         sections += [(f"pushes[{i}]", push) for i, push in enumerate(self.pushes)]
         sections += [(name, getattr(self, name)) for name in (
             "payload", "terrain", "sensor_noise", "faults")]
@@ -130,6 +137,29 @@ def _validate_section(path: str, section) -> None:
         raise ConfigError(f"{path}.{err}") from err
     except TypeError as err:
         raise ConfigError(f"{path}: a value has the wrong type ({err})") from err
+
+
+@dataclass
+class _SimulatorChecks:
+    """``validate()`` for Drake's SimulatorConfig (a bound struct without one)."""
+
+    config: SimulatorConfig
+
+    def validate(self) -> None:
+        from pydrake.systems.analysis import GetIntegrationSchemes
+
+        c = self.config
+        if c.integration_scheme not in GetIntegrationSchemes():
+            raise ValueError(f"integration_scheme must be one of {GetIntegrationSchemes()}, "
+                             f"got {c.integration_scheme!r}")
+        for name in ("max_step_size", "accuracy"):
+            if not getattr(c, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(c, name)}")
+        if not c.target_realtime_rate >= 0:
+            raise ValueError(f"target_realtime_rate must be >= 0, got {c.target_realtime_rate}")
+        if c.start_time != 0:
+            raise ValueError(f"start_time must be 0 (the references and the gait start at "
+                             f"t = 0), got {c.start_time}")
 
 
 # ---------------------------------------------------------------------------------------

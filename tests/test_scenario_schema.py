@@ -63,7 +63,7 @@ def test_the_reference_is_chosen_by_its_tag(tmp_path):
 @pytest.mark.parametrize("name", sorted(list_scenarios()))
 def test_a_dumped_scenario_loads_back_the_same(tmp_path, name):
     """run.py writes scenario.yaml with yaml_dump_typed: it must load back unchanged
-    (the reference's tag, Drake's MultibodyPlantConfig)."""
+    (the reference's tag, Drake's MultibodyPlantConfig and SimulatorConfig)."""
     sc = load_scenario(name)
     path = tmp_path / "scenario.yaml"
     path.write_text(yaml_dump_typed(sc))
@@ -117,6 +117,10 @@ BAD = {
     "range_gait": ("gait: {duty_factor: 1.5}", "gait.duty_factor must be in (0, 1]"),
     "range_sensor_noise": ("sensor_noise: {position: -1.0}",
                            "sensor_noise.position must be >= 0, got -1.0"),
+    "drake_simulator_value": ("simulator: {target_realtime_rate: fast}",
+                              "simulator.target_realtime_rate: expected a number, got 'fast'"),
+    "range_drake_simulator": ("simulator: {integration_scheme: rk9}",
+                              "simulator.integration_scheme must be one of ["),
     "syntax": ("reference: [", "invalid YAML at line 2, column 1: "),
     "not_a_mapping": ("- 1\n- 2", "expected a mapping of scenario fields, got [1, 2]"),
 }
@@ -161,3 +165,21 @@ def test_qmpc_run_of_a_bad_file_exits_2_with_one_line(tmp_path, capsys):
            if ln.strip() and not ln.startswith("WARNING:drake")]
     assert err == [f"qmpc: error: {path}: mpc.horizon: expected an integer, got 'ten'"]
     assert not (tmp_path / "out").exists()
+
+
+def test_the_simulator_config_is_applied(monkeypatch):
+    from drake_qmpc import diagram
+
+    applied = []
+
+    def spy(config, simulator):
+        applied.append(config.target_realtime_rate)
+        real_apply(config, simulator)
+
+    real_apply = diagram.ApplySimulatorConfig
+    monkeypatch.setattr(diagram, "ApplySimulatorConfig", spy)
+    sc = yaml_load_typed(schema=Scenario, data="simulator: {target_realtime_rate: 50.0}",
+                         defaults=Scenario(duration=0.05))
+    sc.validate()
+    diagram.SimulateQuadruped(diagram.MakeQuadrupedDiagram(sc))
+    assert applied == [50.0]
