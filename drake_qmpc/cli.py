@@ -1,14 +1,16 @@
 """The ``qmpc`` command line.
 
+    qmpc --version
     qmpc list
-    qmpc run SCENARIO [--controller proposed|convex|both] [--out DIR] [--duration S]
-                      [--no-replay] [--seed N]
+    qmpc run SCENARIO [--controller proposed|convex|both] [--out DIR [--overwrite]]
+                      [--duration S] [--no-replay] [--seed N]
     qmpc sweep [--config SWEEP.yaml] [--out DIR] [--jobs N] [--duration S]
     qmpc bench [--json] [...]
 
 Expected errors (unknown scenario, bad YAML or key, bad option value, unwritable output
-folder) print one line ``qmpc: error: ...`` on stderr and exit with code 2; nothing is
-written then.
+folder, an output folder that holds a run without ``--overwrite``) print one line
+``qmpc: error: ...`` on stderr and exit with code 2; nothing is written then. Ctrl-C exits
+with 130, SIGTERM with 143, and leave nothing behind either.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ __all__ = ["main"]
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process killed by it
 
 
 class _Parser(argparse.ArgumentParser):
@@ -88,6 +91,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         args.scenario,
         controller=args.controller,
         out=args.out,
+        overwrite=args.overwrite,
         duration=args.duration,
         replay=not args.no_replay,
         seed=args.seed,
@@ -145,6 +149,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return bench.main(args.bench_args)
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("drake_qmpc")
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        from drake_qmpc import __version__
+
+        return __version__
+
+
 def _make_parser() -> argparse.ArgumentParser:
     from drake_qmpc.run import CONTROLLER_CHOICES
 
@@ -153,6 +168,7 @@ def _make_parser() -> argparse.ArgumentParser:
         description="Quadruped MPC in Drake: the paper's linearized "
         "centroidal MPC (proposed) and the convex MPC baseline.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     p_list = sub.add_parser("list", help="list the scenarios of diagrams/")
     p_list.set_defaults(func=_cmd_list)
@@ -174,7 +190,13 @@ def _make_parser() -> argparse.ArgumentParser:
         "--out",
         metavar="DIR",
         default=None,
-        help="output folder (default: runs/SCENARIO/CONTROLLER)",
+        help="output folder (default: a fresh runs/SCENARIO/CONTROLLER/<timestamp>, "
+        "linked as runs/SCENARIO/CONTROLLER/latest)",
+    )
+    p_run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run already in --out (refused otherwise)",
     )
     p_run.add_argument(
         "--duration",
@@ -240,6 +262,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
+    from drake_qmpc.run import Terminated
+
     try:
         return args.func(args)
     except QmpcError as err:
@@ -248,6 +272,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("qmpc: interrupted; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Terminated:
+        print("qmpc: terminated; nothing was written", file=sys.stderr)
+        return EXIT_TERMINATED
 
 
 if __name__ == "__main__":

@@ -25,7 +25,8 @@ import numpy as np
 
 from drake_qmpc.errors import ConfigError
 
-#: Columns of runs.csv, in order.
+#: Columns of runs.csv, in order; err_* are the tracking errors of the true state [m, rad]
+#: (drake_qmpc.run.metrics.tracking_from_logs, as `qmpc run` reports them).
 COLUMNS = (
     "run_id", "controller", "mode", "condition", "push_direction", "push_impulse_Ns",
     "payload_kg", "friction", "noise_seed", "duration_s", "fell", "fall_time_s",
@@ -133,22 +134,16 @@ def scenario_for(spec: dict):
 
 def run_spec(spec: dict) -> dict:
     """Run one spec and return its row (never raises: an error is recorded in the row)."""
-    from drake_qmpc.core.metrics import tracking_errors
-    from drake_qmpc.core.so3 import rotation_to_rpy
     from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-    from drake_qmpc.core.so3 import quat_wxyz_to_rotation
+    from drake_qmpc.run.metrics import tracking_from_logs
 
     row = {k: spec.get(k, "") for k in COLUMNS}
     t0 = time.perf_counter()
     try:
         qd = MakeQuadrupedDiagram(scenario_for(spec))
         res = SimulateQuadruped(qd)
-        x = res.logs["plant_state"]["x"]
-        ref = res.logs["body_reference"]["x"]
-        n = min(len(x), len(ref))
-        rpy = np.array([rotation_to_rpy(quat_wxyz_to_rotation(q)) for q in x[:n, 0:4]])
-        err = tracking_errors(res.logs["plant_state"]["t"][:n], x[:n, 4:7], rpy,
-                              ref[:n, 0:3], ref[:n, 3:6])
+        # The true state against the reference: the definition `qmpc run` reports too.
+        err = tracking_from_logs(res.logs)["errors"]
         row.update({
             "fell": bool(res.fell),
             "fall_time_s": "" if res.fall_time_s is None else round(res.fall_time_s, 4),

@@ -2,8 +2,11 @@
 
 import json
 import os
+import re
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -29,16 +32,74 @@ def test_list_prints_one_line_per_scenario(capsys):
     assert any("Sec. IV-B" in ln for ln in lines if ln.startswith("trot_straight"))
 
 
-def test_run_writes_to_the_default_folder_and_prints_a_summary(tmp_path, monkeypatch, capsys):
+def test_run_writes_a_fresh_default_folder_and_never_replaces_a_run(
+    tmp_path, monkeypatch, capsys
+):
     monkeypatch.chdir(tmp_path)
     assert main(["run", "stand", "--duration", "0.2", "--no-replay", "--seed", "7"]) == 0
     out = capsys.readouterr().out
     assert "proposed" in out and "x error max/mean" in out and "MPC solves" in out
-    folder = tmp_path / "runs" / "stand" / "proposed"
-    metrics = json.loads((folder / "metrics.json").read_text())
-    assert metrics["seed"] == 7 and metrics["fell"] is False
-    assert not (folder / "replay.html").exists()
-    assert sorted(p.name for p in (tmp_path / "runs" / "stand").iterdir()) == ["proposed"]
+    parent = tmp_path / "runs" / "stand" / "proposed"
+    (first,) = [p for p in parent.iterdir() if p.name != "latest"]
+    assert re.fullmatch(r"\d{8}-\d{6}", first.name)
+    assert f"wrote runs/stand/proposed/{first.name}/" in out
+    assert os.readlink(parent / "latest") == first.name
+    metrics = json.loads((first / "metrics.json").read_text())
+    assert metrics["seed"] == 7 and metrics["fell"] is False and metrics["scenario"] == "stand"
+    assert metrics["tracking"]["source"] == "plant_state"
+    assert not (first / "replay.html").exists()
+
+    # A second run gets its own folder (a suffix within the same second); latest follows.
+    assert main(["run", "stand", "--duration", "0.1", "--no-replay", "--seed", "8"]) == 0
+    capsys.readouterr()
+    runs = sorted(p.name for p in parent.iterdir() if p.name != "latest")
+    assert len(runs) == 2 and first.name in runs
+    second = parent / os.readlink(parent / "latest")
+    assert second != first and json.loads((second / "metrics.json").read_text())["seed"] == 8
+
+    # Naming an existing run with --out is refused, without --overwrite.
+    assert main(["run", "stand", "--out", str(first), "--no-replay", "--seed", "9"]) == 2
+    line = _one_error_line(capsys)
+    assert "holds an earlier run" in line and "--overwrite" in line
+    assert json.loads((first / "metrics.json").read_text())["seed"] == 7
+    assert main(["run", "stand", "--out", str(first), "--overwrite", "--no-replay",
+                 "--duration", "0.1", "--seed", "9"]) == 0
+    assert json.loads((first / "metrics.json").read_text())["seed"] == 9
+    assert sorted(p.name for p in parent.iterdir()) == sorted([*runs, "latest"])
+
+
+def test_version_prints_the_package_version(capsys):
+    from importlib.metadata import version
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"qmpc {version('drake_qmpc')}"
+
+
+def test_sigterm_leaves_nothing_and_exits_143(tmp_path):
+    # A long run, terminated once its staging folder exists (the handler is in place then).
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "drake_qmpc.cli", "run", "stand", "--out", str(out),
+         "--duration", "60", "--no-replay"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob(".run.partial-*")):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the run never started"
+            time.sleep(0.05)
+        time.sleep(0.5)  # into the diagram build or the simulation
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 143, err
+    assert "terminated; nothing was written" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
 
 
 BAD_YAML = {

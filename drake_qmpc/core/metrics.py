@@ -13,12 +13,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_qmpc.core.so3 import wrap_angle
+from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy, wrap_angle
 
-__all__ = ["TRACKED_COORDINATES", "detect_fall", "solve_time_stats", "tracking_errors"]
+__all__ = [
+    "TRACKED_COORDINATES",
+    "TRACKING_UNITS",
+    "detect_fall",
+    "new_solve_rows",
+    "resample",
+    "rpy_of_quaternions",
+    "solve_time_stats",
+    "tracking_errors",
+]
 
 TRACKED_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
 """Keys of :func:`tracking_errors`, in the order of the columns of ``[p, rpy]``."""
+
+TRACKING_UNITS = {"x": "m", "y": "m", "z": "m", "roll": "rad", "pitch": "rad", "yaw": "rad"}
+"""Unit of each of :data:`TRACKED_COORDINATES`."""
 
 
 def _as_series(name: str, a: np.ndarray, n: int | None, width: int | None) -> np.ndarray:
@@ -91,6 +103,66 @@ def tracking_errors(
         key: {"max": float(maxima[j]), "mean": float(means[j])}
         for j, key in enumerate(TRACKED_COORDINATES)
     }
+
+
+def rpy_of_quaternions(quat_wxyz: np.ndarray) -> np.ndarray:
+    """Roll-pitch-yaw of a series of quaternions (Drake's convention, see ``core.so3``).
+
+    Args:
+        quat_wxyz: (N, 4) quaternions [w, x, y, z], not necessarily unit.
+
+    Returns:
+        (N, 3) roll, pitch, yaw [rad]; yaw wrapped to [-pi, pi].
+    """
+    q = _as_series("quat_wxyz", quat_wxyz, None, 4)
+    rpy = np.zeros((q.shape[0], 3))
+    for k, row in enumerate(q.tolist()):
+        rpy[k] = rotation_to_rpy(quat_wxyz_to_rotation(row))
+    return rpy
+
+
+def resample(t: np.ndarray, t_src: np.ndarray, x_src: np.ndarray) -> np.ndarray:
+    """Columns of ``x_src`` sampled at ``t_src``, linearly interpolated at the times ``t``.
+
+    Returns ``x_src`` itself when the times agree (the logs of one simulation sampled at one
+    rate); beyond the ends the end values are held. Interpolate only continuous signals (an
+    unwrapped yaw, not a wrapped one).
+
+    Args:
+        t: (N,) times wanted [s].
+        t_src: (M,) increasing sample times [s], M >= 1.
+        x_src: (M, n) samples.
+
+    Returns:
+        (N, n) samples at ``t``.
+    """
+    t = _as_series("t", t, None, None)
+    t_src = _as_series("t_src", t_src, None, None)
+    x_src = np.asarray(x_src, dtype=float)
+    if x_src.ndim != 2 or x_src.shape[0] != t_src.shape[0] or t_src.size == 0:
+        raise ValueError(f"x_src must have shape ({t_src.shape[0]}, n), n >= 1, got "
+                         f"{x_src.shape}")
+    if t.shape == t_src.shape and np.array_equal(t, t_src):
+        return x_src
+    return np.column_stack([np.interp(t, t_src, x_src[:, j]) for j in range(x_src.shape[1])])
+
+
+def new_solve_rows(n_solves: np.ndarray) -> np.ndarray:
+    """Which samples of the MPC's solve log report a new QP solve.
+
+    The log samples the MPC's output every MPC period, starting before the first solve (a
+    count of 0 at t = 0); a sample reports a new solve when the running count of solves went
+    up since the sample before.
+
+    Args:
+        n_solves: (N,) the running count of solves at each sample (``solve_info``'s
+            ``n_solves`` column).
+
+    Returns:
+        (N,) bool mask.
+    """
+    counts = _as_series("n_solves", n_solves, None, None)
+    return np.diff(np.concatenate([[0.0], counts])) > 0
 
 
 def solve_time_stats(solve_times_s: np.ndarray, fallbacks: int) -> dict[str, float | int | None]:

@@ -10,6 +10,9 @@ import pytest
 from drake_qmpc.core.metrics import (
     TRACKED_COORDINATES,
     detect_fall,
+    new_solve_rows,
+    resample,
+    rpy_of_quaternions,
     solve_time_stats,
     tracking_errors,
 )
@@ -96,6 +99,56 @@ def test_tracking_errors_are_json_plain_floats():
     e = tracking_errors(t, p_ref + 0.01, rpy_ref - 0.02, p_ref, rpy_ref)
     assert all(type(v) is float for d in e.values() for v in d.values())
     assert json.loads(json.dumps(e)) == e
+
+
+# -------------------------------------------------------------------- rpy, resample
+
+
+def _quat_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions [w, x, y, z]."""
+    aw, av, bw, bv = a[0], a[1:], b[0], b[1:]
+    return np.concatenate([[aw * bw - av @ bv], aw * bv + bw * av + np.cross(av, bv)])
+
+
+def _axis_quat(axis: int, angle: float) -> np.ndarray:
+    q = np.zeros(4)
+    q[0], q[1 + axis] = np.cos(angle / 2), np.sin(angle / 2)
+    return q
+
+
+def test_rpy_of_quaternions_inverts_z_y_x_rotations():
+    # R = Rz(yaw) Ry(pitch) Rx(roll), composed as quaternion products (an independent path).
+    rng = np.random.default_rng(4)
+    rpy = np.column_stack([rng.uniform(-3.0, 3.0, 50), rng.uniform(-1.5, 1.5, 50),
+                           rng.uniform(-3.1, 3.1, 50)])
+    quats = np.array([
+        _quat_product(_quat_product(_axis_quat(2, y), _axis_quat(1, p)), _axis_quat(0, r))
+        for r, p, y in rpy
+    ])
+    quats[::2] *= -1.0  # q and -q are one rotation
+    quats[1::3] *= 2.5  # not unit
+    np.testing.assert_allclose(rpy_of_quaternions(quats), rpy, atol=1e-10)
+    assert rpy_of_quaternions(np.zeros((0, 4))).shape == (0, 3)
+    with pytest.raises(ValueError, match="quat_wxyz"):
+        rpy_of_quaternions(np.zeros((3, 3)))
+
+
+def test_resample_interpolates_and_holds_the_ends():
+    t_src = np.array([0.0, 1.0, 2.0])
+    x_src = np.array([[0.0, 10.0], [1.0, 20.0], [4.0, 0.0]])
+    assert resample(t_src, t_src, x_src) is x_src  # same times: no interpolation
+    out = resample(np.array([-1.0, 0.5, 1.5, 3.0]), t_src, x_src)
+    np.testing.assert_allclose(out, [[0.0, 10.0], [0.5, 15.0], [2.5, 10.0], [4.0, 0.0]])
+    with pytest.raises(ValueError, match="x_src"):
+        resample(t_src, t_src, x_src[:2])
+
+
+def test_new_solve_rows_counts_each_solve_once():
+    # Before the first solve, one solve, sampled again, two more, a count that stays.
+    n_solves = np.array([0, 1, 1, 2, 3, 3])
+    np.testing.assert_array_equal(new_solve_rows(n_solves),
+                                  [False, True, False, True, True, False])
+    assert new_solve_rows(np.zeros(0)).shape == (0,)
 
 
 # ------------------------------------------------------------------- solve_time_stats

@@ -4,9 +4,11 @@ Every function takes the logs of one or more controllers (``{controller: logs}``
 ``logs`` as :class:`drake_qmpc.diagram.SimulationResult` holds them: name ->
 ``{"t": (N,), "x": (N, n)}``) and writes one PNG. The reference is drawn dotted, the
 controllers solid (proposed) and dashed (convex), as in Fig. 5; with a single controller the
-reference is red and the realized curve blue, as in Fig. 4. The realized state is the
-estimator's ``body_state``, as the paper plots "the realized trajectories estimated by the
-robot's state estimator".
+reference is red and the realized curve blue, as in Fig. 4. The realized state is the true
+state (the plant's base pose), the one whose errors ``metrics.json`` reports
+(:func:`drake_qmpc.run.metrics.tracking_from_logs`); the paper plots "the realized
+trajectories estimated by the robot's state estimator", which here is the same curve up to
+the estimator's noise and delay (none by default).
 
 Matplotlib is used through :class:`matplotlib.figure.Figure` and the Agg canvas only (no
 ``pyplot``), so importing this module changes no global backend and leaks no figures.
@@ -21,11 +23,13 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from drake_qmpc.core.leg_kinematics import LEG_NAMES
+from drake_qmpc.core.metrics import TRACKING_UNITS, new_solve_rows
 from drake_qmpc.core.so3 import wrap_angle
+from drake_qmpc.run.logs import Logs, body_pose, select_columns
 
 __all__ = [
     "PLOT_FILES",
-    "new_solve_rows",
     "plot_attitude",
     "plot_contact_forces",
     "plot_position",
@@ -35,16 +39,12 @@ __all__ = [
     "write_plots",
 ]
 
-Logs = Mapping[str, Mapping[str, np.ndarray]]
-
-#: Columns of ``body_state`` and ``body_reference``: [p (3), rpy (3), v (3), w (3)].
+#: Columns of the poses :func:`_reference` and :func:`_realized` return: [p (3), rpy (3)].
 _COLUMN = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
-_UNIT = {"x": "m", "y": "m", "z": "m", "roll": "rad", "pitch": "rad", "yaw": "rad"}
 #: Fig. 5's colors of the three angles.
 _ANGLE_COLOR = {"roll": "tab:red", "pitch": "tab:green", "yaw": "tab:blue"}
 #: Line style of each controller (Fig. 5: convex dashed, proposed solid).
 _STYLE = {"proposed": "-", "convex": "--"}
-_LEGS = ("FL", "FR", "RL", "RR")
 
 #: File written by each plot of :func:`write_plots`.
 PLOT_FILES = {
@@ -58,18 +58,20 @@ PLOT_FILES = {
 
 
 def _reference(runs: Mapping[str, Logs]) -> tuple[np.ndarray, np.ndarray]:
-    """The longest logged ``body_reference`` (a run that fell stops early): t (N,), x (N, 12)."""
-    logs = max(runs.values(), key=lambda lg: lg["body_reference"]["t"].size)
-    return logs["body_reference"]["t"], logs["body_reference"]["x"]
+    """The longest logged reference (a run that fell stops early): t (N,), [p, rpy] (N, 6)."""
+    logs = max(runs.values(), key=lambda lg: np.asarray(lg["body_reference"]["t"]).size)
+    t, p, rpy = body_pose(logs, "body_reference")
+    return t, np.hstack([p, rpy])
 
 
 def _realized(logs: Logs, ref_t: np.ndarray, ref_x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Estimated body state t (N,), x (N, 12), its yaw unwrapped along the reference's.
+    """True body pose t (N,), [p, rpy] (N, 6), its yaw unwrapped along the reference's.
 
-    The estimator's yaw is wrapped to [-pi, pi) while the reference's is continuous; drawing
+    The measured yaw is wrapped to [-pi, pi) while the reference's is continuous; drawing
     ``yaw_ref + wrap(yaw - yaw_ref)`` shows the true error without wrapping jumps.
     """
-    t, x = logs["body_state"]["t"], np.array(logs["body_state"]["x"], dtype=float)
+    t, p, rpy = body_pose(logs, "plant_state")
+    x = np.hstack([p, rpy])
     if t.size:
         yaw_ref = np.interp(t, ref_t, ref_x[:, 5]) if ref_t.size else np.zeros_like(t)
         x[:, 5] = yaw_ref + wrap_angle(x[:, 5] - yaw_ref)
@@ -127,7 +129,7 @@ def _plot_coordinates(
             ax.plot(t, x[:, j], linewidth=1.2, **_line_kwargs(controller, len(runs), color))
         ax.plot(ref_t, ref_y, color=ref_color, linestyle=":", linewidth=1.6, label="reference")
         _mark_fall(ax, runs, fall_times or {})
-        ax.set_ylabel(f"{name} [{_UNIT[name]}]")
+        ax.set_ylabel(f"{name} [{TRACKING_UNITS[name]}]")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=8, ncol=len(runs) + 1)
     axes[-1, 0].set_xlabel("time [s]")
@@ -216,29 +218,14 @@ def plot_xy_plane(runs: Mapping[str, Logs], path: Path, *, title: str = "") -> P
     return _save(fig, path)
 
 
-def new_solve_rows(solve_info: np.ndarray) -> np.ndarray:
-    """Which rows of a ``solve_info`` log (N, 10) report a new QP solve.
-
-    The log samples the MPC's output every MPC period, starting before the first solve (a
-    row of zeros at t = 0); a row reports a new solve when its running count ``n_solves``
-    (column 4) went up since the row before.
-
-    Returns:
-        (N,) bool mask.
-    """
-    solve_info = np.asarray(solve_info, dtype=float).reshape(-1, 10)
-    return np.diff(np.concatenate([[0.0], solve_info[:, 4]])) > 0
-
-
 def plot_solve_times(runs: Mapping[str, Logs], path: Path, *, title: str = "") -> Path:
     """MPC QP solve times over time and their histogram, fallbacks marked."""
     fig, axes = _new_figure(1, 2, height=3.2, width=11.0)
     ax_t, ax_h = axes[0]
     all_ms = []
     for controller, logs in runs.items():
-        info = logs["solve_info"]["x"]
-        t = logs["solve_info"]["t"]
-        new = new_solve_rows(info)
+        t, info = select_columns(logs, "solve_info", ["solve_time_s", "fallback", "n_solves"])
+        new = new_solve_rows(info[:, 2])
         ms = info[new, 0] * 1e3
         all_ms.append(ms)
         color = _controller_color(controller, len(runs) == 1)
@@ -283,13 +270,13 @@ def plot_solve_times(runs: Mapping[str, Logs], path: Path, *, title: str = "") -
 def plot_contact_forces(runs: Mapping[str, Logs], path: Path, *, title: str = "") -> Path:
     """Vertical contact forces f_z of the four feet (the MPC's f_0), one row per leg."""
     fig, axes = _new_figure(4, height=1.7)
-    for i, (ax, leg) in enumerate(zip(axes[:, 0], _LEGS)):
+    for ax, leg in zip(axes[:, 0], LEG_NAMES):
         for controller, logs in runs.items():
-            t, f = logs["contact_forces"]["t"], logs["contact_forces"]["x"]
+            t, f_z = select_columns(logs, "contact_forces", [f"f_{leg}_z"])
             color = _controller_color(controller, len(runs) == 1)
             ax.plot(
                 t,
-                f[:, 3 * i + 2] if f.size else f,
+                f_z[:, 0],
                 color=color,
                 linestyle=_STYLE.get(controller, "-"),
                 linewidth=1.0,

@@ -1,0 +1,189 @@
+"""The metrics of a run (the content of ``metrics.json``) and their one-screen summary.
+
+What the paper reports in Sec. IV: the maximum and mean tracking errors of x, y, z, roll,
+pitch, yaw, and the MPC's solve-time statistics; besides, whether and when the robot fell,
+and the simulated and wall-clock times.
+
+Tracking error has one definition, :func:`tracking_from_logs`: the TRUE state (the plant's
+base pose) against the body reference. ``qmpc run`` and ``qmpc sweep`` both call it. The
+estimated state's error against the same reference is reported beside it
+(``tracking_estimated``); with the default perfect estimator the two agree to a few 1e-4.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_qmpc.core.metrics import (
+    TRACKED_COORDINATES,
+    TRACKING_UNITS,
+    new_solve_rows,
+    resample,
+    solve_time_stats,
+    tracking_errors,
+)
+from drake_qmpc.run.logs import BODY_POSE_SOURCES, Logs, body_pose, select_columns
+from drake_qmpc.scenario import Scenario
+
+__all__ = [
+    "format_summary",
+    "run_metrics",
+    "solve_stats_from_logs",
+    "tracking_from_logs",
+]
+
+
+def tracking_from_logs(logs: Logs, source: str = "plant_state") -> dict:
+    """Max and mean absolute errors of the body's pose against the reference.
+
+    The reference (``body_reference``) is interpolated at the sample times of ``source``
+    (its yaw is continuous, so this is safe); angles are compared wrapped
+    (:func:`drake_qmpc.core.metrics.tracking_errors`).
+
+    Args:
+        logs: a simulation's logs.
+        source: ``"plant_state"``, the true state (the definition of tracking error used
+            everywhere), or ``"body_state"``, the state estimator's output.
+
+    Returns:
+        A JSON-ready dict ``{"source": source, "state": "true state (the plant's)" | ...,
+        "reference": "body_reference", "units": {"x": "m", ..., "yaw": "rad"},
+        "errors": {"x": {"max": .., "mean": ..}, ..., "yaw": {...}}}``; ``errors`` is empty
+        if nothing was logged (a run that failed at once).
+    """
+    if source not in ("plant_state", "body_state"):
+        raise ValueError(f"source must be 'plant_state' or 'body_state', got {source!r}")
+    t, p, rpy = body_pose(logs, source)
+    ref_t, ref_p, ref_rpy = body_pose(logs, "body_reference")
+    errors: dict[str, dict[str, float]] = {}
+    if t.size and ref_t.size:
+        ref = resample(t, ref_t, np.hstack([ref_p, ref_rpy]))
+        errors = tracking_errors(t, p, rpy, ref[:, 0:3], ref[:, 3:6])
+    return {
+        "source": source,
+        "state": BODY_POSE_SOURCES[source],
+        "reference": "body_reference",
+        "units": dict(TRACKING_UNITS),
+        "errors": errors,
+    }
+
+
+def solve_stats_from_logs(logs: Logs) -> dict:
+    """MPC solve-time statistics (:func:`~drake_qmpc.core.metrics.solve_time_stats`) from
+    the ``solve_info`` log: one entry per logged solve, fallbacks counted from its flags."""
+    _, info = select_columns(logs, "solve_info", ["solve_time_s", "fallback", "n_solves"])
+    new = new_solve_rows(info[:, 2])
+    return solve_time_stats(info[new, 0], int(np.count_nonzero(info[new, 1] > 0.5)))
+
+
+def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
+    """The content of ``metrics.json`` for one simulated controller.
+
+    Args:
+        result: a :class:`drake_qmpc.diagram.SimulationResult` (only its fields are read).
+        scenario: the scenario as simulated.
+        controller: ``"proposed"`` or ``"convex"``.
+
+    Returns:
+        A JSON-ready dict: ``scenario``, ``controller``, ``fell``, ``fall_time_s``,
+        ``sim_time_s``, ``wall_time_s``, ``rtf`` (real-time factor, sim / wall),
+        ``tracking`` (the true state's errors, :func:`tracking_from_logs`),
+        ``tracking_estimated`` (the estimate's), ``mpc`` (:func:`solve_stats_from_logs`),
+        ``torque_faults``, and the settings that matter to compare runs (horizon, dt, seed,
+        duration).
+    """
+    wall = float(result.wall_time_s)
+    torque_info = np.asarray(result.logs.get("torque_info", {}).get("x", np.zeros((0, 2))))
+    return {
+        "scenario": scenario.name,
+        "controller": controller,
+        "fell": bool(result.fell),
+        "fall_time_s": None if result.fall_time_s is None else float(result.fall_time_s),
+        "duration_s": float(scenario.sim_duration()),
+        "sim_time_s": float(result.sim_time_s),
+        "wall_time_s": wall,
+        "rtf": float(result.sim_time_s) / wall if wall > 0 else None,
+        "tracking": tracking_from_logs(result.logs, "plant_state"),
+        "tracking_estimated": tracking_from_logs(result.logs, "body_state"),
+        "mpc": solve_stats_from_logs(result.logs),
+        "torque_faults": int(torque_info[-1, 0]) if torque_info.size else 0,
+        "horizon": int(scenario.mpc.horizon),
+        "mpc_dt_s": float(scenario.mpc.dt),
+        "seed": int(scenario.sensor_noise.seed),
+    }
+
+
+# --------------------------------------------------------------------------------------
+# Summary
+# --------------------------------------------------------------------------------------
+
+
+def _fmt(value, spec: str) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return format(value, spec)
+
+
+def _max_mean(errors: dict, key: str) -> str | None:
+    if key not in errors:
+        return None
+    return f"{errors[key]['max']:.3f} / {errors[key]['mean']:.3f}"
+
+
+def format_summary(metrics: dict[str, dict]) -> str:
+    """A one-screen table of the metrics, one column per controller.
+
+    The tracking rows are the true state's errors (``tracking``); a last line says so.
+
+    Args:
+        metrics: controller -> the :func:`run_metrics` dict.
+    """
+    rows: list[tuple[str, list[str]]] = []
+    cols = list(metrics.values())
+
+    def row(label: str, get, spec: str = ".3f") -> None:
+        rows.append((label, [_fmt(get(m), spec) for m in cols]))
+
+    row("fell", lambda m: m["fell"])
+    row("fall time [s]", lambda m: m["fall_time_s"], ".2f")
+    row("sim time [s]", lambda m: m["sim_time_s"], ".2f")
+    row("wall time [s]", lambda m: m["wall_time_s"], ".1f")
+    row("real-time factor", lambda m: m["rtf"], ".2f")
+    for key in TRACKED_COORDINATES:
+        row(
+            f"{key} error max/mean [{TRACKING_UNITS[key]}]",
+            lambda m, k=key: _max_mean(m["tracking"]["errors"], k),
+            "s",
+        )
+    row("MPC solves", lambda m: m["mpc"]["solves"], "d")
+    row(
+        "solve mean/p50 [ms]",
+        lambda m: (
+            None
+            if m["mpc"]["mean_ms"] is None
+            else f"{m['mpc']['mean_ms']:.3f} / {m['mpc']['p50_ms']:.3f}"
+        ),
+        "s",
+    )
+    row(
+        "solve p99/max [ms]",
+        lambda m: (
+            None
+            if m["mpc"]["p99_ms"] is None
+            else f"{m['mpc']['p99_ms']:.3f} / {m['mpc']['max_ms']:.3f}"
+        ),
+        "s",
+    )
+    row("solves < 0.1 ms", lambda m: m["mpc"]["frac_under_0_1ms"], ".1%")
+    row("fallbacks", lambda m: m["mpc"]["fallbacks"], "d")
+    head = ["", *metrics]
+    w0 = max(len(r[0]) for r in rows)
+    widths = [max(len(head[i + 1]), *(len(r[1][i]) for r in rows)) for i in range(len(cols))]
+    lines = ["  ".join([" " * w0, *(h.rjust(w) for h, w in zip(head[1:], widths))])]
+    lines.append("-" * len(lines[0]))
+    for label, values in rows:
+        lines.append("  ".join([label.ljust(w0), *(v.rjust(w) for v, w in zip(values, widths))]))
+    lines.append("errors: the true (plant) state against the reference")
+    return "\n".join(lines)

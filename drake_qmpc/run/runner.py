@@ -1,0 +1,335 @@
+"""Run one scenario for one or both controllers and write its artefacts (:func:`RunScenario`).
+
+The artefacts of a run in its output folder ``DIR``:
+
+- ``metrics.json``: :func:`drake_qmpc.run.metrics.run_metrics`;
+- ``log.npz``: every logged signal with the names of its columns
+  (:func:`drake_qmpc.run.logs.write_log`);
+- ``scenario.yaml``: the scenario exactly as run (controller, duration, seed applied);
+- PNG plots in the style of the paper's Figs. 4-7 (:mod:`drake_qmpc.run.plots`);
+- ``replay.html``: a self-contained Meshcat recording of the run (unless ``replay=False``).
+
+With ``controller="both"`` the folder holds ``proposed/`` and ``convex/`` (each as above, with
+its own ``replay.html``), the plots of both controllers on the same axes, and
+``summary.json`` (both metrics).
+
+``DIR`` is by default a fresh folder ``runs/SCENARIO/CONTROLLER/<timestamp>`` with a link
+``latest`` next to it; a given folder that holds a run is replaced only with
+``overwrite=True``. Output is staged and committed atomically
+(:class:`drake_qmpc.run.artifacts.StagedDir`): a failed, interrupted (Ctrl-C) or terminated
+(SIGTERM) run leaves nothing. A run in which the robot falls is a result, and is written with
+``fell: true``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import signal
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager, nullcontext
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from drake_qmpc.errors import ConfigError
+from drake_qmpc.run.artifacts import (
+    StagedDir,
+    check_latest,
+    default_out_dir,
+    update_latest,
+    write_json,
+    write_replay,
+    write_scenario,
+)
+from drake_qmpc.run.logs import write_log
+from drake_qmpc.run.metrics import run_metrics
+from drake_qmpc.run.plots import write_plots
+from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario
+
+__all__ = [
+    "CONTROLLER_CHOICES",
+    "ControllerRun",
+    "ProgressFactory",
+    "RunOutcome",
+    "RunScenario",
+    "Terminated",
+    "controllers_of",
+    "prepare_scenario",
+]
+
+#: Values of ``--controller``: one of the two MPC variants, or both one after the other.
+CONTROLLER_CHOICES = (*CONTROLLERS, "both")
+
+#: A progress reporter: called with (controller, duration [s]) before a simulation, it
+#: returns a context manager that yields the callback SimulateQuadruped calls with t [s].
+ProgressFactory = Callable[[str, float], AbstractContextManager[Callable[[float], None]]]
+
+
+class Terminated(BaseException):
+    """The run received SIGTERM (raised in the main thread, as KeyboardInterrupt for Ctrl-C).
+
+    A ``BaseException``, as ``KeyboardInterrupt``, so that no ``except Exception`` swallows
+    it on its way out.
+    """
+
+
+# --------------------------------------------------------------------------------------
+# Inputs
+# --------------------------------------------------------------------------------------
+
+
+def controllers_of(choice: str) -> tuple[str, ...]:
+    """``"proposed"``, ``"convex"`` or ``"both"`` -> the controllers to run, in order.
+
+    Raises:
+        ConfigError: for any other value.
+    """
+    if choice == "both":
+        return CONTROLLERS
+    if choice in CONTROLLERS:
+        return (choice,)
+    raise ConfigError(
+        f"unknown controller {choice!r}; choose one of {', '.join(CONTROLLER_CHOICES)}"
+    )
+
+
+def _check_label(label: str) -> str:
+    if not label or label in (".", "..") or "/" in label or "\\" in label or label.startswith("."):
+        raise ConfigError(
+            f"name: {label!r} cannot name an output folder (use letters, digits, '_', '-')"
+        )
+    return label
+
+
+def prepare_scenario(
+    scenario: str | Path | Scenario,
+    *,
+    duration: float | None = None,
+    seed: int | None = None,
+) -> Scenario:
+    """Load a scenario, apply the overrides and give it the name of its output folder.
+
+    Args:
+        scenario: a scenario name from ``diagrams/``, a path to a YAML file, or a
+            :class:`~drake_qmpc.scenario.Scenario` (not modified).
+        duration: simulated time [s] replacing the scenario's, > 0; None keeps it.
+        seed: the seed of the estimator noise (``sensor_noise.seed``), >= 0; None keeps it.
+
+    Returns:
+        The validated scenario (its reference built once to check its parameters). Its
+        ``name`` is the label of its output folder ``runs/<name>/``: the scenario's name
+        for a name or a ``Scenario``, the file's stem for a path (so a copied file that kept
+        another scenario's ``name`` is filed, and named in its metrics, under its own).
+
+    Raises:
+        ConfigError: unknown scenario, bad file or key, bad duration or seed, a name that
+            cannot name a folder.
+    """
+    if duration is not None and not (math.isfinite(duration) and duration > 0.0):
+        raise ConfigError(f"--duration must be a positive number of seconds, got {duration}")
+    if seed is not None and (int(seed) != seed or seed < 0):
+        raise ConfigError(f"--seed must be a nonnegative integer, got {seed}")
+    if isinstance(scenario, Scenario):
+        sc, label = scenario, scenario.name
+    elif isinstance(scenario, str | Path):
+        sc = load_scenario(scenario)
+        label = Path(scenario).stem if Path(scenario).suffix else str(scenario)
+    else:
+        raise ConfigError(
+            f"scenario must be a name, a path or a Scenario, got {type(scenario).__name__}"
+        )
+    sc = dataclasses.replace(sc, name=_check_label(label))
+    if duration is not None:
+        sc = dataclasses.replace(sc, duration=float(duration))
+    if seed is not None:
+        sc = dataclasses.replace(
+            sc, sensor_noise=dataclasses.replace(sc.sensor_noise, seed=int(seed))
+        )
+    sc.validate()
+    sc.make_reference()  # fail now, not after the output folder exists
+    return sc
+
+
+# --------------------------------------------------------------------------------------
+# Running
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class ControllerRun:
+    """One controller's simulation and what was computed from it."""
+
+    controller: str
+    scenario: Scenario
+    result: object  # drake_qmpc.diagram.SimulationResult
+    metrics: dict
+    replay_html: str | None = None
+
+
+@dataclass
+class RunOutcome:
+    """Where a run was written, and each controller's run."""
+
+    out_dir: Path
+    runs: dict[str, ControllerRun]
+
+
+@contextmanager
+def _quiet_drake_info() -> Iterator[None]:
+    """Hide Drake's "Meshcat listening at http://..." line: the replay is a file, not a URL."""
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
+
+
+@contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """Turn SIGTERM into :class:`Terminated` in the main thread for the duration of the block.
+
+    So that a terminated run unwinds as an interrupted one does (the staging folder is
+    removed). Elsewhere than in the main thread (where no handler can be installed) this
+    does nothing. The previous handler is restored on leaving.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise Terminated(f"terminated by signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _frame_camera(meshcat, scenario: Scenario) -> None:
+    """Aim the replay's camera at the reference path, from the front left and above.
+
+    Meshcat's default camera stands far off; this one sees the whole path (the 2 m walk,
+    the 1 m circle) and the robot large enough to see its legs.
+    """
+    ref = scenario.make_reference()
+    p = ref.eval_many(ref.times[:: max(1, ref.times.size // 500)]).p_WC
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    center = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.2])
+    reach = max(1.2, 0.9 * float(np.max(hi[:2] - lo[:2])))
+    meshcat.SetCameraPose(center + reach * np.array([0.9, -1.3, 0.8]), center)
+
+
+def _simulate(
+    scenario: Scenario, controller: str, *, replay: bool, progress: ProgressFactory | None
+) -> ControllerRun:
+    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+
+    meshcat = None
+    if replay:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        with _quiet_drake_info():
+            meshcat = Meshcat(MeshcatParams(host="localhost"))
+        _frame_camera(meshcat, scenario)
+    qd = MakeQuadrupedDiagram(scenario, meshcat=meshcat)
+    reporter = progress(controller, qd.duration) if progress is not None else nullcontext(None)
+    with reporter as update:
+        result = SimulateQuadruped(qd, progress=update)
+        if update is not None:
+            update(result.sim_time_s)
+    # The Meshcat's server stops when the diagram and this function release it.
+    html = meshcat.StaticHtml() if meshcat is not None else None
+    return ControllerRun(
+        controller=controller,
+        scenario=scenario,
+        result=result,
+        metrics=run_metrics(result, scenario=scenario, controller=controller),
+        replay_html=html,
+    )
+
+
+def _write_controller(folder: Path, run: ControllerRun) -> None:
+    folder.mkdir(exist_ok=True)
+    write_json(folder / "metrics.json", run.metrics)
+    write_log(folder / "log.npz", run.result.logs)
+    write_scenario(folder / "scenario.yaml", run.scenario)
+    write_plots(
+        {run.controller: run.result.logs},
+        folder,
+        scenario=run.scenario.name,
+        fall_times={run.controller: run.result.fall_time_s},
+    )
+    if run.replay_html is not None:
+        write_replay(folder / "replay.html", run.replay_html)
+
+
+def RunScenario(
+    scenario: str | Path | Scenario,
+    *,
+    controller: str = "proposed",
+    out: str | Path | None = None,
+    overwrite: bool = False,
+    duration: float | None = None,
+    replay: bool = True,
+    seed: int | None = None,
+    progress: ProgressFactory | None = None,
+) -> RunOutcome:
+    """Simulate a scenario with one or both controllers and write the artefacts.
+
+    Args:
+        scenario: a scenario name from ``diagrams/``, a path to a YAML file, or a
+            :class:`~drake_qmpc.scenario.Scenario` (see :func:`prepare_scenario`).
+        controller: ``"proposed"``, ``"convex"`` or ``"both"``.
+        out: output folder; by default a fresh ``runs/SCENARIO/CONTROLLER/<timestamp>``
+            (relative to the working folder) with a link ``latest`` next to it.
+        overwrite: replace ``out`` if it holds an earlier run (refused otherwise).
+        duration: simulated time [s] replacing the scenario's.
+        replay: record the run in a Meshcat and write ``replay.html``.
+        seed: the seed of the estimator noise (``sensor_noise.seed``).
+        progress: optional progress reporter (see :data:`ProgressFactory`).
+
+    Returns:
+        The output folder and each controller's run.
+
+    Raises:
+        ConfigError: bad scenario, controller, duration or seed (nothing is written).
+        OutputDirError: the output folder cannot be written, holds an earlier run (without
+            ``overwrite``), or another run committed to it meanwhile (nothing is written).
+        Terminated: SIGTERM (in the main thread; nothing is written).
+    """
+    controllers = controllers_of(controller)
+    sc = prepare_scenario(scenario, duration=duration, seed=seed)
+    fresh = out is None
+    out_dir = default_out_dir(sc.name, controller) if fresh else Path(out)
+    runs: dict[str, ControllerRun] = {}
+    with (
+        _sigterm_raises(),
+        StagedDir(
+            out_dir, overwrite=overwrite, unique=fresh, option="output folder" if fresh else "--out"
+        ) as stage,
+    ):
+        if fresh:
+            check_latest(out_dir.parent)
+        single = len(controllers) == 1
+        for c in controllers:
+            runs[c] = _simulate(sc.with_controller(c), c, replay=replay, progress=progress)
+            _write_controller(stage.path if single else stage.path / c, runs[c])
+        if not single:
+            write_plots(
+                {c: r.result.logs for c, r in runs.items()},
+                stage.path,
+                scenario=sc.name,
+                fall_times={c: r.result.fall_time_s for c, r in runs.items()},
+            )
+            write_json(stage.path / "summary.json", {c: r.metrics for c, r in runs.items()})
+        out_dir = stage.commit()
+        if fresh:
+            update_latest(out_dir)
+    return RunOutcome(out_dir=out_dir, runs=runs)
