@@ -34,8 +34,8 @@ from drake_qmpc.core.trajectories import (
 from drake_qmpc.disturbances import Faults, Payload, Push, Terrain
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robot import PlantConfig
-from drake_qmpc.systems.estimator import EstimatorConfig, SensorNoise
-from drake_qmpc.systems.torque import TorqueGains
+from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
+from drake_qmpc.core.torques import TorqueGains
 
 CONTROLLERS = ("proposed", "convex")
 

@@ -15,7 +15,7 @@ from threadpoolctl import threadpool_limits
 from drake_qmpc.diagram import MakeQuadrupedDiagram, ReadResult, SetInitialState, SimulateQuadruped
 from drake_qmpc.disturbances import Faults, TimeWindow
 from drake_qmpc.scenario import load_scenario
-from drake_qmpc.systems.estimator import SensorNoise
+from drake_qmpc.core.estimation import SensorNoise
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ from drake_qmpc.errors import ConfigError
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.core.estimation import contact_points_world
-from drake_qmpc.systems.estimator import SensorNoise
+from drake_qmpc.core.estimation import SensorNoise
 
 
 def simulate(**kwargs):

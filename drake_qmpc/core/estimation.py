@@ -1,14 +1,13 @@
-"""The state estimator's math (pure numpy): measurement error, the velocity filter, and
-the feet's contact points from an estimate.
+"""The state estimator's configuration and math (pure numpy): measurement error, the
+velocity filter, and the feet's contact points from an estimate.
 
 Like the paper's estimator (motion capture fused with an IMU, Sec. IV-A) the estimate is
 the measured base pose and twist and joint state, with low-pass filtered velocities;
 optional Gaussian noise and constant biases (seeded) stand in for sensor error.
 """
 
-from __future__ import annotations
-
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,6 +19,62 @@ from drake_qmpc.core.so3 import (
     quat_wxyz_to_rotation,
     rotation_to_quat_wxyz,
 )
+
+
+@dataclass
+class EstimatorConfig:
+    """Parameters of the StateEstimator."""
+
+    # Update period [s] (the paper: 500 Hz).
+    period: float = 0.002
+    # Cutoff of the first-order low-pass on the estimated base and joint velocities [Hz];
+    # 0 disables the filter.
+    velocity_cutoff_hz: float = 60.0
+
+    def validate(self) -> None:
+        if not self.period > 0:
+            raise ValueError(f"period must be > 0, got {self.period}")
+        if self.velocity_cutoff_hz < 0:
+            raise ValueError(f"velocity_cutoff_hz must be >= 0, got {self.velocity_cutoff_hz}")
+
+
+@dataclass
+class SensorNoise:
+    """Estimation error: white Gaussian noise and constant biases (seeded; off by default)."""
+
+    # Standard deviations of the noise added to each estimate (0 = none): base position
+    # [m], base orientation [rad], base linear velocity [m/s], base angular velocity
+    # [rad/s], joint position [rad], joint velocity [rad/s].
+    position: float = 0.0
+    orientation: float = 0.0
+    linear_velocity: float = 0.0
+    angular_velocity: float = 0.0
+    joint_position: float = 0.0
+    joint_velocity: float = 0.0
+    # Constant biases in world: base position [m], orientation (rotation vector) [rad],
+    # angular velocity [rad/s], 3 values each.
+    position_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    orientation_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    angular_velocity_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Seed of the noise; the noise at step n is drawn from the stream (seed, n).
+    seed: int = 0
+
+    _STDS = ("position", "orientation", "linear_velocity", "angular_velocity",
+             "joint_position", "joint_velocity")
+    _BIASES = ("position_bias", "orientation_bias", "angular_velocity_bias")
+
+    def validate(self) -> None:
+        for name in self._STDS:
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        for name in self._BIASES:
+            if len(getattr(self, name)) != 3:
+                raise ValueError(f"{name} must have 3 values, got {getattr(self, name)}")
+
+    @property
+    def active(self) -> bool:
+        return any(getattr(self, n) > 0 for n in self._STDS) or any(
+            np.any(np.asarray(getattr(self, n)) != 0) for n in self._BIASES)
 
 
 def low_pass_gain(cutoff_hz: float, period: float) -> float:
@@ -47,9 +102,9 @@ def filtered_estimate(previous: np.ndarray, measured: np.ndarray, alpha: float,
     return x
 
 
-def perturbed_measurement(x: np.ndarray, noise, step: int,
+def perturbed_measurement(x: np.ndarray, noise: SensorNoise, step: int,
                           layout: VectorLayout = STATE) -> np.ndarray:
-    """The state x with the sensor error of ``noise`` (a ``SensorNoise``) at sample
+    """The state x with the sensor error of ``noise`` at sample
     ``step``: the noise is drawn from the stream (seed, step), so a run is reproducible
     and two runs of one seed agree whatever else ran before."""
     x = np.array(x, dtype=float)

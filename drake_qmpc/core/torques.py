@@ -1,8 +1,8 @@
-"""Joint torques of the paper's Eqs. (6)-(8) (plain floats: they run at 500 Hz)."""
-
-from __future__ import annotations
+"""Joint torques of the paper's Eqs. (6)-(8) and their gains (plain floats: they run at
+500 Hz)."""
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -15,7 +15,43 @@ _P_FOOT, _V_FOOT = LEG_REFERENCE.p_foot.start, LEG_REFERENCE.v_foot.start
 _STANCE = LEG_REFERENCE.stance.start
 
 
-def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains,
+@dataclass
+class TorqueGains:
+    """Gains of the joint PD (7), the swing-leg impedance and the output limits.
+
+    Per-joint values are [abad, hip pitch, knee], the same for every leg.
+    """
+
+    # Update period of the zero-order-held torque [s] (500 Hz; 0.001 for 1 kHz).
+    period: float = 0.002
+    # Stance-leg joint PD of Eq. (7): K_p^q [N m/rad] and K_d^q [N m s/rad].
+    kp_stance: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    kd_stance: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0])
+    # Swing-leg joint PD [N m/rad], [N m s/rad].
+    kp_swing: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0])
+    kd_swing: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
+    # Swing-leg Cartesian impedance on the foot, in the base frame: stiffness [N/m],
+    # damping [N s/m] per axis (x, y, z).
+    kp_cartesian: list[float] = field(default_factory=lambda: [500.0, 500.0, 500.0])
+    kd_cartesian: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0])
+    # Actuator effort limit |tau| <= effort_limit [N m] (the URDF's 33.5).
+    effort_limit: float = 33.5
+    # Joint damping used when an input is not finite [N m s/rad].
+    safe_damping: float = 1.0
+
+    def validate(self) -> None:
+        if not self.period > 0:
+            raise ValueError(f"period must be > 0, got {self.period}")
+        for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing", "kp_cartesian",
+                     "kd_cartesian"):
+            val = np.asarray(getattr(self, name), dtype=float)
+            if val.shape != (3,) or np.any(val < 0) or not np.all(np.isfinite(val)):
+                raise ValueError(f"{name} must be 3 nonnegative numbers, got {getattr(self, name)}")
+        if not self.effort_limit > 0:
+            raise ValueError(f"effort_limit must be > 0, got {self.effort_limit}")
+
+
+def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains: TorqueGains,
                   geom: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE
                   ) -> np.ndarray:
     """Eqs. (6)-(8) for stance legs, PD plus foot impedance for swing legs, unclipped.
@@ -30,8 +66,7 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains,
         x: estimated state (the plant layout ``layout``).
         leg_ref: (52,) the ``leg_reference`` (:data:`~drake_qmpc.core.layout.LEG_REFERENCE`).
         forces: (12,) f_opt per foot in world [N] (ground on foot).
-        gains: the gains (a ``TorqueGains``: per-joint ``kp_stance``, ``kd_stance``,
-            ``kp_swing``, ``kd_swing``, per-axis ``kp_cartesian``, ``kd_cartesian``).
+        gains: the gains.
 
     Returns:
         (12,) joint torques in leg order [N m].
@@ -69,7 +104,8 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains,
     return np.array(tau)
 
 
-def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains,
+def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
+                    gains: TorqueGains,
                     previous: np.ndarray, has_good: bool,
                     geom: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE
                     ) -> tuple[np.ndarray, bool]:

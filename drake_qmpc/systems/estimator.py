@@ -8,12 +8,12 @@ error.
 """
 
 
-from dataclasses import dataclass, field
-
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.estimation import (
+    EstimatorConfig,
+    SensorNoise,
     contact_points_world,
     filtered_estimate,
     low_pass_gain,
@@ -22,62 +22,6 @@ from drake_qmpc.core.estimation import (
 from drake_qmpc.core.layout import BODY_STATE, STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
-
-
-@dataclass
-class EstimatorConfig:
-    """Parameters of the StateEstimator."""
-
-    # Update period [s] (the paper: 500 Hz).
-    period: float = 0.002
-    # Cutoff of the first-order low-pass on the estimated base and joint velocities [Hz];
-    # 0 disables the filter.
-    velocity_cutoff_hz: float = 60.0
-
-    def validate(self) -> None:
-        if not self.period > 0:
-            raise ValueError(f"period must be > 0, got {self.period}")
-        if self.velocity_cutoff_hz < 0:
-            raise ValueError(f"velocity_cutoff_hz must be >= 0, got {self.velocity_cutoff_hz}")
-
-
-@dataclass
-class SensorNoise:
-    """Estimation error: white Gaussian noise and constant biases (seeded; off by default)."""
-
-    # Standard deviations of the noise added to each estimate (0 = none): base position
-    # [m], base orientation [rad], base linear velocity [m/s], base angular velocity
-    # [rad/s], joint position [rad], joint velocity [rad/s].
-    position: float = 0.0
-    orientation: float = 0.0
-    linear_velocity: float = 0.0
-    angular_velocity: float = 0.0
-    joint_position: float = 0.0
-    joint_velocity: float = 0.0
-    # Constant biases in world: base position [m], orientation (rotation vector) [rad],
-    # angular velocity [rad/s], 3 values each.
-    position_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    orientation_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    angular_velocity_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    # Seed of the noise; the noise at step n is drawn from the stream (seed, n).
-    seed: int = 0
-
-    _STDS = ("position", "orientation", "linear_velocity", "angular_velocity",
-             "joint_position", "joint_velocity")
-    _BIASES = ("position_bias", "orientation_bias", "angular_velocity_bias")
-
-    def validate(self) -> None:
-        for name in self._STDS:
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        for name in self._BIASES:
-            if len(getattr(self, name)) != 3:
-                raise ValueError(f"{name} must have 3 values, got {getattr(self, name)}")
-
-    @property
-    def active(self) -> bool:
-        return any(getattr(self, n) > 0 for n in self._STDS) or any(
-            np.any(np.asarray(getattr(self, n)) != 0) for n in self._BIASES)
 
 
 class StateEstimator(LeafSystem):

@@ -1,50 +1,12 @@
 """TorqueController: joint torques tau = tau_fb + tau_ff, Eqs. (6)-(8) of the paper."""
 
 
-from dataclasses import dataclass, field
-
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.layout import LEG_REFERENCE, STATE, TORQUE_INFO, VectorLayout
 from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry
-from drake_qmpc.core.torques import guarded_torques
-
-
-@dataclass
-class TorqueGains:
-    """Gains of the joint PD (7), the swing-leg impedance and the output limits.
-
-    Per-joint values are [abad, hip pitch, knee], the same for every leg.
-    """
-
-    # Update period of the zero-order-held torque [s] (500 Hz; 0.001 for 1 kHz).
-    period: float = 0.002
-    # Stance-leg joint PD of Eq. (7): K_p^q [N m/rad] and K_d^q [N m s/rad].
-    kp_stance: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    kd_stance: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0])
-    # Swing-leg joint PD [N m/rad], [N m s/rad].
-    kp_swing: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0])
-    kd_swing: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
-    # Swing-leg Cartesian impedance on the foot, in the base frame: stiffness [N/m],
-    # damping [N s/m] per axis (x, y, z).
-    kp_cartesian: list[float] = field(default_factory=lambda: [500.0, 500.0, 500.0])
-    kd_cartesian: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0])
-    # Actuator effort limit |tau| <= effort_limit [N m] (the URDF's 33.5).
-    effort_limit: float = 33.5
-    # Joint damping used when an input is not finite [N m s/rad].
-    safe_damping: float = 1.0
-
-    def validate(self) -> None:
-        if not self.period > 0:
-            raise ValueError(f"period must be > 0, got {self.period}")
-        for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing", "kp_cartesian",
-                     "kd_cartesian"):
-            val = np.asarray(getattr(self, name), dtype=float)
-            if val.shape != (3,) or np.any(val < 0) or not np.all(np.isfinite(val)):
-                raise ValueError(f"{name} must be 3 nonnegative numbers, got {getattr(self, name)}")
-        if not self.effort_limit > 0:
-            raise ValueError(f"effort_limit must be > 0, got {self.effort_limit}")
+from drake_qmpc.core.torques import TorqueGains, guarded_torques
 
 
 class TorqueController(LeafSystem):

@@ -7,7 +7,7 @@ import pytest
 
 from drake_qmpc.core.estimation import filtered_estimate, low_pass_gain, perturbed_measurement
 from drake_qmpc.core.layout import STATE
-from drake_qmpc.systems.estimator import SensorNoise
+from drake_qmpc.core.estimation import SensorNoise
 
 
 def state(rng):

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from drake_qmpc.robot import FOOT_RADIUS, CalcFootPositionsInWorld
-from drake_qmpc.systems.estimator import EstimatorConfig, SensorNoise, StateEstimator
+from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
+from drake_qmpc.systems.estimator import StateEstimator
 from tests.systems.conftest import standing_state
 
 

@@ -4,7 +4,8 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_qmpc.robot import P_CF_C, GetFootBodies, joint_velocity_indices
 from drake_qmpc.core.leg_reference import LEG_REFERENCE_SIZE, Q_REF, QD_REF, STANCE
-from drake_qmpc.systems.torque import TorqueController, TorqueGains
+from drake_qmpc.core.torques import TorqueGains
+from drake_qmpc.systems.torque import TorqueController
 from tests.systems.conftest import standing_state
 
 
