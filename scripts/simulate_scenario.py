@@ -1,0 +1,122 @@
+#!/usr/bin/env python3
+"""Simulate one scenario and read its logs: tracking error and MPC solve times.
+
+The first thing to try: load a scenario file from ``diagrams/``, build the closed loop of
+the paper's Fig. 2 as a Drake Diagram, simulate it and look at what was logged.
+
+    python scripts/simulate_scenario.py                       # trot_in_place, 2 s
+    python scripts/simulate_scenario.py stand_attitude --duration 6 --controller convex
+    python scripts/simulate_scenario.py my_scenario.yaml --out /tmp/run   # + logs.npz
+
+Every logged signal is ``result.logs[name] = {"t": (N,), "x": (N, n)}``; its columns are
+named by ``drake_qmpc.core.layout.LOG_LAYOUTS[name]`` (e.g. ``x[:, STATE.p]`` is the base
+position of the plant state, ``x[:, SOLVE_INFO.solve_time_s]`` the MPC's solve time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from drake_qmpc.core.layout import BODY_STATE, LOG_LAYOUTS, SOLVE_INFO, STATE
+from drake_qmpc.core.metrics import solve_time_stats, tracking_errors
+from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
+from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.errors import ConfigError
+from drake_qmpc.scenario import CONTROLLERS, list_scenarios, load_scenario
+
+
+def true_base_pose(logs: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times (N,) [s], base positions p_WB (N, 3) [m] and roll-pitch-yaw (N, 3) [rad] of
+    the plant's true state (``body_state`` is the estimator's view of it)."""
+    t, x = logs["plant_state"]["t"], logs["plant_state"]["x"]
+    rpy = np.array([rotation_to_rpy(quat_wxyz_to_rotation(q)) for q in x[:, STATE.quat]])
+    return t, x[:, STATE.p], rpy
+
+
+def reference_at(logs: dict, t: np.ndarray, block: slice) -> np.ndarray:
+    """Columns ``block`` of the body reference, interpolated at the times ``t``."""
+    ref = logs["body_reference"]
+    return np.column_stack([np.interp(t, ref["t"], col) for col in ref["x"][:, block].T])
+
+
+def solve_times(logs: dict) -> np.ndarray:
+    """Wall time of each MPC solve [s]: one row per new solve (the row logged at t = 0
+    holds the initial plan, before any solve)."""
+    info = logs["solve_info"]["x"]
+    n_solves = info[:, SOLVE_INFO.n_solves].ravel()
+    _, first_rows = np.unique(n_solves, return_index=True)
+    rows = first_rows[n_solves[first_rows] > 0]
+    return info[rows, SOLVE_INFO.solve_time_s].ravel()
+
+
+def make_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("scenario", nargs="?", default="trot_in_place",
+                   help=f"a name in diagrams/ ({', '.join(list_scenarios())}) or a YAML path")
+    p.add_argument("--controller", choices=CONTROLLERS, default="proposed",
+                   help="the paper's linearization or the convex MPC it compares against")
+    p.add_argument("--duration", type=float, default=2.0,
+                   help="simulated time [s] (default 2; 0 = the whole reference)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="folder to write logs.npz into (every log and its column names)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = make_parser().parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario).with_controller(args.controller)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    if args.duration < 0:
+        print(f"error: --duration must be >= 0, got {args.duration}", file=sys.stderr)
+        return 2
+
+    # The diagram is a description; SimulateQuadruped runs it in a fresh Context from the
+    # standing state and reads the loggers back.
+    qd = MakeQuadrupedDiagram(scenario)
+    result = SimulateQuadruped(qd, duration=args.duration or None)
+    logs = result.logs
+
+    print(f"{scenario.name}, {args.controller} MPC: {result.sim_time_s:.2f} s simulated in "
+          f"{result.wall_time_s:.2f} s ({result.sim_time_s / result.wall_time_s:.2f}x real "
+          f"time); fell: {'yes, at %.2f s' % result.fall_time_s if result.fell else 'no'}")
+
+    # Tracking error of the true base state against the body reference.
+    t, p, rpy = true_base_pose(logs)
+    errors = tracking_errors(t, p, rpy, reference_at(logs, t, BODY_STATE.p),
+                             reference_at(logs, t, BODY_STATE.rpy))
+    print("tracking error of the true base pose (max / time mean):")
+    for coord, err in errors.items():
+        unit = "m" if coord in ("x", "y", "z") else "rad"
+        print(f"  {coord:5s} {err['max']:.4f} / {err['mean']:.4f} {unit}")
+
+    stats = solve_time_stats(solve_times(logs), result.mpc_fallbacks)
+    print(f"MPC: {result.mpc_solves} solves, {result.mpc_fallbacks} fallbacks; solve time "
+          f"median {stats['p50_ms']:.3f} ms, p99 {stats['p99_ms']:.3f} ms, "
+          f"max {stats['max_ms']:.3f} ms")
+
+    # A column by its name: the last commanded vertical force of the front-left foot.
+    forces = LOG_LAYOUTS["contact_forces"]
+    fz_fl = logs["contact_forces"]["x"][-1, forces.columns.index("f_FL_z")]
+    print(f"final base height {p[-1, 2]:.4f} m; front-left foot force f_z {fz_fl:.2f} N")
+
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        arrays = {}
+        for name, log in logs.items():
+            arrays[f"{name}.t"], arrays[f"{name}.x"] = log["t"], log["x"]
+            arrays[f"{name}.columns"] = np.array(LOG_LAYOUTS[name].columns)
+        np.savez_compressed(args.out / "logs.npz", **arrays)
+        print(f"wrote {args.out / 'logs.npz'} (np.load it: 'plant_state.x', "
+              f"'plant_state.columns', ...)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
