@@ -96,10 +96,15 @@ def main(argv: list[str] | None = None) -> int:
         unit = "m" if coord in ("x", "y", "z") else "rad"
         print(f"  {coord:5s} {err['max']:.4f} / {err['mean']:.4f} {unit}")
 
-    stats = solve_time_stats(solve_times(logs), result.mpc_fallbacks)
-    print(f"MPC: {result.mpc_solves} solves, {result.mpc_fallbacks} fallbacks; solve time "
-          f"median {stats['p50_ms']:.3f} ms, p99 {stats['p99_ms']:.3f} ms, "
-          f"max {stats['max_ms']:.3f} ms")
+    # The first solve also builds the QP program (tens of ms): report it on its own.
+    times = solve_times(logs)
+    if len(times) < 2:
+        print(f"MPC: {result.mpc_solves} solves (simulate longer for solve-time statistics)")
+        return 0
+    stats = solve_time_stats(times[1:], result.mpc_fallbacks)
+    print(f"MPC: {result.mpc_solves} solves, {result.mpc_fallbacks} fallbacks; first solve "
+          f"{times[0] * 1e3:.2f} ms, then median {stats['p50_ms']:.3f} ms, "
+          f"p99 {stats['p99_ms']:.3f} ms, max {stats['max_ms']:.3f} ms")
 
     # A column by its name: the last commanded vertical force of the front-left foot.
     forces = LOG_LAYOUTS["contact_forces"]
