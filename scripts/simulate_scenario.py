@@ -100,11 +100,11 @@ def main(argv: list[str] | None = None) -> int:
     times = solve_times(logs)
     if len(times) < 2:
         print(f"MPC: {result.mpc_solves} solves (simulate longer for solve-time statistics)")
-        return 0
-    stats = solve_time_stats(times[1:], result.mpc_fallbacks)
-    print(f"MPC: {result.mpc_solves} solves, {result.mpc_fallbacks} fallbacks; first solve "
-          f"{times[0] * 1e3:.2f} ms, then median {stats['p50_ms']:.3f} ms, "
-          f"p99 {stats['p99_ms']:.3f} ms, max {stats['max_ms']:.3f} ms")
+    else:
+        stats = solve_time_stats(times[1:], result.mpc_fallbacks)
+        print(f"MPC: {result.mpc_solves} solves, {result.mpc_fallbacks} fallbacks; first "
+              f"solve {times[0] * 1e3:.2f} ms, then median {stats['p50_ms']:.3f} ms, "
+              f"p99 {stats['p99_ms']:.3f} ms, max {stats['max_ms']:.3f} ms")
 
     # A column by its name: the last commanded vertical force of the front-left foot.
     forces = LOG_LAYOUTS["contact_forces"]
