@@ -54,7 +54,7 @@ def stand_still(p0: np.ndarray, K: int) -> MpcReference:
 
 def print_forces(label: str, forces: np.ndarray) -> None:
     print(f"  {label}")
-    for leg, f in zip(LEG_NAMES, forces):
+    for leg, f in zip(LEG_NAMES, np.round(forces, 2) + 0.0):  # + 0.0: no "-0.00"
         print(f"    {leg}: f = ({f[0]:7.2f}, {f[1]:7.2f}, {f[2]:7.2f}) N")
 
 
@@ -98,6 +98,8 @@ def _main(args) -> int:
     # The next update starts from this plan (warm start, and the fallback if a QP fails).
     again = mpc.solve(p0, np.zeros(3), np.eye(3), np.zeros(3), feet, schedule,
                       stand_still(p0, K), previous=sol)
+    # f_0 carries a little more than the weight: the plan's forces near the horizon's
+    # end are lighter (they act on few predicted states), and the earlier ones make up.
     f0 = sol.first_forces
     print(f"1. standing, K = {K} x {config.dt} s, m = {config.mass} kg "
           f"(weight m g = {weight:.2f} N): {sol.status}, {sol.n_vars} variables")
