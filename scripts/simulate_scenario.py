@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_qmpc.core.layout import BODY_STATE, LOG_LAYOUTS, SOLVE_INFO, STATE
-from drake_qmpc.core.metrics import solve_time_stats, tracking_errors
+from drake_qmpc.core.metrics import new_solve_rows, solve_time_stats, tracking_errors
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.errors import ConfigError
@@ -47,9 +47,7 @@ def solve_times(logs: dict) -> np.ndarray:
     """Wall time of each MPC solve [s]: one row per new solve (the row logged at t = 0
     holds the initial plan, before any solve)."""
     info = logs["solve_info"]["x"]
-    n_solves = info[:, SOLVE_INFO.n_solves].ravel()
-    _, first_rows = np.unique(n_solves, return_index=True)
-    rows = first_rows[n_solves[first_rows] > 0]
+    rows = new_solve_rows(info[:, SOLVE_INFO.n_solves].ravel())
     return info[rows, SOLVE_INFO.solve_time_s].ravel()
 
 
