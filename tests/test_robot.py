@@ -254,7 +254,7 @@ class _JointPd(LeafSystem):
         self._kp, self._kd = kp, kd
         weight = plant.CalcTotalMass(plant.CreateDefaultContext()) * 9.81
         f_foot = np.array([0.0, 0.0, weight / 4.0])  # ground on foot, base level
-        J = lk.leg_jacobians_base(self._q_nom)
+        J = np.array(lk.foot_positions_and_jacobians(self._q_nom)[1]).reshape(4, 3, 3)
         self._tau_ff = np.concatenate([-J[i].T @ f_foot for i in range(4)])
         if not feed_forward:
             self._tau_ff[:] = 0.0

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_qmpc.core.layout import STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foot_positions_floats
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foot_positions
 from drake_qmpc.core.so3 import (
     exp_so3,
     quat_to_rotation_floats,
@@ -133,7 +133,7 @@ def contact_points_world(x: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY,
     px, py, pz = xs[layout.p]
     pz -= geom.foot_radius
     out = []
-    for fx, fy, fz in foot_positions_floats(xs[layout.q], geom):
+    for fx, fy, fz in foot_positions(xs[layout.q], geom):
         out.append((px + (r[0] * fx + r[1] * fy + r[2] * fz),
                     py + (r[3] * fx + r[4] * fy + r[5] * fz),
                     pz + (r[6] * fx + r[7] * fy + r[8] * fz)))

@@ -18,11 +18,19 @@ points straight down; a positive hip pitch swings the foot backward (-x). Per le
 Angles are ordered ``q_leg = [abad, hip_pitch, knee]``; all-legs vectors stack the legs in
 the order of :data:`LEG_NAMES`.
 
-The formulas run on plain floats (``math``), one leg at a time, and the per-leg and
-all-legs functions share them (so they agree to the last bit): with 3 numbers per leg,
-numpy's ~1 us per call outweighs the arithmetic (measured: IK of four legs 34 us
-vectorized, 6 us on floats), and these run at 500 Hz in the reference generator, the
-torque controller and the estimator.
+Three operations, on all four legs at once:
+
+* :func:`foot_positions`: forward kinematics, 12 angles -> 4 foot centers (x, y, z);
+* :func:`foot_positions_and_jacobians`: the same and the four legs' 3x3 Jacobians;
+* :func:`leg_ik`: inverse kinematics, 4 foot centers -> 12 angles, and with foot
+  velocities the joint velocities by damped least squares.
+
+They take arrays or lists and return plain Python floats (tuples and lists; wrap them in
+``np.array`` for arrays): they run at 500 Hz in the leg references, the joint torques and
+the estimator, which compute on floats, and with 3 numbers per leg numpy's ~1 us per call
+outweighs the arithmetic (measured: IK of four legs 34 us vectorized, 6 us on floats;
+returning arrays would add ~12 us a tick, ~2 % of the closed loop). A matrix is its 9
+entries row-major, as :func:`~drake_qmpc.core.so3.quat_to_rotation_floats` gives it.
 """
 
 from __future__ import annotations
@@ -47,6 +55,12 @@ NOMINAL_HIP_TO_FOOT: float = 0.28
 #: (hip-pitch joints lie in the base's z = 0 plane: 0.28 + foot radius 0.02).
 NOMINAL_BASE_HEIGHT: float = 0.30
 
+#: Damping of the joint-velocity least squares of :func:`leg_ik` [m^2].
+DLS_DAMPING: float = 1e-4
+
+#: A point (x, y, z) and a 3x3 matrix (9 entries, row-major), on floats.
+Vec3 = tuple[float, float, float]
+Mat3 = tuple[float, float, float, float, float, float, float, float, float]
 
 _FAR_TARGET = 10.0  # IK targets farther than this from the hip are shrunk to it [m].
 
@@ -97,217 +111,132 @@ class LegGeometry:
 DEFAULT_GEOMETRY = LegGeometry()
 
 
-def leg_index(leg: int | str) -> int:
-    """Index 0..3 of a leg given as an index or as one of :data:`LEG_NAMES`.
-
-    Raises:
-        ValueError: ``leg`` is neither.
-    """
-    if isinstance(leg, str):
-        if leg not in LEG_NAMES:
-            raise ValueError(f"leg must be one of {LEG_NAMES}, got {leg!r}")
-        return LEG_NAMES.index(leg)
-    i = int(leg)
-    if not 0 <= i < 4:
-        raise ValueError(f"leg index must be in 0..3, got {leg!r}")
-    return i
-
-
-def foot_position_base(
-    q_leg: np.ndarray, leg: int | str, geom: LegGeometry = DEFAULT_GEOMETRY
-) -> np.ndarray:
-    """Forward kinematics: foot-sphere center ``p_BF`` in the base frame.
+def foot_positions(q12, geom: LegGeometry = DEFAULT_GEOMETRY) -> list[Vec3]:
+    """Forward kinematics: the foot-sphere centers ``p_BF`` of all legs in the base frame.
 
     Args:
-        q_leg: (3,) [abad, hip_pitch, knee] angles [rad].
-        leg: leg index 0..3 or name ("FL", "FR", "RL", "RR").
+        q12: (12,) joint angles in leg order [rad] (an array or a list).
         geom: leg geometry.
 
     Returns:
-        (3,) foot center in the base frame [m].
+        Four (x, y, z) foot centers in :data:`LEG_NAMES` order [m]: ``np.array`` of it is
+        (4, 3).
     """
-    i = leg_index(leg)
-    q0, q1, q2 = np.asarray(q_leg, dtype=float).reshape(3).tolist()
-    return np.array(_fk_jac(q0, q1, q2, i, _consts(geom), False)[0])
+    q, c = _joint_angles(q12), _consts(geom)
+    return [_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], i, c, False)[0] for i in range(4)]
 
 
-def leg_jacobian_base(
-    q_leg: np.ndarray, leg: int | str, geom: LegGeometry = DEFAULT_GEOMETRY
-) -> np.ndarray:
-    """Translational Jacobian ``d p_BF / d q_leg`` of the foot center, in the base frame.
+def foot_positions_and_jacobians(q12, geom: LegGeometry = DEFAULT_GEOMETRY
+                                 ) -> tuple[list[Vec3], list[Mat3]]:
+    """:func:`foot_positions` and the translational Jacobians ``J_i = d p_BF_i / d q_leg_i``.
 
-    With the base fixed, ``v_BF_B = J @ qdot_leg``; the joint torques that make the foot
-    push on the ground with force ``f`` (expressed in B) are ``tau = J.T @ f``.
+    With the base fixed, ``v_BF_B = J_i @ qdot_leg``; the joint torques that make foot i
+    push on the ground with force ``f`` (expressed in B) are ``tau = J_i^T f``.
 
     Args:
-        q_leg: (3,) [abad, hip_pitch, knee] angles [rad].
-        leg: leg index 0..3 or name.
+        q12: (12,) joint angles in leg order [rad] (an array or a list).
         geom: leg geometry.
 
     Returns:
-        (3, 3) Jacobian [m/rad]; column j is the derivative with respect to ``q_leg[j]``.
+        The four foot centers (as :func:`foot_positions`) [m] and the four Jacobians, each
+        its 9 entries row-major [m/rad] (``np.array(J).reshape(4, 3, 3)``; column j of
+        ``J_i`` is the derivative with respect to leg i's joint j).
     """
-    i = leg_index(leg)
-    q0, q1, q2 = np.asarray(q_leg, dtype=float).reshape(3).tolist()
-    return np.array(_fk_jac(q0, q1, q2, i, _consts(geom), True)[1]).reshape(3, 3)
+    q, c = _joint_angles(q12), _consts(geom)
+    legs = [_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], i, c, True) for i in range(4)]
+    return [p for p, _ in legs], [J for _, J in legs]
 
 
-def leg_ik(
-    p_foot_base: np.ndarray, leg: int | str, geom: LegGeometry = DEFAULT_GEOMETRY
-) -> np.ndarray:
-    """Analytic inverse kinematics of one leg, knee-backward branch (``q_knee < 0``).
+def leg_ik(p_feet, v_feet=None, *, damping: float = DLS_DAMPING,
+           geom: LegGeometry = DEFAULT_GEOMETRY) -> tuple[list[float], list[float] | None]:
+    """Analytic inverse kinematics of all legs, knee-backward branch (``q_knee < 0``), and
+    the joint velocities that move the feet at ``v_feet``.
 
     A target outside the workspace is projected onto it: the abad-plane distance is held
     at least the hip offset, the knee is clipped to its limits (which bounds the
     hip-to-foot distance to [0.096, 0.426] m for the default geometry) and every angle to
-    the joint limits. The result is always finite and within limits; for a reachable
-    target ``foot_position_base(leg_ik(p)) == p``.
+    the joint limits. The angles are always finite (for finite targets) and within the
+    limits; for a reachable target ``foot_positions(leg_ik(p)[0]) == p``.
 
-    Args:
-        p_foot_base: (3,) desired foot-sphere center in the base frame [m].
-        leg: leg index 0..3 or name.
-        geom: leg geometry.
-
-    Returns:
-        (3,) [abad, hip_pitch, knee] angles [rad].
-    """
-    i = leg_index(leg)
-    px, py, pz = np.asarray(p_foot_base, dtype=float).reshape(3).tolist()
-    return np.array(_ik(px, py, pz, i, _consts(geom)))
-
-
-def foot_positions_base(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
-    """Forward kinematics of all legs.
-
-    Args:
-        q12: (12,) joint angles in leg order [rad].
-        geom: leg geometry.
-
-    Returns:
-        (4, 3) foot centers in the base frame, rows in :data:`LEG_NAMES` order [m].
-    """
-    return np.array(foot_positions_floats(_as_q12(q12).tolist(), geom))
-
-
-def foot_positions_floats(q12: list[float], geom: LegGeometry = DEFAULT_GEOMETRY) -> list[tuple]:
-    """:func:`foot_positions_base` on plain floats, for the 500 Hz paths: 12 joint angles
-    (a list; not checked) -> four (x, y, z) foot centers in the base frame [m]."""
-    c = _consts(geom)
-    return [_fk_jac(q12[3 * i], q12[3 * i + 1], q12[3 * i + 2], i, c, False)[0]
-            for i in range(4)]
-
-
-def leg_jacobians_base(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
-    """Per-leg foot Jacobians of all legs.
-
-    Args:
-        q12: (12,) joint angles in leg order [rad].
-        geom: leg geometry.
-
-    Returns:
-        (4, 3, 3) ``J[i] = d p_BF_i / d q_leg_i`` [m/rad].
-    """
-    return foot_positions_and_jacobians(q12, geom)[1]
-
-
-def foot_positions_and_jacobians(q12: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY
-                                 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`foot_positions_base` and :func:`leg_jacobians_base` in one pass.
-
-    Args:
-        q12: (12,) joint angles in leg order [rad].
-        geom: leg geometry.
-
-    Returns:
-        (4, 3) foot centers in the base frame [m] and (4, 3, 3) Jacobians [m/rad].
-    """
-    legs = fk_jac_floats(_as_q12(q12).tolist(), geom)
-    return (np.array([leg[0] for leg in legs]),
-            np.array([leg[1] for leg in legs]).reshape(4, 3, 3))
-
-
-def fk_jac_floats(q12: list[float], geom: LegGeometry = DEFAULT_GEOMETRY) -> list[tuple]:
-    """:func:`foot_positions_and_jacobians` on plain floats, for the 500 Hz paths.
-
-    Args:
-        q12: 12 joint angles in leg order [rad] (a list; not checked).
-        geom: leg geometry.
-
-    Returns:
-        Per leg, ``(p, J)``: the foot center (3 floats) [m] and the Jacobian (9 floats,
-        row-major) [m/rad].
-    """
-    c = _consts(geom)
-    return [_fk_jac(q12[3 * i], q12[3 * i + 1], q12[3 * i + 2], i, c, True) for i in range(4)]
-
-
-def leg_ik_all(p_feet_base: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
-    """Inverse kinematics of all legs (see :func:`leg_ik`).
-
-    Args:
-        p_feet_base: (4, 3) desired foot centers in the base frame [m].
-        geom: leg geometry.
-
-    Returns:
-        (12,) joint angles in leg order [rad].
-    """
-    p = np.asarray(p_feet_base, dtype=float)
-    if p.shape != (4, 3):
-        raise ValueError(f"p_feet_base must have shape (4, 3), got {p.shape}")
-    c = _consts(geom)
-    return np.array([a for i, row in enumerate(p.tolist()) for a in _ik(*row, i, c)])
-
-
-def leg_ik_with_rates(p_feet_base: np.ndarray, v_feet_base: np.ndarray,
-                      damping: float = 1e-4, geom: LegGeometry = DEFAULT_GEOMETRY
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`leg_ik_all`, and joint velocities that move the feet at ``v_feet_base``.
-
-    The velocities are damped least squares at the IK solution q,
+    The velocities are damped least squares at the solution q,
     ``qd = (J^T J + damping I)^-1 J^T v`` per leg, which stays bounded near the
     stretched-leg singularity.
 
     Args:
-        p_feet_base: (4, 3) desired foot centers in the base frame [m].
-        v_feet_base: (4, 3) desired foot velocities in the base frame [m/s].
+        p_feet: (4, 3) desired foot centers in the base frame [m] (an array or lists).
+        v_feet: (4, 3) desired foot velocities in the base frame [m/s], or None.
         damping: damping of the least squares [m^2], > 0.
         geom: leg geometry.
 
     Returns:
-        (12,) joint angles [rad] and (12,) joint velocities [rad/s], in leg order.
-    """
-    p = np.asarray(p_feet_base, dtype=float)
-    v = np.asarray(v_feet_base, dtype=float)
-    if p.shape != (4, 3) or v.shape != (4, 3):
-        raise ValueError(f"p_feet_base and v_feet_base must have shape (4, 3), got {p.shape}, "
-                         f"{v.shape}")
-    if not damping > 0:
-        raise ValueError(f"damping must be > 0, got {damping}")
-    q_out, qd_out = ik_with_rates_floats(p.tolist(), v.tolist(), float(damping), geom)
-    return np.array(q_out), np.array(qd_out)
+        12 joint angles [rad] and 12 joint velocities [rad/s] (None without ``v_feet``),
+        lists in leg order.
 
-
-def ik_with_rates_floats(p_rows: list, v_rows: list, damping: float,
-                         geom: LegGeometry = DEFAULT_GEOMETRY) -> tuple[list, list]:
-    """:func:`leg_ik_with_rates` on plain floats, for the 500 Hz paths.
-
-    Args:
-        p_rows, v_rows: four (x, y, z) foot centers [m] and velocities [m/s] in the base
-            frame (not checked).
-        damping: damping of the least squares [m^2], > 0 (not checked).
-        geom: leg geometry.
-
-    Returns:
-        12 joint angles [rad] and 12 joint velocities [rad/s], lists in leg order.
+    Raises:
+        ValueError: if ``p_feet`` or ``v_feet`` is not 4 rows of 3 numbers, or the damping
+            is not > 0.
     """
     c = _consts(geom)
+    p = p_feet.tolist() if isinstance(p_feet, np.ndarray) else p_feet
+    v = v_feet.tolist() if isinstance(v_feet, np.ndarray) else v_feet
+    if v is not None and not damping > 0:
+        raise ValueError(f"damping must be > 0, got {damping}")
     q_out, qd_out = [], []
-    for i in range(4):
-        q = _ik(*p_rows[i], i, c)
-        _, J = _fk_jac(*q, i, c, True)
-        q_out += q
-        qd_out += _damped_solve(J, v_rows[i], damping)
-    return q_out, qd_out
+    try:
+        if len(p) != 4 or (v is not None and len(v) != 4):
+            raise ValueError
+        for i in range(4):
+            q = _ik(*p[i], i, c)
+            q_out += q
+            if v is not None:
+                qd_out += _damped_solve(_fk_jac(*q, i, c, True)[1], v[i], damping)
+    except (TypeError, ValueError):  # not 4 rows of 3 numbers
+        raise ValueError(f"p_feet and v_feet must have shape (4, 3), got {np.shape(p_feet)} "
+                         f"and {np.shape(v_feet)}") from None
+    return q_out, (None if v is None else qd_out)
+
+
+def hip_pitch_positions_base(geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """Hip-pitch joint positions in the base frame: where the Raibert heuristic centres a foot.
+
+    Returns:
+        (4, 3) the abad joints plus each leg's lateral abad-to-hip offset [m].
+    """
+    p = geom.p_BH.copy()
+    p[:, 1] += np.array(geom.abad_to_hip)
+    return p
+
+
+def nominal_foot_positions_base(
+    geom: LegGeometry = DEFAULT_GEOMETRY, hip_to_foot: float = NOMINAL_HIP_TO_FOOT
+) -> np.ndarray:
+    """Nominal stance: each foot center straight below its hip-pitch joint.
+
+    Args:
+        geom: leg geometry.
+        hip_to_foot: depth of the foot center below the hip-pitch joint [m].
+
+    Returns:
+        (4, 3) foot centers in the base frame [m].
+    """
+    p = hip_pitch_positions_base(geom)
+    p[:, 2] -= hip_to_foot
+    return p
+
+
+def nominal_joint_positions(
+    geom: LegGeometry = DEFAULT_GEOMETRY, hip_to_foot: float = NOMINAL_HIP_TO_FOOT
+) -> np.ndarray:
+    """Joint angles of the nominal stance (abad 0, hip ~ +0.88, knee ~ -1.76 rad).
+
+    Args:
+        geom: leg geometry.
+        hip_to_foot: depth of the foot center below the hip-pitch joint [m].
+
+    Returns:
+        (12,) joint angles in leg order [rad].
+    """
+    return np.array(leg_ik(nominal_foot_positions_base(geom, hip_to_foot), geom=geom)[0])
 
 
 # -- the formulas, one leg on floats ------------------------------------------------------
@@ -388,7 +317,7 @@ def _fk_jac(q0: float, q1: float, q2: float, i: int, c: _Consts, jacobian: bool)
 
 
 def _ik(px: float, py: float, pz: float, i: int, c: _Consts) -> tuple[float, float, float]:
-    """Joint angles of leg i reaching the foot center (px, py, pz) (see leg_ik)."""
+    """Joint angles of leg i reaching the foot center (px, py, pz) (see :func:`leg_ik`)."""
     l1, l2, lo, hi = c.l1, c.l2, c.lo, c.hi
     hx, hy, hz = c.p_BH[i]
     px, py, pz = px - hx, py - hy, pz - hz
@@ -425,49 +354,6 @@ def _ik(px: float, py: float, pz: float, i: int, c: _Consts) -> tuple[float, flo
     return (q0, q1, q2)
 
 
-def hip_pitch_positions_base(geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
-    """Hip-pitch joint positions in the base frame: where the Raibert heuristic centres a foot.
-
-    Returns:
-        (4, 3) the abad joints plus each leg's lateral abad-to-hip offset [m].
-    """
-    p = geom.p_BH.copy()
-    p[:, 1] += np.array(geom.abad_to_hip)
-    return p
-
-
-def nominal_foot_positions_base(
-    geom: LegGeometry = DEFAULT_GEOMETRY, hip_to_foot: float = NOMINAL_HIP_TO_FOOT
-) -> np.ndarray:
-    """Nominal stance: each foot center straight below its hip-pitch joint.
-
-    Args:
-        geom: leg geometry.
-        hip_to_foot: depth of the foot center below the hip-pitch joint [m].
-
-    Returns:
-        (4, 3) foot centers in the base frame [m].
-    """
-    p = hip_pitch_positions_base(geom)
-    p[:, 2] -= hip_to_foot
-    return p
-
-
-def nominal_joint_positions(
-    geom: LegGeometry = DEFAULT_GEOMETRY, hip_to_foot: float = NOMINAL_HIP_TO_FOOT
-) -> np.ndarray:
-    """Joint angles of the nominal stance (abad 0, hip ~ +0.88, knee ~ -1.76 rad).
-
-    Args:
-        geom: leg geometry.
-        hip_to_foot: depth of the foot center below the hip-pitch joint [m].
-
-    Returns:
-        (12,) joint angles in leg order [rad].
-    """
-    return leg_ik_all(nominal_foot_positions_base(geom, hip_to_foot), geom)
-
-
 def _wrap_into(a: float, lo: float, hi: float) -> float:
     """The angle equal to ``a`` modulo 2 pi in [lo, hi], else the limit nearer to it [rad]."""
     a = lo + (a - lo) % (2.0 * math.pi)
@@ -476,8 +362,9 @@ def _wrap_into(a: float, lo: float, hi: float) -> float:
     return hi if a - hi < lo + 2.0 * math.pi - a else lo
 
 
-def _as_q12(q12: np.ndarray) -> np.ndarray:
-    q = np.asarray(q12, dtype=float).reshape(-1)
-    if q.shape != (12,):
+def _joint_angles(q12) -> list:
+    """q12 as a list of 12 numbers (a list is taken as it is)."""
+    q = q12 if type(q12) is list else np.asarray(q12, dtype=float).reshape(-1).tolist()
+    if len(q) != 12:
         raise ValueError(f"q12 must have 12 entries, got shape {np.shape(q12)}")
     return q

@@ -7,7 +7,7 @@ hip at touchdown (:func:`~drake_qmpc.core.foothold.predict_hip_position`), from 
 position, attitude and velocity, as the paper's [4]; the MPC's footholds over the horizon
 use the same two functions. The foot targets are expressed in the estimated base frame
 and turned into ``q_ref`` by the legs' inverse kinematics and ``qdot_ref`` by damped least
-squares (:func:`~drake_qmpc.core.leg_kinematics.leg_ik_with_rates`).
+squares (:func:`~drake_qmpc.core.leg_kinematics.leg_ik`).
 
 The composition runs on plain floats, four legs of three numbers: with numpy every one of
 its ~60 small operations costs about a microsecond, more than the arithmetic, and this
@@ -33,9 +33,9 @@ from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LegGeometry,
-    fk_jac_floats,
+    foot_positions,
     hip_pitch_positions_base,
-    ik_with_rates_floats,
+    leg_ik,
 )
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 
@@ -43,9 +43,6 @@ from drake_qmpc.core.so3 import quat_to_rotation_floats
 LEG_REFERENCE_SIZE = LEG_REFERENCE.size
 Q_REF, QD_REF, STANCE = LEG_REFERENCE.q_ref, LEG_REFERENCE.qd_ref, LEG_REFERENCE.stance
 P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
-
-#: Damping of the joint-velocity least squares [m^2].
-DLS_DAMPING = 1e-4
 
 
 class LegReferencePlanner:
@@ -123,7 +120,7 @@ class LegReferencePlanner:
                         r[2] * ax + r[5] * ay + r[8] * az))
             v_B.append((r[0] * bx + r[3] * by + r[6] * bz, r[1] * bx + r[4] * by + r[7] * bz,
                         r[2] * bx + r[5] * by + r[8] * bz))
-        q_ref, qd_ref = ik_with_rates_floats(p_B, v_B, DLS_DAMPING, self._geom)
+        q_ref, qd_ref = leg_ik(p_B, v_B, geom=self._geom)
         out = np.array(q_ref + qd_ref + [a for row in p_B for a in row]
                        + [a for row in v_B for a in row] + [float(a) for a in stance])
         if not math.isfinite(out.sum()):
@@ -136,6 +133,6 @@ class LegReferencePlanner:
         q = np.nan_to_num(np.asarray(x[7:19], dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
         out = np.zeros(LEG_REFERENCE_SIZE)
         out[Q_REF] = q
-        out[P_FOOT_REF] = [a for p, _ in fk_jac_floats(q.tolist(), self._geom) for a in p]
+        out[P_FOOT_REF] = [a for p in foot_positions(q, self._geom) for a in p]
         out[STANCE] = np.asarray(stance, dtype=float)
         return out

@@ -7,7 +7,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, fk_jac_floats
+from drake_qmpc.core.leg_kinematics import (
+    DEFAULT_GEOMETRY,
+    LegGeometry,
+    foot_positions_and_jacobians,
+)
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 
 _Q_REF, _QD_REF = LEG_REFERENCE.q_ref.start, LEG_REFERENCE.qd_ref.start
@@ -80,7 +84,7 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains:
     q, qd = xs[layout.q], xs[layout.qd]
     kpc, kdc = gains.kp_cartesian, gains.kd_cartesian
     tau = []
-    for i, (p, J) in enumerate(fk_jac_floats(q, geom)):
+    for i, (p, J) in enumerate(zip(*foot_positions_and_jacobians(q, geom))):
         j = 3 * i
         stance = ref[_STANCE + i] > 0.5
         kp, kd = (gains.kp_stance, gains.kd_stance) if stance else \

@@ -32,8 +32,9 @@ def predict_hips(p_WB, R_WB, v_W, yaw_rate, dt, p_BH=DEFAULT_P_BH):
                      for i in range(4)])
 
 
-def plan_footholds(hips, v, v_des, yaw_rate, stance_duration, h, cfg=FootholdConfig()):
+def plan_footholds(hips, v, v_des, yaw_rate, stance_duration, h, cfg=None):
     """Hips at touchdown plus the Raibert offset, on the ground, (4, 3)."""
+    cfg = cfg or FootholdConfig()
     ox, oy = raibert_offset(v, v_des, yaw_rate, stance_duration, h, cfg)
     feet = np.array(hips, dtype=float) + [ox, oy, 0.0]
     feet[:, 2] = cfg.ground_height

@@ -38,6 +38,42 @@ def _set_state(plant, context, q12, X_WB):
     plant.SetPositions(context, q)
 
 
+def _leg_q(q_leg, i: int) -> np.ndarray:
+    """(12,) angles with leg i at q_leg and the other legs at the nominal stance."""
+    q = lk.nominal_joint_positions()
+    q[3 * i : 3 * i + 3] = q_leg
+    return q
+
+
+def fk(q12) -> np.ndarray:
+    """lk.foot_positions as a (4, 3) array [m]."""
+    return np.array(lk.foot_positions(q12))
+
+
+def fk_jac(q12) -> tuple[np.ndarray, np.ndarray]:
+    """lk.foot_positions_and_jacobians as (4, 3) and (4, 3, 3) arrays."""
+    p, J = lk.foot_positions_and_jacobians(q12)
+    return np.array(p), np.array(J).reshape(4, 3, 3)
+
+
+def ik(p_feet, v_feet=None, **kwargs):
+    """lk.leg_ik as (12,) arrays (qd None without v_feet)."""
+    q, qd = lk.leg_ik(p_feet, v_feet, **kwargs)
+    return np.array(q), (None if qd is None else np.array(qd))
+
+
+def _foot(q_leg, i: int) -> np.ndarray:
+    """Foot i's center for leg i at q_leg, (3,) [m]."""
+    return fk(_leg_q(q_leg, i))[i]
+
+
+def _ik_leg(target, i: int) -> np.ndarray:
+    """Leg i's angles reaching ``target`` (the other feet at their nominal points), (3,)."""
+    p = lk.nominal_foot_positions_base()
+    p[i] = target
+    return ik(p)[0][3 * i : 3 * i + 3]
+
+
 def _foot_below_hip(q_leg: np.ndarray) -> bool:
     """True if the foot is below the hip-pitch joint in the leg plane (IK's main branch)."""
     _, q1, q2 = q_leg
@@ -47,18 +83,28 @@ def _foot_below_hip(q_leg: np.ndarray) -> bool:
 # --- Closed forms --------------------------------------------------------------------------
 
 
+def test_leg_order():
+    assert lk.LEG_NAMES == ("FL", "FR", "RL", "RR")
+
+
 def test_zero_angles_point_straight_down():
-    for i in range(4):
-        expected = GEOM.p_BH[i] + [0.0, GEOM.abad_to_hip[i], -GEOM.l_thigh - GEOM.l_calf]
-        np.testing.assert_allclose(lk.foot_position_base(np.zeros(3), i), expected, atol=1e-15)
+    expected = GEOM.p_BH + np.column_stack(
+        [np.zeros(4), GEOM.abad_to_hip, np.full(4, -GEOM.l_thigh - GEOM.l_calf)])
+    np.testing.assert_allclose(fk(np.zeros(12)), expected, atol=1e-15)
+    np.testing.assert_allclose(fk([0.0] * 12), expected, atol=1e-15)  # a list
+    # Plain floats out (the 500 Hz callers compute on them).
+    p, J = lk.foot_positions_and_jacobians(np.zeros(12))
+    assert all(type(a) is float for row in p + J for a in row)
+    assert len(p) == 4 and len(J) == 4 and all(len(j) == 9 for j in J)
 
 
 def test_positive_hip_pitch_moves_foot_backward():
-    p0 = lk.foot_position_base([0.0, 0.0, 0.0], "FL")
-    p1 = lk.foot_position_base([0.0, 0.3, 0.0], "FL")
+    FL = 0
+    p0 = _foot([0.0, 0.0, 0.0], FL)
+    p1 = _foot([0.0, 0.3, 0.0], FL)
     assert p1[0] < p0[0] - 0.1
     # Positive abad (about +x) swings a hanging foot toward +y.
-    assert lk.foot_position_base([0.3, 0.0, 0.0], "FL")[1] > p0[1] + 0.1
+    assert _foot([0.3, 0.0, 0.0], FL)[1] > p0[1] + 0.1
 
 
 def test_nominal_stance_closed_form():
@@ -67,7 +113,7 @@ def test_nominal_stance_closed_form():
     a = np.arccos(0.28 / 0.44)
     np.testing.assert_allclose(q, np.tile([0.0, a, -2.0 * a], 4), atol=1e-12)
     assert np.all(q >= GEOM.q_lower_all) and np.all(q <= GEOM.q_upper_all)
-    p = lk.foot_positions_base(q)
+    p = fk(q)
     np.testing.assert_allclose(p[:, 0], [0.19, 0.19, -0.19, -0.19], atol=1e-12)
     np.testing.assert_allclose(p[:, 1], [0.15, -0.15, 0.15, -0.15], atol=1e-12)
     np.testing.assert_allclose(p[:, 2], -0.28, atol=1e-12)
@@ -108,16 +154,17 @@ def test_fk_matches_drake_at_random_configurations(drake_plant):
         _set_state(plant, context, q12, X_WB)
         p_WF_drake = robot.CalcFootPositionsInWorld(plant, context)
         p_BF_drake = np.stack([X_WB.inverse().multiply(p) for p in p_WF_drake])
-        np.testing.assert_allclose(lk.foot_positions_base(q12), p_BF_drake, atol=1e-12)
-        # Also through CalcPointsPositions, expressed directly in the base frame.
+        np.testing.assert_allclose(fk(q12), p_BF_drake, atol=1e-12)
+        # Also through CalcPointsPositions, expressed directly in the base frame; and the
+        # positions of foot_positions_and_jacobians are the same numbers.
+        positions, _ = fk_jac(q12)
+        np.testing.assert_array_equal(positions, fk(q12))
         base_frame = plant.GetFrameByName("base")
         for i, body_name in enumerate(robot.FOOT_BODY_NAMES):
             p = plant.CalcPointsPositions(
                 context, plant.GetFrameByName(body_name), robot.P_CF_C, base_frame
             )
-            np.testing.assert_allclose(
-                lk.foot_position_base(q12[3 * i : 3 * i + 3], i), p[:, 0], atol=1e-12
-            )
+            np.testing.assert_allclose(positions[i], p[:, 0], atol=1e-12)
 
 
 def test_jacobian_matches_drake(drake_plant):
@@ -128,6 +175,7 @@ def test_jacobian_matches_drake(drake_plant):
     for q12 in _random_q_legs(rng, 20):
         X_WB = RigidTransform(RollPitchYaw(rng.uniform(-0.5, 0.5, 3)), rng.uniform(-1, 1, 3))
         _set_state(plant, context, q12, X_WB)
+        _, jacobians = fk_jac(q12)
         for i, body_name in enumerate(robot.FOOT_BODY_NAMES):
             J_full = plant.CalcJacobianTranslationalVelocity(
                 context,
@@ -138,8 +186,7 @@ def test_jacobian_matches_drake(drake_plant):
                 base_frame,
             )
             J_drake = J_full[:, v_idx[3 * i : 3 * i + 3]]
-            J = lk.leg_jacobian_base(q12[3 * i : 3 * i + 3], i)
-            np.testing.assert_allclose(J, J_drake, atol=1e-12)
+            np.testing.assert_allclose(jacobians[i], J_drake, atol=1e-12)
             # The other legs' joints do not move this foot.
             others = np.delete(v_idx, np.arange(3 * i, 3 * i + 3))
             np.testing.assert_allclose(J_full[:, others], 0.0, atol=1e-15)
@@ -152,29 +199,12 @@ def test_jacobian_matches_finite_differences():
     rng = np.random.default_rng(3)
     h = 1e-6
     for q12 in _random_q_legs(rng, 25):
-        for i in range(4):
-            q = q12[3 * i : 3 * i + 3]
-            J_fd = np.column_stack(
-                [
-                    (lk.foot_position_base(q + h * e, i) - lk.foot_position_base(q - h * e, i))
-                    / (2 * h)
-                    for e in np.eye(3)
-                ]
-            )
-            np.testing.assert_allclose(lk.leg_jacobian_base(q, i), J_fd, atol=1e-9)
-
-
-def test_vectorized_versions_match_per_leg():
-    rng = np.random.default_rng(4)
-    q12 = _random_q_legs(rng, 1)[0]
-    P = lk.foot_positions_base(q12)
-    Js = lk.leg_jacobians_base(q12)
-    for i, leg in enumerate(lk.LEG_NAMES):
-        np.testing.assert_array_equal(P[i], lk.foot_position_base(q12[3 * i : 3 * i + 3], leg))
-        np.testing.assert_array_equal(Js[i], lk.leg_jacobian_base(q12[3 * i : 3 * i + 3], leg))
-    q_back = lk.leg_ik_all(P)
-    for i in range(4):
-        np.testing.assert_array_equal(q_back[3 * i : 3 * i + 3], lk.leg_ik(P[i], i))
+        _, J = fk_jac(q12)
+        # Column j of every leg's Jacobian: moving joint j of all legs at once.
+        for j, e in enumerate(np.eye(3)):
+            dq = h * np.tile(e, 4)
+            dp = (fk(q12 + dq) - fk(q12 - dq)) / (2 * h)
+            np.testing.assert_allclose(J[:, :, j], dp, atol=1e-9)
 
 
 # --- Inverse kinematics --------------------------------------------------------------------
@@ -184,9 +214,10 @@ def test_ik_round_trip_at_random_reachable_targets():
     rng = np.random.default_rng(5)
     n_same_q = 0
     for q12 in _random_q_legs(rng, 500):
-        p = lk.foot_positions_base(q12)
-        q_ik = lk.leg_ik_all(p)
-        np.testing.assert_allclose(lk.foot_positions_base(q_ik), p, atol=1e-10)
+        p = fk(q12)
+        q_ik, qd = ik(p)
+        assert qd is None
+        np.testing.assert_allclose(fk(q_ik), p, atol=1e-10)
         assert np.all(q_ik >= GEOM.q_lower_all) and np.all(q_ik <= GEOM.q_upper_all)
         for i in range(4):
             q_leg = q12[3 * i : 3 * i + 3]
@@ -200,9 +231,9 @@ def test_ik_round_trip_at_random_reachable_targets():
 def test_ik_far_target_gives_fully_extended_leg_toward_it():
     for i in range(4):
         hip_pitch = GEOM.p_BH[i] + [0.0, GEOM.abad_to_hip[i], 0.0]
-        q = lk.leg_ik(hip_pitch + [0.0, 0.0, -1.0], i)
+        q = _ik_leg(hip_pitch + [0.0, 0.0, -1.0], i)
         assert q[2] == pytest.approx(HI[2])  # knee at its straightest
-        p = lk.foot_position_base(q, i)
+        p = _foot(q, i)
         reach = 2 * GEOM.l_thigh * np.cos(HI[2] / 2)  # equal links
         np.testing.assert_allclose(p, hip_pitch + [0.0, 0.0, -reach], atol=1e-12)
 
@@ -220,17 +251,16 @@ def test_ik_far_target_gives_fully_extended_leg_toward_it():
     ],
 )
 def test_ik_unreachable_targets_give_finite_angles_within_limits(target):
-    for i in range(4):
-        q = lk.leg_ik(np.array(target), i)
-        assert np.all(np.isfinite(q)), q
-        assert np.all(q >= LO) and np.all(q <= HI), q
+    q = ik(np.tile(target, (4, 1)))[0]
+    assert np.all(np.isfinite(q)), q
+    assert np.all(q >= GEOM.q_lower_all) and np.all(q <= GEOM.q_upper_all), q
 
 
 def test_ik_clips_toward_target_not_arbitrarily():
     # Beyond reach in front and below: the foot should end near the straight-line limit.
     target = np.array([0.19 + 0.3, 0.15, -0.4])
-    q = lk.leg_ik(target, "FL")
-    p = lk.foot_position_base(q, "FL")
+    q = _ik_leg(target, 0)
+    p = _foot(q, 0)
     hip_pitch = np.array([0.19, 0.15, 0.0])
     direction = (target - hip_pitch) / np.linalg.norm(target - hip_pitch)
     np.testing.assert_allclose(
@@ -238,15 +268,44 @@ def test_ik_clips_toward_target_not_arbitrarily():
     )
 
 
+def test_ik_rates_are_damped_least_squares():
+    rng = np.random.default_rng(6)
+    damping = 1e-3
+    for q12 in _random_q_legs(rng, 20):
+        p = fk(q12)
+        v = rng.normal(size=(4, 3))
+        q_ik, qd = ik(p, v, damping=damping)
+        np.testing.assert_array_equal(q_ik, ik(p)[0])
+        _, J_ik = fk_jac(q_ik)
+        for i in range(4):
+            expected = np.linalg.solve(J_ik[i].T @ J_ik[i] + damping * np.eye(3), J_ik[i].T @ v[i])
+            np.testing.assert_allclose(qd[3 * i : 3 * i + 3], expected, rtol=1e-9, atol=1e-12)
+    # Lists in, the same numbers out.
+    q_list, qd_list = ik(p.tolist(), v.tolist(), damping=damping)
+    np.testing.assert_array_equal(q_list, q_ik)
+    np.testing.assert_array_equal(qd_list, qd)
+
+
+def test_ik_rates_stay_bounded_at_the_stretched_leg():
+    # Straight down at full reach: J loses rank (no vertical motion), qd stays finite.
+    p = lk.hip_pitch_positions_base()
+    p[:, 2] -= GEOM.l_thigh + GEOM.l_calf
+    _, qd = ik(p, np.tile([0.0, 0.0, 1.0], (4, 1)))
+    assert np.all(np.isfinite(qd)) and np.abs(qd).max() < 1e3
+
+
 def test_bad_arguments_raise_value_error():
-    with pytest.raises(ValueError, match="leg"):
-        lk.foot_position_base(np.zeros(3), "XX")
-    with pytest.raises(ValueError, match="leg"):
-        lk.leg_ik(np.zeros(3), 4)
     with pytest.raises(ValueError, match="q12"):
-        lk.foot_positions_base(np.zeros(11))
-    with pytest.raises(ValueError, match="p_feet_base"):
-        lk.leg_ik_all(np.zeros((3, 3)))
+        lk.foot_positions(np.zeros(11))
+    with pytest.raises(ValueError, match="q12"):
+        lk.foot_positions_and_jacobians([0.0] * 13)
+    for bad in (np.zeros((3, 3)), np.zeros((4, 2)), np.zeros(12), [[0.0, 0.0]] * 4, 1.0):
+        with pytest.raises(ValueError, match=r"p_feet and v_feet must have shape \(4, 3\)"):
+            lk.leg_ik(bad)
+    with pytest.raises(ValueError, match="v_feet"):
+        lk.leg_ik(np.zeros((4, 3)), np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="damping"):
+        lk.leg_ik(np.zeros((4, 3)), np.zeros((4, 3)), damping=0.0)
 
 
 def test_core_does_not_import_pydrake():

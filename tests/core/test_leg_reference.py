@@ -3,18 +3,19 @@
 import numpy as np
 import pytest
 
+from drake_qmpc.core.estimation import contact_points_world
 from drake_qmpc.core.foothold import FootholdConfig, swing_trajectory
 from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
-    foot_positions_base,
+    DLS_DAMPING,
+    foot_positions,
+    foot_positions_and_jacobians,
     hip_pitch_positions_base,
-    leg_ik_all,
-    leg_jacobians_base,
+    leg_ik,
     nominal_joint_positions,
 )
 from drake_qmpc.core.leg_reference import (
-    DLS_DAMPING,
     P_FOOT_REF,
     Q_REF,
     QD_REF,
@@ -22,7 +23,6 @@ from drake_qmpc.core.leg_reference import (
     V_FOOT_REF,
     LegReferencePlanner,
 )
-from drake_qmpc.core.estimation import contact_points_world
 from drake_qmpc.core.so3 import exp_so3, quat_to_rotation_floats, rot_z, rotation_to_quat_wxyz
 
 
@@ -52,9 +52,10 @@ def composed_reference(gait, cfg, t, x, feet, liftoff, v_des, yaw_rate, swing_he
     rel = target + [0.0, 0.0, DEFAULT_GEOMETRY.foot_radius] - p
     p_B = rel @ R
     v_B = (vel - v - np.cross(w, rel)) @ R
-    q_ref = leg_ik_all(p_B)
+    q_ref = np.array(leg_ik(p_B)[0])
+    jacobians = np.array(foot_positions_and_jacobians(q_ref)[1]).reshape(4, 3, 3)
     qd_ref = np.concatenate([np.linalg.solve(J.T @ J + DLS_DAMPING * np.eye(3), J.T @ vb)
-                             for J, vb in zip(leg_jacobians_base(q_ref), v_B)])
+                             for J, vb in zip(jacobians, v_B)])
     return np.concatenate([q_ref, qd_ref, p_B.ravel(), v_B.ravel(), stance.astype(float)])
 
 
@@ -123,5 +124,5 @@ def test_nonfinite_state_holds_the_legs():
     np.testing.assert_array_equal(out[Q_REF], x[7:19])
     np.testing.assert_array_equal(out[QD_REF], 0.0)
     np.testing.assert_array_equal(out[V_FOOT_REF], 0.0)
-    np.testing.assert_allclose(out[P_FOOT_REF], foot_positions_base(x[7:19]).ravel())
+    np.testing.assert_allclose(out[P_FOOT_REF], np.ravel(foot_positions(x[7:19])))
     np.testing.assert_array_equal(out[STANCE], gait.in_stance(1.0))

@@ -1,7 +1,7 @@
 import numpy as np
 
 from drake_qmpc.core.gait import Gait, GaitConfig
-from drake_qmpc.core.leg_kinematics import foot_positions_base
+from drake_qmpc.core.leg_kinematics import foot_positions
 from drake_qmpc.core.trajectories import stand, trot_straight
 from drake_qmpc.systems.estimator import StateEstimator
 from drake_qmpc.core.leg_reference import (
@@ -65,6 +65,6 @@ def test_trot_command_reference_is_ahead_in_time(plant_and_context):
     assert swing.sum() == 2
     # Swing feet are lifted above the ground in their reference (mid-swing or rising).
     p_B = leg[P_FOOT_REF].reshape(4, 3)
-    stance_z = foot_positions_base(x[7:19])[:, 2]
+    stance_z = np.array(foot_positions(x[7:19]))[:, 2]
     assert np.all(p_B[swing, 2] >= stance_z[swing] - 1e-9)
     assert np.all(np.isfinite(leg))
