@@ -11,12 +11,15 @@ The default folder of a run is fresh: ``runs/SCENARIO/CONTROLLER/<timestamp>``
 symbolic link ``latest`` next to it pointing at the newest one (:func:`update_latest`).
 
 The writers: :func:`write_json` (``metrics.json``, ``summary.json``),
-:func:`write_scenario` (``scenario.yaml``), :func:`write_replay` (``replay.html``).
+:func:`write_scenario` (``scenario.yaml``), :func:`write_replay` (``replay.html``),
+:func:`write_side_by_side` (the ``replay.html`` of both controllers: their replays in two
+panes).
 """
 
 from __future__ import annotations
 
 import errno
+import html
 import json
 import os
 import shutil
@@ -38,6 +41,7 @@ __all__ = [
     "write_json",
     "write_replay",
     "write_scenario",
+    "write_side_by_side",
 ]
 
 #: Files that mark a folder as the output of a run.
@@ -290,3 +294,41 @@ def write_scenario(path: Path, scenario: Scenario) -> None:
 def write_replay(path: Path, html: str) -> None:
     """Write a Meshcat recording (``Meshcat.StaticHtml()``) as ``replay.html``."""
     Path(path).write_text(html)
+
+
+def write_side_by_side(path: Path, panes: dict[str, str], *, title: str = "") -> None:
+    """Write a page showing several replays side by side, one pane (an iframe) each.
+
+    Each pane is a separate Meshcat scene with its own camera and time controls; both
+    replays start playing when the page is opened.
+
+    Args:
+        path: the page to write (``replay.html`` of a run of both controllers).
+        panes: pane label -> the replay's path relative to ``path``'s folder
+            (``{"proposed": "proposed/replay.html", ...}``).
+        title: the page's title.
+    """
+    e = html.escape
+    cells = "\n".join(
+        f'<div class="pane"><div class="label">{e(label)}</div>'
+        f'<iframe src="{e(src)}" title="{e(label)}"></iframe></div>'
+        for label, src in panes.items()
+    )
+    Path(path).write_text(f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>{e(title or " vs ".join(panes))}</title>
+<style>
+html, body {{ margin: 0; height: 100%; font-family: sans-serif; }}
+body {{ display: flex; }}
+.pane {{ flex: 1; display: flex; flex-direction: column; border-left: 1px solid #ccc; }}
+.label {{ padding: 4px 8px; background: #eee; font-weight: bold; }}
+iframe {{ flex: 1; border: 0; width: 100%; }}
+</style>
+</head>
+<body>
+{cells}
+</body>
+</html>
+""")

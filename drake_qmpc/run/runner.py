@@ -10,8 +10,8 @@ The artefacts of a run in its output folder ``DIR``:
 - ``replay.html``: a self-contained Meshcat recording of the run (unless ``replay=False``).
 
 With ``controller="both"`` the folder holds ``proposed/`` and ``convex/`` (each as above, with
-its own ``replay.html``), the plots of both controllers on the same axes, and
-``summary.json`` (both metrics).
+its own ``replay.html``), the plots of both controllers on the same axes, ``summary.json``
+(both metrics) and a ``replay.html`` that shows the two replays side by side.
 
 ``DIR`` is by default a fresh folder ``runs/SCENARIO/CONTROLLER/<timestamp>`` with a link
 ``latest`` next to it; a given folder that holds a run is replaced only with
@@ -44,6 +44,7 @@ from drake_qmpc.run.artifacts import (
     write_json,
     write_replay,
     write_scenario,
+    write_side_by_side,
 )
 from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
@@ -329,6 +330,12 @@ def RunScenario(
                 fall_times={c: r.result.fall_time_s for c, r in runs.items()},
             )
             write_json(stage.path / "summary.json", {c: r.metrics for c, r in runs.items()})
+            if replay:
+                write_side_by_side(
+                    stage.path / "replay.html",
+                    {c: f"{c}/replay.html" for c in runs},
+                    title=f"{sc.name}: {' vs '.join(runs)}",
+                )
         out_dir = stage.commit()
         if fresh:
             update_latest(out_dir)

@@ -177,13 +177,17 @@ def test_run_both_controllers_layout_replacing_an_earlier_run(tmp_path):
     (out / "summary.json").write_text('{"old": true}')
     (out / "stale.png").write_text("")
     outcome = RunScenario(
-        "stand", controller="both", out=out, overwrite=True, duration=0.3, replay=False
+        "stand", controller="both", out=out, overwrite=True, duration=0.3, replay=True
     )
     assert not (out / "stale.png").exists()  # the earlier run is replaced, not merged
     assert list(outcome.runs) == ["proposed", "convex"]
     for c in ("proposed", "convex"):
         _check_common_artefacts(out / c, c, 0.3)
-        assert not (out / c / "replay.html").exists()
+        assert any(b"set_animation" in cmd
+                   for cmd in _embedded_commands((out / c / "replay.html").read_text()))
+    # The top replay shows both controllers' replays side by side, by relative links.
+    panes = re.findall(r'<iframe src="([^"]+)"', (out / "replay.html").read_text())
+    assert panes == ["proposed/replay.html", "convex/replay.html"]
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == {"proposed", "convex"}
     for key in ("x_y_yaw", "attitude", "solve_times", "contact_forces"):
