@@ -111,18 +111,6 @@ def log_so3(R: np.ndarray) -> np.ndarray:
     return axis * angle
 
 
-def rot_x(a: float) -> np.ndarray:
-    """Rotation by angle ``a`` [rad] about x."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rot_y(a: float) -> np.ndarray:
-    """Rotation by angle ``a`` [rad] about y."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
 def rot_z(a: float) -> np.ndarray:
     """Rotation by angle ``a`` [rad] about z."""
     c, s = np.cos(a), np.sin(a)
@@ -133,10 +121,26 @@ def rpy_to_rotation(rpy: np.ndarray) -> np.ndarray:
     """Rotation matrix from roll-pitch-yaw, ``Rz(yaw) Ry(pitch) Rx(roll)`` (Drake's convention).
 
     Args:
-        rpy: (3,) roll, pitch, yaw [rad].
+        rpy: (3,) roll, pitch, yaw [rad], or (K, 3) for K rotations.
+
+    Returns:
+        (3, 3), or (K, 3, 3).
     """
-    r, p, y = np.asarray(rpy, dtype=float).reshape(3)
-    return rot_z(y) @ rot_y(p) @ rot_x(r)
+    rpy = _triples("rpy", rpy)
+    cos, sin = np.cos(rpy), np.sin(rpy)
+    cr, cp, cy = cos[..., 0], cos[..., 1], cos[..., 2]
+    sr, sp, sy = sin[..., 0], sin[..., 1], sin[..., 2]
+    R = np.empty(rpy.shape[:-1] + (3, 3))
+    R[..., 0, 0] = cy * cp
+    R[..., 0, 1] = cy * sp * sr - sy * cr
+    R[..., 0, 2] = cy * sp * cr + sy * sr
+    R[..., 1, 0] = sy * cp
+    R[..., 1, 1] = sy * sp * sr + cy * cr
+    R[..., 1, 2] = sy * sp * cr - cy * sr
+    R[..., 2, 0] = -sp
+    R[..., 2, 1] = cp * sr
+    R[..., 2, 2] = cp * cr
+    return R
 
 
 def rotation_to_rpy(R: np.ndarray) -> np.ndarray:
@@ -162,24 +166,27 @@ def rpy_rates_to_angular_velocity(rpy: np.ndarray, rpy_dot: np.ndarray) -> np.nd
     """World-frame angular velocity ``w_WB_W`` from roll-pitch-yaw and their time derivatives.
 
     Args:
-        rpy: (3,) roll, pitch, yaw [rad].
-        rpy_dot: (3,) their rates [rad/s].
+        rpy: (3,) roll, pitch, yaw [rad], or (K, 3).
+        rpy_dot: their rates [rad/s], the same shape.
 
     Returns:
-        (3,) angular velocity expressed in the world frame [rad/s].
+        (3,) or (K, 3) angular velocity expressed in the world frame [rad/s].
     """
-    r, p, y = np.asarray(rpy, dtype=float).reshape(3)
-    rd, pd, yd = np.asarray(rpy_dot, dtype=float).reshape(3)
-    # w = yd * z + pd * Rz(y) y + rd * Rz(y) Ry(p) x
-    cy, sy = np.cos(y), np.sin(y)
+    rpy, rpy_dot = _triples("rpy", rpy), _triples("rpy_dot", rpy_dot)
+    p, y = rpy[..., 1], rpy[..., 2]
+    rd, pd, yd = rpy_dot[..., 0], rpy_dot[..., 1], rpy_dot[..., 2]
+    # w = yd z + pd Rz(y) y + rd Rz(y) Ry(p) x
     cp, sp = np.cos(p), np.sin(p)
-    return np.array(
-        [
-            rd * cp * cy - pd * sy,
-            rd * cp * sy + pd * cy,
-            -rd * sp + yd,
-        ]
-    )
+    cy, sy = np.cos(y), np.sin(y)
+    return np.stack([rd * cp * cy - pd * sy, rd * cp * sy + pd * cy, yd - rd * sp], axis=-1)
+
+
+def _triples(name: str, a) -> np.ndarray:
+    """``a`` as a float array of shape (3,) or (K, 3)."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim not in (1, 2) or a.shape[-1] != 3:
+        raise ValueError(f"{name} must have shape (3,) or (K, 3), got {a.shape}")
+    return a
 
 
 def wrap_angle(a):

@@ -32,6 +32,7 @@ from typing import Any, ClassVar, TypeVar, get_args
 import numpy as np
 
 from drake_qmpc.core.grid import GridWindow
+from drake_qmpc.core.so3 import rpy_rates_to_angular_velocity, rpy_to_rotation
 
 __all__ = [
     "REFERENCE_BUILDERS",
@@ -79,36 +80,6 @@ class BodySample:
     rpy_dot: np.ndarray
     w_WB_W: np.ndarray
     R_WB: np.ndarray
-
-
-def _rotations_from_rpy(rpy: np.ndarray) -> np.ndarray:
-    """(K, 3) roll-pitch-yaw [rad] -> (K, 3, 3) rotations ``Rz(y) Ry(p) Rx(r)``."""
-    cr, cp, cy = np.cos(rpy).T
-    sr, sp, sy = np.sin(rpy).T
-    R = np.empty((rpy.shape[0], 3, 3))
-    R[:, 0, 0] = cy * cp
-    R[:, 0, 1] = cy * sp * sr - sy * cr
-    R[:, 0, 2] = cy * sp * cr + sy * sr
-    R[:, 1, 0] = sy * cp
-    R[:, 1, 1] = sy * sp * sr + cy * cr
-    R[:, 1, 2] = sy * sp * cr - cy * sr
-    R[:, 2, 0] = -sp
-    R[:, 2, 1] = cp * sr
-    R[:, 2, 2] = cp * cr
-    return R
-
-
-def _angular_velocities_from_rpy(rpy: np.ndarray, rpy_dot: np.ndarray) -> np.ndarray:
-    """(K, 3) angles [rad] and rates [rad/s] -> (K, 3) ``w_WB_W`` [rad/s].
-
-    Vectorized :func:`drake_qmpc.core.so3.rpy_rates_to_angular_velocity`:
-    ``w = yd z + pd Rz(y) y + rd Rz(y) Ry(p) x``.
-    """
-    _, p, y = rpy.T
-    rd, pd, yd = rpy_dot.T
-    cp, sp = np.cos(p), np.sin(p)
-    cy, sy = np.cos(y), np.sin(y)
-    return np.stack([rd * cp * cy - pd * sy, rd * cp * sy + pd * cy, yd - rd * sp], axis=1)
 
 
 class BodyReference:
@@ -204,8 +175,8 @@ class BodyReference:
             v_WC=y[:, 3:6],
             rpy=rpy,
             rpy_dot=rpy_dot,
-            w_WB_W=_angular_velocities_from_rpy(rpy, rpy_dot),
-            R_WB=_rotations_from_rpy(rpy),
+            w_WB_W=rpy_rates_to_angular_velocity(rpy, rpy_dot),
+            R_WB=rpy_to_rotation(rpy),
         )
 
     def eval(self, t: float) -> BodySample:

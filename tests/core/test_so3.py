@@ -38,12 +38,18 @@ def test_exp_log_roundtrip(angle):
 
 def test_rpy_matches_drake():
     rng = np.random.default_rng(2)
-    for _ in range(20):
-        rpy = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi])
+    stack = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi], size=(20, 3))
+    Rs = so3.rpy_to_rotation(stack)
+    assert Rs.shape == (20, 3, 3)
+    for rpy, R_k in zip(stack, Rs):
         R = so3.rpy_to_rotation(rpy)
+        np.testing.assert_array_equal(R, R_k)  # one or a stack: the same numbers
         np.testing.assert_allclose(R, RollPitchYaw(rpy).ToRotationMatrix().matrix(), atol=1e-12)
         np.testing.assert_allclose(so3.rotation_to_rpy(R),
                                    RollPitchYaw(RotationMatrix(R)).vector(), atol=1e-9)
+    np.testing.assert_allclose(so3.rpy_to_rotation([0.0, 0.0, 0.7]), so3.rot_z(0.7), atol=1e-15)
+    with pytest.raises(ValueError, match="rpy"):
+        so3.rpy_to_rotation(np.zeros(4))
 
 
 def test_rpy_rates_to_angular_velocity_against_finite_difference():
@@ -54,6 +60,11 @@ def test_rpy_rates_to_angular_velocity_against_finite_difference():
     R1 = so3.rpy_to_rotation(rpy + h * rates)
     w_fd = so3.log_so3(R1 @ R0.T) / h
     np.testing.assert_allclose(so3.rpy_rates_to_angular_velocity(rpy, rates), w_fd, atol=1e-5)
+    # A stack gives the rows one by one.
+    stack = np.stack([rpy, 2 * rpy, -rpy])
+    w = so3.rpy_rates_to_angular_velocity(stack, np.stack([rates, rates, -rates]))
+    assert w.shape == (3, 3)
+    np.testing.assert_array_equal(w[2], so3.rpy_rates_to_angular_velocity(-rpy, -rates))
 
 
 def test_wrap_angle():
