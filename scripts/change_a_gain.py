@@ -26,15 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_qmpc.core.layout import BODY_STATE
-from drake_qmpc.core.metrics import tracking_errors
 from drake_qmpc.core.trajectories import StandAttitudeParams
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.errors import ConfigError
+from drake_qmpc.run.metrics import tracking_from_logs
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from simulate_scenario import reference_at, solve_times, true_base_pose  # noqa: E402
+from simulate_scenario import solve_times  # noqa: E402
 
 
 def changed(scenario: Scenario, args) -> tuple[Scenario, list[str]]:
@@ -58,9 +57,7 @@ def attitude_errors(scenario: Scenario, duration: float) -> dict:
     """Simulate ``scenario``; roll and pitch errors of the true base [rad], median solve
     time [ms] and whether the robot fell."""
     result = SimulateQuadruped(MakeQuadrupedDiagram(scenario), duration=duration)
-    t, p, rpy = true_base_pose(result.logs)
-    err = tracking_errors(t, p, rpy, reference_at(result.logs, t, BODY_STATE.p),
-                          reference_at(result.logs, t, BODY_STATE.rpy))
+    err = tracking_from_logs(result.logs)["errors"]
     return {"roll": err["roll"], "pitch": err["pitch"], "fell": result.fell,
             "solve_median_ms": float(np.median(solve_times(result.logs)[1:]) * 1e3)}
 

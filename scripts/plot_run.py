@@ -19,15 +19,14 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only, no display needed
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
-from drake_qmpc.core.layout import BODY_STATE, CONTACT_FORCES  # noqa: E402
+from drake_qmpc.core.layout import CONTACT_FORCES  # noqa: E402
+from drake_qmpc.core.metrics import resample  # noqa: E402
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped  # noqa: E402
 from drake_qmpc.errors import ConfigError  # noqa: E402
+from drake_qmpc.run.logs import body_pose  # noqa: E402
 from drake_qmpc.scenario import CONTROLLERS, load_scenario  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from simulate_scenario import reference_at, true_base_pose  # noqa: E402
 
 
 def plot_run(logs: dict, title: str, path: Path, weight: float | None = None) -> None:
@@ -38,9 +37,9 @@ def plot_run(logs: dict, title: str, path: Path, weight: float | None = None) ->
         title: the figure's title; path: the PNG to write.
         weight: the robot's weight m g [N], drawn beside the sum of the forces, or None.
     """
-    t, p, rpy = true_base_pose(logs)
-    p_ref = reference_at(logs, t, BODY_STATE.p)
-    rpy_ref = reference_at(logs, t, BODY_STATE.rpy)
+    t, p, rpy = body_pose(logs, "plant_state")  # the true state
+    t_ref, p_ref, rpy_ref = body_pose(logs, "body_reference")
+    p_ref, rpy_ref = resample(t, t_ref, p_ref), resample(t, t_ref, rpy_ref)
     fig, (ax_z, ax_rpy, ax_f) = plt.subplots(3, 1, sharex=True, figsize=(10, 8))
 
     ax_z.plot(t, p[:, 2], label="base (true)")

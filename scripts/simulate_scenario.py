@@ -21,26 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_qmpc.core.layout import BODY_STATE, LOG_LAYOUTS, SOLVE_INFO, STATE
-from drake_qmpc.core.metrics import new_solve_rows, solve_time_stats, tracking_errors
-from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
+from drake_qmpc.core.layout import LOG_LAYOUTS, SOLVE_INFO, STATE
+from drake_qmpc.core.metrics import new_solve_rows, solve_time_stats
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.errors import ConfigError
+from drake_qmpc.run.metrics import tracking_from_logs
 from drake_qmpc.scenario import CONTROLLERS, list_scenarios, load_scenario
-
-
-def true_base_pose(logs: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Times (N,) [s], base positions p_WB (N, 3) [m] and roll-pitch-yaw (N, 3) [rad] of
-    the plant's true state (``body_state`` is the estimator's view of it)."""
-    t, x = logs["plant_state"]["t"], logs["plant_state"]["x"]
-    rpy = np.array([rotation_to_rpy(quat_wxyz_to_rotation(q)) for q in x[:, STATE.quat]])
-    return t, x[:, STATE.p], rpy
-
-
-def reference_at(logs: dict, t: np.ndarray, block: slice) -> np.ndarray:
-    """Columns ``block`` of the body reference, interpolated at the times ``t``."""
-    ref = logs["body_reference"]
-    return np.column_stack([np.interp(t, ref["t"], col) for col in ref["x"][:, block].T])
 
 
 def solve_times(logs: dict) -> np.ndarray:
@@ -85,10 +71,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{result.wall_time_s:.2f} s ({result.sim_time_s / result.wall_time_s:.2f}x real "
           f"time); fell: {'yes, at %.2f s' % result.fall_time_s if result.fell else 'no'}")
 
-    # Tracking error of the true base state against the body reference.
-    t, p, rpy = true_base_pose(logs)
-    errors = tracking_errors(t, p, rpy, reference_at(logs, t, BODY_STATE.p),
-                             reference_at(logs, t, BODY_STATE.rpy))
+    # Tracking error of the true base state against the body reference (the definition
+    # qmpc run and qmpc sweep use).
+    errors = tracking_from_logs(logs)["errors"]
     print("tracking error of the true base pose (max / time mean):")
     for coord, err in errors.items():
         unit = "m" if coord in ("x", "y", "z") else "rad"
@@ -107,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     # A column by its name: the last commanded vertical force of the front-left foot.
     forces = LOG_LAYOUTS["contact_forces"]
     fz_fl = logs["contact_forces"]["x"][-1, forces.columns.index("f_FL_z")]
-    print(f"final base height {p[-1, 2]:.4f} m; front-left foot force f_z {fz_fl:.2f} N")
+    z = logs["plant_state"]["x"][-1, STATE.p][2]
+    print(f"final base height {z:.4f} m; front-left foot force f_z {fz_fl:.2f} N")
 
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
