@@ -18,7 +18,6 @@ from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy, wrap_ang
 __all__ = [
     "TRACKED_COORDINATES",
     "TRACKING_UNITS",
-    "detect_fall",
     "new_solve_rows",
     "resample",
     "rpy_of_quaternions",
@@ -205,54 +204,3 @@ def solve_time_stats(solve_times_s: np.ndarray, fallbacks: int) -> dict[str, flo
         )
     stats["fallbacks"] = int(fallbacks)
     return stats
-
-
-def detect_fall(
-    t: np.ndarray,
-    base_height: np.ndarray,
-    rpy: np.ndarray,
-    body_contact: np.ndarray | None,
-    nominal_height: float,
-    min_height_frac: float = 0.6,
-    max_tilt_rad: float = 1.0,
-) -> tuple[bool, float | None]:
-    """Whether and when the robot fell.
-
-    A sample counts as fallen when any of these holds: the base is lower than
-    ``min_height_frac * nominal_height``; the tilt (angle between the body z axis and the
-    world z axis, ``arccos(cos(roll) cos(pitch))``, independent of yaw) exceeds
-    ``max_tilt_rad``; or the body (not a foot) touches the ground.
-
-    Args:
-        t: (N,) sample times [s].
-        base_height: (N,) height of the base above the ground [m].
-        rpy: (N, 3) roll, pitch, yaw [rad].
-        body_contact: (N,) bool, True where a non-foot body touches the ground; None if
-            not logged.
-        nominal_height: the commanded standing height h0 [m], > 0.
-        min_height_frac: height threshold as a fraction of ``nominal_height`` [-].
-        max_tilt_rad: tilt threshold [rad].
-
-    Returns:
-        ``(fell, t_fall)``: a bool, and the time of the first fallen sample [s] or None.
-
-    Raises:
-        ValueError: on mismatched shapes or a nonpositive nominal height.
-    """
-    t = _as_series("t", t, None, None)
-    n = t.shape[0]
-    base_height = _as_series("base_height", base_height, n, None)
-    rpy = _as_series("rpy", rpy, n, 3)
-    if not nominal_height > 0.0:
-        raise ValueError(f"nominal_height must be > 0, got {nominal_height}")
-    cos_tilt = np.clip(np.cos(rpy[:, 0]) * np.cos(rpy[:, 1]), -1.0, 1.0)
-    fallen = (base_height < min_height_frac * nominal_height) | (np.arccos(cos_tilt) > max_tilt_rad)
-    if body_contact is not None:
-        contact = np.asarray(body_contact, dtype=bool)
-        if contact.shape != (n,):
-            raise ValueError(f"body_contact must have shape ({n},), got {contact.shape}")
-        fallen |= contact
-    hits = np.flatnonzero(fallen)
-    if hits.size == 0:
-        return False, None
-    return True, float(t[hits[0]])

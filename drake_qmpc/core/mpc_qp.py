@@ -217,30 +217,6 @@ def assemble_qp(As, b, x_ref, state_weights, force_weights, C, d, columns) -> Qp
     return QpData(H=H, g=g, C=C, d=d, columns=columns)
 
 
-def log_so3_batch(R: np.ndarray) -> np.ndarray:
-    """:func:`~drake_qmpc.core.so3.log_so3` of a stack of rotations, (K, 3, 3) -> (K, 3).
-
-    The same branches as ``log_so3`` (series near the identity, ``angle / sin(angle)``
-    elsewhere); rotations within 1e-3 rad of pi go through ``log_so3`` itself.
-    """
-    flat = R.reshape(-1, 9)
-    cos_angle = np.clip(0.5 * (flat[:, 0] + flat[:, 4] + flat[:, 8] - 1.0), -1.0, 1.0)
-    angle = np.arccos(cos_angle)
-    w = 0.5 * (flat[:, _VEE_PLUS] - flat[:, _VEE_MINUS])  # vee(R)
-    small = angle < 1e-4
-    scale = np.where(small, 1.0 + angle**2 / 6.0, angle / np.where(small, 1.0, np.sin(angle)))
-    out = w * scale[:, None]
-    if angle.max() >= np.pi - 1e-3:
-        for k in np.flatnonzero(np.pi - angle <= 1e-3):
-            out[k] = log_so3(R[k])
-    return out
-
-
-# vee(R) = 0.5 [R21 - R12, R02 - R20, R10 - R01] in a row-major flat R.
-_VEE_PLUS = np.array([7, 2, 3])
-_VEE_MINUS = np.array([5, 6, 1])
-
-
 def static_forces(schedule, mass: float, f_min: float, f_max: float,
                   gravity=GRAVITY) -> np.ndarray:
     """Weight spread evenly over the stance feet at every step, (K, n_feet, 3) [N]."""
@@ -412,7 +388,7 @@ class CentroidalMpcSolver:
                     raise ValueError(f"reference.{name} contains non-finite values")
         x_ref = np.empty((K, 4, 3))
         x_ref[:, 0], x_ref[:, 1], x_ref[:, 3] = p, v, w
-        x_ref[:, 2] = log_so3_batch(R @ np.asarray(R0, dtype=float).T)
+        x_ref[:, 2] = log_so3(R @ np.asarray(R0, dtype=float).T)
         return x_ref.reshape(-1)
 
     # ------------------------------------------------------------------------------

@@ -79,36 +79,47 @@ def exp_so3(theta: np.ndarray) -> np.ndarray:
 
 
 def log_so3(R: np.ndarray) -> np.ndarray:
-    """Exponential coordinates of a rotation matrix, the inverse of :func:`exp_so3`.
+    """Exponential coordinates of a rotation matrix, the inverse of :func:`exp_so3`; of one
+    rotation or of a stack of them (the MPC's reference over the horizon, Eq. (31)).
 
     Robust near the identity (series expansion) and near an angle of pi (axis taken
     from the symmetric part of R), the two places where the textbook formula loses
     precision.
 
     Args:
-        R: (3, 3) rotation matrix.
+        R: (3, 3) rotation matrix, or (..., 3, 3) rotation matrices.
 
     Returns:
-        (3,) vector theta with ``|theta| <= pi``.
+        (3,) vector theta with ``|theta| <= pi`` (or (..., 3), one per rotation).
     """
     R = np.asarray(R, dtype=float)
-    cos_angle = np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)
-    angle = float(np.arccos(cos_angle))
-    w = vee(R)  # = sin(angle) * axis
-    if angle < 1e-4:
-        return w * (1.0 + angle**2 / 6.0)
-    if np.pi - angle > 1e-3:
-        return w * (angle / np.sin(angle))
-    # Near pi: R + R^T = 2 cos I + 2 (1 - cos) a a^T, so read the axis off the
-    # largest diagonal entry of B = (R + I) / 2 ~ a a^T, and its sign off vee(R).
-    B = 0.5 * (R + np.eye(3))
-    B = 0.5 * (B + B.T)
-    i = int(np.argmax(np.diag(B)))
-    axis = B[:, i] / np.sqrt(max(B[i, i], _SMALL))
-    axis /= np.linalg.norm(axis)
-    if np.dot(axis, w) < 0.0:
-        axis = -axis
-    return axis * angle
+    flat = R.reshape(-1, 9)
+    cos_angle = np.clip(0.5 * (flat[:, 0] + flat[:, 4] + flat[:, 8] - 1.0), -1.0, 1.0)
+    angle = np.arccos(cos_angle)
+    w = 0.5 * (flat[:, _VEE_PLUS] - flat[:, _VEE_MINUS])  # vee(R) = sin(angle) * axis
+    small = angle < 1e-4
+    scale = np.where(small, 1.0 + angle**2 / 6.0, angle / np.where(small, 1.0, np.sin(angle)))
+    out = w * scale[:, None]
+    near_pi = np.pi - angle <= 1e-3
+    if near_pi.any():
+        # Near pi: R + R^T = 2 cos I + 2 (1 - cos) a a^T, so read the axis off the
+        # largest diagonal entry of B = (R + I) / 2 ~ a a^T, and its sign off vee(R).
+        Rk = flat[near_pi].reshape(-1, 3, 3)
+        B = 0.5 * (Rk + np.eye(3))
+        B = 0.5 * (B + B.transpose(0, 2, 1))
+        k = np.arange(len(Rk))
+        i = np.argmax(np.diagonal(B, axis1=1, axis2=2), axis=1)
+        axis = B[k, :, i] / np.sqrt(np.maximum(B[k, i, i], _SMALL))[:, None]
+        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        flip = np.einsum("ij,ij->i", axis, w[near_pi]) < 0.0
+        axis[flip] *= -1.0
+        out[near_pi] = axis * angle[near_pi, None]
+    return out.reshape(R.shape[:-2] + (3,))
+
+
+# vee(R) = 0.5 [R21 - R12, R02 - R20, R10 - R01] in a row-major flat R.
+_VEE_PLUS = np.array([7, 2, 3])
+_VEE_MINUS = np.array([5, 6, 1])
 
 
 def rot_z(a: float) -> np.ndarray:

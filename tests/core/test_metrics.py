@@ -9,7 +9,6 @@ import pytest
 
 from drake_qmpc.core.metrics import (
     TRACKED_COORDINATES,
-    detect_fall,
     new_solve_rows,
     resample,
     rpy_of_quaternions,
@@ -205,52 +204,3 @@ def test_solve_time_stats_empty_and_invalid():
         solve_time_stats(np.array([np.nan]), fallbacks=0)
     with pytest.raises(ValueError, match="fallbacks"):
         solve_time_stats(np.array([1e-4]), fallbacks=-1)
-
-
-# ------------------------------------------------------------------------ detect_fall
-
-
-def _standing(n: int = 101):
-    t = np.linspace(0.0, 1.0, n)
-    return t, np.full(n, 0.3), np.zeros((n, 3))
-
-
-def test_no_fall_when_standing_and_yawing():
-    t, h, rpy = _standing()
-    rpy[:, 2] = np.linspace(0.0, 6.0, t.size)  # yaw never counts as tilt
-    h[:] = 0.6 * 0.3 + 1e-9  # just above the height threshold
-    assert detect_fall(t, h, rpy, np.zeros(t.size, bool), nominal_height=0.3) == (False, None)
-
-
-def test_fall_by_height_threshold():
-    t, h, rpy = _standing()
-    h[40:] = 0.17  # below 0.6 * 0.3 = 0.18
-    fell, t_fall = detect_fall(t, h, rpy, None, nominal_height=0.3)
-    assert fell is True and t_fall == pytest.approx(0.4)
-    assert type(t_fall) is float
-    # A looser fraction does not count it.
-    assert detect_fall(t, h, rpy, None, 0.3, min_height_frac=0.5) == (False, None)
-
-
-def test_fall_by_tilt_combines_roll_and_pitch():
-    t, h, rpy = _standing()
-    rpy[70:, 0] = 0.8
-    rpy[70:, 1] = 0.8  # each < 1 rad but tilt = arccos(cos^2 0.8) = 1.064 rad
-    fell, t_fall = detect_fall(t, h, rpy, None, nominal_height=0.3)
-    assert fell and t_fall == pytest.approx(0.7)
-    rpy[70:, :2] = 0.7  # tilt = arccos(cos^2 0.7) = 0.948 rad
-    assert detect_fall(t, h, rpy, None, nominal_height=0.3) == (False, None)
-    assert detect_fall(t, h, rpy, None, 0.3, max_tilt_rad=0.9)[0] is True
-
-
-def test_fall_by_body_contact_and_first_time_wins():
-    t, h, rpy = _standing()
-    contact = np.zeros(t.size, bool)
-    contact[55] = True
-    h[80:] = 0.05
-    fell, t_fall = detect_fall(t, h, rpy, contact, nominal_height=0.3)
-    assert fell and t_fall == pytest.approx(0.55)
-    with pytest.raises(ValueError, match="body_contact"):
-        detect_fall(t, h, rpy, contact[:-1], nominal_height=0.3)
-    with pytest.raises(ValueError, match="nominal_height"):
-        detect_fall(t, h, rpy, None, nominal_height=0.0)

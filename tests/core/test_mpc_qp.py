@@ -151,22 +151,6 @@ def test_schedule_shape_checked(robot):
                   np.ones((4, 3), bool), standing_reference())
 
 
-def test_log_so3_batch_matches_log_so3():
-    from drake_qmpc.core.mpc_qp import log_so3_batch
-    from drake_qmpc.core.so3 import exp_so3, log_so3
-
-    rng = np.random.default_rng(11)
-    axes = rng.normal(size=(40, 3))
-    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    # Generic angles, the series branch near zero, and the axis branch near pi.
-    angles = np.concatenate([rng.uniform(0, 3.0, 20), [0.0, 1e-9, 5e-5, 2e-4],
-                             np.pi - np.array([0.0, 1e-6, 5e-4, 2e-3]),
-                             rng.uniform(0, np.pi, 8)])
-    R = np.array([exp_so3(a * u) for a, u in zip(angles, axes)])
-    expected = np.array([log_so3(Rk) for Rk in R])
-    np.testing.assert_allclose(log_so3_batch(R), expected, rtol=1e-12, atol=1e-12)
-
-
 def test_plan_states_are_the_prediction_of_its_forces(robot):
     cfg = MpcConfig(mass=robot["mass"])
     mpc = CentroidalMpcSolver(cfg)

@@ -75,3 +75,21 @@ def test_wrap_angle():
     for a, e in zip(angles, so3.wrap_angle(np.array(angles))):
         w = so3.wrap_angle(a)
         assert type(w) is float and w == e
+
+
+def test_log_of_a_stack_is_the_log_of_each():
+    rng = np.random.default_rng(11)
+    axes = rng.normal(size=(36, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    # Generic angles, the series branch near zero, and the axis branch near pi.
+    angles = np.concatenate([rng.uniform(0, 3.0, 20), [0.0, 1e-9, 5e-5, 2e-4],
+                             np.pi - np.array([0.0, 1e-6, 5e-4, 2e-3]),
+                             rng.uniform(0, np.pi, 8)])
+    R = np.array([so3.exp_so3(a * u) for a, u in zip(angles, axes)])
+    stack = so3.log_so3(R)
+    assert stack.shape == (36, 3) and so3.log_so3(R.reshape(4, 9, 3, 3)).shape == (4, 9, 3)
+    for Rk, theta in zip(R, stack):
+        np.testing.assert_array_equal(so3.log_so3(Rk), theta)
+        np.testing.assert_allclose(so3.exp_so3(theta), Rk, atol=1e-7)  # ~sqrt(eps) at pi
+    safe = angles < np.pi - 1e-6  # at pi the axis' sign is ambiguous
+    np.testing.assert_allclose(stack[safe], (angles[:, None] * axes)[safe], atol=1e-9)
