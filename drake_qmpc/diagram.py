@@ -21,7 +21,6 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.mpc_qp import MpcConfig
-from drake_qmpc.systems.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.robot import (
     BASE_BODY_NAME,
     NOMINAL_BASE_HEIGHT,
@@ -29,6 +28,7 @@ from drake_qmpc.robot import (
     SetStandingState,
 )
 from drake_qmpc.scenario import Scenario
+from drake_qmpc.systems.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.systems.estimator import StateEstimator
 from drake_qmpc.systems.monitors import FallMonitor
 from drake_qmpc.systems.mpc import CentroidalMpc

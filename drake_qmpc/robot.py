@@ -43,14 +43,14 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Context, DiagramBuilder
 
+from drake_qmpc.core.layout import JOINT_NAMES as STATE_JOINT_NAMES
+from drake_qmpc.core.layout import STATE
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LEG_NAMES,
     NOMINAL_BASE_HEIGHT,
     nominal_joint_positions,
 )
-from drake_qmpc.core.layout import JOINT_NAMES as STATE_JOINT_NAMES
-from drake_qmpc.core.layout import STATE
 from drake_qmpc.errors import QmpcError
 
 __all__ = [

@@ -22,9 +22,11 @@ from pathlib import Path
 
 from pydrake.systems.analysis import SimulatorConfig
 
+from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.mpc_qp import MpcConfig
+from drake_qmpc.core.torques import TorqueGains
 from drake_qmpc.core.trajectories import (
     BodyReference,
     ReferenceParams,
@@ -34,8 +36,6 @@ from drake_qmpc.core.trajectories import (
 from drake_qmpc.disturbances import Faults, Payload, Push, Terrain
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robot import PlantConfig
-from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
-from drake_qmpc.core.torques import TorqueGains
 
 CONTROLLERS = ("proposed", "convex")
 

@@ -111,9 +111,9 @@ def run_id(spec: dict) -> str:
 
 def scenario_for(spec: dict):
     """The disturbed scenario of a run spec."""
+    from drake_qmpc.core.estimation import SensorNoise
     from drake_qmpc.disturbances import Payload, Push, Terrain
     from drake_qmpc.scenario import load_scenario
-    from drake_qmpc.core.estimation import SensorNoise
 
     sc = load_scenario(MODES[spec["mode"]]).with_controller(spec["controller"])
     sc = dataclasses.replace(sc, duration=float(spec["duration_s"]))

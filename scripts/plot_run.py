@@ -28,7 +28,6 @@ from drake_qmpc.run.logs import body_pose  # noqa: E402
 from drake_qmpc.scenario import CONTROLLERS, load_scenario  # noqa: E402
 
 
-
 def plot_run(logs: dict, title: str, path: Path, weight: float | None = None) -> None:
     """Three panels over time: base height, roll/pitch/yaw (true and reference), f_z.
 

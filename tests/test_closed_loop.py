@@ -15,6 +15,7 @@ from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import Scenario
 
+
 def run(kind, variant):
     """Simulate one of the three short closed loops with one controller."""
     if kind == "stand":

@@ -4,8 +4,13 @@ from pathlib import Path
 
 import pytest
 
-from drake_qmpc.graphviz import (DOT_FILE, DefaultDiagram, DiagramGraphviz, diagram_structure,
-                                 parse_graphviz)
+from drake_qmpc.graphviz import (
+    DOT_FILE,
+    DefaultDiagram,
+    DiagramGraphviz,
+    diagram_structure,
+    parse_graphviz,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMITTED = ROOT / "diagrams" / DOT_FILE

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from drake_qmpc.core.estimation import SensorNoise, contact_points_world
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.disturbances import (
     Faults,
@@ -16,8 +17,6 @@ from drake_qmpc.disturbances import (
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import Scenario
-from drake_qmpc.core.estimation import contact_points_world
-from drake_qmpc.core.estimation import SensorNoise
 
 
 def simulate(**kwargs):

@@ -3,7 +3,6 @@ contact geometry, and a short standing simulation under explicit joint PD."""
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from pydrake.geometry import Role

@@ -29,7 +29,7 @@ from drake_qmpc.core.foothold import (
     swing_trajectory,
 )
 from drake_qmpc.core.gait import Gait
-from drake_qmpc.core.layout import LEG_REFERENCE
+from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LegGeometry,
@@ -39,25 +39,23 @@ from drake_qmpc.core.leg_kinematics import (
 )
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 
-# The leg reference's layout (drake_qmpc.core.layout.LEG_REFERENCE), by block.
-LEG_REFERENCE_SIZE = LEG_REFERENCE.size
-Q_REF, QD_REF, STANCE = LEG_REFERENCE.q_ref, LEG_REFERENCE.qd_ref, LEG_REFERENCE.stance
-P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
-
 
 class LegReferencePlanner:
-    """Leg references (the layout above) from the estimated state, for one gait.
+    """Leg references (:data:`~drake_qmpc.core.layout.LEG_REFERENCE`) from the estimated
+    state, for one gait.
 
     Args:
         gait: the gait (schedule, phases, durations).
         swing_height: apex of the swing above the higher endpoint [m].
         foothold: parameters of the Raibert heuristic.
         geometry: leg geometry (hips for the footholds, kinematics).
+        layout: the layout of the estimated state.
     """
 
     def __init__(self, gait: Gait, swing_height: float,
                  foothold: FootholdConfig | None = None,
-                 geometry: LegGeometry = DEFAULT_GEOMETRY):
+                 geometry: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE):
+        self._layout = layout
         self._gait = gait
         self._cfg = foothold or FootholdConfig()
         self._geom = geometry
@@ -71,7 +69,7 @@ class LegReferencePlanner:
 
         Args:
             t: time [s].
-            x: (37,) estimated state (plant layout).
+            x: the estimated state (the plant's layout).
             feet: (4, 3) contact points of the feet in world [m].
             liftoff: (4, 3) lift-off points of the feet in world [m] (swing feet start there).
             v_des, yaw_rate_des: the body reference's velocity [m/s] and yaw rate [rad/s]
@@ -81,11 +79,12 @@ class LegReferencePlanner:
             (52,) finite; if a reference comes out non-finite, "hold the legs where they
             are" (q_ref = q, zero rates) instead.
         """
-        xs = x.tolist()
-        r = quat_to_rotation_floats(xs[0:4])
-        px, py, pz = xs[4:7]
-        wx, wy, wz = xs[19:22]
-        vx, vy, vz = xs[22:25]
+        xs, L = x.tolist(), self._layout
+        r = quat_to_rotation_floats(xs[L.quat])
+        p_WB, v_WB = xs[L.p], xs[L.v]
+        px, py, pz = p_WB
+        wx, wy, wz = xs[L.w]
+        vx, vy, vz = v_WB
         gs = self._gait.evaluate(t)
         stance = gs.in_stance.tolist()
         targets = feet.tolist()
@@ -98,9 +97,8 @@ class LegReferencePlanner:
             v_des = np.asarray(v_des, dtype=float).tolist()
             yaw = float(yaw_rate_des)
             # The offset is the same for every foot; each foot's hip at its touchdown.
-            ox, oy = raibert_offset(xs[22:25], v_des, yaw, gait.stance_duration,
+            ox, oy = raibert_offset(v_WB, v_des, yaw, gait.stance_duration,
                                     pz - cfg.ground_height, cfg)
-            p_WB = xs[4:7]
             for i in range(4):
                 if stance[i]:
                     continue
@@ -130,9 +128,11 @@ class LegReferencePlanner:
     def hold(self, x: np.ndarray, stance) -> np.ndarray:
         """"Hold the legs where they are": q_ref = q, zero rates, the feet's current
         positions; non-finite joint angles read as 0."""
-        q = np.nan_to_num(np.asarray(x[7:19], dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
-        out = np.zeros(LEG_REFERENCE_SIZE)
-        out[Q_REF] = q
-        out[P_FOOT_REF] = [a for p in foot_positions(q, self._geom) for a in p]
-        out[STANCE] = np.asarray(stance, dtype=float)
+        L = LEG_REFERENCE
+        q = np.nan_to_num(np.asarray(x[self._layout.q], dtype=float), nan=0.0, posinf=0.0,
+                          neginf=0.0)
+        out = np.zeros(L.size)
+        out[L.q_ref] = q
+        out[L.p_foot] = [a for p in foot_positions(q, self._geom) for a in p]
+        out[L.stance] = np.asarray(stance, dtype=float)
         return out

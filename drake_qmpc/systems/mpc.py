@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from drake_qmpc.core.layout import CONTACT_FORCES, SOLVE_INFO, STATE, VectorLayout
 from drake_qmpc.core.mpc_qp import (
     CentroidalMpcSolver,
     MpcCommand,
@@ -13,7 +14,6 @@ from drake_qmpc.core.mpc_qp import (
     MpcReference,
     MpcSolution,
 )
-from drake_qmpc.core.layout import CONTACT_FORCES, SOLVE_INFO, STATE, VectorLayout
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
 

@@ -5,9 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from drake_qmpc.core.estimation import filtered_estimate, low_pass_gain, perturbed_measurement
+from drake_qmpc.core.estimation import (
+    SensorNoise,
+    filtered_estimate,
+    low_pass_gain,
+    perturbed_measurement,
+)
 from drake_qmpc.core.layout import STATE
-from drake_qmpc.core.estimation import SensorNoise
 
 
 def state(rng):

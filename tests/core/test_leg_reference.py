@@ -6,6 +6,7 @@ import pytest
 from drake_qmpc.core.estimation import contact_points_world
 from drake_qmpc.core.foothold import FootholdConfig, swing_trajectory
 from drake_qmpc.core.gait import Gait, GaitConfig
+from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     DLS_DAMPING,
@@ -15,15 +16,13 @@ from drake_qmpc.core.leg_kinematics import (
     leg_ik,
     nominal_joint_positions,
 )
-from drake_qmpc.core.leg_reference import (
-    P_FOOT_REF,
-    Q_REF,
-    QD_REF,
-    STANCE,
-    V_FOOT_REF,
-    LegReferencePlanner,
-)
+from drake_qmpc.core.leg_reference import LegReferencePlanner
 from drake_qmpc.core.so3 import exp_so3, quat_to_rotation_floats, rot_z, rotation_to_quat_wxyz
+
+# The leg reference's blocks (drake_qmpc.core.layout.LEG_REFERENCE).
+LEG_REFERENCE_SIZE = LEG_REFERENCE.size
+Q_REF, QD_REF, STANCE = LEG_REFERENCE.q_ref, LEG_REFERENCE.qd_ref, LEG_REFERENCE.stance
+P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
 
 
 def composed_reference(gait, cfg, t, x, feet, liftoff, v_des, yaw_rate, swing_height):

@@ -3,8 +3,8 @@ import pytest
 
 from drake_qmpc.core.centroidal import prediction_matrices
 from drake_qmpc.core.friction import friction_pyramid, friction_violation
-from drake_qmpc.core.qp_backends import QpOptions
 from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference
+from drake_qmpc.core.qp_backends import QpOptions
 from drake_qmpc.core.so3 import rpy_to_rotation
 from tests.conftest import qp_of_schedule
 

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from drake_qmpc.robot import FOOT_RADIUS, CalcFootPositionsInWorld
 from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
+from drake_qmpc.robot import FOOT_RADIUS, CalcFootPositionsInWorld
 from drake_qmpc.systems.estimator import StateEstimator
 from tests.systems.conftest import standing_state
 

@@ -1,17 +1,17 @@
 import numpy as np
 
 from drake_qmpc.core.gait import Gait, GaitConfig
+from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import foot_positions
 from drake_qmpc.core.trajectories import stand, trot_straight
 from drake_qmpc.systems.estimator import StateEstimator
-from drake_qmpc.core.leg_reference import (
-    P_FOOT_REF,
-    Q_REF,
-    QD_REF,
-    STANCE,
-)
 from drake_qmpc.systems.reference import ReferenceGenerator
 from tests.systems.conftest import standing_state
+
+# The leg reference's blocks (drake_qmpc.core.layout.LEG_REFERENCE).
+LEG_REFERENCE_SIZE = LEG_REFERENCE.size
+Q_REF, QD_REF, STANCE = LEG_REFERENCE.q_ref, LEG_REFERENCE.qd_ref, LEG_REFERENCE.stance
+P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
 
 
 def contexts(plant, pctx, system, x, t=0.0):

@@ -2,11 +2,16 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_qmpc.robot import P_CF_C, GetFootBodies, joint_velocity_indices
-from drake_qmpc.core.leg_reference import LEG_REFERENCE_SIZE, Q_REF, QD_REF, STANCE
+from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.torques import TorqueGains
+from drake_qmpc.robot import P_CF_C, GetFootBodies, joint_velocity_indices
 from drake_qmpc.systems.torque import TorqueController
 from tests.systems.conftest import standing_state
+
+# The leg reference's blocks (drake_qmpc.core.layout.LEG_REFERENCE).
+LEG_REFERENCE_SIZE = LEG_REFERENCE.size
+Q_REF, QD_REF, STANCE = LEG_REFERENCE.q_ref, LEG_REFERENCE.qd_ref, LEG_REFERENCE.stance
+P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
 
 
 def run_update(ctrl, x, leg_ref, forces, ctx=None):
