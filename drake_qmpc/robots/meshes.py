@@ -1,0 +1,513 @@
+"""Visual meshes Drake can read, made once from those it cannot (COLLADA, STL, ...).
+
+Many published quadruped URDFs (Unitree's, ANYbotics', IIT's) draw their links with COLLADA
+(``.dae``) files, and some with STL. Every Drake consumer of a visual mesh reads ``.obj`` and
+``.gltf`` (Meshcat, RenderEngineVtk/Gl, the convex hull of ``Mesh.GetConvexHull``); the rest are
+ignored by the renderers and make ``Parser`` fail where a collision uses them. ``DrakeReadableUrdf``
+returns a copy of a URDF whose every mesh is one of those two, converting each other mesh once
+into a cache folder with ``trimesh`` (and ``pycollada`` for COLLADA), the ``robots`` extra:
+
+- a visual mesh becomes a glTF file with its buffers and images embedded (one file is the whole
+  mesh), keeping its own materials, colours and textures; one that has none (STL, an uncoloured
+  COLLADA) gets the colour of its URDF ``<material>``, which Drake does not apply to a glTF;
+- a collision mesh (STL) becomes a plain OBJ of its triangles.
+
+Coordinates and units follow ROS (rviz, Gazebo), which these files were made for: the COLLADA
+``<unit meter=...>`` is applied, the ``<up_axis>`` is not (MeshLab writes ``Y_UP`` over data that
+is Z-up in the link frame). glTF is Y-up by its specification and Drake turns its +Y into +Z, so
+the converted data is turned the other way first: Drake shows it where the source was. The
+URDF's ``<mesh scale=...>`` and ``<origin>`` are kept as written.
+
+A mesh that cannot be converted (missing, corrupt, a trimesh error) becomes a box of its bounding
+size when that is known, else a small sphere, with one warning line naming the file.
+
+The cache is keyed by the content of the source (and of the textures it names), so a changed
+source is converted again; files are written atomically, so concurrent runs can share it. It lives
+in ``$DRAKE_QMPC_CACHE_DIR/meshes``, else ``$XDG_CACHE_HOME/drake_qmpc/meshes``, else
+``~/.cache/drake_qmpc/meshes``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import re
+import tempfile
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import numpy as np
+
+from drake_qmpc.core.so3 import rpy_to_rotation
+from drake_qmpc.errors import ConfigError, QmpcError
+
+__all__ = [
+    "CACHE_ENV",
+    "DrakeReadableMesh",
+    "DrakeReadableUrdf",
+    "MeshConversionError",
+    "default_cache_dir",
+    "example_robot_data_package_paths",
+]
+
+# The environment variable naming the project's cache root (meshes go in its ``meshes/``).
+CACHE_ENV = "DRAKE_QMPC_CACHE_DIR"
+
+# Read by every Drake consumer of a visual mesh (Meshcat, the VTK and GL render engines).
+VISUAL_SUFFIXES = frozenset({".obj", ".gltf"})
+# Read by Drake's proximity engine (convex hulls, hydroelastic meshes).
+COLLISION_SUFFIXES = frozenset({".obj", ".gltf", ".vtk"})
+
+# Bump when the conversion's output changes: entries made by another version are not reused.
+_CONVERTER_VERSION = b"drake_qmpc-meshes-2"
+# Drake's default diffuse colour, for a mesh that has no colour of its own nor a URDF material.
+DEFAULT_RGBA = (0.9, 0.9, 0.9, 1.0)
+# Radius of the sphere that stands for a mesh whose size is unknown [m].
+FALLBACK_SPHERE_RADIUS = 0.02
+# glTF's +Y is Drake's +Z: p_gltf = R_x(-90 deg) p_drake.
+_Z_UP_TO_GLTF = np.array(
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+)
+
+_log = logging.getLogger(__name__)
+
+
+class MeshConversionError(QmpcError, RuntimeError):
+    """A mesh could not be read or converted.
+
+    Attributes:
+        bounds: (2, 3) lower and upper corners of the mesh in its own frame and units [m], or
+            None when the mesh could not be read at all.
+    """
+
+    def __init__(self, message: str, bounds: np.ndarray | None = None):
+        super().__init__(message)
+        self.bounds = bounds
+
+
+def default_cache_dir() -> Path:
+    """The folder converted meshes and rewritten URDFs are kept in (see the module docstring)."""
+    root = os.environ.get(CACHE_ENV)
+    if root:
+        return Path(root).expanduser() / "meshes"
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg).expanduser() if xdg else Path.home() / ".cache"
+    return base / "drake_qmpc" / "meshes"
+
+
+def example_robot_data_package_paths() -> dict[str, Path]:
+    """The package map of the installed ``example-robot-data`` (PyPI, the ``robots`` extra).
+
+    Returns:
+        ``{"example-robot-data": <its share folder>}``, the root its URDFs' ``package://`` URIs
+        name, e.g. ``<root>/robots/go1_description/urdf/go1.urdf``.
+
+    Raises:
+        ConfigError: the distribution is not installed (``pip install -e '.[robots]'``).
+    """
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    try:
+        dist = distribution("example-robot-data")
+    except PackageNotFoundError:
+        raise ConfigError(
+            "example-robot-data is not installed: pip install -e '.[robots]'"
+        ) from None
+    root = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data")))
+    if not (root / "robots").is_dir():
+        raise ConfigError(f"example-robot-data is installed but has no robots folder at {root}")
+    return {"example-robot-data": root}
+
+
+# ----------------------------------------------------------------------------------------------
+# One mesh
+
+
+def DrakeReadableMesh(
+    path: Path | str,
+    *,
+    cache_dir: Path | str | None = None,
+    rgba: tuple[float, float, float, float] | None = None,
+    geometry_only: bool = False,
+) -> Path:
+    """The path of a mesh file Drake reads with the same shape, converting ``path`` if needed.
+
+    A ``.obj`` or ``.gltf`` is returned as it is. Any other file trimesh reads is converted once
+    into ``cache_dir`` (see the module docstring for axes and units): to a glTF with embedded
+    buffers and images for a visual, to a plain OBJ for ``geometry_only``. A second call with
+    the same content returns the cached file without reading the source with trimesh.
+
+    Args:
+        path: the source mesh file.
+        cache_dir: where converted files are kept; default ``default_cache_dir()``.
+        rgba: colour of a mesh that has none of its own (an STL, an uncoloured COLLADA), as the
+            URDF's ``<material>`` would give it; default ``DEFAULT_RGBA``. A glTF's own
+            materials are what Drake draws, so the colour is written into the file.
+        geometry_only: write the triangles only (OBJ), as a collision mesh needs.
+
+    Returns:
+        An absolute path to a ``.obj`` or ``.gltf`` file.
+
+    Raises:
+        MeshConversionError: the file is missing, unreadable, or holds no triangles.
+    """
+    source = Path(path).expanduser().resolve()
+    if source.suffix.lower() in VISUAL_SUFFIXES:
+        if not source.is_file():
+            raise MeshConversionError(f"mesh file not found: {source}")
+        return source
+    cache = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
+    rgba = tuple(float(c) for c in (DEFAULT_RGBA if rgba is None else rgba))
+    if len(rgba) != 4:
+        raise ValueError(f"rgba must have 4 entries, got {rgba}")
+    variant = b"geometry" if geometry_only else ("rgba %r" % (rgba,)).encode()
+    try:
+        digest = _source_digest(source, variant)
+    except OSError as e:
+        raise MeshConversionError(f"cannot read mesh {source}: {e.strerror or e}") from None
+    target = cache / f"{_safe_stem(source)}-{digest[:20]}{'.obj' if geometry_only else '.gltf'}"
+    if target.is_file():
+        return target.resolve()
+    data = _convert(source, None if geometry_only else rgba)
+    cache.mkdir(parents=True, exist_ok=True)
+    _write_atomically(target, data)
+    return target.resolve()
+
+
+def _source_digest(source: Path, variant: bytes) -> str:
+    """sha256 of the converter version, the variant, the source's bytes and its images'."""
+    data = source.read_bytes()
+    h = hashlib.sha256(_CONVERTER_VERSION)
+    h.update(variant)
+    h.update(data)
+    if source.suffix.lower() == ".dae":
+        for name in re.findall(rb"<init_from>\s*([^<]+?)\s*</init_from>", data):
+            image = source.parent / unquote(name.decode("utf-8", "replace"))
+            if image.is_file():
+                h.update(image.read_bytes())
+    return h.hexdigest()
+
+
+def _safe_stem(source: Path) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", source.stem)[:60] or "mesh"
+
+
+def _collada_meter(source: Path) -> float:
+    """The length of the COLLADA file's unit in meters (1 when the file names none)."""
+    with open(source, "rb") as f:
+        head = f.read(1 << 16)  # <asset> comes first
+    m = re.search(rb"<unit\b[^>]*\bmeter\s*=\s*[\"']([^\"']+)[\"']", head)
+    if m is None:
+        return 1.0
+    try:
+        meter = float(m.group(1))
+    except ValueError:
+        return 1.0
+    return meter if np.isfinite(meter) and meter > 0 else 1.0
+
+
+def _has_appearance(scene) -> bool:
+    """Whether any geometry of a trimesh scene carries colours, a material or a texture."""
+    for geometry in scene.geometry.values():
+        visual = getattr(geometry, "visual", None)
+        if visual is not None and visual.kind is not None:
+            return True
+    return False
+
+
+def _convert(source: Path, rgba: tuple[float, ...] | None) -> bytes:
+    """The bytes of the Drake-readable copy of ``source``: glTF, or OBJ when ``rgba`` is None."""
+    if not source.is_file():
+        raise MeshConversionError(f"mesh file not found: {source}")
+    try:
+        import trimesh
+    except ImportError:
+        raise MeshConversionError(
+            f"cannot convert {source.name}: trimesh is missing (pip install -e '.[robots]')"
+        ) from None
+    try:
+        scene = trimesh.load(str(source), force="scene")
+    except Exception as e:  # trimesh and pycollada raise many kinds on a bad file
+        raise MeshConversionError(f"cannot read mesh {source}: {type(e).__name__}: {e}") from None
+    if not scene.geometry or all(len(getattr(g, "faces", ())) == 0 for g in scene.geometry.values()):
+        raise MeshConversionError(f"mesh {source} holds no triangles")
+    if source.suffix.lower() == ".dae":
+        meter = _collada_meter(source)
+        if meter != 1.0:
+            scene = scene.scaled(meter)
+    bounds = np.asarray(scene.bounds, dtype=float)
+    try:
+        if rgba is None:
+            from trimesh.exchange.obj import export_obj
+
+            mesh = scene.to_mesh() if hasattr(scene, "to_mesh") else scene.dump(concatenate=True)
+            text = export_obj(
+                mesh, include_normals=True, include_color=False, include_texture=False,
+                write_texture=False,
+            )
+            return text.encode()
+        from trimesh.exchange.gltf import export_gltf
+
+        if not _has_appearance(scene):
+            scene = _painted(scene, rgba)
+        scene.apply_transform(_Z_UP_TO_GLTF)
+        files = export_gltf(scene, embed_buffers=True, include_normals=True,
+                            tree_postprocessor=_linear_base_colors)
+        (data,) = files.values()
+        return bytes(data)
+    except Exception as e:  # an export failure keeps what the read learned: the size
+        raise MeshConversionError(
+            f"cannot convert mesh {source}: {type(e).__name__}: {e}", bounds
+        ) from None
+
+
+def _linear_base_colors(tree: dict) -> None:
+    """Write the glTF's material colours in linear light, as its specification reads them.
+
+    COLLADA diffuse colours and URDF rgba are display (sRGB) values: rviz, Gazebo and Drake's
+    own Meshcat materials show them as they are. A glTF viewer decodes ``baseColorFactor`` as
+    linear, so without this a (0.45, 0.53, 0.67) grey-blue would show as a near white.
+    """
+    for material in tree.get("materials", []):
+        pbr = material.get("pbrMetallicRoughness", {})
+        if "baseColorFactor" in pbr:
+            rgb = np.clip(np.asarray(pbr["baseColorFactor"][:3], dtype=float), 0.0, 1.0)
+            linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+            pbr["baseColorFactor"] = [float(v) for v in linear] + list(pbr["baseColorFactor"][3:])
+
+
+def _painted(scene, rgba: tuple[float, ...]):
+    """One mesh of ``scene`` in one matte colour, its normals split only at sharp edges.
+
+    CAD exports (MeshLab's COLLADA, STL) give each triangle corner its own normal; sharing the
+    vertices where the surface is smooth makes the file several times smaller, the look the same.
+    """
+    import trimesh
+
+    mesh = scene.to_mesh() if hasattr(scene, "to_mesh") else scene.dump(concatenate=True)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    mesh = mesh.smooth_shaded
+    mesh.visual = trimesh.visual.TextureVisuals(
+        material=trimesh.visual.material.PBRMaterial(
+            name="urdf_material",
+            baseColorFactor=[float(c) for c in rgba],
+            metallicFactor=0.0,
+            roughnessFactor=1.0,
+        )
+    )
+    return trimesh.Scene(mesh)
+
+
+def _write_atomically(target: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a cache file is not secret
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+# ----------------------------------------------------------------------------------------------
+# A URDF
+
+
+@dataclass
+class _Failure:
+    """What a mesh that could not be converted is replaced with."""
+
+    bounds: np.ndarray | None
+
+
+def DrakeReadableUrdf(
+    urdf_path: Path | str,
+    package_paths: dict[str, Path | str] | None = None,
+    *,
+    cache_dir: Path | str | None = None,
+    drop_collisions: bool = False,
+) -> Path:
+    """The path of a copy of a URDF that Drake loads with its real visual meshes.
+
+    Every ``<visual>`` mesh Drake cannot read is converted once (``DrakeReadableMesh``); one
+    that cannot be converted becomes a box of its bounding size (when trimesh could read it) or
+    a sphere of ``FALLBACK_SPHERE_RADIUS``, with one warning line (logger
+    ``drake_qmpc.robots.meshes``) per such file. ``<collision>`` meshes are kept as they are
+    when Drake's proximity engine reads them; others (STL) are converted to OBJ geometry, or
+    dropped with a warning when that fails, so that ``Parser`` does not stop on them. Every mesh
+    reference of the copy is an absolute ``file://`` URI, so it needs no package map; the rest
+    of the URDF (joints, inertias, materials, ``drake:`` tags) is unchanged.
+
+    Args:
+        urdf_path: the URDF file.
+        package_paths: package name -> its root folder, for ``package://NAME/...`` URIs (e.g.
+            ``example_robot_data_package_paths()``). Relative mesh paths are taken relative to
+            the URDF's folder, as Drake does.
+        cache_dir: where converted meshes and the rewritten URDF are kept; default
+            ``default_cache_dir()``.
+        drop_collisions: remove every ``<collision>`` element, for a caller that adds its own
+            contact geometry (and so spares Drake the convex hulls of large meshes).
+
+    Returns:
+        The absolute path of the rewritten URDF in ``cache_dir/urdf/`` (named by its content,
+        so one source and set of meshes always gives the same file).
+
+    Raises:
+        ConfigError: the URDF is missing or is not XML. A bad mesh never raises.
+    """
+    urdf = Path(urdf_path).expanduser().resolve()
+    cache = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
+    packages = {name: Path(p).expanduser().resolve() for name, p in (package_paths or {}).items()}
+    if not urdf.is_file():
+        raise ConfigError(f"URDF not found: {urdf}")
+    try:
+        text = urdf.read_bytes()
+        for prefix, uri in _namespaces(text):
+            ET.register_namespace(prefix, uri)
+        root = ET.fromstring(text)
+    except ET.ParseError as e:
+        raise ConfigError(f"URDF {urdf} is not valid XML: {e}") from None
+
+    named_rgba = {m.get("name"): _color(m) for m in root.findall("material") if m.get("name")}
+    converted: dict[tuple[Path, tuple | None], Path | _Failure] = {}
+    warned: set[Path | str] = set()
+
+    def convert(source: Path, rgba: tuple | None) -> Path | _Failure:
+        key = (source, rgba)
+        if key not in converted:
+            try:
+                converted[key] = DrakeReadableMesh(
+                    source, cache_dir=cache, rgba=rgba, geometry_only=rgba is None)
+            except MeshConversionError as e:
+                converted[key] = _Failure(e.bounds)
+                if source not in warned:
+                    warned.add(source)
+                    _log.warning("%s; %s", e, "its visual is drawn as a primitive shape instead"
+                                 if rgba is not None else "its collision geometry is dropped")
+        return converted[key]
+
+    for parent in root.iter():
+        for element in list(parent):
+            if element.tag not in ("visual", "collision"):
+                continue
+            if element.tag == "collision" and drop_collisions:
+                parent.remove(element)
+                continue
+            geometry = element.find("geometry")
+            mesh = geometry.find("mesh") if geometry is not None else None
+            if mesh is None or not mesh.get("filename"):
+                continue
+            is_visual = element.tag == "visual"
+            source = _resolve(mesh.get("filename"), urdf.parent, packages)
+            if source is None:
+                result: Path | _Failure = _Failure(None)
+                name = mesh.get("filename")
+                if name not in warned:
+                    warned.add(name)
+                    _log.warning(
+                        "mesh %s in %s names a package not in package_paths (%s); %s", name,
+                        urdf.name, ", ".join(sorted(packages)) or "none given",
+                        "drawn as a primitive shape instead" if is_visual
+                        else "its collision geometry is dropped")
+            else:
+                rgba = _visual_rgba(element, named_rgba) if is_visual else None
+                readable = VISUAL_SUFFIXES if is_visual else COLLISION_SUFFIXES
+                if source.suffix.lower() in readable and source.is_file():
+                    result = source
+                else:
+                    result = convert(source, rgba)
+            if isinstance(result, Path):
+                mesh.set("filename", result.as_uri())
+            elif is_visual:
+                _replace_with_primitive(element, geometry, mesh, result.bounds)
+            else:
+                parent.remove(element)
+
+    out = ET.tostring(root, encoding="utf-8", xml_declaration=True)
+    digest = hashlib.sha256(out).hexdigest()[:20]
+    target = cache / "urdf" / f"{_safe_stem(urdf)}-{digest}.urdf"
+    if not target.is_file():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _write_atomically(target, out)
+    return target.resolve()
+
+
+def _namespaces(text: bytes) -> list[tuple[str, str]]:
+    """The (prefix, uri) of each ``xmlns:prefix`` declaration, so a rewrite keeps ``drake:``."""
+    import io
+
+    found = []
+    for _, (prefix, uri) in ET.iterparse(io.BytesIO(text), events=("start-ns",)):
+        if prefix:
+            found.append((prefix, uri))
+    return found
+
+
+def _color(material: ET.Element) -> tuple[float, ...] | None:
+    color = material.find("color")
+    if color is None or not color.get("rgba"):
+        return None
+    try:
+        values = tuple(float(v) for v in color.get("rgba").split())
+    except ValueError:
+        return None
+    return values if len(values) == 4 else None
+
+
+def _visual_rgba(visual: ET.Element, named: dict[str, tuple | None]) -> tuple[float, ...]:
+    """The colour a URDF gives a visual: its material's own, else the named one's, else Drake's."""
+    material = visual.find("material")
+    if material is None:
+        return DEFAULT_RGBA
+    return _color(material) or named.get(material.get("name")) or DEFAULT_RGBA
+
+
+def _resolve(filename: str, base: Path, packages: dict[str, Path]) -> Path | None:
+    """The file a URDF mesh URI names, or None for a package not in ``packages``."""
+    uri = urlparse(filename)
+    if uri.scheme == "package":
+        if uri.netloc not in packages:
+            return None
+        return (packages[uri.netloc] / unquote(uri.path).lstrip("/")).resolve()
+    if uri.scheme == "file":
+        return Path(unquote(uri.path)).resolve()
+    return (base / filename).resolve()
+
+
+def _replace_with_primitive(visual: ET.Element, geometry: ET.Element, mesh: ET.Element,
+                            bounds: np.ndarray | None) -> None:
+    """Swap a visual's ``<mesh>`` for a box of its scaled bounds, or a small sphere."""
+    index = list(geometry).index(mesh)
+    geometry.remove(mesh)
+    if bounds is None:
+        shape = ET.Element("sphere", radius=f"{FALLBACK_SPHERE_RADIUS:g}")
+    else:
+        scale = _floats(mesh.get("scale"), 3, default=1.0)
+        lo, hi = scale * bounds[0], scale * bounds[1]
+        size = np.maximum(np.abs(hi - lo), 1e-4)
+        shape = ET.Element("box", size=" ".join(f"{v:.6g}" for v in size))
+        # A URDF box is centred on the visual's origin: move the origin to the mesh's centre.
+        origin = visual.find("origin")
+        if origin is None:
+            origin = ET.Element("origin")
+            visual.insert(0, origin)
+        xyz = _floats(origin.get("xyz"), 3, default=0.0)
+        rpy = _floats(origin.get("rpy"), 3, default=0.0)
+        origin.set("xyz", " ".join(f"{v:.6g}" for v in xyz + rpy_to_rotation(rpy) @ ((lo + hi) / 2)))
+        origin.set("rpy", " ".join(f"{v:.9g}" for v in rpy))
+    shape.tail = mesh.tail
+    geometry.insert(index, shape)
+
+
+def _floats(text: str | None, n: int, default: float) -> np.ndarray:
+    if not text:
+        return np.full(n, default)
+    values = [float(v) for v in text.split()]
+    return np.full(n, values[0]) if len(values) == 1 else np.asarray(values[:n], dtype=float)
+
