@@ -163,7 +163,7 @@ def DrakeReadableMesh(
     rgba = tuple(float(c) for c in (DEFAULT_RGBA if rgba is None else rgba))
     if len(rgba) != 4:
         raise ValueError(f"rgba must have 4 entries, got {rgba}")
-    variant = b"geometry" if geometry_only else ("rgba %r" % (rgba,)).encode()
+    variant = b"geometry" if geometry_only else f"rgba {rgba!r}".encode()
     try:
         digest = _source_digest(source, variant)
     except OSError as e:
@@ -230,7 +230,7 @@ def _convert(source: Path, rgba: tuple[float, ...] | None) -> bytes:
         ) from None
     try:
         scene = trimesh.load(str(source), force="scene")
-    except Exception as e:  # trimesh and pycollada raise many kinds on a bad file
+    except Exception as e:  # noqa: BLE001 -- trimesh and pycollada raise many kinds on a bad file
         raise MeshConversionError(f"cannot read mesh {source}: {type(e).__name__}: {e}") from None
     if not scene.geometry or all(len(getattr(g, "faces", ())) == 0 for g in scene.geometry.values()):
         raise MeshConversionError(f"mesh {source} holds no triangles")
@@ -258,7 +258,7 @@ def _convert(source: Path, rgba: tuple[float, ...] | None) -> bytes:
                             tree_postprocessor=_linear_base_colors)
         (data,) = files.values()
         return bytes(data)
-    except Exception as e:  # an export failure keeps what the read learned: the size
+    except Exception as e:  # noqa: BLE001 -- an export failure keeps what the read learned: the size
         raise MeshConversionError(
             f"cannot convert mesh {source}: {type(e).__name__}: {e}", bounds
         ) from None
