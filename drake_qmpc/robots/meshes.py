@@ -232,7 +232,7 @@ def _convert(source: Path, rgba: tuple[float, ...] | None) -> bytes:
         scene = trimesh.load(str(source), force="scene")
     except Exception as e:  # noqa: BLE001 -- trimesh and pycollada raise many kinds on a bad file
         raise MeshConversionError(f"cannot read mesh {source}: {type(e).__name__}: {e}") from None
-    if not scene.geometry or all(len(getattr(g, "faces", ())) == 0 for g in scene.geometry.values()):
+    if not any(len(getattr(g, "faces", ())) for g in scene.geometry.values()):
         raise MeshConversionError(f"mesh {source} holds no triangles")
     if source.suffix.lower() == ".dae":
         meter = _collada_meter(source)
@@ -258,7 +258,7 @@ def _convert(source: Path, rgba: tuple[float, ...] | None) -> bytes:
                             tree_postprocessor=_linear_base_colors)
         (data,) = files.values()
         return bytes(data)
-    except Exception as e:  # noqa: BLE001 -- an export failure keeps what the read learned: the size
+    except Exception as e:  # noqa: BLE001 -- a failed export still knows the mesh's size
         raise MeshConversionError(
             f"cannot convert mesh {source}: {type(e).__name__}: {e}", bounds
         ) from None
@@ -499,7 +499,8 @@ def _replace_with_primitive(visual: ET.Element, geometry: ET.Element, mesh: ET.E
             visual.insert(0, origin)
         xyz = _floats(origin.get("xyz"), 3, default=0.0)
         rpy = _floats(origin.get("rpy"), 3, default=0.0)
-        origin.set("xyz", " ".join(f"{v:.6g}" for v in xyz + rpy_to_rotation(rpy) @ ((lo + hi) / 2)))
+        p_VC = xyz + rpy_to_rotation(rpy) @ ((lo + hi) / 2)  # the box centre in the link
+        origin.set("xyz", " ".join(f"{v:.6g}" for v in p_VC))
         origin.set("rpy", " ".join(f"{v:.9g}" for v in rpy))
     shape.tail = mesh.tail
     geometry.insert(index, shape)
@@ -508,6 +509,11 @@ def _replace_with_primitive(visual: ET.Element, geometry: ET.Element, mesh: ET.E
 def _floats(text: str | None, n: int, default: float) -> np.ndarray:
     if not text:
         return np.full(n, default)
-    values = [float(v) for v in text.split()]
+    try:
+        values = [float(v) for v in text.split()]
+    except ValueError:
+        return np.full(n, default)
+    if not values:
+        return np.full(n, default)
     return np.full(n, values[0]) if len(values) == 1 else np.asarray(values[:n], dtype=float)
 

@@ -7,8 +7,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-trimesh = pytest.importorskip("trimesh", reason="needs the robots extra: pip install -e '.[robots]'")
-collada = pytest.importorskip("collada", reason="needs the robots extra: pip install -e '.[robots]'")
+EXTRA = "needs the robots extra: pip install -e '.[robots]'"
+trimesh = pytest.importorskip("trimesh", reason=EXTRA)
+collada = pytest.importorskip("collada", reason=EXTRA)
 
 from pydrake.geometry import Box, GeometrySet, Mesh, Role, Sphere
 from pydrake.multibody.parsing import Parser
@@ -85,7 +86,8 @@ def load(urdf):
     ids = inspector.GetGeometryIds(GeometrySet(inspector.GetAllGeometryIds()), Role.kIllustration)
     for gid in ids:
         body = plant.GetBodyFromFrameId(inspector.GetFrameId(gid))
-        shapes.setdefault(body.name(), []).append((inspector.GetShape(gid), inspector.GetPoseInFrame(gid)))
+        shapes.setdefault(body.name(), []).append(
+            (inspector.GetShape(gid), inspector.GetPoseInFrame(gid)))
     return plant, inspector, shapes
 
 
@@ -249,7 +251,7 @@ def test_bad_urdf_is_a_clear_error(tmp_path, cache):
 
 @pytest.fixture(scope="module")
 def erd():
-    pytest.importorskip("cmeel", reason="needs the robots extra: pip install -e '.[robots]'")
+    pytest.importorskip("cmeel", reason=EXTRA)
     from drake_qmpc.errors import ConfigError
 
     try:
