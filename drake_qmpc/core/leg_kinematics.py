@@ -1,22 +1,37 @@
-"""Analytic kinematics of the quadruped's 3-DoF legs, in the base frame B.
+"""Analytic kinematics of a quadruped's 3-DoF legs, in the base frame B.
 
-Pure Python and numpy; the numbers in :class:`LegGeometry` equal those of
-``models/quadruped.urdf`` (``tests/core/test_leg_kinematics.py`` checks this against the
-Drake plant).
+Pure Python and numpy. :class:`LegGeometry` holds the numbers of any leg made of an
+ab/ad joint, a hip joint and a knee joint (the legs of Unitree's Go1, A1, Go2, B1,
+Solo12, ANYmal, HyQ, ...); its defaults are those of ``models/quadruped.urdf`` (the
+paper's robot, ``table1``), and :func:`drake_qmpc.robots.kinematics.LegGeometryFromPlant`
+reads them from a ``MultibodyPlant``. ``tests/core/test_leg_kinematics.py`` and
+``tests/robots/test_kinematics.py`` check them against the plant's own kinematics.
 
-Each leg is an abduction/adduction joint about +x at the hip ``p_BH``, then, offset by
-``(0, s * abad_to_hip, 0)`` (``s = +1`` for left legs, ``-1`` for right ones), a hip-pitch
-joint about +y, a thigh of length ``l_thigh`` along -z, a knee about +y, and a calf of
-length ``l_calf`` along -z ending at the foot sphere's center. With zero angles the leg
-points straight down; a positive hip pitch swings the foot backward (-x). Per leg::
+Each leg, at the zero configuration, is an ab/ad joint at ``p_BH`` whose axis is
+``s0 * x`` of the base, then a hip joint (axis ``s1 * y``) at the offset ``d_hip``, a
+knee joint (axis ``s2 * y``) at ``d_knee`` further and the foot's center at ``d_foot``
+from the knee: offset vectors in B at the zero configuration, with x, y and z components
+(Solo12 and ANYmal have all three), and axis signs ``s = +-1`` (a URDF axis ``0 -1 0``
+turns the angle the other way). Per leg (the product of exponentials)::
 
-    p_BF = p_BH + Rx(q_abad) @ (
-        [0, s * abad_to_hip, 0]
-        + Ry(q_hip) @ [0, 0, -l_thigh]
-        + Ry(q_hip + q_knee) @ [0, 0, -l_calf])
+    p_BF = p_BH + Rx(s0 q0) @ (d_hip + Ry(s1 q1) @ (d_knee + Ry(s2 q2) @ d_foot))
 
-Angles are ordered ``q_leg = [abad, hip_pitch, knee]``; all-legs vectors stack the legs in
-the order of :data:`LEG_NAMES`.
+For the default robot ``p_BH = (+-0.19, +-0.07, 0)``, ``d_hip = (0, +-0.08, 0)``,
+``d_knee = d_foot = (0, 0, -0.22)`` and every ``s = +1``: with zero angles the legs point
+straight down; a positive hip angle swings the foot backward (-x).
+
+The rotations about y keep the y components, so in the ab/ad joint's frame the foot
+lies at the constant lateral offset ``w = d_hip.y + d_knee.y + d_foot.y``, and the
+inverse kinematics is analytic: the ab/ad angle from the y-z plane, the knee from the law
+of cosines between the thigh ``d_knee`` and the shank ``d_foot`` (x-z parts; their own
+directions give a constant offset angle), the hip from the direction to the foot. The
+knee's two solutions are told apart by ``knee_directions``: the sign of the angle that
+turns the thigh onto the shank about the base's +y (``KNEE_BACKWARD = -1``: the knee
+points backward, behind the hip-foot line, as on table1, Unitree robots and ANYmal's
+front legs; ``KNEE_FORWARD = +1``: as on ANYmal's, Solo12's and HyQ's hind legs).
+
+Angles are ordered ``q_leg = [abad, hip, knee]``; all-legs vectors stack the legs in the
+order of :data:`LEG_NAMES`.
 
 Three operations, on all four legs at once:
 
@@ -31,13 +46,14 @@ the estimator, which compute on floats, and with 3 numbers per leg numpy's ~1 us
 outweighs the arithmetic (measured: IK of four legs 34 us vectorized, 6 us on floats;
 returning arrays would add ~12 us a tick, ~2 % of the closed loop). A matrix is its 9
 entries row-major, as :func:`~drake_qmpc.core.so3.quat_to_rotation_floats` gives it.
+For legs in the x-z plane of the default robot the formulas reduce, operation by
+operation, to those of the earlier fixed-geometry code (the same floating-point numbers).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -62,50 +78,166 @@ DLS_DAMPING: float = 1e-4
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[float, float, float, float, float, float, float, float, float]
 
+#: Knee directions (:attr:`LegGeometry.knee_directions`): the sign of the angle from the
+#: thigh to the shank about the base's +y. Backward: the knee behind the hip-foot line.
+KNEE_BACKWARD: int = -1
+KNEE_FORWARD: int = 1
+
 _FAR_TARGET = 10.0  # IK targets farther than this from the hip are shrunk to it [m].
+
+_Rows3 = tuple[tuple[float, float, float], ...]
 
 
 @dataclass(frozen=True)
 class LegGeometry:
     """Kinematic parameters of the four legs (defaults equal ``models/quadruped.urdf``).
 
-    Stored as tuples so that the dataclass stays hashable; the properties return arrays.
+    Every per-leg field has four rows in :data:`LEG_NAMES` order; vectors are in the base
+    frame B at the zero configuration. Lists are accepted and stored as tuples, so that
+    the dataclass stays hashable; the properties return arrays. Bad values raise
+    ``ValueError`` naming the field.
     """
 
-    # Abad joint positions p_BH in the base frame, rows in LEG_NAMES order [m], (4, 3).
-    hip_positions: tuple[tuple[float, float, float], ...] = (
+    # Ab/ad joint origins p_BH (a point on the ab/ad axis) [m], (4, 3).
+    hip_positions: _Rows3 = (
         (0.19, 0.07, 0.0),
         (0.19, -0.07, 0.0),
         (-0.19, 0.07, 0.0),
         (-0.19, -0.07, 0.0),
     )
-    # Signed y offset from the abad joint to the hip-pitch joint, per leg [m], (4,).
-    abad_to_hip: tuple[float, float, float, float] = (0.08, -0.08, 0.08, -0.08)
-    # Thigh length, hip-pitch joint to knee joint [m].
-    l_thigh: float = 0.22
-    # Calf length, knee joint to foot-sphere center [m].
-    l_calf: float = 0.22
+    # d_hip: from the ab/ad joint origin to the hip joint's (a point on its axis) [m], (4, 3).
+    hip_offsets: _Rows3 = (
+        (0.0, 0.08, 0.0),
+        (0.0, -0.08, 0.0),
+        (0.0, 0.08, 0.0),
+        (0.0, -0.08, 0.0),
+    )
+    # d_knee: from the hip joint's origin to the knee joint's (the thigh) [m], (4, 3).
+    knee_offsets: _Rows3 = ((0.0, 0.0, -0.22),) * 4
+    # d_foot: from the knee joint's origin to the foot center (the shank) [m], (4, 3).
+    foot_offsets: _Rows3 = ((0.0, 0.0, -0.22),) * 4
+    # Axis signs [ab/ad (axis s0 x), hip (s1 y), knee (s2 y)], each +1 or -1, (4, 3).
+    axis_signs: tuple[tuple[int, int, int], ...] = ((1, 1, 1),) * 4
+    # Knee branch of the IK per leg: KNEE_BACKWARD (-1) or KNEE_FORWARD (+1), (4,).
+    knee_directions: tuple[int, int, int, int] = (KNEE_BACKWARD,) * 4
     # Foot sphere radius [m]; the contact point lies this far below the foot center.
     foot_radius: float = 0.02
-    # Lower joint limits [abad, hip_pitch, knee] [rad], same for every leg.
-    q_lower: tuple[float, float, float] = (-0.8, -1.5, -2.7)
-    # Upper joint limits [abad, hip_pitch, knee] [rad], same for every leg.
-    q_upper: tuple[float, float, float] = (0.8, 3.0, -0.5)
+    # Lower joint limits [abad, hip, knee] per leg [rad], (4, 3).
+    q_lower: _Rows3 = ((-0.8, -1.5, -2.7),) * 4
+    # Upper joint limits [abad, hip, knee] per leg [rad], (4, 3).
+    q_upper: _Rows3 = ((0.8, 3.0, -0.5),) * 4
+
+    def __post_init__(self):
+        rows = {}
+        for name in ("hip_positions", "hip_offsets", "knee_offsets", "foot_offsets",
+                     "q_lower", "q_upper"):
+            rows[name] = _float_rows(getattr(self, name), name)
+        signs = _float_rows(self.axis_signs, "axis_signs")
+        if any(s not in (1.0, -1.0) for row in signs for s in row):
+            raise ValueError(f"LegGeometry.axis_signs must be +1 or -1, got {self.axis_signs}")
+        try:
+            knees = tuple(int(k) for k in self.knee_directions if k in (1, -1))
+        except TypeError:  # not a sequence
+            knees = ()
+        if len(knees) != 4 or len(self.knee_directions) != 4:
+            raise ValueError("LegGeometry.knee_directions must be 4 of KNEE_BACKWARD (-1) or "
+                             f"KNEE_FORWARD (+1), got {self.knee_directions!r}")
+        if not (isinstance(self.foot_radius, (int, float)) and self.foot_radius >= 0.0):
+            raise ValueError(f"LegGeometry.foot_radius must be a number >= 0, "
+                             f"got {self.foot_radius}")
+        for i, leg in enumerate(LEG_NAMES):
+            for j, joint in enumerate(("abad", "hip", "knee")):
+                if not rows["q_lower"][i][j] < rows["q_upper"][i][j]:
+                    raise ValueError(
+                        f"LegGeometry: leg {leg} {joint}: q_lower {rows['q_lower'][i][j]} is "
+                        f"not below q_upper {rows['q_upper'][i][j]}")
+            for name in ("knee_offsets", "foot_offsets"):
+                x, _, z = rows[name][i]
+                if math.hypot(x, z) < 1e-6:
+                    raise ValueError(f"LegGeometry.{name}: leg {leg} has no length in the x-z "
+                                     f"plane (the knee cannot move the foot)")
+        for name, value in rows.items():
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "axis_signs", tuple(tuple(int(s) for s in r) for r in signs))
+        object.__setattr__(self, "knee_directions", knees)
+        object.__setattr__(self, "foot_radius", float(self.foot_radius))
+        # The per-leg constants of the formulas, computed once (not a field: not compared).
+        object.__setattr__(self, "_fk", tuple(_fk_consts(self, i) for i in range(4)))
+        object.__setattr__(self, "_ik", tuple(_ik_consts(self, i) for i in range(4)))
 
     @property
     def p_BH(self) -> np.ndarray:
-        """(4, 3) abad joint positions in the base frame [m]."""
+        """(4, 3) ab/ad joint positions in the base frame [m]."""
         return np.array(self.hip_positions, dtype=float)
+
+    @property
+    def lateral_offsets(self) -> np.ndarray:
+        """(4,) the foot's constant y in each ab/ad joint's frame, ``w`` [m]."""
+        return np.array([c[5] for c in self._fk])
+
+    @property
+    def abad_to_hip(self) -> tuple[float, float, float, float]:
+        """The y components of :attr:`hip_offsets`, per leg [m]."""
+        return tuple(row[1] for row in self.hip_offsets)
+
+    @property
+    def l_thigh(self) -> float:
+        """FL's thigh length, ``|d_knee|`` [m] (the legs of most robots are alike)."""
+        return math.hypot(*self.knee_offsets[0])
+
+    @property
+    def l_calf(self) -> float:
+        """FL's shank length, knee to foot center, ``|d_foot|`` [m]."""
+        return math.hypot(*self.foot_offsets[0])
 
     @property
     def q_lower_all(self) -> np.ndarray:
         """(12,) lower joint limits of all legs in leg order [rad]."""
-        return np.tile(np.array(self.q_lower, dtype=float), 4)
+        return np.array(self.q_lower, dtype=float).reshape(12)
 
     @property
     def q_upper_all(self) -> np.ndarray:
         """(12,) upper joint limits of all legs in leg order [rad]."""
-        return np.tile(np.array(self.q_upper, dtype=float), 4)
+        return np.array(self.q_upper, dtype=float).reshape(12)
+
+
+def _float_rows(value, name: str) -> _Rows3:
+    """``value`` as 4 rows of 3 finite floats, else a ValueError naming the field."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.shape != (4, 3) or not np.all(np.isfinite(a)):
+        raise ValueError(f"LegGeometry.{name} must be 4 rows (legs {', '.join(LEG_NAMES)}) "
+                         f"of 3 finite numbers, got {value!r}")
+    return tuple(tuple(float(x) for x in row) for row in a.tolist())
+
+
+def _fk_consts(geom: LegGeometry, i: int) -> tuple:
+    """Leg i's constants of :func:`_fk_jac`, in the order it unpacks them."""
+    hx, hy, hz = geom.hip_positions[i]
+    dhx, dhy, dhz = geom.hip_offsets[i]
+    dkx, dky, dkz = geom.knee_offsets[i]
+    dfx, dfy, dfz = geom.foot_offsets[i]
+    g0, g1, g2 = (float(s) for s in geom.axis_signs[i])
+    return (hx, hy, hz, dhx, dhz, dhy + dky + dfy, dkx, dkz, dfx, dfz, g0, g1, g2)
+
+
+def _ik_consts(geom: LegGeometry, i: int) -> tuple:
+    """Leg i's constants of :func:`_ik`, in the order it unpacks them."""
+    hx, hy, hz, dhx, dhz, w, dkx, dkz, dfx, dfz, g0, g1, g2 = _fk_consts(geom, i)
+    lk, lf = math.hypot(dkx, dkz), math.hypot(dfx, dfz)
+    # The thigh-to-shank angle is the knee's (signed) angle plus this constant.
+    delta = math.atan2(dkx, dkz) - math.atan2(dfx, dfz)
+    lo, hi = geom.q_lower[i], geom.q_upper[i]
+    # Wrapping windows [lo_w, lo_w + 2 pi) of the hip and knee: centred on the limits when
+    # those span more than a turn (the angle nearest their middle), else from the lower one.
+    lo1w = max(lo[1], 0.5 * (lo[1] + hi[1]) - math.pi)
+    lo2w = max(lo[2], 0.5 * (lo[2] + hi[2]) - math.pi)
+    hi2w = min(hi[2], lo2w + 2.0 * math.pi)
+    return (hx, hy, hz, w, dhx, dhz, dkx, dkz, dfx, dfz, g0, g1, g2,
+            float(geom.knee_directions[i]), delta, lk * lk, lf * lf, 2.0 * lk * lf,
+            lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], lo1w, lo2w, hi2w)
 
 
 DEFAULT_GEOMETRY = LegGeometry()
@@ -122,8 +254,8 @@ def foot_positions(q12, geom: LegGeometry = DEFAULT_GEOMETRY) -> list[Vec3]:
         Four (x, y, z) foot centers in :data:`LEG_NAMES` order [m]: ``np.array`` of it is
         (4, 3).
     """
-    q, c = _joint_angles(q12), _consts(geom)
-    return [_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], i, c, False)[0] for i in range(4)]
+    q, c = _joint_angles(q12), geom._fk
+    return [_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], c[i], False)[0] for i in range(4)]
 
 
 def foot_positions_and_jacobians(q12, geom: LegGeometry = DEFAULT_GEOMETRY
@@ -142,21 +274,25 @@ def foot_positions_and_jacobians(q12, geom: LegGeometry = DEFAULT_GEOMETRY
         its 9 entries row-major [m/rad] (``np.array(J).reshape(4, 3, 3)``; column j of
         ``J_i`` is the derivative with respect to leg i's joint j).
     """
-    q, c = _joint_angles(q12), _consts(geom)
-    legs = [_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], i, c, True) for i in range(4)]
+    q, c = _joint_angles(q12), geom._fk
+    legs = [_fk_jac(q[3 * i], q[3 * i + 1], q[3 * i + 2], c[i], True) for i in range(4)]
     return [p for p, _ in legs], [J for _, J in legs]
 
 
 def leg_ik(p_feet, v_feet=None, *, damping: float = DLS_DAMPING,
            geom: LegGeometry = DEFAULT_GEOMETRY) -> tuple[list[float], list[float] | None]:
-    """Analytic inverse kinematics of all legs, knee-backward branch (``q_knee < 0``), and
-    the joint velocities that move the feet at ``v_feet``.
+    """Analytic inverse kinematics of all legs, and the joint velocities that move the
+    feet at ``v_feet``.
 
-    A target outside the workspace is projected onto it: the abad-plane distance is held
-    at least the hip offset, the knee is clipped to its limits (which bounds the
-    hip-to-foot distance to [0.096, 0.426] m for the default geometry) and every angle to
-    the joint limits. The angles are always finite (for finite targets) and within the
-    limits; for a reachable target ``foot_positions(leg_ik(p)[0]) == p``.
+    The solution is the one with the foot below the ab/ad axis (in the leg's plane) and
+    the knee bent as ``geom.knee_directions`` says (the default robot: knee backward,
+    ``q_knee < 0``); the hip and knee angles are taken modulo 2 pi into their limits (for
+    limits spanning more than a turn, the value nearest their middle). A target outside
+    the workspace is projected onto it: the ab/ad-plane distance is held at least the
+    lateral offset, the knee is clipped to its limits (which bounds the hip-to-foot
+    distance to [0.096, 0.426] m for the default geometry) and every angle to the joint
+    limits. The angles are always finite (for finite targets) and within the limits; for
+    a reachable target ``foot_positions(leg_ik(p)[0]) == p``.
 
     The velocities are damped least squares at the solution q,
     ``qd = (J^T J + damping I)^-1 J^T v`` per leg, which stays bounded near the
@@ -176,7 +312,7 @@ def leg_ik(p_feet, v_feet=None, *, damping: float = DLS_DAMPING,
         ValueError: if ``p_feet`` or ``v_feet`` is not 4 rows of 3 numbers, or the damping
             is not > 0.
     """
-    c = _consts(geom)
+    c_fk, c_ik = geom._fk, geom._ik
     p = p_feet.tolist() if isinstance(p_feet, np.ndarray) else p_feet
     v = v_feet.tolist() if isinstance(v_feet, np.ndarray) else v_feet
     if v is not None and not damping > 0:
@@ -186,10 +322,10 @@ def leg_ik(p_feet, v_feet=None, *, damping: float = DLS_DAMPING,
         if len(p) != 4 or (v is not None and len(v) != 4):
             raise ValueError
         for i in range(4):
-            q = _ik(*p[i], i, c)
+            q = _ik(*p[i], c_ik[i])
             q_out += q
             if v is not None:
-                qd_out += _damped_solve(_fk_jac(*q, i, c, True)[1], v[i], damping)
+                qd_out += _damped_solve(_fk_jac(*q, c_fk[i], True)[1], v[i], damping)
     except (TypeError, ValueError):  # not 4 rows of 3 numbers
         raise ValueError(f"p_feet and v_feet must have shape (4, 3), got {np.shape(p_feet)} "
                          f"and {np.shape(v_feet)}") from None
@@ -197,20 +333,20 @@ def leg_ik(p_feet, v_feet=None, *, damping: float = DLS_DAMPING,
 
 
 def hip_pitch_positions_base(geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
-    """Hip-pitch joint positions in the base frame: where the Raibert heuristic centres a foot.
+    """Hip(-pitch) joint positions in the base frame at zero ab/ad angle: where the
+    Raibert heuristic centres a foot.
 
     Returns:
-        (4, 3) the abad joints plus each leg's lateral abad-to-hip offset [m].
+        (4, 3) the ab/ad joints plus each leg's offset ``d_hip`` [m].
     """
-    p = geom.p_BH.copy()
-    p[:, 1] += np.array(geom.abad_to_hip)
-    return p
+    return geom.p_BH + np.array(geom.hip_offsets)
 
 
 def nominal_foot_positions_base(
     geom: LegGeometry = DEFAULT_GEOMETRY, hip_to_foot: float = NOMINAL_HIP_TO_FOOT
 ) -> np.ndarray:
-    """Nominal stance: each foot center straight below its hip-pitch joint.
+    """Nominal stance: each foot center straight below its hip(-pitch) joint, at the leg's
+    lateral offset (ab/ad angle 0).
 
     Args:
         geom: leg geometry.
@@ -219,7 +355,9 @@ def nominal_foot_positions_base(
     Returns:
         (4, 3) foot centers in the base frame [m].
     """
-    p = hip_pitch_positions_base(geom)
+    d = np.array(geom.hip_offsets)
+    d[:, 1] = geom.lateral_offsets
+    p = geom.p_BH + d
     p[:, 2] -= hip_to_foot
     return p
 
@@ -227,7 +365,8 @@ def nominal_foot_positions_base(
 def nominal_joint_positions(
     geom: LegGeometry = DEFAULT_GEOMETRY, hip_to_foot: float = NOMINAL_HIP_TO_FOOT
 ) -> np.ndarray:
-    """Joint angles of the nominal stance (abad 0, hip ~ +0.88, knee ~ -1.76 rad).
+    """Joint angles of the nominal stance (default robot: abad 0, hip ~ +0.88, knee ~ -1.76
+    rad).
 
     Args:
         geom: leg geometry.
@@ -272,54 +411,48 @@ def _damped_solve(J, v, damping: float) -> tuple[float, float, float]:
     return (x0, x1, x2)
 
 
-
-@dataclass(frozen=True)
-class _Consts:
-    p_BH: tuple[tuple[float, float, float], ...]
-    y: tuple[float, ...]
-    lo: tuple[float, float, float]
-    hi: tuple[float, float, float]
-    l1: float
-    l2: float
+# A vector (x, z) of the x-z plane is taken as the complex number z + i x: then Ry(a) is
+# the product with e^{i a}, and its angle is atan2(x, z).
 
 
-@lru_cache(maxsize=16)
-def _consts(geom: LegGeometry) -> _Consts:
-    return _Consts(tuple(tuple(float(a) for a in row) for row in geom.hip_positions),
-                   tuple(float(a) for a in geom.abad_to_hip),
-                   tuple(float(a) for a in geom.q_lower), tuple(float(a) for a in geom.q_upper),
-                   float(geom.l_thigh), float(geom.l_calf))
-
-
-def _fk_jac(q0: float, q1: float, q2: float, i: int, c: _Consts, jacobian: bool):
-    """Foot center (3 floats) and, if asked, the Jacobian (9 floats, row-major) of leg i."""
-    l1, l2 = c.l1, c.l2
+def _fk_jac(q0: float, q1: float, q2: float, c: tuple, jacobian: bool):
+    """Foot center (3 floats) and, if asked, the Jacobian (9 floats, row-major) of a leg
+    with the constants ``c`` of :func:`_fk_consts`."""
+    hx, hy, hz, dhx, dhz, y, dkx, dkz, dfx, dfz, g0, g1, g2 = c
+    a1 = g1 * q1
+    a12 = a1 + g2 * q2
     try:
-        s1, c1 = math.sin(q1), math.cos(q1)
-        s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-        c0, s0 = math.cos(q0), math.sin(q0)
+        s1, c1 = math.sin(a1), math.cos(a1)
+        s12, c12 = math.sin(a12), math.cos(a12)
+        a0 = g0 * q0
+        c0, s0 = math.cos(a0), math.sin(a0)
     except ValueError:  # an infinite angle: NaN out, as numpy would
         s1 = c1 = s12 = c12 = c0 = s0 = math.nan
-    # Foot in the (rotated) abad frame, before the abad rotation.
-    x = -l1 * s1 - l2 * s12
-    y = c.y[i]
-    z = -l1 * c1 - l2 * c12
-    hx, hy, hz = c.p_BH[i]
-    p = (hx + x, hy + (c0 * y - s0 * z), hz + (s0 * y + c0 * z))
+    # Thigh t = Ry(a1) d_knee and shank e = Ry(a1 + a2) d_foot (x, z), in the ab/ad frame.
+    tx, tz = dkx * c1 + dkz * s1, dkz * c1 - dkx * s1
+    ex, ez = dfx * c12 + dfz * s12, dfz * c12 - dfx * s12
+    # Foot in the (rotated) ab/ad frame, before the ab/ad rotation; y is constant.
+    x = dhx + tx + ex
+    z = dhz + tz + ez
+    ry, rz = c0 * y - s0 * z, s0 * y + c0 * z
+    p = (hx + x, hy + ry, hz + rz)
     if not jacobian:
         return p, None
-    # Partials of the pre-abad foot coordinates (x, z); y is constant. dx/dq1 = z.
-    dz_dq1, dz_dq2 = l1 * s1 + l2 * s12, l2 * s12
-    J = (0.0, z, -l2 * c12,
-         -s0 * y - c0 * z, -s0 * dz_dq1, -s0 * dz_dq2,
-         c0 * y - s0 * z, c0 * dz_dq1, c0 * dz_dq2)
+    # Column j: axis_j x (foot - joint_j) in B. For the ab/ad joint s0 x x (ry, rz); for
+    # the hip and knee Rx(a0) applied to y x (vx, vz) = (vz, -vx), v = t + e resp. e.
+    vx, vz = tx + ex, tz + ez
+    m1, m2 = g1 * -vx, g2 * -ex
+    J = (0.0, g1 * vz, g2 * ez,
+         -g0 * rz, -s0 * m1, -s0 * m2,
+         g0 * ry, c0 * m1, c0 * m2)
     return p, J
 
 
-def _ik(px: float, py: float, pz: float, i: int, c: _Consts) -> tuple[float, float, float]:
-    """Joint angles of leg i reaching the foot center (px, py, pz) (see :func:`leg_ik`)."""
-    l1, l2, lo, hi = c.l1, c.l2, c.lo, c.hi
-    hx, hy, hz = c.p_BH[i]
+def _ik(px: float, py: float, pz: float, c: tuple) -> tuple[float, float, float]:
+    """Joint angles of a leg with the constants ``c`` of :func:`_ik_consts` reaching the
+    foot center (px, py, pz) (see :func:`leg_ik`)."""
+    (hx, hy, hz, y, dhx, dhz, dkx, dkz, dfx, dfz, g0, g1, g2, kd, delta, lk2, lf2, lklf2,
+     lo0, lo1, lo2, hi0, hi1, hi2, lo1w, lo2w, hi2w) = c
     px, py, pz = px - hx, py - hy, pz - hz
     dist = math.hypot(math.hypot(px, py), pz)
     if dist > _FAR_TARGET:
@@ -329,34 +462,41 @@ def _ik(px: float, py: float, pz: float, i: int, c: _Consts) -> tuple[float, flo
         px, py, pz = px * scale, py * scale, pz * scale
     if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
         return (math.nan, math.nan, math.nan)
-    y = c.y[i]
 
-    # Abad: (py, pz) = Rx(q0) (y, z), z the foot's depth in the leg plane. Two branches,
-    # z = -+sqrt(.); take the foot-below-hip one (z <= 0) unless only the other respects
-    # the abad limits (the two differ by more than the 1.6 rad abad range).
+    # Ab/ad: (py, pz) = Rx(a0) (y, z), y the lateral offset and z the foot's depth in the
+    # leg plane. Two branches, z = -+sqrt(.); take the foot-below-hip one (z <= 0) unless
+    # only the other respects the ab/ad limits.
     depth = math.sqrt(max(py * py + pz * pz - y * y, 0.0))
     angle_p = math.atan2(pz, py)
-    q0 = wrap_angle(angle_p - math.atan2(-depth, y))
-    if not lo[0] <= q0 <= hi[0]:
-        q0_up = wrap_angle(angle_p - math.atan2(depth, y))
-        q0 = q0_up if lo[0] <= q0_up <= hi[0] else min(max(q0, lo[0]), hi[0])
-    # Leg-plane depth for the (possibly clipped) abad angle.
-    z = -math.sin(q0) * py + math.cos(q0) * pz
+    q0 = g0 * wrap_angle(angle_p - math.atan2(-depth, y))
+    if not lo0 <= q0 <= hi0:
+        q0_up = g0 * wrap_angle(angle_p - math.atan2(depth, y))
+        q0 = q0_up if lo0 <= q0_up <= hi0 else min(max(q0, lo0), hi0)
+    a0 = g0 * q0
+    # Leg-plane depth for the (possibly clipped) ab/ad angle; (vx, vz) from the hip joint.
+    z = -math.sin(a0) * py + math.cos(a0) * pz
+    vx, vz = px - dhx, z - dhz
 
-    # Knee from the law of cosines; r^2 = l1^2 + l2^2 + 2 l1 l2 cos(q2).
-    cos_q2 = (px * px + z * z - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-    q2 = -math.acos(min(max(cos_q2, -1.0), 1.0))
-    q2 = min(max(q2, lo[2]), hi[2])
-    # Hip pitch: the foot direction angle (from -z toward -x) minus the knee's share,
-    # taken modulo 2 pi into the limits (or to the nearer limit).
-    phi = math.atan2(-px, -z)
-    q1 = _wrap_into(phi - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2)), lo[1], hi[1])
+    # Knee from the law of cosines: |v|^2 = lk^2 + lf^2 + 2 lk lf cos(phi), phi the angle
+    # from the thigh to the shank, of the sign of the knee direction.
+    cos_phi = (vx * vx + vz * vz - lk2 - lf2) / lklf2
+    phi = kd * math.acos(min(max(cos_phi, -1.0), 1.0))
+    q2 = g2 * (phi + delta)
+    if not lo2w <= q2 <= hi2w:  # else within the limits and the window already
+        q2 = _wrap_into(q2, lo2w, lo2, hi2)
+    # Hip: the direction of v minus that of w = d_knee + Ry(a2) d_foot (the leg as the
+    # knee shapes it), taken modulo 2 pi into the limits (or to the nearer limit).
+    a2 = g2 * q2
+    s2, c2 = math.sin(a2), math.cos(a2)
+    wx, wz = dkx + (dfx * c2 + dfz * s2), dkz + (dfz * c2 - dfx * s2)
+    q1 = _wrap_into(g1 * (math.atan2(-vx, -vz) - math.atan2(-wx, -wz)), lo1w, lo1, hi1)
     return (q0, q1, q2)
 
 
-def _wrap_into(a: float, lo: float, hi: float) -> float:
-    """The angle equal to ``a`` modulo 2 pi in [lo, hi], else the limit nearer to it [rad]."""
-    a = lo + (a - lo) % (2.0 * math.pi)
+def _wrap_into(a: float, lo_w: float, lo: float, hi: float) -> float:
+    """The angle equal to ``a`` modulo 2 pi in [lo_w, lo_w + 2 pi), if it is <= hi, else the
+    limit (lo or hi) nearer to it [rad]."""
+    a = lo_w + (a - lo_w) % (2.0 * math.pi)
     if a <= hi:
         return a
     return hi if a - hi < lo + 2.0 * math.pi - a else lo

@@ -14,7 +14,7 @@ from drake_qmpc import robot
 from drake_qmpc.core import leg_kinematics as lk
 
 GEOM = lk.DEFAULT_GEOMETRY
-LO, HI = np.array(GEOM.q_lower), np.array(GEOM.q_upper)
+LO, HI = np.array(GEOM.q_lower[0]), np.array(GEOM.q_upper[0])  # the legs share them
 
 
 @pytest.fixture(scope="module")
@@ -317,3 +317,226 @@ def test_core_does_not_import_pydrake():
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module]
             assert not any(n and n.startswith("pydrake") for n in names)
+
+
+# --- The default robot: the same numbers as the fixed-geometry formulas -------------------
+
+
+def _in_plane_fk_jac(q0, q1, q2, i):
+    """The earlier closed forms of the default robot's legs (in-plane, collinear links),
+    operation by operation: the general formulas must reproduce them bit for bit (the
+    closed loop's logs did not change when the leg became general)."""
+    import math
+
+    l1, l2, y = GEOM.l_thigh, GEOM.l_calf, GEOM.abad_to_hip[i]
+    s1, c1 = math.sin(q1), math.cos(q1)
+    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    c0, s0 = math.cos(q0), math.sin(q0)
+    x = -l1 * s1 - l2 * s12
+    z = -l1 * c1 - l2 * c12
+    hx, hy, hz = GEOM.hip_positions[i]
+    p = (hx + x, hy + (c0 * y - s0 * z), hz + (s0 * y + c0 * z))
+    dz_dq1, dz_dq2 = l1 * s1 + l2 * s12, l2 * s12
+    J = (0.0, z, -l2 * c12,
+         -s0 * y - c0 * z, -s0 * dz_dq1, -s0 * dz_dq2,
+         c0 * y - s0 * z, c0 * dz_dq1, c0 * dz_dq2)
+    return p, J
+
+
+def _in_plane_ik_knee_hip(px, pz_plane, lo, hi):
+    """The earlier knee and hip formulas of the default robot's IK (law of cosines between
+    two collinear links), from the foot in the leg plane relative to the hip."""
+    import math
+
+    l1, l2 = GEOM.l_thigh, GEOM.l_calf
+    cos_q2 = (px * px + pz_plane * pz_plane - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    q2 = min(max(-math.acos(min(max(cos_q2, -1.0), 1.0)), lo[2]), hi[2])
+    a = math.atan2(-px, -pz_plane) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
+    a = lo[1] + (a - lo[1]) % (2.0 * math.pi)
+    if a > hi[1]:
+        a = hi[1] if a - hi[1] < lo[1] + 2.0 * math.pi - a else lo[1]
+    return a, q2
+
+
+def test_default_geometry_reproduces_the_in_plane_formulas_exactly():
+    import math
+
+    rng = np.random.default_rng(11)
+    for q12 in rng.uniform(GEOM.q_lower_all - 0.5, GEOM.q_upper_all + 0.5, size=(300, 12)):
+        p, J = lk.foot_positions_and_jacobians(q12)
+        assert lk.foot_positions(q12) == p
+        for i in range(4):
+            p_ref, J_ref = _in_plane_fk_jac(*q12[3 * i : 3 * i + 3].tolist(), i)
+            assert p[i] == p_ref and J[i] == J_ref  # bit for bit
+        targets = np.array(p) + rng.normal(scale=0.1, size=(4, 3))
+        q_ik = lk.leg_ik(targets)[0]
+        for i in range(4):
+            q0 = q_ik[3 * i]
+            hx, hy, hz = GEOM.hip_positions[i]
+            px, py, pz = (targets[i] - [hx, hy, hz]).tolist()
+            z = -math.sin(q0) * py + math.cos(q0) * pz
+            assert (q_ik[3 * i + 1], q_ik[3 * i + 2]) == _in_plane_ik_knee_hip(px, z, LO, HI)
+
+
+# --- General legs: offsets in x, y, z, axis signs, knee directions ------------------------
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _general_geometry(rng: np.random.Generator) -> lk.LegGeometry:
+    """A random quadruped: offsets with x, y and z parts, random axis signs and knee
+    directions, per-leg limits (some spanning more than a turn)."""
+    side = np.array([1.0, -1.0, 1.0, -1.0])
+    front = np.array([1.0, 1.0, -1.0, -1.0])
+    hip_positions = np.column_stack([0.25 * front, 0.08 * side, rng.uniform(-0.02, 0.02, 4)])
+    hip_offsets = np.column_stack([rng.uniform(-0.06, 0.06, 4), rng.uniform(0.0, 0.1, 4) * side,
+                                   rng.uniform(-0.03, 0.03, 4)])
+    knee_offsets = np.column_stack([rng.uniform(-0.05, 0.05, 4), rng.uniform(0.0, 0.1, 4) * side,
+                                    -rng.uniform(0.15, 0.3, 4)])
+    foot_offsets = np.column_stack([rng.uniform(-0.09, 0.09, 4), rng.uniform(0.0, 0.03, 4) * side,
+                                    -rng.uniform(0.15, 0.35, 4)])
+    signs = rng.choice([-1, 1], size=(4, 3))
+    knees = rng.choice([-1, 1], size=4)
+    lo = np.tile([-0.8, -1.2, -9.4], (4, 1))
+    hi = np.tile([0.8, 4.0, 9.4], (4, 1))
+    return lk.LegGeometry(
+        hip_positions=hip_positions.tolist(), hip_offsets=hip_offsets.tolist(),
+        knee_offsets=knee_offsets.tolist(), foot_offsets=foot_offsets.tolist(),
+        axis_signs=signs.tolist(), knee_directions=knees.tolist(), foot_radius=0.025,
+        q_lower=lo.tolist(), q_upper=hi.tolist())
+
+
+def _fk_matrices(q_leg, geom: lk.LegGeometry, i: int) -> np.ndarray:
+    """p_BF = p_BH + Rx(s0 q0) (d_hip + Ry(s1 q1) (d_knee + Ry(s2 q2) d_foot)), by matrices."""
+    s0, s1, s2 = geom.axis_signs[i]
+    q0, q1, q2 = q_leg
+    return np.array(geom.hip_positions[i]) + _rx(s0 * q0) @ (
+        np.array(geom.hip_offsets[i]) + _ry(s1 * q1) @ (
+            np.array(geom.knee_offsets[i]) + _ry(s2 * q2) @ np.array(geom.foot_offsets[i])))
+
+
+def _bend(q_knee: float, geom: lk.LegGeometry, i: int) -> float:
+    """The angle from the thigh to the shank about +y in (-pi, pi] [rad]."""
+    (dkx, _, dkz), (dfx, _, dfz) = geom.knee_offsets[i], geom.foot_offsets[i]
+    a = geom.axis_signs[i][2] * q_knee + np.arctan2(dfx, dfz) - np.arctan2(dkx, dkz)
+    return float(np.angle(np.exp(1j * a)))
+
+
+def _on_ik_branch(q_leg, geom: lk.LegGeometry, i: int, margin: float = 1e-2) -> bool:
+    """True if q_leg is the solution leg_ik picks: foot below the ab/ad axis in the leg
+    plane, knee bent as knee_directions says, hip and knee in their wrapping windows."""
+    s0 = geom.axis_signs[i][0]
+    u = _rx(-s0 * q_leg[0]) @ (_fk_matrices(q_leg, geom, i) - geom.hip_positions[i])
+    b = _bend(q_leg[2], geom, i) * geom.knee_directions[i]
+    lo, hi = np.array(geom.q_lower[i]), np.array(geom.q_upper[i])
+    mid = 0.5 * (lo + hi)
+    in_window = all(max(lo[j], mid[j] - np.pi) <= q_leg[j] < min(hi[j], mid[j] + np.pi)
+                    for j in (1, 2))
+    return u[2] < -margin and margin < b < np.pi - margin and in_window
+
+
+def _random_q(rng, geom: lk.LegGeometry, n: int) -> np.ndarray:
+    """(n, 12) angles within the limits and within a turn of the limits' middle [rad]."""
+    lo, hi = geom.q_lower_all, geom.q_upper_all
+    mid = 0.5 * (lo + hi)
+    return rng.uniform(np.maximum(lo, mid - np.pi), np.minimum(hi, mid + np.pi), size=(n, 12))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_general_fk_and_jacobian(seed):
+    rng = np.random.default_rng(100 + seed)
+    geom = _general_geometry(rng)
+    h = 1e-6
+    for q12 in _random_q(rng, geom, 20):
+        p, J = lk.foot_positions_and_jacobians(q12, geom)
+        np.testing.assert_array_equal(lk.foot_positions(q12, geom), p)
+        J = np.array(J).reshape(4, 3, 3)
+        for i in range(4):
+            q_leg = q12[3 * i : 3 * i + 3]
+            np.testing.assert_allclose(p[i], _fk_matrices(q_leg, geom, i), atol=1e-14)
+            for j in range(3):
+                dq = h * np.eye(3)[j]
+                dp = (_fk_matrices(q_leg + dq, geom, i) - _fk_matrices(q_leg - dq, geom, i)) / (2 * h)
+                np.testing.assert_allclose(J[i][:, j], dp, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_general_ik_round_trip_on_the_branch(seed):
+    rng = np.random.default_rng(200 + seed)
+    geom = _general_geometry(rng)
+    n_same = 0
+    for q12 in _random_q(rng, geom, 150):
+        p = np.array(lk.foot_positions(q12, geom))
+        q_ik = np.array(lk.leg_ik(p, geom=geom)[0])
+        assert np.all(q_ik >= geom.q_lower_all) and np.all(q_ik <= geom.q_upper_all)
+        for i in range(4):
+            if _on_ik_branch(q12[3 * i : 3 * i + 3], geom, i):
+                np.testing.assert_allclose(q_ik[3 * i : 3 * i + 3], q12[3 * i : 3 * i + 3],
+                                           atol=1e-8)
+                n_same += 1
+    assert n_same > 100  # of 600 legs: the branch test is exercised
+
+
+def test_knee_direction_picks_the_branch():
+    # The same leg both ways: the IK bends the knee to the side it is told.
+    for kd in (lk.KNEE_BACKWARD, lk.KNEE_FORWARD):
+        geom = lk.LegGeometry(knee_directions=(kd,) * 4, q_lower=((-0.8, -3.0, -3.0),) * 4,
+                              q_upper=((0.8, 3.0, 3.0),) * 4)
+        q = lk.nominal_joint_positions(geom)
+        assert np.all(np.sign(q[2::3]) == kd)
+        np.testing.assert_allclose(np.array(lk.foot_positions(q, geom)),
+                                   lk.nominal_foot_positions_base(geom), atol=1e-12)
+
+
+def test_axis_sign_turns_the_angle_the_other_way():
+    flipped = lk.LegGeometry(axis_signs=((-1, -1, -1),) * 4, knee_directions=(-1,) * 4,
+                             q_lower=((-0.8, -3.0, 0.5),) * 4, q_upper=((0.8, 1.5, 2.7),) * 4)
+    rng = np.random.default_rng(7)
+    for q12 in _random_q_legs(rng, 10):
+        np.testing.assert_allclose(fk(q12), lk.foot_positions(-q12, flipped), atol=1e-15)
+    np.testing.assert_allclose(lk.nominal_joint_positions(flipped), -lk.nominal_joint_positions(),
+                               atol=1e-12)
+
+
+def test_wide_limits_give_the_angle_nearest_their_middle():
+    # Limits of three turns (ANYmal's knees): the IK answers within half a turn of 0.
+    geom = lk.LegGeometry(q_lower=((-0.8, -9.4, -9.4),) * 4, q_upper=((0.8, 9.4, 9.4),) * 4)
+    q = lk.nominal_joint_positions(geom)
+    np.testing.assert_allclose(q, lk.nominal_joint_positions(), atol=1e-12)
+    rng = np.random.default_rng(8)
+    for p in rng.uniform([-0.5, -0.5, -0.6], [0.5, 0.5, 0.3], size=(50, 4, 3)):
+        q = np.array(lk.leg_ik(p, geom=geom)[0])
+        assert np.all(np.isfinite(q)) and np.all(np.abs(q) <= np.pi)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("hip_positions", ((0.0, 0.0, 0.0),) * 3, "hip_positions must be 4 rows"),
+        ("knee_offsets", ((0.0, 0.0, np.nan),) * 4, "knee_offsets must be 4 rows"),
+        ("foot_offsets", ((0.0, 0.1, 0.0),) * 4, "foot_offsets: leg FL has no length"),
+        ("axis_signs", ((1, 0, 1),) * 4, "axis_signs must be"),
+        ("knee_directions", (1, -1, 0, 1), "knee_directions must be"),
+        ("knee_directions", (1, -1, 1), "knee_directions must be"),
+        ("q_lower", ((0.0, 0.0, 0.0),) * 4, "leg FL knee: q_lower 0.0 is not below"),
+        ("foot_radius", -0.01, "foot_radius"),
+    ],
+)
+def test_bad_geometry_raises_value_error_naming_the_field(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        lk.LegGeometry(**{field: value})
+
+
+def test_geometry_is_hashable_and_compares_by_value():
+    g = lk.LegGeometry(hip_positions=[list(r) for r in GEOM.hip_positions])  # lists in
+    assert g == GEOM and hash(g) == hash(GEOM)
+    assert isinstance(g.hip_positions[0], tuple)
+    assert lk.LegGeometry(foot_radius=0.03) != GEOM
