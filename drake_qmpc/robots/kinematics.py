@@ -76,8 +76,11 @@ def LegGeometryFromPlant(plant, plant_context, *, base_body: str,
     :data:`~drake_qmpc.core.leg_kinematics.KNEE_BACKWARD`) is, in this order: the one
     given in ``knee_directions``; else the side of straight the knee's joint limits
     allow, when they allow one side only (Unitree robots, HyQ); else the side the knee is
-    bent to in ``plant_context`` (set it to the standing configuration: Solo12's and
-    ANYmal's limits allow both sides); else a ``ValueError``.
+    bent to in ``plant_context``, the angle from the thigh to the shank (ANYmal's curved
+    shanks are bent at the zero configuration already; Solo12's straight legs need the
+    standing configuration in the context); else a ``ValueError``. With each robot's
+    standing pose of example-robot-data (SRDF "standing") in the context, the rule gives
+    that pose's branch for all of go1, a1, go2, b1, laikago, solo12, anymal_b/c and hyq.
 
     Args:
         plant: a finalized ``MultibodyPlant``.

@@ -232,6 +232,19 @@ def test_ik_inverts_fk_on_the_knee_branch(robot: Robot):
     assert err < 1e-8, err
 
 
+def test_ik_of_any_target_is_finite_within_limits(robot: Robot):
+    rng = np.random.default_rng(4)
+    geom = robot.geom
+    hips = np.array(geom.hip_positions)
+    targets = [hips + rng.normal(scale=scale, size=(4, 3)) for scale in (0.01, 0.3, 3.0)
+               for _ in range(30)]
+    targets += [hips, np.full((4, 3), 1e300), np.tile([1e-300, -1e300, 1e300], (4, 1))]
+    for p in targets:
+        q, qd = lk.leg_ik(p, rng.normal(size=(4, 3)), geom=geom)
+        assert np.all(np.isfinite(q)) and np.all(np.isfinite(qd)), p
+        assert np.all(q >= geom.q_lower_all) and np.all(q <= geom.q_upper_all), p
+
+
 def test_ik_picks_the_standing_pose(robot: Robot):
     q = robot.standing_q()
     if q is None:
