@@ -222,7 +222,12 @@ class StagedDir:
                     return final
                 except OSError as err:
                     if moved and not final.exists():
-                        os.rename(aside / final.name, final)  # put the earlier run back
+                        try:
+                            os.rename(aside / final.name, final)  # put the earlier run back
+                        except OSError as back:
+                            # Another run committed meanwhile: it replaces the earlier one.
+                            if back.errno not in _TAKEN:
+                                raise
                     if err.errno not in _TAKEN:
                         raise
             finally:
