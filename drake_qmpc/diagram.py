@@ -16,17 +16,14 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, EventStatus
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSink
 
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.mpc_qp import MpcConfig
-from drake_qmpc.robot import (
-    BASE_BODY_NAME,
-    NOMINAL_BASE_HEIGHT,
-    AddQuadruped,
-    SetStandingState,
-)
+from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
+from drake_qmpc.robots.spec import load_robot_spec
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.systems.estimator import StateEstimator
@@ -50,15 +47,17 @@ class QuadrupedDiagram:
     monitor: FallMonitor
     loggers: dict[str, VectorLogSink]
     scenario: Scenario
+    # The robot as the controllers see it (canonical leg order; see drake_qmpc.core.model).
+    model: QuadrupedModel
     visualizer: object = None
     duration: float = 0.0
 
 
-#: Logged signals: name -> (system attribute, output port, period [s]). A logger samples
+#: Logged signals: name -> (system, output port (None: the system is a port), period [s]). A logger samples
 #: at the end of a step, before that time's updates: the MPC's entries logged at t are
 #: from the solve at t - mpc_period, the plan in force over [t - mpc_period, t).
 _LOGS = {
-    "plant_state": ("plant", "state", 0.01),
+    "plant_state": ("plant_state", None, 0.01),  # the true state, canonical layout
     "body_state": ("estimator", "body_state", 0.01),
     "body_reference": ("reference", "body_reference", 0.01),
     "contact_forces": ("mpc", "contact_forces", None),  # every MPC update
@@ -83,8 +82,9 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     """
     scenario.validate()
     builder = DiagramBuilder()
-    plant, scene_graph, _ = AddQuadruped(builder, scenario.plant, payload=scenario.payload,
-                                         terrain=scenario.terrain)
+    plant, scene_graph, _, model = AddQuadruped(
+        builder, load_robot_spec(scenario.robot), scenario.plant, payload=scenario.payload,
+        terrain=scenario.terrain)
     plant.set_name("plant")
 
     body_reference = scenario.make_reference()
@@ -92,27 +92,39 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     mpc_cfg: MpcConfig = dataclasses.replace(scenario.mpc)
     if scenario.mpc_mass_from_plant:
         # The controller does not know about the payload.
-        mpc_cfg.mass = float(plant.CalcTotalMass(plant.CreateDefaultContext())) - \
-            scenario.payload.mass
+        mpc_cfg.mass = model.mass
+    mpc_cfg.inertia = model.mpc_inertia(mpc_cfg.inertia_source, mpc_cfg.inertia)
 
-    estimator = builder.AddNamedSystem(
-        "estimator", StateEstimator(scenario.estimator, scenario.sensor_noise))
+    estimator = builder.AddNamedSystem("estimator", StateEstimator(
+        model, scenario.estimator, scenario.sensor_noise))
     reference = builder.AddNamedSystem("reference", ReferenceGenerator(
-        body_reference, gait, horizon=mpc_cfg.horizon, dt=mpc_cfg.dt,
-        period=scenario.reference_period,
-        foothold=scenario.foothold))
+        model, body_reference, gait, horizon=mpc_cfg.horizon, dt=mpc_cfg.dt,
+        period=scenario.reference_period, foothold=scenario.foothold))
     mpc = builder.AddNamedSystem("mpc", CentroidalMpc(
-        mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure))
-    torque = builder.AddNamedSystem("torque", TorqueController(scenario.torque))
-    monitor = builder.AddNamedSystem("monitor", FallMonitor(
-        plant, base_body_name=BASE_BODY_NAME, nominal_height=NOMINAL_BASE_HEIGHT))
+        mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure,
+        layout=model.state_layout))
+    torque = builder.AddNamedSystem("torque", TorqueController(model, scenario.torque))
+    monitor = builder.AddNamedSystem("monitor", FallMonitor(plant, model))
 
     c = builder.Connect
-    c(plant.get_state_output_port(), estimator.GetInputPort("plant_state"))
+    # The robot's own joint order meets the canonical one (legs FL, FR, RL, RR) in two
+    # places only: the true state read from the plant, and the torques written to it.
+    if model.plant_order_is_canonical:
+        true_state = plant.get_state_output_port()
+        actuation = plant.get_actuation_input_port()
+    else:
+        to_state = builder.AddNamedSystem("plant_state", MatrixGain(model.plant_to_state()))
+        c(plant.get_state_output_port(), to_state.get_input_port())
+        true_state = to_state.get_output_port()
+        to_actuation = builder.AddNamedSystem(
+            "to_actuation", MatrixGain(model.torques_to_actuation()))
+        c(to_actuation.get_output_port(), plant.get_actuation_input_port())
+        actuation = to_actuation.get_input_port()
+    c(true_state, estimator.GetInputPort("plant_state"))
     pushes = None
     if scenario.pushes:  # the plant evaluates this input every step: only wire it if used
         pushes = builder.AddNamedSystem("pushes", PushApplier(
-            scenario.pushes, plant.GetBodyByName(BASE_BODY_NAME).index()))
+            scenario.pushes, plant.GetBodyByName(model.base_body).index()))
         c(pushes.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     estimate = estimator.GetOutputPort("estimated_state")
     if scenario.faults.nan_state:
@@ -127,20 +139,18 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     c(estimate, torque.GetInputPort("estimated_state"))
     c(reference.GetOutputPort("leg_reference"), torque.GetInputPort("leg_reference"))
     c(mpc.GetOutputPort("contact_forces"), torque.GetInputPort("contact_forces"))
-    # The plant's actuation input is in leg order (robot.VerifyStateLayout checks it).
-    c(torque.GetOutputPort("joint_torques"), plant.get_actuation_input_port())
+    c(torque.GetOutputPort("joint_torques"), actuation)
     c(plant.get_state_output_port(), monitor.GetInputPort("plant_state"))
     c(scene_graph.get_query_output_port(), monitor.GetInputPort("geometry_query"))
 
-    systems = {"plant": plant, "estimator": estimator, "reference": reference, "mpc": mpc,
-               "torque": torque, "monitor": monitor, "pushes": pushes}
+    systems = {"plant_state": true_state, "estimator": estimator, "reference": reference,
+               "mpc": mpc, "torque": torque, "monitor": monitor, "pushes": pushes}
     loggers = {}
     for name, (sys_name, port, period) in _LOGS.items():
         system = systems[sys_name]
         if system is None:
             continue
-        out = system.get_state_output_port() if port == "state" and sys_name == "plant" \
-            else system.GetOutputPort(port)
+        out = system if port is None else system.GetOutputPort(port)
         logger = LogVectorOutput(out, builder, publish_period=period or scenario.mpc_period)
         logger.set_name(f"log_{name}")
         loggers[name] = logger
@@ -157,7 +167,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     diagram.set_name(f"quadruped_{scenario.name}")
     return QuadrupedDiagram(diagram=diagram, plant=plant, scene_graph=scene_graph,
                             estimator=estimator, reference=reference, mpc=mpc, torque=torque,
-                            monitor=monitor, loggers=loggers, scenario=scenario, visualizer=visualizer,
+                            monitor=monitor, loggers=loggers, scenario=scenario, model=model,
+                            visualizer=visualizer,
                             duration=scenario.sim_duration(body_reference))
 
 
@@ -176,7 +187,7 @@ class SimulationResult:
 
 def SetInitialState(qd: QuadrupedDiagram, context: Context) -> None:
     """Put the robot in ``context`` (the diagram's) standing level at rest."""
-    SetStandingState(qd.plant, qd.plant.GetMyMutableContextFromRoot(context))
+    SetStandingState(qd.plant, qd.plant.GetMyMutableContextFromRoot(context), qd.model)
 
 
 def ReadResult(qd: QuadrupedDiagram, context: Context, *, wall_time_s: float = 0.0

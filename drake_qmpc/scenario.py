@@ -35,7 +35,8 @@ from drake_qmpc.core.trajectories import (
 )
 from drake_qmpc.disturbances import Faults, Payload, Push, Terrain
 from drake_qmpc.errors import ConfigError
-from drake_qmpc.robot import PlantConfig
+from drake_qmpc.robots.environment import PlantConfig
+from drake_qmpc.robots.spec import DEFAULT_ROBOT
 
 CONTROLLERS = ("proposed", "convex")
 
@@ -48,6 +49,9 @@ class Scenario:
     name: str = "stand"
     # One line shown by `qmpc list`.
     description: str = "Stand still on four feet."
+    # The robot: a name in models/ (`qmpc list` lists them: table1, the paper's, go1, ...)
+    # or a path to a robot YAML. Its `defaults` apply under the scenario file's values.
+    robot: str = DEFAULT_ROBOT
     # Simulated time [s]; 0 means the length of the reference.
     duration: float = 0.0
     # The offline body reference (Sec. IV-A: generated offline): one parameter dataclass
@@ -89,6 +93,9 @@ class Scenario:
                 f"reference: expected one of "
                 f"{', '.join(c.__name__ for c in typing.get_args(ReferenceParams))}, "
                 f"got {type(self.reference).__name__}")
+        if not isinstance(self.robot, str) or not self.robot:
+            raise ConfigError(f"robot: expected a robot name or a robot YAML path, got "
+                              f"{self.robot!r}")
         for name in ("duration", "mpc_period", "reference_period"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool):
@@ -334,14 +341,25 @@ def list_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(folder.glob("*.yaml"))}
 
 
-def load_scenario(name_or_path: str | Path) -> "Scenario":
+def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> "Scenario":
     """Load a scenario by name (a file in diagrams/) or from a YAML path.
 
+    The values come from, in this order (a later one wins): the code's defaults, the
+    robot's ``defaults`` (:mod:`drake_qmpc.robots.spec`), the scenario file.
+
+    Args:
+        name_or_path: a scenario name or a YAML file.
+        robot: the robot (a name in models/ or a robot YAML path) replacing the file's
+            ``robot``; its defaults apply.
+
     Raises:
-        ConfigError: unknown scenario, unreadable file, unknown or mistyped key, bad value.
+        ConfigError: unknown scenario or robot, unreadable file, unknown or mistyped key,
+            bad value.
     """
     import yaml
-    from pydrake.common.yaml import yaml_load, yaml_load_typed
+    from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
+
+    from drake_qmpc.robots.spec import load_robot_spec, scenario_overlay
 
     path = Path(name_or_path)
     if not path.suffix:
@@ -363,8 +381,20 @@ def load_scenario(name_or_path: str | Path) -> "Scenario":
     problem = check_yaml(raw, Scenario)
     if problem:
         raise ConfigError(f"{path}: {problem}")
+    if robot is not None:
+        raw["robot"] = str(robot)
+    robot_name = raw.get("robot", DEFAULT_ROBOT)
+    if Path(robot_name).suffix and not Path(robot_name).is_absolute():
+        # A robot YAML path in a scenario file is relative to the file.
+        candidate = path.parent / robot_name
+        if candidate.is_file() and robot is None:
+            robot_name = raw["robot"] = str(candidate.resolve())
+    spec = load_robot_spec(robot_name)
+    overlay = scenario_overlay(spec, _reference_class(raw.get("reference")))
+    merged = _merged(overlay, raw)
     try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
+        scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(merged),
+                                   defaults=Scenario())
     except Exception as err:  # anything check_yaml lets through
         raise ConfigError(f"{path}: {type(err).__name__}: {err}") from err
     try:
@@ -372,3 +402,30 @@ def load_scenario(name_or_path: str | Path) -> "Scenario":
     except ConfigError as err:
         raise ConfigError(f"{path}: {err}") from err
     return scenario
+
+
+def _reference_class(raw_reference) -> type:
+    """The parameter class a scenario file's ``reference`` names (its tag; no tag or no
+    reference: the first of the union, StandParams)."""
+    options = typing.get_args(ReferenceParams)
+    if isinstance(raw_reference, dict) and "_tag" in raw_reference:
+        tag = raw_reference["_tag"].lstrip("!")
+        for cls in options:
+            if cls.__name__ == tag:
+                return cls
+    return options[0]
+
+
+def _merged(under: dict, over: dict) -> dict:
+    """Parsed YAML ``over`` laid over ``under``: mappings merge key by key (a tagged
+    mapping replaces one of another tag), anything else is replaced, as Drake's loader
+    merges a file into defaults."""
+    out = dict(under)
+    for key, value in over.items():
+        old = out.get(key)
+        if isinstance(value, dict) and isinstance(old, dict) \
+                and value.get("_tag", old.get("_tag")) == old.get("_tag"):
+            out[key] = _merged(old, value)
+        else:
+            out[key] = value
+    return out

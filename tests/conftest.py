@@ -10,6 +10,14 @@ FEET = np.array(
 )
 
 
+@pytest.fixture(scope="session")
+def table1_model():
+    """The QuadrupedModel of the paper's robot, read from its plant."""
+    from drake_qmpc.robot import Table1Model
+
+    return Table1Model()
+
+
 @pytest.fixture
 def robot():
     return {"mass": MASS, "inertia": INERTIA.copy(), "feet": FEET.copy()}

@@ -234,7 +234,7 @@ def test_bad_config_and_missing_models_raise(tmp_path):
         _PlantConfig(discrete_contact_approximation="tamsi").validate()
     with pytest.raises(ValueError, match="multibody.time_step"):
         robot.AddQuadruped(DiagramBuilder(), _PlantConfig(time_step=0.0))
-    with pytest.raises(QmpcError, match="package.xml"):
+    with pytest.raises(QmpcError, match="table1.yaml"):
         robot.AddQuadruped(DiagramBuilder(), models_dir=tmp_path)
 
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from drake_qmpc.core.foothold import FootholdConfig, horizon_footholds
 from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.layout import STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, hip_pitch_positions_base
 from drake_qmpc.core.leg_reference import LegReferencePlanner
 from drake_qmpc.core.mpc_qp import MpcCommand, MpcReference
@@ -43,11 +44,12 @@ class MotionGenerator:
         period: the grid the caller evaluates on (its update period) [s].
         foothold: parameters of the Raibert heuristic.
         geometry: leg geometry (hips for the footholds, kinematics).
+        layout: the layout of the estimated state.
     """
 
     def __init__(self, body_reference: BodyReference, gait: Gait, *, horizon: int, dt: float,
                  period: float, foothold: FootholdConfig | None = None,
-                 geometry: LegGeometry = DEFAULT_GEOMETRY):
+                 geometry: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE):
         self.body_reference = body_reference
         # Its own copy of the gait, read on this generator's grid (Gait.sample_on_grid).
         self.gait = Gait(gait.config)
@@ -58,7 +60,7 @@ class MotionGenerator:
         self._foothold.validate()
         self._p_BH = hip_pitch_positions_base(geometry)
         self._legs = LegReferencePlanner(self.gait, gait.config.swing_height,
-                                         self._foothold, geometry)
+                                         self._foothold, geometry, layout)
         # The leg references need the body reference at every tick, the MPC command on
         # its horizon: both read one grid sampled ahead.
         self._grid = GridSampler(body_reference, period)

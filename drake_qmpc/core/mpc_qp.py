@@ -41,6 +41,9 @@ from drake_qmpc.core.so3 import log_so3
 
 GRAVITY = (0.0, 0.0, -9.81)
 
+#: The values of ``MpcConfig.inertia_source`` (drake_qmpc.core.model.INERTIA_SOURCES).
+INERTIA_SOURCES = ("table", "composite", "base")
+
 
 @dataclass
 class MpcConfig:
@@ -55,6 +58,10 @@ class MpcConfig:
     mass: float = 12.4
     # Principal moments of inertia (I_x, I_y, I_z) of the base [kg m^2] (Table I).
     inertia: list[float] = field(default_factory=lambda: [0.067, 0.272, 0.324])
+    # Where the diagram takes the MPC's inertia from: "table" (`inertia` above, e.g. the
+    # paper's Table I), "composite" (the whole robot's composite rigid-body inertia about
+    # its CoM in the nominal stance) or "base" (the base body's alone), both from the plant.
+    inertia_source: str = "table"
     # Friction coefficient mu of Eq. (5) (Table I).
     mu: float = 0.5
     # Normal-force bounds f^L, f^U of a stance foot [N].
@@ -91,6 +98,9 @@ class MpcConfig:
         inertia = np.asarray(self.inertia, dtype=float)
         if inertia.shape != (3,) or not np.all(np.isfinite(inertia)) or np.any(inertia <= 0):
             raise ValueError(f"inertia must be 3 positive moments, got {self.inertia}")
+        if self.inertia_source not in INERTIA_SOURCES:
+            raise ValueError(f"inertia_source must be one of {INERTIA_SOURCES}, got "
+                             f"{self.inertia_source!r}")
         if not (self.mu >= 0 and np.isfinite(self.mu)):
             raise ValueError(f"mu must be nonnegative, got {self.mu}")
         if not (0.0 <= self.f_min <= self.f_max):

@@ -38,8 +38,9 @@ class TorqueGains:
     # damping [N s/m] per axis (x, y, z).
     kp_cartesian: list[float] = field(default_factory=lambda: [500.0, 500.0, 500.0])
     kd_cartesian: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0])
-    # Actuator effort limit |tau| <= effort_limit [N m] (the URDF's 33.5).
-    effort_limit: float = 33.5
+    # Effort limit |tau| <= effort_limit [N m] on every joint; None: each joint's actuator
+    # limit from the robot's model (the paper's robot: 33.5).
+    effort_limit: float | None = None
     # Joint damping used when an input is not finite [N m s/rad].
     safe_damping: float = 1.0
 
@@ -51,7 +52,7 @@ class TorqueGains:
             val = np.asarray(getattr(self, name), dtype=float)
             if val.shape != (3,) or np.any(val < 0) or not np.all(np.isfinite(val)):
                 raise ValueError(f"{name} must be 3 nonnegative numbers, got {getattr(self, name)}")
-        if not self.effort_limit > 0:
+        if self.effort_limit is not None and not self.effort_limit > 0:
             raise ValueError(f"effort_limit must be > 0, got {self.effort_limit}")
 
 
@@ -111,9 +112,12 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains:
 def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
                     gains: TorqueGains,
                     previous: np.ndarray, has_good: bool,
-                    geom: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE
-                    ) -> tuple[np.ndarray, bool]:
-    """:func:`joint_torques` clipped to ``gains.effort_limit``, never non-finite.
+                    geom: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE,
+                    effort_limits=None) -> tuple[np.ndarray, bool]:
+    """:func:`joint_torques` clipped to the effort limits, never non-finite.
+
+    The limits are ``gains.effort_limit`` if set, else ``effort_limits`` (a number or one
+    per joint [N m], the robot's actuators'); one of them must be given.
 
     If an input or the result is not finite (a finite overflow counts too), the last good
     command ``previous`` is held, or, before there is one (``has_good`` False), the
@@ -135,5 +139,7 @@ def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
             qd = np.nan_to_num(np.asarray(x, dtype=float)[layout.qd], nan=0.0, posinf=0.0,
                                neginf=0.0)
             tau = -gains.safe_damping * qd
-    lim = gains.effort_limit
+    lim = gains.effort_limit if gains.effort_limit is not None else effort_limits
+    if lim is None:
+        raise ValueError("no effort limit: set gains.effort_limit or pass effort_limits")
     return np.clip(tau, -lim, lim), fault

@@ -19,8 +19,8 @@ from drake_qmpc.core.estimation import (
     low_pass_gain,
     perturbed_measurement,
 )
-from drake_qmpc.core.layout import BODY_STATE, STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry
+from drake_qmpc.core.layout import BODY_STATE
+from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
 
 
@@ -37,16 +37,18 @@ class StateEstimator(LeafSystem):
         - foot_positions
         - body_state
 
-    ``estimated_state`` has the plant's layout x = [quat_WB (wxyz), p_WB, q_joints,
-    w_WB_W, v_WB_W, qdot_joints] (37,). ``foot_positions`` (12,) stacks the four feet's
+    ``plant_state`` is the true state in the canonical layout of the robot's ``model``
+    (``model.state_layout``: legs FL, FR, RL, RR), as the diagram's permutation of the
+    plant's state gives it. ``estimated_state`` has the same layout x = [quat_WB (wxyz),
+    p_WB, q_joints, w_WB_W, v_WB_W, qdot_joints] (37,). ``foot_positions`` (12,) stacks the four feet's
     contact points p_WF in world (leg order FL, FR, RL, RR). ``body_state`` (12,) is
     [p_WB, roll-pitch-yaw, v_WB_W, w_WB_W] for logs and plots.
     """
 
-    def __init__(self, config: EstimatorConfig | None = None,
-                 noise: SensorNoise | None = None, geometry: LegGeometry = DEFAULT_GEOMETRY,
-                 layout: VectorLayout = STATE):
+    def __init__(self, model: QuadrupedModel, config: EstimatorConfig | None = None,
+                 noise: SensorNoise | None = None):
         super().__init__()
+        geometry, layout = model.geometry, model.state_layout
         self._cfg = config or EstimatorConfig()
         self._cfg.validate()
         self._noise = noise or SensorNoise()

@@ -10,6 +10,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_qmpc.core.fall import FallCriteria, is_fallen
+from drake_qmpc.core.model import QuadrupedModel
 
 
 class FallMonitor(LeafSystem):
@@ -34,14 +35,15 @@ class FallMonitor(LeafSystem):
     max_tilt [rad], stop_on_fall (0/1)].
 
     Args:
-        plant: the finalized plant; base_body_name: the body that must not touch ground.
-        nominal_height: the standing base height [m].
+        plant: the finalized plant (its own state ordering on ``plant_state``).
+        model: the robot: its base must not touch the ground; its nominal standing height.
         criteria: default thresholds; period: time between checks [s].
     """
 
-    def __init__(self, plant: MultibodyPlant, *, base_body_name: str, nominal_height: float,
+    def __init__(self, plant: MultibodyPlant, model: QuadrupedModel, *,
                  criteria: FallCriteria | None = None, period: float = 0.01,
                  stop_on_fall: bool = True):
+        base_body_name, nominal_height = model.base_body, model.nominal_base_height
         super().__init__()
         criteria = criteria or FallCriteria()
         criteria.validate()

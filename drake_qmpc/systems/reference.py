@@ -12,8 +12,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import Gait
-from drake_qmpc.core.layout import BODY_STATE, FOOT_POSITIONS, LEG_REFERENCE, STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry
+from drake_qmpc.core.layout import BODY_STATE, FOOT_POSITIONS, LEG_REFERENCE
+from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.motion import MotionGenerator
 from drake_qmpc.core.trajectories import BodyReference
 
@@ -40,12 +40,14 @@ class ReferenceGenerator(LeafSystem):
     State: the swing legs' bookkeeping [was_stance (4), lift-off points (12)] (discrete).
     """
 
-    def __init__(self, body_reference: BodyReference, gait: Gait, *, horizon: int, dt: float,
-                 period: float = 0.002, foothold: FootholdConfig | None = None,
-                 geometry: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE):
+    def __init__(self, model: QuadrupedModel, body_reference: BodyReference, gait: Gait, *,
+                 horizon: int, dt: float, period: float = 0.002,
+                 foothold: FootholdConfig | None = None):
         super().__init__()
+        layout = model.state_layout
         self._motion = MotionGenerator(body_reference, gait, horizon=horizon, dt=dt,
-                                       period=period, foothold=foothold, geometry=geometry)
+                                       period=period, foothold=foothold,
+                                       geometry=model.geometry, layout=layout)
         self._v = layout.v
         self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
         self._feet_port = self.DeclareVectorInputPort("foot_positions", FOOT_POSITIONS.size)

@@ -4,8 +4,8 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_qmpc.core.layout import LEG_REFERENCE, STATE, TORQUE_INFO, VectorLayout
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry
+from drake_qmpc.core.layout import LEG_REFERENCE, TORQUE_INFO
+from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.torques import TorqueGains, guarded_torques
 
 
@@ -23,18 +23,19 @@ class TorqueController(LeafSystem):
         - joint_torques
         - torque_info
 
-    ``joint_torques`` (12,) in leg order [N m], clipped to the effort limits, never
+    ``joint_torques`` (12,) in leg order [N m], clipped to the effort limits
+    (``gains.effort_limit``, else the robot's actuators' in ``model``), never
     non-finite: if an input is not finite, the controller holds its last good command
     or, before it has one, damps the joints; each such update counts in ``torque_info``.
     """
 
-    def __init__(self, gains: TorqueGains | None = None,
-                 geometry: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE):
+    def __init__(self, model: QuadrupedModel, gains: TorqueGains | None = None):
         super().__init__()
         self._gains = gains or TorqueGains()
         self._gains.validate()
-        self._geom = geometry
-        self._layout = layout
+        self._limits = np.asarray(model.effort_limits, dtype=float)
+        self._geom = model.geometry
+        self._layout = layout = model.state_layout
         n = layout.q.stop - layout.q.start
         self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
         self._leg_port = self.DeclareVectorInputPort("leg_reference", LEG_REFERENCE.size)
@@ -56,7 +57,7 @@ class TorqueController(LeafSystem):
             np.asarray(self._state_port.Eval(context)), np.asarray(self._leg_port.Eval(context)),
             np.asarray(self._force_port.Eval(context)), self._gains,
             context.get_discrete_state(self._tau).get_value(), has_good > 0.5, self._geom,
-            self._layout)
+            self._layout, self._limits)
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._faults).SetFromVector(
             [count + fault, float(fault), 1.0 if (has_good > 0.5 or not fault) else 0.0])

@@ -12,12 +12,12 @@ def step(system, context):
     context.SetDiscreteState(values)
 
 
-def test_outputs_match_plant(plant_and_context):
+def test_outputs_match_plant(table1_model, plant_and_context):
     plant, pctx = plant_and_context
     rng = np.random.default_rng(0)
     q = np.tile([0.1, 0.8, -1.6], 4) + rng.normal(scale=0.1, size=12)
     x = standing_state(plant, pctx, rpy=(0.1, -0.2, 0.7), p=(0.3, -0.1, 0.29), q=q)
-    est = StateEstimator(EstimatorConfig(velocity_cutoff_hz=0.0))
+    est = StateEstimator(table1_model, EstimatorConfig(velocity_cutoff_hz=0.0))
     ctx = est.CreateDefaultContext()
     est.GetInputPort("plant_state").FixValue(ctx, x)
     step(est, ctx)
@@ -32,10 +32,10 @@ def test_outputs_match_plant(plant_and_context):
     np.testing.assert_allclose(body[:6], [0.3, -0.1, 0.29, 0.1, -0.2, 0.7], atol=1e-10)
 
 
-def test_velocity_low_pass(plant_and_context):
+def test_velocity_low_pass(table1_model, plant_and_context):
     plant, pctx = plant_and_context
     cfg = EstimatorConfig(velocity_cutoff_hz=20.0)
-    est = StateEstimator(cfg)
+    est = StateEstimator(table1_model, cfg)
     ctx = est.CreateDefaultContext()
     x0 = standing_state(plant, pctx)
     est.GetInputPort("plant_state").FixValue(ctx, x0)
@@ -51,12 +51,12 @@ def test_velocity_low_pass(plant_and_context):
     assert est.GetOutputPort("body_state").Eval(ctx)[6] == pytest.approx(1.0, abs=1e-6)
 
 
-def test_noise_is_seeded_and_off_by_default(plant_and_context):
+def test_noise_is_seeded_and_off_by_default(table1_model, plant_and_context):
     plant, pctx = plant_and_context
     x = standing_state(plant, pctx)
 
     def estimate(noise):
-        est = StateEstimator(EstimatorConfig(velocity_cutoff_hz=0), noise)
+        est = StateEstimator(table1_model, EstimatorConfig(velocity_cutoff_hz=0), noise)
         ctx = est.CreateDefaultContext()
         est.GetInputPort("plant_state").FixValue(ctx, x)
         ctx.SetTime(0.01)
@@ -72,9 +72,9 @@ def test_noise_is_seeded_and_off_by_default(plant_and_context):
     assert not np.array_equal(estimate(noisy), a)
 
 
-def test_nonfinite_measurement_keeps_previous_estimate(plant_and_context):
+def test_nonfinite_measurement_keeps_previous_estimate(table1_model, plant_and_context):
     plant, pctx = plant_and_context
-    est = StateEstimator()
+    est = StateEstimator(table1_model)
     ctx = est.CreateDefaultContext()
     x = standing_state(plant, pctx)
     est.GetInputPort("plant_state").FixValue(ctx, x)
@@ -90,9 +90,9 @@ def test_nonfinite_measurement_keeps_previous_estimate(plant_and_context):
     np.testing.assert_array_equal(est.GetOutputPort("foot_positions").Eval(ctx), feet_before)
 
 
-def test_bad_config_named():
+def test_bad_config_named(table1_model):
     with pytest.raises(ValueError, match="period"):
-        StateEstimator(EstimatorConfig(period=0.0))
+        StateEstimator(table1_model, EstimatorConfig(period=0.0))
 
 
 def test_quaternion_to_rotation_matches_drake():

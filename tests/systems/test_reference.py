@@ -15,7 +15,9 @@ P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
 
 
 def contexts(plant, pctx, system, x, t=0.0):
-    est = StateEstimator()
+    from drake_qmpc.robot import Table1Model
+
+    est = StateEstimator(Table1Model())
     ectx = est.CreateDefaultContext()
     est.GetInputPort("plant_state").FixValue(ectx, x)
     ectx.SetDiscreteState(est.EvalUniquePeriodicDiscreteUpdate(ectx))
@@ -29,10 +31,10 @@ def contexts(plant, pctx, system, x, t=0.0):
     return ctx, feet
 
 
-def test_standing_command_and_leg_reference(plant_and_context):
+def test_standing_command_and_leg_reference(table1_model, plant_and_context):
     plant, pctx = plant_and_context
     x = standing_state(plant, pctx)
-    gen = ReferenceGenerator(stand(duration=2.0), Gait(GaitConfig(name="stand")), horizon=10,
+    gen = ReferenceGenerator(table1_model, stand(duration=2.0), Gait(GaitConfig(name="stand")), horizon=10,
                              dt=0.05)
     ctx, feet = contexts(plant, pctx, gen, x)
     cmd = gen.GetOutputPort("mpc_command").Eval(ctx)
@@ -46,11 +48,11 @@ def test_standing_command_and_leg_reference(plant_and_context):
     assert np.all(leg[STANCE] == 1)
 
 
-def test_trot_command_reference_is_ahead_in_time(plant_and_context):
+def test_trot_command_reference_is_ahead_in_time(table1_model, plant_and_context):
     plant, pctx = plant_and_context
     x = standing_state(plant, pctx, p=(0.5, 0.0, 0.3))
     ref = trot_straight()
-    gen = ReferenceGenerator(ref, Gait(GaitConfig(name="trot")), horizon=5, dt=0.05)
+    gen = ReferenceGenerator(table1_model, ref, Gait(GaitConfig(name="trot")), horizon=5, dt=0.05)
     t = 2.6  # cruising forward
     ctx, _ = contexts(plant, pctx, gen, x, t=t)
     cmd = gen.GetOutputPort("mpc_command").Eval(ctx)

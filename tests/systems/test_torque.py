@@ -23,7 +23,7 @@ def run_update(ctrl, x, leg_ref, forces, ctx=None):
     return np.array(ctrl.GetOutputPort("joint_torques").Eval(ctx)), ctx
 
 
-def test_stance_torque_is_pd_minus_jacobian_transpose_force(plant_and_context):
+def test_stance_torque_is_pd_minus_jacobian_transpose_force(table1_model, plant_and_context):
     """Eqs. (6)-(8) against an independent computation with the plant's Jacobian."""
     plant, pctx = plant_and_context
     rng = np.random.default_rng(1)
@@ -37,7 +37,7 @@ def test_stance_torque_is_pd_minus_jacobian_transpose_force(plant_and_context):
     leg_ref[QD_REF] = rng.normal(scale=0.3, size=12)
     leg_ref[STANCE] = 1.0
     forces = np.tile([3.0, -2.0, 30.0], 4) + rng.normal(scale=2.0, size=12)
-    tau, _ = run_update(TorqueController(gains), x, leg_ref, forces)
+    tau, _ = run_update(TorqueController(table1_model, gains), x, leg_ref, forces)
 
     ctx = pctx.Clone()
     plant.SetPositionsAndVelocities(ctx, x)
@@ -58,7 +58,7 @@ def test_stance_torque_is_pd_minus_jacobian_transpose_force(plant_and_context):
         assert np.allclose(J_all[3 * i:3 * i + 3, others], 0.0)
 
 
-def test_swing_leg_ignores_force_and_torques_are_clipped(plant_and_context):
+def test_swing_leg_ignores_force_and_torques_are_clipped(table1_model, plant_and_context):
     plant, pctx = plant_and_context
     x = standing_state(plant, pctx)
     leg_ref = np.zeros(LEG_REFERENCE_SIZE)
@@ -68,17 +68,17 @@ def test_swing_leg_ignores_force_and_torques_are_clipped(plant_and_context):
     forces = np.zeros(12)
     forces[3:6] = [0, 0, 500.0]  # a force on a swing foot must be ignored
     gains = TorqueGains(kp_cartesian=[0, 0, 0], kd_cartesian=[0, 0, 0])
-    tau, _ = run_update(TorqueController(gains), x, leg_ref, forces)
+    tau, _ = run_update(TorqueController(table1_model, gains), x, leg_ref, forces)
     np.testing.assert_allclose(tau[3:6], 0.0, atol=1e-9)
     forces[:3] = [0, 0, 5000.0]  # huge stance force: clipped at the effort limit
-    tau, _ = run_update(TorqueController(gains), x, leg_ref, forces)
-    assert np.max(np.abs(tau)) == pytest.approx(gains.effort_limit)
+    tau, _ = run_update(TorqueController(table1_model, gains), x, leg_ref, forces)
+    assert np.max(np.abs(tau)) == pytest.approx(max(table1_model.effort_limits))
 
 
-def test_nonfinite_input_holds_last_good_command(plant_and_context):
+def test_nonfinite_input_holds_last_good_command(table1_model, plant_and_context):
     plant, pctx = plant_and_context
     x = standing_state(plant, pctx)
-    ctrl = TorqueController()
+    ctrl = TorqueController(table1_model)
     leg_ref = np.zeros(LEG_REFERENCE_SIZE)
     leg_ref[Q_REF] = x[7:19]
     leg_ref[STANCE] = 1.0
@@ -94,11 +94,11 @@ def test_nonfinite_input_holds_last_good_command(plant_and_context):
     x_bad = x.copy()
     x_bad[0] = np.inf
     x_bad[25:37] = 1.0
-    tau, _ = run_update(TorqueController(), x_bad, leg_ref, forces)
+    tau, _ = run_update(TorqueController(table1_model), x_bad, leg_ref, forces)
     np.testing.assert_allclose(tau, -TorqueGains().safe_damping * np.ones(12))
 
 
-def test_swing_torque_is_pd_plus_foot_impedance(plant_and_context):
+def test_swing_torque_is_pd_plus_foot_impedance(table1_model, plant_and_context):
     """Swing legs: joint PD plus J_B^T (K_p (p_ref - p_BF) + K_d (v_ref - v_BF)), against
     the plant's foot positions and base-frame Jacobians."""
     plant, pctx = plant_and_context
@@ -115,7 +115,7 @@ def test_swing_torque_is_pd_plus_foot_impedance(plant_and_context):
     leg_ref[24:36] = np.tile([0.0, 0.0, -0.28], 4) + rng.normal(scale=0.02, size=12)
     leg_ref[36:48] = rng.normal(scale=0.2, size=12)
     leg_ref[STANCE] = 0.0
-    tau, _ = run_update(TorqueController(gains), x, leg_ref, np.full(12, 100.0))
+    tau, _ = run_update(TorqueController(table1_model, gains), x, leg_ref, np.full(12, 100.0))
 
     ctx = pctx.Clone()
     plant.SetPositionsAndVelocities(ctx, x)

@@ -1,0 +1,184 @@
+"""The world the robot stands in: the MultibodyPlant's options, the ground and terrain,
+and a payload the controller does not know about."""
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import AddContactMaterial, Box, HalfSpace, ProximityProperties
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import CoulombFriction, MultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import SpatialInertia
+
+__all__ = [
+    "CONTACT_MODELS",
+    "DISCRETE_CONTACT_APPROXIMATIONS",
+    "FOOT_FRICTION",
+    "AddGround",
+    "AddPayload",
+    "ContactProperties",
+    "PlantConfig",
+]
+
+_GROUND_VISUAL_SIZE = (20.0, 20.0, 0.02)  # Thin box drawn under z = 0 [m].
+
+
+def _DefaultMultibodyPlantConfig() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(
+        # Discrete update period of the plant [s].
+        time_step=0.001,
+        # "point": the feet are spheres, the ground a half space.
+        contact_model="point",
+        # "lagged" (Drake's default; as fast as "sap" here, ~8.5x real time standing at
+        # 1 ms, and stable at 1-2 ms), "sap" or "similar". Not "tamsi": deprecated in
+        # Drake 1.51, removed after 2026-09-01.
+        discrete_contact_approximation="lagged",
+        # Outputs computed from the state when asked, not stored at every step: nothing
+        # here reads contact results or reaction forces at 1 kHz, and the stored samples
+        # cost ~8 % of a closed-loop trot (the step becomes an unrestricted update, after
+        # which the simulator re-collects every system's witnesses).
+        use_sampled_output_ports=False,
+    )
+
+
+#: The values of ``MultibodyPlantConfig.discrete_contact_approximation`` accepted here.
+DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "sap", "similar")
+#: The values of ``MultibodyPlantConfig.contact_model`` accepted here.
+CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
+
+
+@dataclass
+class PlantConfig:
+    """How the MultibodyPlant and its ground are built.
+
+    The contact parameters were chosen by measurement (standing, 1 ms, explicit joint PD):
+    see ``tests/test_robot.py`` and the numbers in the URDF header.
+    """
+
+    # Drake's own plant options (time step, contact model and approximation, ...), as in
+    # Drake's hardware_sim scenarios; defaults: 1 ms, point contact, "lagged", outputs
+    # not sampled (see _DefaultMultibodyPlantConfig).
+    multibody: MultibodyPlantConfig = field(default_factory=_DefaultMultibodyPlantConfig)
+    # Coulomb friction coefficient of the ground, static = dynamic [-] (Table I: mu 0.5),
+    # used when no terrain is given (a scenario's terrain.friction replaces it).
+    # Drake combines it with the URDF's 0.5 as 2 mu1 mu2 / (mu1 + mu2) = 0.5.
+    ground_friction: float = 0.5
+    # Point-contact stiffness of the ground [N/m]. Combines in series with the URDF's
+    # 1e6 N/m on the feet and the body: 5e5 N/m per contact, 0.066 mm standing penetration.
+    ground_stiffness: float = 1.0e6
+    # Hunt-Crossley dissipation of the ground [s/m] (read by "lagged" and "similar"; the
+    # pair's value is the stiffness-weighted mean with the URDF's 5 s/m).
+    ground_hunt_crossley_dissipation: float = 5.0
+    # Kelvin-Voigt relaxation time of the ground [s] (read by "sap"; the pair's value is
+    # the sum with the URDF's 0.01 s).
+    ground_relaxation_time: float = 0.01
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
+        mbp = self.multibody
+        if not mbp.time_step > 0.0:
+            raise ValueError(
+                f"multibody.time_step must be > 0 (a discrete plant), got {mbp.time_step}")
+        if mbp.discrete_contact_approximation not in DISCRETE_CONTACT_APPROXIMATIONS:
+            raise ValueError(
+                f"multibody.discrete_contact_approximation must be one of "
+                f"{DISCRETE_CONTACT_APPROXIMATIONS}, got {mbp.discrete_contact_approximation!r}")
+        if mbp.contact_model not in CONTACT_MODELS:
+            raise ValueError(f"multibody.contact_model must be one of {CONTACT_MODELS}, got "
+                             f"{mbp.contact_model!r}")
+        if not self.ground_friction >= 0.0:
+            raise ValueError(f"ground_friction must be >= 0, got {self.ground_friction}")
+        for name in ("ground_stiffness", "ground_hunt_crossley_dissipation",
+                     "ground_relaxation_time"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+
+
+class _DropDeformableHalfSpaceWarning(logging.Filter):
+    """Drake warns once per process that the ground half space takes no part in
+    *deformable* contact; there is no deformable body here, so the line is only noise."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "not currently supported for deformable contact" not in record.getMessage()
+
+
+logging.getLogger("drake").addFilter(_DropDeformableHalfSpaceWarning())
+
+#: Friction coefficient of the feet in the URDF (the ground's combines with it).
+FOOT_FRICTION = 0.5
+
+
+def ContactProperties() -> ProximityProperties:
+    """The contact material of the robot's feet and body, as the paper's robot's URDF gives
+    them (friction FOOT_FRICTION, point stiffness 1e6 N/m, Hunt-Crossley dissipation 5 s/m,
+    relaxation time 0.01 s): the geometry added to a URDF whose own is replaced."""
+    props = ProximityProperties()
+    AddContactMaterial(dissipation=5.0, point_stiffness=1.0e6,
+                       friction=CoulombFriction(FOOT_FRICTION, FOOT_FRICTION),
+                       properties=props)
+    props.AddProperty("material", "relaxation_time", 0.01)
+    return props
+
+
+def _GroundProperties(config: PlantConfig, mu: float) -> ProximityProperties:
+    props = ProximityProperties()
+    AddContactMaterial(
+        dissipation=config.ground_hunt_crossley_dissipation,
+        point_stiffness=config.ground_stiffness,
+        friction=CoulombFriction(mu, mu),
+        properties=props,
+    )
+    props.AddProperty("material", "relaxation_time", config.ground_relaxation_time)
+    return props
+
+
+def AddPayload(plant: MultibodyPlant, payload, base_body) -> None:
+    """A 10 cm cube of the payload's mass welded to ``base_body`` at its offset, in a
+    model instance of its own (``payload``), so that the robot's mass leaves it out."""
+    model_instance = plant.AddModelInstance("payload")
+    body = plant.AddRigidBody(
+        "payload", model_instance,
+        SpatialInertia.SolidBoxWithMass(float(payload.mass), 0.1, 0.1, 0.1))
+    plant.WeldFrames(base_body.body_frame(), body.body_frame(),
+                     RigidTransform(np.asarray(payload.offset, dtype=float)))
+    plant.RegisterVisualGeometry(body, RigidTransform(), Box(0.1, 0.1, 0.1), "payload_visual",
+                                 np.array([0.8, 0.5, 0.1, 1.0]))
+
+
+def AddGround(plant: MultibodyPlant, config: PlantConfig, terrain=None) -> None:
+    """Registers a half-space ground (collision) and a thin box (visual) at z = 0, and
+    the terrain's friction patches (1 mm raised boxes) and step (a box from step_x on)."""
+    mu = config.ground_friction
+    if terrain is not None:
+        from drake_qmpc.disturbances import effective_to_ground_friction
+
+        mu = effective_to_ground_friction(terrain.friction, FOOT_FRICTION)
+    props = _GroundProperties(config, mu)
+    world = plant.world_body()
+    if terrain is not None:
+        for i, patch in enumerate(terrain.patches):
+            mu_p = effective_to_ground_friction(patch.friction, FOOT_FRICTION)
+            sx, sy = patch.size
+            X = RigidTransform([patch.center[0], patch.center[1], 0.001 - 0.005])
+            plant.RegisterCollisionGeometry(world, X, Box(sx, sy, 0.01), f"patch_{i}",
+                                            _GroundProperties(config, mu_p))
+            plant.RegisterVisualGeometry(world, X, Box(sx, sy, 0.01), f"patch_{i}_visual",
+                                         np.array([0.5, 0.7, 0.9, 1.0]))
+        if terrain.step_height > 0:
+            h, L = terrain.step_height, 20.0
+            X = RigidTransform([terrain.step_x + 0.5 * L, 0.0, 0.5 * h - 0.05])
+            shape = Box(L, L, h + 0.1)
+            plant.RegisterCollisionGeometry(world, X, shape, "step", props)
+            plant.RegisterVisualGeometry(world, X, shape, "step_visual",
+                                         np.array([0.6, 0.5, 0.4, 1.0]))
+    # The first context made then logs (once per process) that rigid half spaces take no
+    # part in *deformable* contact; there is no deformable body here, so it is harmless.
+    plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "ground", props)
+    # Meshcat does not draw a HalfSpace.
+    plant.RegisterVisualGeometry(
+        world,
+        RigidTransform([0.0, 0.0, -0.5 * _GROUND_VISUAL_SIZE[2]]),
+        Box(*_GROUND_VISUAL_SIZE),
+        "ground_visual",
+        np.array([0.55, 0.6, 0.55, 1.0]),
+    )

@@ -1,0 +1,462 @@
+"""A robot YAML into a Drake MultibodyPlant, and the :class:`QuadrupedModel` read back from it.
+
+:func:`AddQuadruped` parses the robot's URDF and makes good, in code, what published URDFs
+lack:
+
+- **actuators**: one per leg joint that has none, with the URDF's effort limit (or the
+  YAML's ``actuators.effort_limits``); the YAML's rotor inertia and gear ratio on every leg
+  actuator (Drake adds the reflected inertia ``gear_ratio^2 * rotor_inertia`` to the joint,
+  which keeps explicit joint PD stable at a 1 ms step with light links);
+- **contact geometry** (``replace_collision``): the URDF's collision geometry (often meshes
+  Drake cannot use for contact) is dropped, and one sphere at each foot frame and one box
+  on the base (the fall monitor's body contact) take its place; collisions among the
+  robot's own geometries are filtered out;
+- **visual meshes**: a copy of the URDF whose meshes Drake reads
+  (:func:`drake_qmpc.robots.meshes.DrakeReadableUrdf`) where that module is available;
+  else meshes Drake cannot read are dropped with one warning line.
+
+:func:`QuadrupedModelFromPlant` then fills the model from the finalized plant: indices,
+limits, leg geometry, nominal stance and height, mass, composite and base inertia.
+"""
+
+import logging
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from pydrake.geometry import (
+    Box,
+    CollisionFilterDeclaration,
+    GeometrySet,
+    SceneGraph,
+    Sphere,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.multibody.tree import FixedOffsetFrame, ModelInstanceIndex
+from pydrake.systems.framework import Context, DiagramBuilder
+
+from drake_qmpc.core.leg_kinematics import LEG_NAMES, LegGeometry, foot_positions
+from drake_qmpc.core.model import LegModel, QuadrupedModel
+from drake_qmpc.errors import ConfigError
+from drake_qmpc.robots.environment import AddGround, AddPayload, ContactProperties, PlantConfig
+from drake_qmpc.robots.spec import (
+    DEFAULT_ROBOT,
+    RobotSpec,
+    example_robot_data_root,
+    load_robot_spec,
+    resolve_urdf,
+)
+
+__all__ = [
+    "AddQuadruped",
+    "AddRobot",
+    "AddedQuadruped",
+    "CalcFootPositionsInWorld",
+    "QuadrupedModelFromPlant",
+    "SetStandingState",
+]
+
+_log = logging.getLogger(__name__)
+
+#: Mesh files Drake's renderers and Meshcat read.
+_READABLE_MESHES = (".obj", ".gltf")
+
+
+class AddedQuadruped(NamedTuple):
+    """What :func:`AddQuadruped` built (unpacks as a tuple)."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    model_instance: ModelInstanceIndex
+    model: QuadrupedModel
+
+
+def AddQuadruped(
+    builder: DiagramBuilder,
+    spec: RobotSpec | str = DEFAULT_ROBOT,
+    plant_config: PlantConfig | None = None,
+    *,
+    payload=None,
+    terrain=None,
+) -> AddedQuadruped:
+    """Adds the robot of ``spec`` on the ground to ``builder``, finalizes the plant and
+    reads its model.
+
+    Args:
+        builder: receives the plant and scene graph.
+        spec: a robot YAML's spec, or a robot name or YAML path.
+        plant_config: plant options; ``PlantConfig()`` if None.
+        payload: a :class:`drake_qmpc.disturbances.Payload` welded to the base (not part
+            of the model's mass), or None.
+        terrain: a :class:`drake_qmpc.disturbances.Terrain`, or None for flat ground.
+
+    Raises:
+        ConfigError: the robot is unknown, its URDF is missing, or the YAML names a joint,
+            frame or body the URDF lacks (naming the YAML field).
+    """
+    if not isinstance(spec, RobotSpec):
+        spec = load_robot_spec(spec)
+    config = plant_config or PlantConfig()
+    config.validate()
+    plant, scene_graph = AddMultibodyPlant(config.multibody, builder)
+    model_instance = AddRobot(plant, spec)
+    AddGround(plant, config, terrain)
+    if payload is not None and payload.mass > 0:
+        AddPayload(plant, payload, plant.GetBodyByName(spec.base_body, model_instance))
+    plant.Finalize()
+    _FilterSelfCollisions(plant, scene_graph, model_instance)
+    model = QuadrupedModelFromPlant(plant, spec, model_instance)
+    return AddedQuadruped(plant, scene_graph, model_instance, model)
+
+
+def AddRobot(plant: MultibodyPlant, spec: RobotSpec) -> ModelInstanceIndex:
+    """Parses the robot's URDF into ``plant`` (not finalized) and adds what it lacks:
+    actuators, foot frames, contact geometry (see the module docstring)."""
+    urdf = resolve_urdf(spec)
+    parser = Parser(plant)
+    packages = {}
+    if spec.is_example_robot_data:
+        packages["example-robot-data"] = example_robot_data_root()
+    for name, root in packages.items():
+        parser.package_map().Add(name, str(root))
+    readable = _ReadableUrdf(urdf, packages, drop_collisions=spec.replace_collision)
+    try:
+        (model_instance,) = parser.AddModels(file_name=str(readable))
+    except RuntimeError as err:
+        raise ConfigError(f"{spec.source}: urdf: Drake cannot parse {urdf.name}: "
+                          f"{' '.join(str(err).split())}") from None
+    where = spec.source.name if spec.source is not None else spec.name
+    if not plant.HasBodyNamed(spec.base_body, model_instance):
+        raise ConfigError(f"{where}: base_body: no body {spec.base_body!r} in {urdf.name}")
+    efforts = _UrdfEffortLimits(urdf)
+    _AddActuators(plant, spec, model_instance, efforts, where, urdf.name)
+    for leg in LEG_NAMES:
+        frame = _FootFrame(plant, spec, leg, model_instance, where, urdf.name)
+        if spec.replace_collision:
+            X_BF = frame.GetFixedPoseInBodyFrame()
+            plant.RegisterCollisionGeometry(frame.body(), X_BF, Sphere(spec.foot_radius),
+                                            f"{leg}_foot_collision", ContactProperties())
+    if spec.replace_collision:
+        base = plant.GetBodyByName(spec.base_body, model_instance)
+        plant.RegisterCollisionGeometry(base, RigidTransform(np.array(spec.base_box_center)),
+                                        Box(*spec.base_box), "base_collision",
+                                        ContactProperties())
+    return model_instance
+
+
+def _ReadableUrdf(urdf: Path, packages: dict, *, drop_collisions: bool) -> Path:
+    """The URDF, or a copy Drake reads: meshes converted (the meshes module) or dropped,
+    collisions dropped if asked."""
+    try:
+        from drake_qmpc.robots.meshes import DrakeReadableUrdf
+    except ImportError:
+        DrakeReadableUrdf = None
+    text = urdf.read_text()
+    if not drop_collisions and "<mesh" not in text:
+        return urdf
+    if DrakeReadableUrdf is not None:
+        return Path(DrakeReadableUrdf(urdf, package_paths=packages,
+                                      drop_collisions=drop_collisions))
+    return _StrippedUrdf(urdf, packages, drop_collisions)
+
+
+def _StrippedUrdf(urdf: Path, packages: dict, drop_collisions: bool) -> Path:
+    """A copy of the URDF (next to a temporary folder) without the meshes Drake cannot
+    read and, if asked, without collision geometry; one warning line if meshes went."""
+    import hashlib
+    import tempfile
+
+    root = ET.fromstring(urdf.read_bytes())
+    dropped = 0
+    for parent in root.iter():
+        for element in list(parent):
+            if element.tag == "collision" and drop_collisions:
+                parent.remove(element)
+                continue
+            if element.tag not in ("visual", "collision"):
+                continue
+            mesh = element.find("geometry/mesh")
+            if mesh is None:
+                continue
+            name = mesh.get("filename", "")
+            path = _ResolveUri(name, urdf.parent, packages)
+            if path is None or path.suffix.lower() not in _READABLE_MESHES:
+                parent.remove(element)
+                dropped += 1
+            else:
+                mesh.set("filename", str(path))
+    if dropped:
+        _log.warning("%s: dropped %d meshes Drake cannot read (drawn without them)",
+                     urdf.name, dropped)
+    out = ET.tostring(root, encoding="utf-8", xml_declaration=True)
+    folder = Path(tempfile.gettempdir()) / "drake_qmpc_urdf"
+    folder.mkdir(exist_ok=True)
+    target = folder / f"{urdf.stem}-{hashlib.sha256(out).hexdigest()[:16]}.urdf"
+    if not target.is_file():
+        tmp = target.with_suffix(f".{np.random.randint(1 << 30)}.tmp")
+        tmp.write_bytes(out)
+        tmp.replace(target)
+    return target
+
+
+def _ResolveUri(name: str, folder: Path, packages: dict) -> Path | None:
+    if name.startswith("package://"):
+        package, _, rest = name[len("package://"):].partition("/")
+        return packages[package] / rest if package in packages else None
+    if name.startswith("file://"):
+        return Path(name[len("file://"):])
+    return (folder / name).resolve()
+
+
+def _UrdfEffortLimits(urdf: Path) -> dict[str, float]:
+    """Joint name -> the effort of its URDF ``<limit>`` (where given)."""
+    out = {}
+    for joint in ET.fromstring(urdf.read_bytes()).iter("joint"):
+        limit = joint.find("limit")
+        if limit is not None and limit.get("effort") is not None:
+            try:
+                out[joint.get("name")] = float(limit.get("effort"))
+            except ValueError:
+                pass
+    return out
+
+
+def _LegJoint(plant, spec: RobotSpec, leg: str, k: int, model_instance, where, urdf_name):
+    name = spec.legs[leg].joints[k]
+    if not plant.HasJointNamed(name, model_instance):
+        raise ConfigError(f"{where}: legs.{leg}.joints[{k}]: no joint {name!r} in {urdf_name}")
+    joint = plant.GetJointByName(name, model_instance)
+    if joint.num_velocities() != 1 or joint.type_name() != "revolute":
+        raise ConfigError(f"{where}: legs.{leg}.joints[{k}]: {name!r} is a "
+                          f"{joint.type_name()} joint, not a revolute one")
+    return joint
+
+
+def _AddActuators(plant, spec: RobotSpec, model_instance, efforts: dict, where: str,
+                  urdf_name: str) -> None:
+    from pydrake.multibody.tree import JointActuatorIndex
+
+    existing = {}
+    for i in range(plant.num_actuators()):  # (GetJointActuatorIndices needs a finalized plant)
+        actuator = plant.get_joint_actuator(JointActuatorIndex(i))
+        if actuator.model_instance() == model_instance:
+            existing[actuator.joint().name()] = actuator
+    act = spec.actuators
+    for leg in LEG_NAMES:
+        for k in range(3):
+            joint = _LegJoint(plant, spec, leg, k, model_instance, where, urdf_name)
+            actuator = existing.get(joint.name())
+            limit = act.effort_limits[k] if act.effort_limits else efforts.get(joint.name())
+            if actuator is None:
+                if limit is None or not limit > 0:
+                    raise ConfigError(
+                        f"{where}: actuators.effort_limits: {urdf_name} gives joint "
+                        f"{joint.name()!r} no effort limit; set actuators.effort_limits")
+                actuator = plant.AddJointActuator(f"{joint.name()}_motor", joint, limit)
+            elif act.effort_limits:
+                actuator.set_effort_limit(limit)
+            if not math.isfinite(actuator.effort_limit()):
+                raise ConfigError(f"{where}: actuators.effort_limits: joint {joint.name()!r} "
+                                  "has no finite effort limit; set actuators.effort_limits")
+            if act.rotor_inertia > 0:
+                actuator.set_default_rotor_inertia(act.rotor_inertia)
+            if act.gear_ratio > 0:
+                actuator.set_default_gear_ratio(act.gear_ratio)
+
+
+def _FootFrameName(spec: RobotSpec, leg: str) -> str:
+    leg_spec = spec.legs[leg]
+    return leg_spec.foot_frame if not any(leg_spec.foot_offset) else f"{leg}_foot_center"
+
+
+def _FootFrame(plant, spec: RobotSpec, leg: str, model_instance, where: str, urdf_name: str):
+    """The frame at the foot sphere's center (added if the YAML gives an offset)."""
+    leg_spec = spec.legs[leg]
+    if not plant.HasFrameNamed(leg_spec.foot_frame, model_instance):
+        raise ConfigError(f"{where}: legs.{leg}.foot_frame: no frame {leg_spec.foot_frame!r} "
+                          f"in {urdf_name}")
+    frame = plant.GetFrameByName(leg_spec.foot_frame, model_instance)
+    if not any(leg_spec.foot_offset):
+        return frame
+    return plant.AddFrame(FixedOffsetFrame(
+        _FootFrameName(spec, leg), frame, RigidTransform(np.array(leg_spec.foot_offset)),
+        model_instance))
+
+
+def _FilterSelfCollisions(plant: MultibodyPlant, scene_graph: SceneGraph,
+                          model_instance) -> None:
+    """No contact among the robot's own geometries (legs and body)."""
+    ids = [g for body in plant.GetBodyIndices(model_instance)
+           for g in plant.GetCollisionGeometriesForBody(plant.get_body(body))]
+    if len(ids) > 1:
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeWithin(GeometrySet(ids)))
+
+
+# ---------------------------------------------------------------------------------------
+# The model.
+
+
+def QuadrupedModelFromPlant(plant: MultibodyPlant, spec: RobotSpec,
+                            model_instance: ModelInstanceIndex) -> QuadrupedModel:
+    """The :class:`QuadrupedModel` of the robot ``spec`` in the finalized ``plant``.
+
+    Raises:
+        ConfigError: the base is not the plant's floating body, or the legs' kinematics
+            cannot be read (naming the YAML field).
+    """
+    where = spec.source.name if spec.source is not None else spec.name
+    base = plant.GetBodyByName(spec.base_body, model_instance)
+    if not base.is_floating_base_body() or not base.has_quaternion_dofs():
+        raise ConfigError(f"{where}: base_body: {spec.base_body!r} is not the plant's "
+                          "quaternion floating body (name the URDF's root link)")
+    legs, lower, upper, vmax, effort = [], [], [], [], []
+    actuators = {plant.get_joint_actuator(i).joint().index(): plant.get_joint_actuator(i)
+                 for i in plant.GetJointActuatorIndices(model_instance)}
+    for leg in LEG_NAMES:
+        joints = [plant.GetJointByName(n, model_instance) for n in spec.legs[leg].joints]
+        acts = [actuators[j.index()] for j in joints]
+        legs.append(LegModel(
+            name=leg, joints=tuple(j.name() for j in joints),
+            q_index=tuple(int(j.position_start()) for j in joints),
+            v_index=tuple(int(j.velocity_start()) for j in joints),
+            u_index=tuple(int(a.input_start()) for a in acts),
+            foot_frame=_FootFrameName(spec, leg)))
+        lower += [float(j.position_lower_limits()[0]) for j in joints]
+        upper += [float(j.position_upper_limits()[0]) for j in joints]
+        vmax += [float(j.velocity_upper_limits()[0]) for j in joints]
+        effort += [float(a.effort_limit()) for a in acts]
+    context = plant.CreateDefaultContext()
+    geometry = _LegGeometry(plant, context, spec, legs, where)
+    q_nominal = _NominalJointAngles(spec, geometry)
+    partial = {
+        "name": spec.name, "base_body": spec.base_body, "legs": tuple(legs),
+        "geometry": geometry, "foot_radius": float(spec.foot_radius),
+        "q_lower": tuple(lower), "q_upper": tuple(upper), "velocity_limits": tuple(vmax),
+        "effort_limits": tuple(effort), "q_nominal": tuple(float(a) for a in q_nominal),
+        "plant_nq": plant.num_positions(), "plant_nv": plant.num_velocities(),
+        "plant_nu": plant.num_actuated_dofs(),
+        "base_q_start": int(base.floating_positions_start()),
+        "base_v_start": int(base.floating_velocities_start_in_v())}
+    # Height: the lowest foot sphere touching flat ground, to a micrometre (so that a
+    # YAML's 0.28 m depth and 0.02 m radius make 0.30 m, not 0.30000000000000004).
+    stub = QuadrupedModel(**partial, nominal_base_height=1.0, mass=1.0, com_B=(0.0,) * 3,
+                          composite_inertia=((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0)),
+                          base_inertia=((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0)))
+    SetStandingState(plant, context, stub, base_height=0.0)
+    z_feet = CalcFootPositionsInWorld(plant, context, stub)[:, 2]
+    height = round(float(spec.foot_radius - np.min(z_feet)), 6)
+    SetStandingState(plant, context, stub, base_height=height)
+    mass = float(plant.CalcTotalMass(context, [model_instance]))
+    robot_bodies = list(plant.GetBodyIndices(model_instance))
+    M = plant.CalcSpatialInertia(context, base.body_frame(), robot_bodies)
+    welded = [b.index() for b in plant.GetBodiesWeldedTo(base)
+              if b.model_instance() == model_instance]
+    M_base = plant.CalcSpatialInertia(context, base.body_frame(), welded)
+    return QuadrupedModel(
+        **partial, nominal_base_height=height, mass=mass,
+        com_B=tuple(float(a) for a in M.get_com()),
+        composite_inertia=_Rows(M.Shift(M.get_com()).CalcRotationalInertia()),
+        base_inertia=_Rows(M_base.Shift(M_base.get_com()).CalcRotationalInertia()))
+
+
+def _Rows(inertia) -> tuple[tuple[float, float, float], ...]:
+    return tuple(tuple(float(a) for a in row) for row in inertia.CopyToFullMatrix3())
+
+
+def _LegGeometry(plant, context, spec: RobotSpec, legs: list[LegModel], where: str
+                 ) -> LegGeometry:
+    """The legs' kinematics read from the plant."""
+    try:
+        from drake_qmpc.robots.kinematics import LegGeometryFromPlant
+    except ImportError:
+        LegGeometryFromPlant = None
+    if LegGeometryFromPlant is not None:
+        return LegGeometryFromPlant(
+            plant, context, base_body=spec.base_body,
+            legs={leg.name: (*leg.joints, leg.foot_frame) for leg in legs},
+            foot_radius=spec.foot_radius)
+    # Without the general leg kinematics: the paper's leg, if the plant has its numbers.
+    geometry = LegGeometry(foot_radius=float(spec.foot_radius))
+    if not _GeometryMatchesPlant(plant, context, spec, legs, geometry):
+        raise ConfigError(f"{where}: legs: this robot's legs differ from the paper's robot's "
+                          "and the general leg kinematics (drake_qmpc.robots.kinematics) is "
+                          "not available")
+    return geometry
+
+
+def _GeometryMatchesPlant(plant, context, spec, legs, geometry) -> bool:
+    """Whether ``geometry``'s forward kinematics matches the plant's at a few poses."""
+    context = context.Clone()
+    base = plant.GetBodyByName(spec.base_body)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        q = rng.uniform(-0.5, 0.5, 12) + np.tile([0.0, 0.8, -1.5], 4)
+        for leg, angles in zip(legs, q.reshape(4, 3)):
+            for name, a in zip(leg.joints, angles):
+                plant.GetJointByName(name).set_angle(context, float(a))
+        X_WB = plant.EvalBodyPoseInWorld(context, base)
+        p_B = [X_WB.inverse().multiply(
+            plant.GetFrameByName(leg.foot_frame).CalcPoseInWorld(context).translation())
+            for leg in legs]
+        if not np.allclose(np.array(p_B), np.array(foot_positions(q, geometry)), atol=1e-9):
+            return False
+    return True
+
+
+def _NominalJointAngles(spec: RobotSpec, geometry: LegGeometry) -> np.ndarray:
+    from drake_qmpc.core.leg_kinematics import nominal_joint_positions
+
+    if spec.stance.hip_to_foot > 0:
+        return nominal_joint_positions(geometry, spec.stance.hip_to_foot)
+    return np.concatenate([spec.stance.joint_angles[leg] for leg in LEG_NAMES])
+
+
+# ---------------------------------------------------------------------------------------
+# The state of the plant.
+
+
+def SetStandingState(
+    plant: MultibodyPlant,
+    plant_context: Context,
+    model: QuadrupedModel,
+    base_height: float | None = None,
+    q_legs: np.ndarray | None = None,
+) -> None:
+    """Puts the robot level at (0, 0, base_height), at rest, legs at ``q_legs``.
+
+    Args:
+        plant: the finalized plant; plant_context: its context (mutated).
+        model: the robot's model.
+        base_height: base origin height above the ground [m]; the model's nominal height
+            (feet just touching in the nominal stance) if None.
+        q_legs: (12,) joint angles in canonical order [rad]; the nominal stance if None.
+    """
+    z = model.nominal_base_height if base_height is None else float(base_height)
+    q_j = np.array(model.q_nominal) if q_legs is None else np.asarray(q_legs, dtype=float)
+    if q_j.shape != (model.n_joints,):
+        raise ValueError(f"q_legs must have shape ({model.n_joints},), got {q_j.shape}")
+    base = plant.GetBodyByName(model.base_body)
+    plant.SetFreeBodyPose(plant_context, base, RigidTransform([0.0, 0.0, z]))
+    plant.SetFreeBodySpatialVelocity(plant_context, base, SpatialVelocity(np.zeros(6)))
+    for name, angle in zip(model.joint_names, q_j):
+        joint = plant.GetJointByName(name)
+        joint.set_angle(plant_context, float(angle))
+        joint.set_angular_rate(plant_context, 0.0)
+
+
+def CalcFootPositionsInWorld(plant: MultibodyPlant, plant_context: Context,
+                             model: QuadrupedModel) -> np.ndarray:
+    """Foot-sphere centers ``p_WF`` in the world frame.
+
+    Returns:
+        (4, 3) positions in canonical leg order [m]; subtract ``model.foot_radius`` from z
+        for the contact point on flat ground.
+    """
+    return np.stack([plant.GetFrameByName(name).CalcPoseInWorld(plant_context).translation()
+                     for name in model.foot_frames])

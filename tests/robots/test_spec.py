@@ -1,0 +1,67 @@
+"""Robot YAMLs: loading, errors naming the field, and the scenario's load order
+(code defaults -> the robot's defaults -> the scenario file)."""
+
+import pytest
+
+from drake_qmpc.errors import ConfigError
+from drake_qmpc.robots.spec import list_robots, load_robot_spec
+from drake_qmpc.scenario import Scenario, load_scenario
+
+
+def test_table1_is_known_and_its_defaults_are_the_code_defaults():
+    assert "table1" in list_robots()
+    spec = load_robot_spec("table1")
+    assert spec.name == "table1" and not spec.replace_collision
+    for name in ("trot_in_place", "stand"):
+        sc = load_scenario(name)
+        code = Scenario()
+        assert sc.robot == "table1"
+        assert sc.mpc.f_max == code.mpc.f_max and sc.torque == code.torque
+        assert sc.reference.base_height == 0.30
+
+
+def test_unknown_robot_lists_the_known_ones():
+    with pytest.raises(ConfigError, match="unknown robot 'nope'; known: .*table1"):
+        load_robot_spec("nope")
+    with pytest.raises(ConfigError, match="unknown robot"):
+        load_scenario("stand", robot="nope")
+
+
+def _robot_yaml(tmp_path, text: str):
+    base = (list_robots()["table1"]).read_text()
+    path = tmp_path / "mine.yaml"
+    path.write_text(base.replace("urdf: quadruped.urdf",
+                                 f"urdf: {list_robots()['table1'].parent / 'quadruped.urdf'}")
+                    + text)
+    return path
+
+
+def test_robot_defaults_apply_under_the_scenario_file(tmp_path):
+    robot = _robot_yaml(tmp_path, "")
+    text = robot.read_text().replace("f_max: 160.0", "f_max: 99.0").replace(
+        "all: {base_height: 0.30}", "all: {base_height: 0.31}")
+    robot.write_text(text)
+    sc = load_scenario("trot_in_place", robot=str(robot))
+    assert sc.mpc.f_max == 99.0 and sc.reference.base_height == 0.31
+    assert sc.mpc.horizon == 10 and sc.gait.name == "trot"  # the scenario file's
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(f"robot: {robot}\nmpc: {{f_max: 77.0}}\n"
+                        "reference: !StandParams {base_height: 0.29}\n")
+    sc = load_scenario(scenario)
+    assert sc.mpc.f_max == 77.0 and sc.reference.base_height == 0.29
+
+
+@pytest.mark.parametrize("edit, message", [
+    ("defaults:\n  mpc: {horizon: ten}\n", "defaults.mpc.horizon: expected an integer"),
+    ("defaults:\n  references: {trot: {speed: 1.0}}\n", "defaults.references.trot: unknown"),
+    ("defaults:\n  references: {stand: {speed: 1.0}}\n",
+     "defaults.references.stand.speed: unknown key"),
+    ("knees: 3\n", "knees: unknown key"),
+])
+def test_bad_robot_yaml_names_the_field(tmp_path, edit, message):
+    path = _robot_yaml(tmp_path, "")
+    text = path.read_text()
+    text = text[:text.index("\ndefaults:") + 1] + edit if edit.startswith("defaults") else text + edit
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=message):
+        load_robot_spec(path)
