@@ -377,10 +377,17 @@ def _LegGeometry(plant, context, spec: RobotSpec, legs: list[LegModel], where: s
     except ImportError:
         LegGeometryFromPlant = None
     if LegGeometryFromPlant is not None:
-        return LegGeometryFromPlant(
-            plant, context, base_body=spec.base_body,
-            legs={leg.name: (*leg.joints, leg.foot_frame) for leg in legs},
-            foot_radius=spec.foot_radius)
+        from drake_qmpc.core.leg_kinematics import KNEE_BACKWARD, KNEE_FORWARD
+
+        knees = {"backward": KNEE_BACKWARD, "forward": KNEE_FORWARD}
+        try:
+            return LegGeometryFromPlant(
+                plant, context, base_body=spec.base_body,
+                legs={leg.name: (*leg.joints, leg.foot_frame) for leg in legs},
+                foot_radius=spec.foot_radius,
+                knee_directions={leg: knees[spec.legs[leg].knee] for leg in LEG_NAMES})
+        except ValueError as err:
+            raise ConfigError(f"{where}: legs: {err}") from None
     # Without the general leg kinematics: the paper's leg, if the plant has its numbers.
     geometry = LegGeometry(foot_radius=float(spec.foot_radius))
     if not _GeometryMatchesPlant(plant, context, spec, legs, geometry):
