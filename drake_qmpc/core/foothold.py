@@ -42,12 +42,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_qmpc.core.gait import Gait
-from drake_qmpc.core.leg_kinematics import hip_pitch_positions_base
+from drake_qmpc.core.leg_kinematics import foothold_centers_base
 from drake_qmpc.core.trajectories import quintic_smoothstep
 
-DEFAULT_P_BH = hip_pitch_positions_base()
-"""(4, 3) hip-pitch joint positions in the base frame B [m] of the default leg geometry
-(the URDF's): (±0.19, ±0.15, 0). Read-only."""
+DEFAULT_P_BH = foothold_centers_base()
+"""(4, 3) foothold centres in the base frame B [m] of the default leg geometry (the URDF's:
+its hip-pitch joints, (±0.19, ±0.15, 0)); see ``foothold_centers_base``. Read-only."""
 DEFAULT_P_BH.flags.writeable = False
 
 

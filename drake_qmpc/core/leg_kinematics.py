@@ -342,6 +342,20 @@ def hip_pitch_positions_base(geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray
     return geom.p_BH + np.array(geom.hip_offsets)
 
 
+def foothold_centers_base(geom: LegGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """Where the Raibert heuristic centres each foot, in the base frame: below the hip
+    joint at the leg's natural lateral position (the ab/ad joint plus the hip offset, with
+    the lateral offset of the whole leg at zero ab/ad angle: for in-plane legs the hip
+    joint itself; Solo12's and ANYmal's feet sit farther out than their hips).
+
+    Returns:
+        (4, 3) positions [m] (z: the hip joints').
+    """
+    p = hip_pitch_positions_base(geom)
+    p[:, 1] = geom.p_BH[:, 1] + np.asarray(geom.lateral_offsets)
+    return p
+
+
 def nominal_foot_positions_base(
     geom: LegGeometry = DEFAULT_GEOMETRY, hip_to_foot: float = NOMINAL_HIP_TO_FOOT
 ) -> np.ndarray:

@@ -34,7 +34,7 @@ from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LegGeometry,
     foot_positions,
-    hip_pitch_positions_base,
+    foothold_centers_base,
     leg_ik,
 )
 from drake_qmpc.core.so3 import quat_to_rotation_floats
@@ -61,7 +61,7 @@ class LegReferencePlanner:
         self._geom = geometry
         self._swing_height = float(swing_height)
         self._radius = float(geometry.foot_radius)
-        self._p_BH = [tuple(row) for row in hip_pitch_positions_base(geometry).tolist()]
+        self._p_BH = [tuple(row) for row in foothold_centers_base(geometry).tolist()]
 
     def __call__(self, t: float, x: np.ndarray, feet: np.ndarray, liftoff: np.ndarray,
                  v_des: np.ndarray, yaw_rate_des: float) -> np.ndarray:

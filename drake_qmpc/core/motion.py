@@ -24,7 +24,7 @@ import numpy as np
 from drake_qmpc.core.foothold import FootholdConfig, horizon_footholds
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.layout import STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, hip_pitch_positions_base
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foothold_centers_base
 from drake_qmpc.core.leg_reference import LegReferencePlanner
 from drake_qmpc.core.mpc_qp import MpcCommand, MpcReference
 from drake_qmpc.core.trajectories import BodyReference, GridSampler
@@ -58,7 +58,7 @@ class MotionGenerator:
         self.dt = float(dt)
         self._foothold = foothold or FootholdConfig()
         self._foothold.validate()
-        self._p_BH = hip_pitch_positions_base(geometry)
+        self._p_BH = foothold_centers_base(geometry)
         self._legs = LegReferencePlanner(self.gait, gait.config.swing_height,
                                          self._foothold, geometry, layout)
         # The leg references need the body reference at every tick, the MPC command on

@@ -3,6 +3,8 @@ plant built from models/quadruped.urdf (a MultibodyPlant only, no Simulator)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.geometry import Role, Sphere
@@ -540,3 +542,23 @@ def test_geometry_is_hashable_and_compares_by_value():
     assert g == GEOM and hash(g) == hash(GEOM)
     assert isinstance(g.hip_positions[0], tuple)
     assert lk.LegGeometry(foot_radius=0.03) != GEOM
+
+
+def test_foothold_centres_sit_at_the_legs_natural_lateral_position():
+    from drake_qmpc.core.leg_kinematics import (
+        LegGeometry,
+        foot_positions,
+        foothold_centers_base,
+        hip_pitch_positions_base,
+    )
+
+    # In-plane legs (the default): the hip joints themselves.
+    np.testing.assert_array_equal(foothold_centers_base(), hip_pitch_positions_base())
+    # A leg with lateral offsets in the thigh and shank (as Solo12's): the foot of the leg
+    # hanging straight down (all angles zero) lies below the centre.
+    base = LegGeometry()
+    geom = dataclasses.replace(base, knee_offsets=tuple(
+        (x, y + (0.03 if i % 2 == 0 else -0.03), z)
+        for i, (x, y, z) in enumerate(base.knee_offsets)))
+    feet = np.array(foot_positions(np.zeros(12), geom)).reshape(4, 3)
+    np.testing.assert_allclose(foothold_centers_base(geom)[:, :2], feet[:, :2], atol=1e-12)
