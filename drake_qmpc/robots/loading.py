@@ -125,11 +125,16 @@ def AddRobot(plant: MultibodyPlant, spec: RobotSpec) -> ModelInstanceIndex:
     for name, root in packages.items():
         parser.package_map().Add(name, str(root))
     readable = _ReadableUrdf(urdf, packages, drop_collisions=spec.replace_collision)
+    drake_log = logging.getLogger("drake")
+    quiet = _HarmlessParserWarnings()
+    drake_log.addFilter(quiet)
     try:
         (model_instance,) = parser.AddModels(file_name=str(readable))
     except RuntimeError as err:
         raise ConfigError(f"{spec.source}: urdf: Drake cannot parse {urdf.name}: "
                           f"{' '.join(str(err).split())}") from None
+    finally:
+        drake_log.removeFilter(quiet)
     where = spec.source.name if spec.source is not None else spec.name
     if not plant.HasBodyNamed(spec.base_body, model_instance):
         raise ConfigError(f"{where}: base_body: no body {spec.base_body!r} in {urdf.name}")
@@ -147,6 +152,19 @@ def AddRobot(plant: MultibodyPlant, spec: RobotSpec) -> ModelInstanceIndex:
                                         Box(*spec.base_box), "base_collision",
                                         ContactProperties())
     return model_instance
+
+
+class _HarmlessParserWarnings(logging.Filter):
+    """Drake's parser warnings that published URDFs trigger by the dozen and that change
+    nothing here: joint friction (unsupported, ignored) and the inertia of near-massless
+    links (frames, sensors) that fails Drake's physical-validity test."""
+
+    _NOISE = ("non-zero value for the 'friction' attribute",
+              "did not pass the test CouldBePhysicallyValid")
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        message = record.getMessage()
+        return not any(noise in message for noise in self._NOISE)
 
 
 def _ReadableUrdf(urdf: Path, packages: dict, *, drop_collisions: bool) -> Path:

@@ -1,0 +1,38 @@
+# Unitree A1 (example-robot-data 6.0.0, a1_description): 13.7 kg, 0.2 m thigh and calf;
+# the URDF has no actuators (added here with its 33.5 N m effort limits). Install the real
+# robots' files with pip install -e '.[robots]'.
+name: a1
+description: "Unitree A1 (13.7 kg; 0.2 m thigh and calf)."
+urdf: example-robot-data:robots/a1_description/urdf/a1.urdf
+# The URDF's root link ("trunk" is welded to it at the identity).
+base_body: base
+legs:
+  FL: {joints: [FL_hip_joint, FL_thigh_joint, FL_calf_joint], foot_frame: FL_foot}
+  FR: {joints: [FR_hip_joint, FR_thigh_joint, FR_calf_joint], foot_frame: FR_foot}
+  RL: {joints: [RL_hip_joint, RL_thigh_joint, RL_calf_joint], foot_frame: RL_foot}
+  RR: {joints: [RR_hip_joint, RR_thigh_joint, RR_calf_joint], foot_frame: RR_foot}
+foot_radius: 0.02
+# The SRDF's "standing" pose (hip 0.8, knee -1.81) puts the feet 0.245 m below the hips.
+stance: {hip_to_foot: 0.24}
+# The reflected inertia of the 6.33:1 gearbox on the actuators the URDF lacks.
+actuators: {rotor_inertia: 0.000111842, gear_ratio: 6.33}
+base_box: [0.267, 0.194, 0.114]
+defaults:
+  mpc:
+    inertia_source: composite
+    f_max: 170.0
+  torque:
+    kd_stance: [1.0, 1.0, 1.0]
+    kp_swing: [20.0, 20.0, 20.0]
+    kd_swing: [1.0, 1.0, 1.0]
+    kp_cartesian: [700.0, 700.0, 700.0]
+    kd_cartesian: [15.0, 15.0, 15.0]
+  gait: {period: 0.5, swing_height: 0.08}
+  foothold: {max_step: 0.25}
+  references:
+    all: {base_height: 0.26}
+    trot_straight: {cruise_speed: 0.5}
+    stand_attitude: {roll_amplitude: 0.3141592653589793, pitch_amplitude: 0.3141592653589793,
+                     yaw_amplitude: 0.3926990816987241}
+    trot_circle_attitude: {speed: 0.4, roll_amplitude: 0.2617993877991494,
+                           pitch_amplitude: 0.2617993877991494}
