@@ -2,12 +2,12 @@
 
     qmpc --version
     qmpc list
-    qmpc run SCENARIO [--controller proposed|convex|both] [--out DIR [--overwrite]]
-                      [--duration S] [--no-replay] [--seed N]
+    qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|both]
+                      [--out DIR [--overwrite]] [--duration S] [--no-replay] [--seed N]
     qmpc sweep [--config SWEEP.yaml] [--out DIR] [--jobs N] [--duration S]
     qmpc bench [--json] [...]
 
-Expected errors (unknown scenario, bad YAML or key, bad option value, unwritable output
+Expected errors (unknown scenario or robot, bad YAML or key, bad option value, unwritable output
 folder, an output folder that holds a run without ``--overwrite``) print one line
 ``qmpc: error: ...`` on stderr and exit with code 2; nothing is written then. Ctrl-C exits
 with 130, SIGTERM with 143, and leave nothing behind either.
@@ -68,19 +68,25 @@ def _tqdm_progress(controller: str, duration: float) -> Iterator[Callable[[float
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
+    """The scenarios, then the robots (``--robot``), one line each: name and description."""
+    from drake_qmpc.robots.spec import list_robots, load_robot_spec
     from drake_qmpc.scenario import list_scenarios, load_scenario
 
-    names = list_scenarios()
-    width = max((len(n) for n in names), default=0)
+    scenarios, robots = list_scenarios(), list_robots()
+    width = max((len(n) for n in [*scenarios, *robots]), default=0)
     failed = 0
-    for name in names:
-        try:
-            description = load_scenario(name).description
-        except QmpcError as err:
-            print(f"qmpc: error: {_one_line(err)}", file=sys.stderr)
-            failed += 1
-            continue
-        print(f"{name.ljust(width)}  {description}")
+    for names, describe in ((scenarios, lambda n: load_scenario(n).description),
+                            (robots, lambda n: load_robot_spec(n).description)):
+        if names is robots:
+            print("\nrobots (qmpc run SCENARIO --robot ROBOT):")
+        for name in names:
+            try:
+                description = describe(name)
+            except QmpcError as err:
+                print(f"qmpc: error: {_one_line(err)}", file=sys.stderr)
+                failed += 1
+                continue
+            print(f"{name.ljust(width)}  {description}")
     return EXIT_USAGE if failed else EXIT_OK
 
 
@@ -96,6 +102,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         replay=not args.no_replay,
         seed=args.seed,
         progress=_tqdm_progress,
+        robot=args.robot,
     )
     metrics = {c: r.metrics for c, r in outcome.runs.items()}
     first = next(iter(metrics.values()))
@@ -170,7 +177,7 @@ def _make_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    p_list = sub.add_parser("list", help="list the scenarios of diagrams/")
+    p_list = sub.add_parser("list", help="list the scenarios of diagrams/ and the robots of models/")
     p_list.set_defaults(func=_cmd_list)
     p_run = sub.add_parser(
         "run", help="simulate a scenario and write metrics, logs, plots and a replay"
@@ -179,6 +186,13 @@ def _make_parser() -> argparse.ArgumentParser:
         "scenario",
         metavar="SCENARIO",
         help="a scenario name (see `qmpc list`) or a path to a YAML file",
+    )
+    p_run.add_argument(
+        "--robot",
+        metavar="ROBOT",
+        default=None,
+        help="the robot (see `qmpc list`) or a robot YAML, replacing the scenario's; its "
+        "defaults apply under the scenario's values",
     )
     p_run.add_argument(
         "--controller",

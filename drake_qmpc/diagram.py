@@ -20,6 +20,7 @@ from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSin
 
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.layout import log_layouts
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.mpc_qp import MpcConfig
 from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
@@ -183,6 +184,8 @@ class SimulationResult:
     fall_time_s: float | None
     mpc_solves: int
     mpc_fallbacks: int
+    # The layout of each log, column names from the robot's joints (core.layout.log_layouts).
+    log_layouts: dict = dataclasses.field(default_factory=dict)
 
 
 def SetInitialState(qd: QuadrupedDiagram, context: Context) -> None:
@@ -201,7 +204,8 @@ def ReadResult(qd: QuadrupedDiagram, context: Context, *, wall_time_s: float = 0
     fell, t_fall = qd.monitor.GetFall(qd.monitor.GetMyContextFromRoot(context))
     return SimulationResult(logs=logs, sim_time_s=context.get_time(), wall_time_s=wall_time_s,
                             fell=fell, fall_time_s=t_fall, mpc_solves=n_solves,
-                            mpc_fallbacks=n_fallbacks)
+                            mpc_fallbacks=n_fallbacks,
+                            log_layouts=log_layouts(qd.model.joint_names))
 
 
 def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,

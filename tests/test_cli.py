@@ -22,9 +22,16 @@ def _one_error_line(capsys) -> str:
     return lines[0]
 
 
-def test_list_prints_one_line_per_scenario(capsys):
+def test_list_prints_one_line_per_scenario_and_robot(capsys):
+    from drake_qmpc.robots.spec import list_robots
+
     assert main(["list"]) == 0
-    lines = capsys.readouterr().out.splitlines()
+    out = capsys.readouterr().out
+    scenarios, robots = out.split("\nrobots")
+    robot_lines = robots.splitlines()[1:]
+    assert [ln.split()[0] for ln in robot_lines] == sorted(list_robots())
+    assert any(ln.startswith("go1 ") and "Unitree" in ln for ln in robot_lines)
+    lines = scenarios.splitlines()
     assert len(lines) == len(list_scenarios())
     names = [ln.split()[0] for ln in lines]
     assert names == sorted(list_scenarios())
@@ -130,6 +137,7 @@ def test_bad_scenario_file_exits_2_naming_the_problem(tmp_path, capsys, filename
         (["stand", "--controller", "mit"], "invalid choice: 'mit'"),
         (["stand", "--seed", "-2"], "--seed"),
         (["stand", "--duration", "soon"], "invalid float value"),
+        (["stand", "--robot", "nosuch"], "unknown robot 'nosuch'; known: a1, anymal_c, go1"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, args, expected):
@@ -202,3 +210,33 @@ def test_no_command_prints_usage_and_exits_2(capsys):
     assert main([]) == 2
     assert "usage: qmpc" in capsys.readouterr().err
     assert main(["--help"]) == 0
+
+
+def test_robot_yaml_naming_a_missing_joint_exits_2_naming_it(tmp_path, capsys):
+    from drake_qmpc.robots.spec import list_robots
+
+    text = list_robots()["table1"].read_text().replace(
+        "urdf: quadruped.urdf", f"urdf: {list_robots()['table1'].parent / 'quadruped.urdf'}")
+    robot = tmp_path / "bad.yaml"
+    robot.write_text(text.replace("RL_hip_pitch, RL_knee", "RL_hip_pitch, RL_kne"))
+    out = tmp_path / "out"
+    assert main(["run", "stand", "--robot", str(robot), "--out", str(out)]) == 2
+    line = _one_error_line(capsys)
+    assert "legs.RL.joints[2]: no joint 'RL_kne' in quadruped.urdf" in line
+    robot.write_text(text.replace("foot_frame: FR_calf", "foot_frame: FR_shin"))
+    assert main(["run", "stand", "--robot", str(robot), "--out", str(out)]) == 2
+    assert "legs.FR.foot_frame: no frame 'FR_shin'" in _one_error_line(capsys)
+    assert not out.exists()
+
+
+def test_real_robot_without_the_extra_says_how_to_install_it(tmp_path, capsys, monkeypatch):
+    import importlib.metadata
+
+    def missing(name):
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    out = tmp_path / "out"
+    assert main(["run", "stand", "--robot", "go1", "--out", str(out)]) == 2
+    assert "pip install -e '.[robots]'" in _one_error_line(capsys)
+    assert not out.exists()

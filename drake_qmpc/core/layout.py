@@ -92,16 +92,26 @@ SOLVE_INFO = VectorLayout("solve_info", [
     ("n_vars", ("n_vars",)), ("iterations", ("iterations",)),
     ("n_solves", ("n_solves",)), ("n_fallbacks", ("n_fallbacks",)),
     ("stance", tuple(f"stance_{leg}" for leg in LEG_NAMES))])
-#: The legs' references (52,): q_ref, qdot_ref, foot-center positions p_BF_ref and
-#: velocities v_BF_ref in the base frame, stance flags.
-LEG_REFERENCE = VectorLayout("leg_reference", [
-    ("q_ref", tuple(f"{j}_ref" for j in JOINT_NAMES)),
-    ("qd_ref", tuple(f"{j}_dot_ref" for j in JOINT_NAMES)),
-    ("p_foot", tuple(f"p_BF_{leg}_{a}_ref" for leg in LEG_NAMES for a in _XYZ)),
-    ("v_foot", tuple(f"v_BF_{leg}_{a}_ref" for leg in LEG_NAMES for a in _XYZ)),
-    ("stance", tuple(f"stance_{leg}" for leg in LEG_NAMES))])
-#: Joint torques in leg order (12,).
-JOINT_TORQUES = VectorLayout("joint_torques", [("tau", tuple(f"{j}_tau" for j in JOINT_NAMES))])
+def leg_reference_layout(joints: Sequence[str]) -> VectorLayout:
+    """The legs' references (52,): q_ref, qdot_ref, foot-center positions p_BF_ref and
+    velocities v_BF_ref in the base frame, stance flags."""
+    return VectorLayout("leg_reference", [
+        ("q_ref", tuple(f"{j}_ref" for j in joints)),
+        ("qd_ref", tuple(f"{j}_dot_ref" for j in joints)),
+        ("p_foot", tuple(f"p_BF_{leg}_{a}_ref" for leg in LEG_NAMES for a in _XYZ)),
+        ("v_foot", tuple(f"v_BF_{leg}_{a}_ref" for leg in LEG_NAMES for a in _XYZ)),
+        ("stance", tuple(f"stance_{leg}" for leg in LEG_NAMES))])
+
+
+def joint_torques_layout(joints: Sequence[str]) -> VectorLayout:
+    """Joint torques in leg order (12,)."""
+    return VectorLayout("joint_torques", [("tau", tuple(f"{j}_tau" for j in joints))])
+
+
+#: The legs' references (52,) and the joint torques (12,) of the canonical joints (the
+#: blocks are the same for every 12-joint robot; only the column names differ).
+LEG_REFERENCE = leg_reference_layout(JOINT_NAMES)
+JOINT_TORQUES = joint_torques_layout(JOINT_NAMES)
 #: The torque controller's ``torque_info`` (2,).
 TORQUE_INFO = VectorLayout("torque_info", [("fault_count", ("fault_count",)),
                                            ("fault_flag", ("fault_flag",))])
@@ -112,11 +122,17 @@ FALL = VectorLayout("fall", [("fell", ("fell",)), ("fall_time_s", ("fall_time_s"
 WRENCH = VectorLayout("push_wrench", [("torque", ("tx", "ty", "tz")),
                                       ("force", ("fx", "fy", "fz"))])
 
-#: The layout of every logged signal, by log name (drake_qmpc.diagram's loggers).
-LOG_LAYOUTS: dict[str, VectorLayout] = {
-    "plant_state": STATE, "body_state": BODY_STATE, "body_reference": BODY_STATE,
-    "contact_forces": CONTACT_FORCES, "solve_info": SOLVE_INFO,
-    "joint_torques": JOINT_TORQUES, "torque_info": TORQUE_INFO,
-    "leg_reference": LEG_REFERENCE, "body_contact": BODY_CONTACT, "push_wrench": WRENCH,
-    "fall": FALL,
-}
+def log_layouts(joints: Sequence[str] = JOINT_NAMES) -> dict[str, VectorLayout]:
+    """The layout of every logged signal, by log name (drake_qmpc.diagram's loggers), for
+    a robot whose joints (canonical order) are named ``joints``."""
+    return {
+        "plant_state": plant_state_layout(joints), "body_state": BODY_STATE,
+        "body_reference": BODY_STATE, "contact_forces": CONTACT_FORCES,
+        "solve_info": SOLVE_INFO, "joint_torques": joint_torques_layout(joints),
+        "torque_info": TORQUE_INFO, "leg_reference": leg_reference_layout(joints),
+        "body_contact": BODY_CONTACT, "push_wrench": WRENCH, "fall": FALL,
+    }
+
+
+#: The layout of every logged signal of the canonical joint names.
+LOG_LAYOUTS: dict[str, VectorLayout] = log_layouts()

@@ -42,14 +42,16 @@ BODY_POSE_SOURCES = {
 }
 
 
-def log_columns(name: str, width: int) -> list[str]:
-    """Names of the ``width`` columns of the log ``name``, from its layout
-    (:data:`drake_qmpc.core.layout.LOG_LAYOUTS`).
+def log_columns(name: str, width: int, layouts: Mapping | None = None) -> list[str]:
+    """Names of the ``width`` columns of the log ``name``, from its layout in ``layouts``
+    (a robot's: :func:`drake_qmpc.core.layout.log_layouts`, as
+    ``SimulationResult.log_layouts`` holds them; by default
+    :data:`drake_qmpc.core.layout.LOG_LAYOUTS`, the canonical joint names).
 
     A log without a layout, or whose width differs from its layout's, gets the names
     ``<name>_0``, ``<name>_1``, ...
     """
-    layout = LOG_LAYOUTS.get(name)
+    layout = (LOG_LAYOUTS if layouts is None else layouts).get(name)
     if layout is not None and layout.size == width:
         return list(layout.columns)
     return [f"{name}_{i}" for i in range(width)]
@@ -104,15 +106,16 @@ def body_pose(logs: Logs, source: str = "plant_state") -> tuple[np.ndarray, np.n
     return t, pose[:, 0:3], pose[:, 3:6]
 
 
-def write_log(path: Path, logs: Logs) -> None:
-    """Write the logs to ``path`` (``log.npz``) with the names of their columns."""
+def write_log(path: Path, logs: Logs, layouts: Mapping | None = None) -> None:
+    """Write the logs to ``path`` (``log.npz``) with the names of their columns (from
+    ``layouts``, see :func:`log_columns`)."""
     arrays: dict[str, np.ndarray] = {}
     columns = {}
     for name in logs:
         t, x = _series(logs, name)
         arrays[f"{name}_t"] = t
         arrays[f"{name}_x"] = x
-        columns[name] = log_columns(name, x.shape[1])
+        columns[name] = log_columns(name, x.shape[1], layouts)
     np.savez_compressed(path, columns=np.array(json.dumps(columns)), **arrays)
 
 

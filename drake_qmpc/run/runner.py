@@ -111,6 +111,7 @@ def prepare_scenario(
     *,
     duration: float | None = None,
     seed: int | None = None,
+    robot: str | None = None,
 ) -> Scenario:
     """Load a scenario, apply the overrides and give it the name of its output folder.
 
@@ -119,6 +120,9 @@ def prepare_scenario(
             :class:`~drake_qmpc.scenario.Scenario` (not modified).
         duration: simulated time [s] replacing the scenario's, > 0; None keeps it.
         seed: the seed of the estimator noise (``sensor_noise.seed``), >= 0; None keeps it.
+        robot: a robot name in ``models/`` or a robot YAML replacing the scenario's; its
+            ``defaults`` apply under a scenario file's values (for a ``Scenario`` object
+            only its ``robot`` is replaced). The folder's name then ends in ``-<robot>``.
 
     Returns:
         The validated scenario (its reference built once to check its parameters). Its
@@ -136,13 +140,17 @@ def prepare_scenario(
         raise ConfigError(f"--seed must be a nonnegative integer, got {seed}")
     if isinstance(scenario, Scenario):
         sc, label = scenario, scenario.name
+        if robot is not None:
+            sc = dataclasses.replace(sc, robot=str(robot))
     elif isinstance(scenario, str | Path):
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, robot=robot)
         label = Path(scenario).stem if Path(scenario).suffix else str(scenario)
     else:
         raise ConfigError(
             f"scenario must be a name, a path or a Scenario, got {type(scenario).__name__}"
         )
+    if robot is not None:
+        label = f"{label}-{Path(str(robot)).stem}"
     sc = dataclasses.replace(sc, name=_check_label(label))
     if duration is not None:
         sc = dataclasses.replace(sc, duration=float(duration))
@@ -152,6 +160,12 @@ def prepare_scenario(
         )
     sc.validate()
     sc.make_reference()  # fail now, not after the output folder exists
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_qmpc.robots.loading import AddQuadruped
+
+    # The robot loads (its files are installed; the YAML's joints and frames are in them).
+    AddQuadruped(DiagramBuilder(), sc.robot, sc.plant)
     return sc
 
 
@@ -259,7 +273,7 @@ def _simulate(
 def _write_controller(folder: Path, run: ControllerRun) -> None:
     folder.mkdir(exist_ok=True)
     write_json(folder / "metrics.json", run.metrics)
-    write_log(folder / "log.npz", run.result.logs)
+    write_log(folder / "log.npz", run.result.logs, run.result.log_layouts)
     write_scenario(folder / "scenario.yaml", run.scenario)
     write_plots(
         {run.controller: run.result.logs},
@@ -281,6 +295,7 @@ def RunScenario(
     replay: bool = True,
     seed: int | None = None,
     progress: ProgressFactory | None = None,
+    robot: str | None = None,
 ) -> RunOutcome:
     """Simulate a scenario with one or both controllers and write the artefacts.
 
@@ -295,18 +310,19 @@ def RunScenario(
         replay: record the run in a Meshcat and write ``replay.html``.
         seed: the seed of the estimator noise (``sensor_noise.seed``).
         progress: optional progress reporter (see :data:`ProgressFactory`).
+        robot: the robot replacing the scenario's (see :func:`prepare_scenario`).
 
     Returns:
         The output folder and each controller's run.
 
     Raises:
-        ConfigError: bad scenario, controller, duration or seed (nothing is written).
+        ConfigError: bad scenario, robot, controller, duration or seed (nothing is written).
         OutputDirError: the output folder cannot be written, holds an earlier run (without
             ``overwrite``), or another run committed to it meanwhile (nothing is written).
         Terminated: SIGTERM (in the main thread; nothing is written).
     """
     controllers = controllers_of(controller)
-    sc = prepare_scenario(scenario, duration=duration, seed=seed)
+    sc = prepare_scenario(scenario, duration=duration, seed=seed, robot=robot)
     fresh = out is None
     out_dir = default_out_dir(sc.name, controller) if fresh else Path(out)
     runs: dict[str, ControllerRun] = {}
