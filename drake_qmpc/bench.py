@@ -80,6 +80,7 @@ class RecordedSequence:
     times: np.ndarray  # (n,) [s]
     states: np.ndarray  # (n, 37) plant-layout states
     mass: float  # the plant's total mass, the MPC's m [kg]
+    model: object = None  # drake_qmpc.core.model.QuadrupedModel of the robot
 
 
 def record_sequence(name: str, instances: int) -> RecordedSequence:
@@ -105,7 +106,7 @@ def record_sequence(name: str, instances: int) -> RecordedSequence:
     # The plant state is logged at the MPC's rate from t = 0.
     keep = np.flatnonzero(log["t"] >= skip - 1e-9)[:instances]
     return RecordedSequence(name=name, scenario=scenario, times=log["t"][keep],
-                            states=log["x"][keep], mass=qd.mpc.config.mass)
+                            states=log["x"][keep], mass=qd.mpc.config.mass, model=qd.model)
 
 
 def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
@@ -113,19 +114,19 @@ def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
     command the closed loop's motion generator would send at horizon K."""
     from drake_qmpc.core.estimation import contact_points_world
     from drake_qmpc.core.gait import Gait
-    from drake_qmpc.core.layout import STATE
     from drake_qmpc.core.motion import MotionGenerator
     from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
-    sc = seq.scenario
+    sc, model = seq.scenario, seq.model
+    layout = model.state_layout
     generator = MotionGenerator(
         sc.make_reference(), Gait(sc.gait),
         horizon=horizon, dt=sc.mpc.dt, period=sc.reference_period,
-        foothold=sc.foothold)
+        geometry=model.geometry, foothold=sc.foothold, layout=layout)
     out = []
     for t, x in zip(seq.times, seq.states):
-        feet = contact_points_world(x)
-        s = STATE.unpack(np.array(x))
+        feet = contact_points_world(x, model.geometry, layout)
+        s = layout.unpack(np.array(x))
         cmd = generator.mpc_command(float(t), s["v"], feet)
         out.append((s["p"], s["v"], quat_wxyz_to_rotation(s["quat"]), s["w"], cmd.feet,
                     cmd.schedule, cmd.reference))
@@ -243,7 +244,7 @@ def time_simulation(name: str, variant: str, backend: str, duration: float) -> d
     }
 
 
-def time_bare_plant(duration: float = 3.0) -> dict:
+def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
     """The plant alone, held standing by Drake's C++ joint PID (no Python in the loop):
     what this machine simulates at the moment, for reading the closed-loop rtf of the same
     run (the host's speed here varies by 20 % over an hour)."""
@@ -252,23 +253,18 @@ def time_bare_plant(duration: float = 3.0) -> dict:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
-    from drake_qmpc.core.layout import STATE
-    from drake_qmpc.robot import (
-        AddQuadruped,
-        PlantConfig,
-        SetStandingState,
-        actuator_input_indices,
-    )
+    from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
 
     builder = DiagramBuilder()
-    plant, _, _ = AddQuadruped(builder, PlantConfig())
-    select = np.zeros((24, STATE.size))  # joint positions and velocities of x = [q; v]
-    select[:12, STATE.q] = np.eye(12)
-    select[12:, STATE.qd] = np.eye(12)
-    to_actuation = np.zeros((plant.num_actuators(), 12))
-    to_actuation[actuator_input_indices(plant), np.arange(12)] = 1.0
+    plant, _, _, model = AddQuadruped(builder, robot)
+    L = model.state_layout
+    select = np.zeros((24, L.size))  # joint positions and velocities, canonical order
+    select[:12, L.q] = np.eye(12)
+    select[12:, L.qd] = np.eye(12)
+    select = select @ model.plant_to_state()
+    to_actuation = model.torques_to_actuation()
     context = plant.CreateDefaultContext()
-    SetStandingState(plant, context)
+    SetStandingState(plant, context, model)
     desired = select @ plant.GetPositionsAndVelocities(context)
     sel = builder.AddSystem(MatrixGain(select))
     pid = builder.AddSystem(PidController(np.full(12, 80.0), np.zeros(12), np.full(12, 2.0)))
@@ -280,7 +276,8 @@ def time_bare_plant(duration: float = 3.0) -> dict:
     builder.Connect(pid.get_output_port_control(), act.get_input_port())
     builder.Connect(act.get_output_port(), plant.get_actuation_input_port())
     simulator = Simulator(builder.Build())
-    SetStandingState(plant, plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()))
+    SetStandingState(plant, plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()),
+                     model)
     simulator.Initialize()
     wall = time.perf_counter()
     simulator.AdvanceTo(duration)

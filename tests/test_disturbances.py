@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.estimation import SensorNoise, contact_points_world
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.disturbances import (
     Faults,
@@ -66,7 +67,8 @@ def test_low_friction_lets_the_feet_slide_under_a_lateral_push():
     def slide(mu):
         _, res = simulate(pushes=push, terrain=Terrain(friction=mu), duration=1.0)
         x = res.logs["plant_state"]["x"]
-        feet0, feet1 = contact_points_world(x[0]), contact_points_world(x[-1])
+        feet0 = contact_points_world(x[0], DEFAULT_GEOMETRY)
+        feet1 = contact_points_world(x[-1], DEFAULT_GEOMETRY)
         return np.max(np.abs(feet1[:, 1] - feet0[:, 1])), res
 
     slide_high, res_high = slide(0.5)

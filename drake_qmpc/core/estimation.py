@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_qmpc.core.layout import STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foot_positions
+from drake_qmpc.core.leg_kinematics import LegGeometry, foot_positions
 from drake_qmpc.core.so3 import (
     exp_so3,
     quat_to_rotation_floats,
@@ -124,7 +124,7 @@ def perturbed_measurement(x: np.ndarray, noise: SensorNoise, step: int,
     return x
 
 
-def contact_points_world(x: np.ndarray, geom: LegGeometry = DEFAULT_GEOMETRY,
+def contact_points_world(x: np.ndarray, geom: LegGeometry,
                          layout: VectorLayout = STATE) -> np.ndarray:
     """(4, 3) ground contact points of the feet in world: ``p_WB + R_WB p_BF`` (the foot
     sphere's center) minus the foot radius along z, from a plant-layout state x."""

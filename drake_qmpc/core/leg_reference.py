@@ -31,7 +31,6 @@ from drake_qmpc.core.foothold import (
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import (
-    DEFAULT_GEOMETRY,
     LegGeometry,
     foot_positions,
     foothold_centers_base,
@@ -47,14 +46,13 @@ class LegReferencePlanner:
     Args:
         gait: the gait (schedule, phases, durations).
         swing_height: apex of the swing above the higher endpoint [m].
-        foothold: parameters of the Raibert heuristic.
         geometry: leg geometry (hips for the footholds, kinematics).
+        foothold: parameters of the Raibert heuristic.
         layout: the layout of the estimated state.
     """
 
-    def __init__(self, gait: Gait, swing_height: float,
-                 foothold: FootholdConfig | None = None,
-                 geometry: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE):
+    def __init__(self, gait: Gait, swing_height: float, geometry: LegGeometry,
+                 foothold: FootholdConfig | None = None, layout: VectorLayout = STATE):
         self._layout = layout
         self._gait = gait
         self._cfg = foothold or FootholdConfig()

@@ -24,7 +24,7 @@ import numpy as np
 from drake_qmpc.core.foothold import FootholdConfig, horizon_footholds
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.layout import STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, LegGeometry, foothold_centers_base
+from drake_qmpc.core.leg_kinematics import LegGeometry, foothold_centers_base
 from drake_qmpc.core.leg_reference import LegReferencePlanner
 from drake_qmpc.core.mpc_qp import MpcCommand, MpcReference
 from drake_qmpc.core.trajectories import BodyReference, GridSampler
@@ -48,8 +48,8 @@ class MotionGenerator:
     """
 
     def __init__(self, body_reference: BodyReference, gait: Gait, *, horizon: int, dt: float,
-                 period: float, foothold: FootholdConfig | None = None,
-                 geometry: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE):
+                 period: float, geometry: LegGeometry, foothold: FootholdConfig | None = None,
+                 layout: VectorLayout = STATE):
         self.body_reference = body_reference
         # Its own copy of the gait, read on this generator's grid (Gait.sample_on_grid).
         self.gait = Gait(gait.config)
@@ -59,8 +59,8 @@ class MotionGenerator:
         self._foothold = foothold or FootholdConfig()
         self._foothold.validate()
         self._p_BH = foothold_centers_base(geometry)
-        self._legs = LegReferencePlanner(self.gait, gait.config.swing_height,
-                                         self._foothold, geometry, layout)
+        self._legs = LegReferencePlanner(self.gait, gait.config.swing_height, geometry,
+                                         self._foothold, layout)
         # The leg references need the body reference at every tick, the MPC command on
         # its horizon: both read one grid sampled ahead.
         self._grid = GridSampler(body_reference, period)

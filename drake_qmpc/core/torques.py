@@ -8,7 +8,6 @@ import numpy as np
 
 from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import (
-    DEFAULT_GEOMETRY,
     LegGeometry,
     foot_positions_and_jacobians,
 )
@@ -39,7 +38,7 @@ class TorqueGains:
     kp_cartesian: list[float] = field(default_factory=lambda: [500.0, 500.0, 500.0])
     kd_cartesian: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0])
     # Effort limit |tau| <= effort_limit [N m] on every joint; None: each joint's actuator
-    # limit from the robot's model (the paper's robot: 33.5).
+    # limit from the robot's model (the robot YAML's or its URDF's).
     effort_limit: float | None = None
     # Joint damping used when an input is not finite [N m s/rad].
     safe_damping: float = 1.0
@@ -57,8 +56,7 @@ class TorqueGains:
 
 
 def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains: TorqueGains,
-                  geom: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE
-                  ) -> np.ndarray:
+                  geom: LegGeometry, layout: VectorLayout = STATE) -> np.ndarray:
     """Eqs. (6)-(8) for stance legs, PD plus foot impedance for swing legs, unclipped.
 
     ``tau = tau_fb + tau_ff`` per joint: the joint PD of Eq. (7),
@@ -112,7 +110,7 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains:
 def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
                     gains: TorqueGains,
                     previous: np.ndarray, has_good: bool,
-                    geom: LegGeometry = DEFAULT_GEOMETRY, layout: VectorLayout = STATE,
+                    geom: LegGeometry, layout: VectorLayout = STATE,
                     effort_limits=None) -> tuple[np.ndarray, bool]:
     """:func:`joint_torques` clipped to the effort limits, never non-finite.
 

@@ -46,8 +46,8 @@ class ReferenceGenerator(LeafSystem):
         super().__init__()
         layout = model.state_layout
         self._motion = MotionGenerator(body_reference, gait, horizon=horizon, dt=dt,
-                                       period=period, foothold=foothold,
-                                       geometry=model.geometry, layout=layout)
+                                       period=period, geometry=model.geometry,
+                                       foothold=foothold, layout=layout)
         self._v = layout.v
         self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
         self._feet_port = self.DeclareVectorInputPort("foot_positions", FOOT_POSITIONS.size)

@@ -73,12 +73,12 @@ def test_planner_equals_the_numpy_composition(gait_name):
     rng = np.random.default_rng(3)
     gait = Gait(GaitConfig(name=gait_name, start_time=0.2))
     cfg = FootholdConfig()
-    planner = LegReferencePlanner(gait, gait.config.swing_height, cfg)
+    planner = LegReferencePlanner(gait, gait.config.swing_height, DEFAULT_GEOMETRY, cfg)
     swinging = 0
     for _ in range(40):
         t = float(rng.uniform(0.0, 3.0))
         x = random_state(rng)
-        feet = contact_points_world(x)
+        feet = contact_points_world(x, DEFAULT_GEOMETRY)
         liftoff = feet + rng.normal(scale=0.05, size=(4, 3))
         v_des, yaw_rate = rng.normal(scale=0.4, size=3), float(rng.normal(scale=0.5))
         out = planner(t, x, feet, liftoff, v_des, yaw_rate)
@@ -93,14 +93,14 @@ def test_swing_foot_lands_on_the_raibert_foothold():
     """Just before touchdown the swing foot is at its foothold: the hip at touchdown plus
     half a stance of the velocity (level base, v = v_des, no turn)."""
     gait = Gait(GaitConfig(name="trot"))
-    planner = LegReferencePlanner(gait, 0.08)
+    planner = LegReferencePlanner(gait, 0.08, DEFAULT_GEOMETRY)
     x = np.zeros(37)
     x[0] = 1.0
     x[4:7] = [0.3, 0.1, 0.3]
     x[7:19] = nominal_joint_positions()
     v = np.array([0.5, -0.2, 0.0])
     x[22:25] = v
-    feet = contact_points_world(x)
+    feet = contact_points_world(x, DEFAULT_GEOMETRY)
     t = 0.25 - 1e-4  # FR and RL swing from 0 to 0.25 s
     out = planner(t, x, feet, feet, v, 0.0)
     np.testing.assert_array_equal(out[STANCE], [1.0, 0.0, 0.0, 1.0])
@@ -113,9 +113,9 @@ def test_swing_foot_lands_on_the_raibert_foothold():
 
 def test_nonfinite_state_holds_the_legs():
     gait = Gait(GaitConfig(name="trot"))
-    planner = LegReferencePlanner(gait, 0.08)
+    planner = LegReferencePlanner(gait, 0.08, DEFAULT_GEOMETRY)
     x = random_state(np.random.default_rng(5))
-    feet = contact_points_world(x)
+    feet = contact_points_world(x, DEFAULT_GEOMETRY)
     x_bad = x.copy()
     x_bad[4] = np.nan  # base position unknown
     out = planner(1.0, x_bad, feet, feet, np.zeros(3), 0.0)

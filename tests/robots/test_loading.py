@@ -17,11 +17,12 @@ REAL = [r for r in ROBOTS if load_robot_spec(r).is_example_robot_data]
 
 
 def _has_extra() -> bool:
-    try:
-        from drake_qmpc.robots.spec import example_robot_data_root
+    from drake_qmpc.errors import ConfigError
+    from drake_qmpc.robots.spec import example_robot_data_root
 
+    try:
         example_robot_data_root()
-    except Exception:
+    except ConfigError:
         return False
     return importlib.util.find_spec("trimesh") is not None
 
