@@ -49,7 +49,9 @@ defaults:
   references:
     all: {base_height: 0.523}
     trot_straight: {cruise_speed: 0.5}
-    stand_attitude: {roll_amplitude: 0.2617993877991494, pitch_amplitude: 0.2617993877991494,
-                     yaw_amplitude: 0.3141592653589793}
+    # pi/18 roll and pitch, pi/12 yaw: at pi/12 roll the mixed oscillation drives the left
+    # HAA joints into their -0.72 rad limit (ANYmal's HAA range is [-0.72, 0.49] rad).
+    stand_attitude: {roll_amplitude: 0.17453292519943295, pitch_amplitude: 0.17453292519943295,
+                     yaw_amplitude: 0.2617993877991494}
     trot_circle_attitude: {radius: 1.2, speed: 0.4, roll_amplitude: 0.19634954084936207,
                            pitch_amplitude: 0.19634954084936207}
