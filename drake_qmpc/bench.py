@@ -11,8 +11,11 @@ Two parts:
    runs the whole sequence in order (so warm starts see what they see in the loop). Each
    call is timed whole (state and reference in, prediction, QP assembly, solve, forces
    out), and its forces are compared with a high-accuracy Clarabel solve of the same QP.
-2. **Closed loop.** The simulation of each scenario file, timed: ``rtf`` is simulated
-   seconds per wall second, with the MPC at the scenario's 100 Hz.
+2. **Closed loop.** The simulation of each scenario file on each robot of
+   ``--sim-robots`` (default ``table1``), timed: ``rtf`` is simulated seconds per wall
+   second, with the MPC at the scenario's 100 Hz (the robot's own defaults apply, as in
+   ``qmpc run S --robot R``). No visualizer is attached. A ``bare_plant`` row per robot
+   times its plant alone, for reading the closed loops of the same run.
 
 A benchmark is not a test: nothing here asserts a timing. ``tests/test_bench.py`` runs a
 tiny smoke configuration to keep the command working.
@@ -64,6 +67,10 @@ class BenchConfig:
     sim_duration: float = 0.0
     # Backends of the timed closed loops.
     sim_backends: list[str] = field(default_factory=lambda: ["osqp"])
+    # Robots of the timed closed loops and bare-plant rows (names in models/ or robot YAMLs).
+    sim_robots: list[str] = field(default_factory=lambda: ["table1"])
+    # The robot of the MPC rows' recorded sequences.
+    robot: str = "table1"
 
 
 # ----------------------------------------------------------------------------------
@@ -83,7 +90,7 @@ class RecordedSequence:
     model: object = None  # drake_qmpc.core.model.QuadrupedModel of the robot
 
 
-def record_sequence(name: str, instances: int) -> RecordedSequence:
+def record_sequence(name: str, instances: int, robot: str = "table1") -> RecordedSequence:
     """Simulate the sequence's scenario long enough for ``instances`` MPC updates.
 
     A trotting scenario stands until its gait's ``start_time``: those updates are left
@@ -92,7 +99,7 @@ def record_sequence(name: str, instances: int) -> RecordedSequence:
     from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
     from drake_qmpc.scenario import load_scenario
 
-    scenario = load_scenario(SEQUENCES[name])
+    scenario = load_scenario(SEQUENCES[name], robot=robot)
     period = scenario.mpc_period
     skip = max(0.0, scenario.gait.start_time) if scenario.gait.name != "stand" else 0.0
     full = scenario.sim_duration()
@@ -201,7 +208,8 @@ def time_mpc_row(seq: RecordedSequence, instances: list[tuple], variant: str, ho
             break
     ms = np.array(total) * 1e3
     return {
-        "kind": "mpc", "sequence": seq.name, "variant": variant, "backend": backend,
+        "kind": "mpc", "sequence": seq.name, "robot": _robot_label(seq.scenario.robot),
+        "variant": variant, "backend": backend,
         "horizon": horizon, "dt": float(seq.scenario.mpc.dt), "instances": len(ms),
         "n_vars": int(np.median(n_vars)), "n_vars_max": int(max(n_vars)),
         "n_constraints": int(np.median(n_cons)), "n_constraints_max": int(max(n_cons)),
@@ -220,12 +228,21 @@ def time_mpc_row(seq: RecordedSequence, instances: list[tuple], variant: str, ho
 # ----------------------------------------------------------------------------------
 
 
-def time_simulation(name: str, variant: str, backend: str, duration: float) -> dict:
-    """Simulate a scenario file and time it (building the diagram is not timed)."""
+def _robot_label(robot: str) -> str:
+    """A robot's name in the rows: its models/ name, or a robot YAML's file stem."""
+    from pathlib import Path
+
+    return Path(str(robot)).stem
+
+
+def time_simulation(name: str, variant: str, backend: str, duration: float,
+                    robot: str = "table1") -> dict:
+    """Simulate a scenario file on ``robot`` and time it (building the diagram is not
+    timed)."""
     from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
     from drake_qmpc.scenario import load_scenario
 
-    scenario = load_scenario(name).with_controller(variant)
+    scenario = load_scenario(name, robot=robot).with_controller(variant)
     scenario = dataclasses.replace(scenario, mpc=dataclasses.replace(scenario.mpc,
                                                                        backend=backend))
     if duration > 0:
@@ -235,7 +252,7 @@ def time_simulation(name: str, variant: str, backend: str, duration: float) -> d
     result = SimulateQuadruped(qd)
     solve_ms = result.logs["solve_info"]["x"][1:, 0] * 1e3
     return {
-        "kind": "sim", "scenario": name, "variant": variant, "backend": backend,
+        "kind": "sim", "scenario": name, "robot": _robot_label(robot), "variant": variant, "backend": backend,
         "horizon": int(scenario.mpc.horizon), "mpc_period_s": float(scenario.mpc_period),
         "sim_s": float(result.sim_time_s), "wall_s": float(result.wall_time_s),
         "rtf": float(result.sim_time_s / result.wall_time_s), "fell": bool(result.fell),
@@ -282,7 +299,8 @@ def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
     wall = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - wall
-    return {"kind": "plant", "scenario": "bare_plant", "variant": "-", "backend": "-",
+    return {"kind": "plant", "scenario": "bare_plant", "robot": _robot_label(robot),
+            "variant": "-", "backend": "-",
             "horizon": 0, "sim_s": float(duration), "wall_s": float(wall),
             "rtf": float(duration / wall), "fell": False, "mpc_median_ms": math.nan}
 
@@ -326,7 +344,7 @@ def _run_bench(cfg: BenchConfig, emit) -> list[dict]:
         emit(row)
 
     for seq_name in cfg.sequences:
-        seq = record_sequence(seq_name, cfg.instances)
+        seq = record_sequence(seq_name, cfg.instances, cfg.robot)
         for K in cfg.horizons:
             instances = mpc_instances(seq, K)
             n = len(instances)
@@ -341,11 +359,15 @@ def _run_bench(cfg: BenchConfig, emit) -> list[dict]:
                     out(time_mpc_row(seq, instances, variant, K, backend, refs,
                                      cfg.row_budget_s))
     if sims:
-        out(time_bare_plant())
+        for robot in cfg.sim_robots:
+            out(time_bare_plant(robot=robot))
+    # The robots alternate innermost, so their rows of one scenario and controller run
+    # minutes apart at most and their rtf ratio sees the same machine.
     for name in sims:
         for variant in cfg.variants:
             for backend in cfg.sim_backends:
-                out(time_simulation(name, variant, backend, cfg.sim_duration))
+                for robot in cfg.sim_robots:
+                    out(time_simulation(name, variant, backend, cfg.sim_duration, robot))
     return rows
 
 
@@ -353,20 +375,20 @@ def format_row(row: dict) -> str:
     """One line of the table."""
     if row["kind"] == "mpc":
         err = row["max_force_err_N"]
-        return (f"{row['sequence']:<6} {row['variant']:<9} {row['backend']:<10} "
+        return (f"{row['sequence']:<6} {row['robot']:<9} {row['variant']:<9} {row['backend']:<10} "
                 f"{row['horizon']:>3} {row['n_vars']:>5} {row['n_constraints']:>5} "
                 f"{row['median_ms']:>8.3f} {row['p99_ms']:>8.3f} {row['max_ms']:>8.3f} "
                 f"{row['build_ms_median']:>8.3f} {row['solve_ms_median']:>8.3f} "
                 f"{err:>9.2e} {row['instances']:>5}{'*' if row['truncated'] else ''}")
-    return (f"{row['scenario']:<22} {row['variant']:<9} {row['backend']:<10} "
+    return (f"{row['scenario']:<22} {row['robot']:<9} {row['variant']:<9} {row['backend']:<10} "
             f"{row['horizon']:>3} {row['sim_s']:>7.2f} {row['wall_s']:>7.2f} "
             f"{row['rtf']:>6.2f} {row['mpc_median_ms']:>8.3f}{'  FELL' if row['fell'] else ''}")
 
 
-MPC_HEADER = (f"{'seq':<6} {'variant':<9} {'backend':<10} {'K':>3} {'vars':>5} {'cons':>5} "
+MPC_HEADER = (f"{'seq':<6} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'vars':>5} {'cons':>5} "
               f"{'med ms':>8} {'p99 ms':>8} {'max ms':>8} {'build':>8} {'solve':>8} "
               f"{'err N':>9} {'n':>5}")
-SIM_HEADER = (f"{'scenario':<22} {'variant':<9} {'backend':<10} {'K':>3} {'sim s':>7} "
+SIM_HEADER = (f"{'scenario':<22} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'sim s':>7} "
               f"{'wall s':>7} {'rtf':>6} {'mpc ms':>8}")
 
 
@@ -410,6 +432,11 @@ def make_parser() -> argparse.ArgumentParser:
                    help="cap on each closed loop's simulated time [s] (default: full)")
     p.add_argument("--sim-backends", type=_csv(str), default=d.sim_backends,
                    help="comma-separated backends of the closed loops (default osqp)")
+    p.add_argument("--sim-robots", type=_csv(str), default=d.sim_robots,
+                   help="comma-separated robots (see `qmpc list`) or robot YAMLs of the "
+                        "closed loops and bare-plant rows (default table1)")
+    p.add_argument("--robot", default=d.robot,
+                   help="the robot of the MPC rows' recorded sequences (default table1)")
     return p
 
 
@@ -424,7 +451,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                       backends=args.backends, variants=args.variants,
                       sequences=args.sequences, ref_samples=args.ref_samples,
                       row_budget_s=args.row_budget, sim_scenarios=args.sim_scenarios,
-                      sim_duration=args.sim_duration, sim_backends=args.sim_backends)
+                      sim_duration=args.sim_duration, sim_backends=args.sim_backends,
+                      sim_robots=args.sim_robots, robot=args.robot)
     try:
         _check(cfg)
         if not args.json:
@@ -464,6 +492,23 @@ def _check(cfg: BenchConfig) -> None:
         raise QmpcError(f"--row-budget must be > 0, got {cfg.row_budget_s}")
     if cfg.sim_duration < 0:
         raise QmpcError(f"--sim-duration must be >= 0, got {cfg.sim_duration}")
+    if not cfg.sim_robots:
+        raise QmpcError("--sim-robots: name at least one robot (see `qmpc list`)")
+    # Every robot asked for loads before anything is measured: an unknown robot, a bad
+    # robot YAML or a real robot without the robots extra is one line, not a traceback
+    # minutes into the run.
+    robots = list(cfg.sim_robots) if cfg.sim_scenarios != [] else []
+    if cfg.sequences:
+        robots.append(cfg.robot)
+    for robot in dict.fromkeys(robots):
+        _check_robot(robot)
+
+
+def _check_robot(robot: str) -> None:
+    """The robot's YAML loads and its URDF is installed (ConfigError otherwise)."""
+    from drake_qmpc.robots.spec import load_robot_spec, resolve_urdf
+
+    resolve_urdf(load_robot_spec(robot))
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ A benchmark is not a test: nothing here looks at a timing.
 import json
 import math
 
+import pytest
+
 from drake_qmpc import bench
 
 MPC_KEYS = {"variant", "backend", "horizon", "n_vars", "n_constraints", "median_ms", "p99_ms",
@@ -35,6 +37,33 @@ def test_tiny_bench_prints_json_rows(capsys):
     assert all(math.isfinite(row[k]) and row[k] > 0 for k in ("median_ms", "max_ms"))
     assert SIM_KEYS <= sim[0].keys()
     assert sim[0]["scenario"] == "stand" and sim[0]["sim_s"] > 0 and not sim[0]["fell"]
+    assert sim[0]["robot"] == "table1" and plant[0]["robot"] == "table1"
+    assert row["robot"] == "table1"
+
+
+def _has_robots_extra() -> bool:
+    from drake_qmpc.errors import ConfigError
+    from drake_qmpc.robots.spec import example_robot_data_root
+
+    try:
+        example_robot_data_root()
+    except ConfigError:
+        return False
+    return True
+
+
+@pytest.mark.skipif(not _has_robots_extra(),
+                    reason="needs the robots extra: pip install -e '.[robots]'")
+def test_sim_robots_time_each_scenario_on_each_robot(capsys):
+    code = bench.main(["--json", "--sequences", "", "--variants", "convex",
+                       "--sim-robots", "table1,go1", "--sim-scenarios", "stand",
+                       "--sim-duration", "0.05"])
+    assert code == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [(r["kind"], r["robot"]) for r in rows] == [
+        ("plant", "table1"), ("plant", "go1"), ("sim", "table1"), ("sim", "go1")]
+    assert all(r["rtf"] > 0 and not r["fell"] for r in rows)
+    assert all(r["scenario"] == "stand" and r["mpc_median_ms"] > 0 for r in rows[2:])
 
 
 def test_table_output_and_bad_options(capsys, monkeypatch):
@@ -42,7 +71,7 @@ def test_table_output_and_bad_options(capsys, monkeypatch):
                        "--variants", "convex", "--sequences", "stand",
                        "--sim-scenarios", ""]) == 0
     out = capsys.readouterr().out
-    assert "med ms" in out and "stand  convex    osqp" in out
+    assert "med ms" in out and "stand  table1    convex    osqp" in out
     assert bench.main(["--backends", "gurobi"]) == 2
     assert "backend" in capsys.readouterr().err
     assert bench.main(["--instances", "0"]) == 2
@@ -54,6 +83,24 @@ def test_table_output_and_bad_options(capsys, monkeypatch):
     monkeypatch.setitem(qp_backends._REQUIRES, "daqp", "no_such_package_xyz")
     assert bench.main(["--backends", "daqp", "--sim-scenarios", ""]) == 2
     assert "drake_qmpc[fast]" in capsys.readouterr().err
+    # Robots: an unknown one, and a real one without the robots extra, before any row.
+    assert bench.main(["--sequences", "", "--sim-robots", "table1,go7"]) == 2
+    err = capsys.readouterr()
+    assert "unknown robot 'go7'" in err.err and "known:" in err.err and err.out == ""
+    assert bench.main(["--sequences", "", "--sim-robots", ""]) == 2
+    assert "--sim-robots" in capsys.readouterr().err
+    import importlib.metadata
+
+    def missing(name):
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    assert bench.main(["--sequences", "", "--sim-robots", "table1,go1"]) == 2
+    err = capsys.readouterr()
+    lines = err.err.strip().splitlines()
+    assert len(lines) == 1 and "pip install -e '.[robots]'" in lines[0] and err.out == ""
+    assert bench.main(["--sequences", "trot", "--robot", "a1", "--sim-scenarios", ""]) == 2
+    assert "pip install -e '.[robots]'" in capsys.readouterr().err
 
 
 def test_qmpc_bench_passes_its_options_through(capsys):
