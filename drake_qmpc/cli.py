@@ -4,7 +4,7 @@
     qmpc list
     qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|both]
                       [--out DIR [--overwrite]] [--duration S] [--no-replay] [--seed N]
-    qmpc sweep [--config SWEEP.yaml] [--out DIR] [--jobs N] [--duration S]
+    qmpc sweep [--config SWEEP.yaml] [--robot ROBOT] [--out DIR] [--jobs N] [--duration S]
     qmpc bench [--json] [...]
 
 Expected errors (unknown scenario or robot, bad YAML or key, bad option value, unwritable output
@@ -124,6 +124,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from drake_qmpc.sweep import load_sweep_config, make_specs, run_sweep, write_summary
 
     cfg = load_sweep_config(args.config)
+    if args.robot is not None:
+        cfg = dataclasses.replace(cfg, robot=args.robot)
     if args.duration is not None:
         if not args.duration > 0:
             raise QmpcError(f"--duration must be > 0, got {args.duration}")
@@ -243,6 +245,9 @@ def _make_parser() -> argparse.ArgumentParser:
                          help="parallel processes (default: %(default)s)")
     p_sweep.add_argument("--duration", metavar="S", type=float, default=None,
                          help="simulated time of each run [s]")
+    p_sweep.add_argument("--robot", metavar="ROBOT", default=None,
+                         help="the robot (see `qmpc list`) or a robot YAML, replacing the "
+                              "config's robot (default table1)")
     p_sweep.set_defaults(func=_cmd_sweep)
 
     p_bench = sub.add_parser("bench", help="time the MPC update and the closed loop",

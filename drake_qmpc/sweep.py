@@ -1,6 +1,8 @@
 """Robustness study: many independent, seeded, disturbed runs of both controllers.
 
-A sweep is a list of run specifications (plain dicts, so any executor can ship them):
+A sweep runs on one robot (``robot``: a name in models/ or a robot YAML, default
+``table1``; its defaults apply, as in ``qmpc run S --robot R``) and is a list of run
+specifications (plain dicts, so any executor can ship them):
 pushes of growing impulse forward and sideways while standing and while trotting,
 unknown payloads, lower friction, estimator-noise seeds. Each run is a pure function of
 its spec (:func:`run_spec`), identified by a hash of it, so a sweep can be resumed (rows
@@ -28,7 +30,7 @@ from drake_qmpc.errors import ConfigError
 #: Columns of runs.csv, in order; err_* are the tracking errors of the true state [m, rad]
 #: (drake_qmpc.run.metrics.tracking_from_logs, as `qmpc run` reports them).
 COLUMNS = (
-    "run_id", "controller", "mode", "condition", "push_direction", "push_impulse_Ns",
+    "run_id", "robot", "controller", "mode", "condition", "push_direction", "push_impulse_Ns",
     "payload_kg", "friction", "noise_seed", "duration_s", "fell", "fall_time_s",
     "err_x_max", "err_y_max", "err_z_max", "err_roll_max", "err_pitch_max", "err_yaw_max",
     "err_x_mean", "err_y_mean", "mpc_fallbacks", "torque_faults", "wall_time_s", "error",
@@ -41,6 +43,8 @@ MODES = {"standing": "stand", "trotting": "trot_in_place"}
 class SweepConfig:
     """What a sweep varies. One factor at a time around the nominal run."""
 
+    # The robot (see `qmpc list`) or a robot YAML path; part of every run's spec and id.
+    robot: str = "table1"
     controllers: list[str] = field(default_factory=lambda: ["proposed", "convex"])
     # Locomotion modes: "standing" (the stand scenario) and/or "trotting" (trot_in_place).
     modes: list[str] = field(default_factory=lambda: ["standing", "trotting"])
@@ -62,6 +66,16 @@ class SweepConfig:
     noise_levels: list[float] = field(default_factory=lambda: [0.002, 0.005, 0.05, 0.02])
 
     def validate(self) -> None:
+        from drake_qmpc.robots.spec import load_robot_spec, resolve_urdf
+
+        if not isinstance(self.robot, str) or not self.robot:
+            raise ConfigError(f"sweep.robot: expected a robot name or a robot YAML path, "
+                              f"got {self.robot!r}")
+        try:
+            # Loads before any run starts: unknown robot, bad YAML, missing robots extra.
+            resolve_urdf(load_robot_spec(self.robot))
+        except ConfigError as err:
+            raise ConfigError(f"sweep.robot: {err}") from None
         for c in self.controllers:
             if c not in ("proposed", "convex"):
                 raise ConfigError(f"sweep.controllers: unknown controller {c!r}")
@@ -83,7 +97,7 @@ def make_specs(cfg: SweepConfig) -> list[dict]:
     specs = []
     for controller in cfg.controllers:
         for mode in cfg.modes:
-            base = {"controller": controller, "mode": mode, "duration_s": cfg.duration,
+            base = {"robot": cfg.robot, "controller": controller, "mode": mode, "duration_s": cfg.duration,
                     "push_direction": "", "push_impulse_Ns": 0.0, "push_duration_s":
                     cfg.push_duration, "push_start_s": cfg.push_start, "payload_kg": 0.0,
                     "friction": 0.5, "noise_seed": -1, "noise_levels": cfg.noise_levels}
@@ -115,7 +129,8 @@ def scenario_for(spec: dict):
     from drake_qmpc.disturbances import Payload, Push, Terrain
     from drake_qmpc.scenario import load_scenario
 
-    sc = load_scenario(MODES[spec["mode"]]).with_controller(spec["controller"])
+    robot = spec.get("robot", "table1")
+    sc = load_scenario(MODES[spec["mode"]], robot=robot).with_controller(spec["controller"])
     sc = dataclasses.replace(sc, duration=float(spec["duration_s"]))
     if spec["push_impulse_Ns"] > 0:
         force = np.asarray(DIRECTIONS[spec["push_direction"]]) * \
@@ -138,6 +153,7 @@ def run_spec(spec: dict) -> dict:
     from drake_qmpc.run.metrics import tracking_from_logs
 
     row = {k: spec.get(k, "") for k in COLUMNS}
+    row["robot"] = Path(str(spec.get("robot", "table1"))).stem
     t0 = time.perf_counter()
     try:
         qd = MakeQuadrupedDiagram(scenario_for(spec))
@@ -187,6 +203,13 @@ def run_sweep(specs: list[dict], out_dir: Path, *, executor: Executor | None = N
     done = {r["run_id"] for r in read_rows(csv_path) if not r.get("error")}
     todo = [s for s in specs if s["run_id"] not in done]
     new_file = not csv_path.is_file()
+    if not new_file:
+        with csv_path.open(newline="") as f:
+            header = next(csv.reader(f), None)
+        if header is not None and tuple(header) != COLUMNS:
+            raise ConfigError(f"{csv_path}: its columns are not this version's (written by "
+                              f"an older one?); choose another --out folder")
+        new_file = header is None
     own = executor is None
     if own and todo:
         # Spawned, not forked: forking a process that holds threads can deadlock the child
@@ -218,12 +241,13 @@ def summarize(rows: list[dict]) -> dict:
     valid = [r for r in rows if not r.get("error")]
     groups: dict[tuple, list[dict]] = {}
     for r in valid:
-        groups.setdefault((r["controller"], r["mode"], r["condition"]), []).append(r)
+        groups.setdefault((r.get("robot") or "table1", r["controller"], r["mode"],
+                           r["condition"]), []).append(r)
     conditions = []
-    for (controller, mode, condition), rs in sorted(groups.items()):
+    for (robot, controller, mode, condition), rs in sorted(groups.items()):
         survived = [r for r in rs if not fell(r)]
         conditions.append({
-            "controller": controller, "mode": mode, "condition": condition, "runs": len(rs),
+            "robot": robot, "controller": controller, "mode": mode, "condition": condition, "runs": len(rs),
             "survival_rate": len(survived) / len(rs),
             "mean_err_x_max": float(np.mean([float(r["err_x_max"]) for r in survived]))
             if survived else None,
@@ -234,7 +258,8 @@ def summarize(rows: list[dict]) -> dict:
     for r in valid:
         if not r["push_direction"]:
             continue
-        key = f'{r["controller"]}/{r["mode"]}/{r["push_direction"]}'
+        robot = r.get("robot") or "table1"
+        key = f'{robot}/{r["controller"]}/{r["mode"]}/{r["push_direction"]}'
         J = float(r["push_impulse_Ns"])
         cur = max_impulse.setdefault(key, {"max_survived_Ns": 0.0, "min_failed_Ns": None})
         if fell(r):
@@ -248,13 +273,13 @@ def summarize(rows: list[dict]) -> dict:
 
 def summary_table(summary: dict) -> str:
     """The summary as a Markdown text."""
-    lines = ["| controller | mode | condition | runs | survival | mean max x err [m] |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| robot | controller | mode | condition | runs | survival | mean max x err [m] |",
+             "|---|---|---|---|---|---|---|"]
     for c in summary["conditions"]:
         e = "-" if c["mean_err_x_max"] is None else f'{c["mean_err_x_max"]:.3f}'
-        lines.append(f'| {c["controller"]} | {c["mode"]} | {c["condition"]} | {c["runs"]} | '
+        lines.append(f'| {c["robot"]} | {c["controller"]} | {c["mode"]} | {c["condition"]} | {c["runs"]} | '
                      f'{100 * c["survival_rate"]:.0f}% | {e} |')
-    lines += ["", "| controller/mode/direction | largest survived push [N s] | smallest "
+    lines += ["", "| robot/controller/mode/direction | largest survived push [N s] | smallest "
               "failed [N s] |", "|---|---|---|"]
     for k, v in sorted(summary["push_impulse"].items()):
         failed = "-" if v["min_failed_Ns"] is None else f'{v["min_failed_Ns"]:g}'

@@ -1,5 +1,6 @@
 """A sweep of a few short runs writes its rows and summary, and resumes."""
 
+import dataclasses
 from concurrent.futures import Executor, Future
 
 import pytest
@@ -29,6 +30,16 @@ class CountingExecutor(Executor):
         return fut
 
 
+def _has_robots_extra() -> bool:
+    from drake_qmpc.robots.spec import example_robot_data_root
+
+    try:
+        example_robot_data_root()
+    except ConfigError:
+        return False
+    return True
+
+
 def tiny_config():
     return SweepConfig(controllers=["proposed"], modes=["standing"], duration=0.6,
                        push_directions=["forward", "lateral"], push_impulses=[3.0],
@@ -46,6 +57,41 @@ def test_specs_are_stable_and_unique():
         make_specs(SweepConfig(controllers=["mit"]))
 
 
+def test_the_robot_is_part_of_every_spec_and_its_id():
+    table1 = make_specs(tiny_config())
+    go1 = make_specs(dataclasses.replace(tiny_config(), robot="go1"))
+    assert {s["robot"] for s in table1} == {"table1"} and {s["robot"] for s in go1} == {"go1"}
+    assert not {s["run_id"] for s in table1} & {s["run_id"] for s in go1}
+    assert [dict(s, robot="table1", run_id="") for s in go1] == \
+        [dict(s, run_id="") for s in table1]
+    with pytest.raises(ConfigError, match=r"sweep\.robot: unknown robot 'go7'; known: "):
+        make_specs(SweepConfig(robot="go7"))
+
+
+def test_a_real_robot_without_the_extra_is_a_config_error(monkeypatch):
+    import importlib.metadata
+
+    def missing(name):
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    with pytest.raises(ConfigError, match=r"sweep\.robot: .*pip install -e '\.\[robots\]'"):
+        make_specs(SweepConfig(robot="go1"))
+
+
+@pytest.mark.skipif(not _has_robots_extra(),
+                    reason="needs the robots extra: pip install -e '.[robots]'")
+def test_a_go1_run_uses_go1():
+    from drake_qmpc.sweep import scenario_for
+
+    cfg = dataclasses.replace(tiny_config(), robot="go1", duration=0.3, push_directions=[],
+                              noise_seeds=[])
+    (spec,) = make_specs(cfg)
+    assert scenario_for(spec).robot == "go1"
+    row = run_spec(spec)
+    assert row["robot"] == "go1" and row["error"] == "" and row["fell"] is False
+
+
 def test_sweep_writes_rows_summary_and_resumes(tmp_path):
     specs = make_specs(tiny_config())
     assert len(specs) == 4
@@ -54,16 +100,23 @@ def test_sweep_writes_rows_summary_and_resumes(tmp_path):
     assert ex.submitted == 4 and len(rows) == 4
     assert all(r["error"] == "" for r in rows), rows
     assert all(r["fell"] == "False" for r in rows)
+    assert all(r["robot"] == "table1" for r in rows)
     summary = write_summary(rows, tmp_path)
     assert (tmp_path / "summary.json").is_file() and (tmp_path / "summary.md").is_file()
     nominal = [c for c in summary["conditions"] if c["condition"] == "nominal"][0]
     assert nominal["survival_rate"] == 1.0
-    assert summary["push_impulse"]["proposed/standing/forward"]["max_survived_Ns"] == 3.0
+    assert summary["push_impulse"]["table1/proposed/standing/forward"]["max_survived_Ns"] == 3.0
     # Resume: nothing left to run.
     ex2 = CountingExecutor()
     rows2 = run_sweep(specs, tmp_path, executor=ex2)
     assert ex2.submitted == 0 and len(rows2) == 4
     assert len(read_rows(tmp_path / "runs.csv")) == 4
+    # A runs.csv of other columns (an older version's) is not appended to.
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "runs.csv").write_text("run_id,controller\nabc,proposed\n")
+    with pytest.raises(ConfigError, match="columns"):
+        run_sweep(specs, old, executor=CountingExecutor())
 
 
 def test_a_fall_is_a_row_not_a_crash():
@@ -74,7 +127,7 @@ def test_a_fall_is_a_row_not_a_crash():
     row = run_spec(spec)
     assert row["error"] == "" and row["fell"] is True
     s = summarize([{**row, "fell": str(row["fell"])}])
-    assert s["push_impulse"]["convex/standing/lateral"]["min_failed_Ns"] == 60.0
+    assert s["push_impulse"]["table1/convex/standing/lateral"]["min_failed_Ns"] == 60.0
 
 
 def test_cli_sweep_runs_a_config_and_rejects_bad_input(tmp_path, capsys):
@@ -93,3 +146,6 @@ def test_cli_sweep_runs_a_config_and_rejects_bad_input(tmp_path, capsys):
     cfg.write_text("controlers: [convex]\n")
     assert main(["sweep", "--config", str(cfg), "--out", str(out)]) == 2
     assert "controlers" in capsys.readouterr().err
+    cfg.write_text("controllers: [convex]\n")
+    assert main(["sweep", "--config", str(cfg), "--robot", "go7", "--out", str(out)]) == 2
+    assert "sweep.robot: unknown robot 'go7'" in capsys.readouterr().err
