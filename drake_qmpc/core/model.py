@@ -30,7 +30,7 @@ from drake_qmpc.core.layout import VectorLayout, plant_state_layout
 from drake_qmpc.core.leg_kinematics import LEG_NAMES, LegGeometry
 from drake_qmpc.core.mpc_qp import INERTIA_SOURCES
 
-__all__ = ["LegModel", "QuadrupedModel"]
+__all__ = ["LegInertia", "LegModel", "QuadrupedModel"]
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,56 @@ class LegModel:
     u_index: tuple[int, int, int]
     # The frame whose origin is the foot sphere's center.
     foot_frame: str
+
+
+_Rows3 = tuple[tuple[float, float, float], ...]
+
+
+@dataclass(frozen=True)
+class LegInertia:
+    """The legs' own mass distribution, what the joint torques' gravity compensation reads
+    (:func:`drake_qmpc.core.torques.leg_gravity_torques`).
+
+    Each leg is three rigid stages, each moved first by one joint: stage 0 the bodies
+    between the ab/ad joint and the hip joint (the ab/ad link, with the hip motor's rotor
+    where a URDF welds it there), stage 1 the thigh (hip to knee), stage 2 the shank with
+    the foot. Bodies welded to a leg link are merged into its stage. Positions are those of
+    :class:`~drake_qmpc.core.leg_kinematics.LegGeometry`: in the base frame B at the
+    zero configuration, relative to the stage's joint origin (stage 0: ``p_BH``; stage 1:
+    ``p_BH + d_hip``; stage 2: ``p_BH + d_hip + d_knee``). Legs in
+    :data:`~drake_qmpc.core.leg_kinematics.LEG_NAMES` order.
+    """
+
+    # Mass of each stage [ab/ad link, thigh, shank] per leg [kg], (4, 3).
+    masses: _Rows3
+    # Center of mass of each stage from its joint's origin, in B at the zero configuration
+    # [m], (4, 3, 3): coms[leg][stage] = (x, y, z). A massless stage's is (0, 0, 0).
+    coms: tuple[_Rows3, ...]
+    # The gravity field in the world frame [m/s^2] (the plant's).
+    gravity_W: tuple[float, float, float] = (0.0, 0.0, -9.81)
+
+    def __post_init__(self) -> None:
+        m = np.asarray(self.masses, dtype=float)
+        c = np.asarray(self.coms, dtype=float)
+        g = np.asarray(self.gravity_W, dtype=float)
+        if m.shape != (4, 3) or not np.all(np.isfinite(m)) or np.any(m < 0):
+            raise ValueError(f"LegInertia.masses must be 4 rows of 3 masses >= 0 [kg], "
+                             f"got {self.masses!r}")
+        if c.shape != (4, 3, 3) or not np.all(np.isfinite(c)):
+            raise ValueError(f"LegInertia.coms must be 4 legs of 3 points (x, y, z) [m], "
+                             f"got {self.coms!r}")
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise ValueError(f"LegInertia.gravity_W must be 3 finite numbers [m/s^2], "
+                             f"got {self.gravity_W!r}")
+        object.__setattr__(self, "masses", tuple(tuple(r) for r in m.tolist()))
+        object.__setattr__(self, "coms", tuple(tuple(tuple(p) for p in leg)
+                                               for leg in c.tolist()))
+        object.__setattr__(self, "gravity_W", tuple(g.tolist()))
+
+    @property
+    def leg_masses(self) -> tuple[float, float, float, float]:
+        """Each leg's mass [kg]."""
+        return tuple(float(sum(row)) for row in self.masses)
 
 
 @dataclass(frozen=True)
@@ -93,6 +143,9 @@ class QuadrupedModel:
     # and in its v (w_WB_W, then v_WB_W).
     base_q_start: int = 0
     base_v_start: int = 0
+    # The legs' mass distribution (the joint torques' gravity compensation), or None when
+    # unknown (a model built by hand).
+    leg_inertia: LegInertia | None = None
 
     def __post_init__(self) -> None:
         if tuple(leg.name for leg in self.legs) != LEG_NAMES:

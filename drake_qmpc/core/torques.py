@@ -11,6 +11,7 @@ from drake_qmpc.core.leg_kinematics import (
     LegGeometry,
     foot_positions_and_jacobians,
 )
+from drake_qmpc.core.model import LegInertia
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 
 _Q_REF, _QD_REF = LEG_REFERENCE.q_ref.start, LEG_REFERENCE.qd_ref.start
@@ -42,6 +43,11 @@ class TorqueGains:
     effort_limit: float | None = None
     # Joint damping used when an input is not finite [N m s/rad].
     safe_damping: float = 1.0
+    # Leg gravity compensation: true adds to every leg, stance and swing, the joint torques
+    # that hold its own links against gravity with the base fixed (from the model's leg
+    # inertia and the estimated attitude; see leg_gravity_torques); false leaves it out,
+    # as the paper's massless-leg model does (table1).
+    gravity_compensation: bool = False
 
     def validate(self) -> None:
         if not self.period > 0:
@@ -53,23 +59,82 @@ class TorqueGains:
                 raise ValueError(f"{name} must be 3 nonnegative numbers, got {getattr(self, name)}")
         if self.effort_limit is not None and not self.effort_limit > 0:
             raise ValueError(f"effort_limit must be > 0, got {self.effort_limit}")
+        if not isinstance(self.gravity_compensation, bool):
+            raise ValueError(f"gravity_compensation must be true or false, got "
+                             f"{self.gravity_compensation!r}")
+
+
+def leg_gravity_torques(q12, g_B, inertia: LegInertia, geom: LegGeometry) -> list[float]:
+    """The joint torques that hold the legs' own links against gravity, the base fixed.
+
+    ``tau_g = -sum_b J_b^T (m_b g_B)`` per joint, over the leg's stages b the joint moves
+    (:class:`~drake_qmpc.core.model.LegInertia`), ``J_b`` the Jacobian of stage b's center
+    of mass in the base frame: minus the leg entries of the plant's gravity generalized
+    forces. On plain floats, leg by leg (it runs at 500 Hz).
+
+    Args:
+        q12: (12,) joint angles in leg order [rad] (an array or a list).
+        g_B: the gravity vector in the base frame, ``R_WB^T g_W`` [m/s^2] (3 numbers).
+        inertia: the legs' masses and centers of mass.
+        geom: the legs' kinematics (the joints' offsets and axis signs).
+
+    Returns:
+        12 joint torques in leg order [N m].
+    """
+    q = q12 if type(q12) is list else np.asarray(q12, dtype=float).reshape(-1).tolist()
+    gx, gy, gz = g_B
+    cos, sin = math.cos, math.sin
+    out = []
+    for i in range(4):
+        s0, s1, s2 = geom.axis_signs[i]
+        m0, m1, m2 = inertia.masses[i]
+        (_, r0y, r0z), (r1x, r1y, r1z), (r2x, r2y, r2z) = inertia.coms[i]
+        _, dhy, dhz = geom.hip_offsets[i]
+        dkx, dky, dkz = geom.knee_offsets[i]
+        j = 3 * i
+        a0, a1 = s0 * q[j], s1 * q[j + 1]
+        a12 = a1 + s2 * q[j + 2]
+        c0, n0 = cos(a0), sin(a0)
+        c1, n1 = cos(a1), sin(a1)
+        c12, n12 = cos(a12), sin(a12)
+        # Gravity in the ab/ad joint's rotated frame, Rx(a0)^T g_B (x unchanged); there
+        # the hip and knee turn about y, Ry(a) (x, z) = (x c + z s, z c - x s).
+        hy, hz = c0 * gy + n0 * gz, c0 * gz - n0 * gy
+        e1x, e1z = r1x * c1 + r1z * n1, r1z * c1 - r1x * n1  # thigh CoM from the hip
+        tx, tz = dkx * c1 + dkz * n1, dkz * c1 - dkx * n1  # knee from the hip
+        e2x, e2z = r2x * c12 + r2z * n12, r2z * c12 - r2x * n12  # shank CoM from the knee
+        v2x, v2z = tx + e2x, tz + e2z  # shank CoM from the hip
+        # Gravity's moment about y of m g at v: m (v_z g_x - v_x g_z); about x of the
+        # leg's first moment (from the ab/ad joint): y_s g_z - z_s g_y.
+        k2 = s2 * m2 * (e2z * gx - e2x * hz)
+        k1 = s1 * (m1 * (e1z * gx - e1x * hz) + m2 * (v2z * gx - v2x * hz))
+        ys = m0 * r0y + m1 * (dhy + r1y) + m2 * (dhy + dky + r2y)
+        zs = m0 * r0z + m1 * (dhz + e1z) + m2 * (dhz + v2z)
+        out += (s0 * (zs * hy - ys * hz), -k1, -k2)
+    return out
 
 
 def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains: TorqueGains,
-                  geom: LegGeometry, layout: VectorLayout = STATE) -> np.ndarray:
+                  geom: LegGeometry, layout: VectorLayout = STATE,
+                  inertia: LegInertia | None = None) -> np.ndarray:
     """Eqs. (6)-(8) for stance legs, PD plus foot impedance for swing legs, unclipped.
 
     ``tau = tau_fb + tau_ff`` per joint: the joint PD of Eq. (7),
     ``tau_fb = K_p (q_ref - q) + K_d (qdot_ref - qdot)``, plus, for a stance leg, Eq. (8)
     ``tau_ff = -J^T f`` (J the foot Jacobian in world, f the MPC's force of the ground on
     the foot), and for a swing leg ``J_B^T f_imp`` with the Cartesian foot impedance
-    ``f_imp = K_p^c (p_ref - p) + K_d^c (v_ref - J_B qdot)`` in the base frame.
+    ``f_imp = K_p^c (p_ref - p) + K_d^c (v_ref - J_B qdot)`` in the base frame. With
+    ``gains.gravity_compensation``, every leg also gets :func:`leg_gravity_torques` at the
+    estimated attitude (a stance leg's MPC force carries the body, not the leg).
 
     Args:
         x: estimated state (the plant layout ``layout``).
         leg_ref: (52,) the ``leg_reference`` (:data:`~drake_qmpc.core.layout.LEG_REFERENCE`).
         forces: (12,) f_opt per foot in world [N] (ground on foot).
         gains: the gains.
+        geom: the legs' kinematics; layout: the layout of ``x``.
+        inertia: the legs' mass distribution (the model's ``leg_inertia``); needed with
+            ``gains.gravity_compensation``.
 
     Returns:
         (12,) joint torques in leg order [N m].
@@ -82,6 +147,13 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains:
     r = quat_to_rotation_floats(xs[layout.quat])
     q, qd = xs[layout.q], xs[layout.qd]
     kpc, kdc = gains.kp_cartesian, gains.kd_cartesian
+    if gains.gravity_compensation:
+        if inertia is None:
+            raise ValueError("gravity_compensation needs the legs' inertia (the model's "
+                             "leg_inertia)")
+        gw = inertia.gravity_W
+        g_B = tuple(r[k] * gw[0] + r[3 + k] * gw[1] + r[6 + k] * gw[2] for k in range(3))
+        comp = leg_gravity_torques(q, g_B, inertia, geom)
     tau = []
     for i, (p, J) in enumerate(zip(*foot_positions_and_jacobians(q, geom))):
         j = 3 * i
@@ -104,6 +176,8 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains:
             fb = kp[k] * (ref[_Q_REF + j + k] - q[j + k]) + \
                 kd[k] * (ref[_QD_REF + j + k] - qd[j + k])  # Eq. (7)
             tau.append(fb + (J[k] * g[0] + J[3 + k] * g[1] + J[6 + k] * g[2]))
+    if gains.gravity_compensation:
+        tau = [a + b for a, b in zip(tau, comp)]
     return np.array(tau)
 
 
@@ -111,11 +185,13 @@ def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
                     gains: TorqueGains,
                     previous: np.ndarray, has_good: bool,
                     geom: LegGeometry, layout: VectorLayout = STATE,
-                    effort_limits=None) -> tuple[np.ndarray, bool]:
+                    effort_limits=None, inertia: LegInertia | None = None
+                    ) -> tuple[np.ndarray, bool]:
     """:func:`joint_torques` clipped to the effort limits, never non-finite.
 
     The limits are ``gains.effort_limit`` if set, else ``effort_limits`` (a number or one
-    per joint [N m], the robot's actuators'); one of them must be given.
+    per joint [N m], the robot's actuators'); one of them must be given. ``inertia`` as
+    for :func:`joint_torques`.
 
     If an input or the result is not finite (a finite overflow counts too), the last good
     command ``previous`` is held, or, before there is one (``has_good`` False), the
@@ -128,7 +204,7 @@ def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
     fault = not math.isfinite(float(np.sum(x) + np.sum(leg_ref) + np.sum(forces)))
     tau = None
     if not fault:
-        tau = joint_torques(x, leg_ref, forces, gains, geom, layout)
+        tau = joint_torques(x, leg_ref, forces, gains, geom, layout, inertia)
         fault = not math.isfinite(float(tau.sum()))
     if fault:
         if has_good:

@@ -16,7 +16,9 @@ lack:
   else meshes Drake cannot read are dropped with one warning line.
 
 :func:`QuadrupedModelFromPlant` then fills the model from the finalized plant: indices,
-limits, leg geometry, nominal stance and height, mass, composite and base inertia.
+limits, leg geometry, nominal stance and height, mass, composite and base inertia, and
+the legs' mass distribution (:class:`~drake_qmpc.core.model.LegInertia`, for the joint
+torques' gravity compensation).
 """
 
 import logging
@@ -41,7 +43,7 @@ from pydrake.multibody.tree import FixedOffsetFrame, ModelInstanceIndex
 from pydrake.systems.framework import Context, DiagramBuilder
 
 from drake_qmpc.core.leg_kinematics import LEG_NAMES, LegGeometry, foot_positions
-from drake_qmpc.core.model import LegModel, QuadrupedModel
+from drake_qmpc.core.model import LegInertia, LegModel, QuadrupedModel
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.environment import AddGround, AddPayload, ContactProperties, PlantConfig
 from drake_qmpc.robots.spec import (
@@ -351,6 +353,7 @@ def QuadrupedModelFromPlant(plant: MultibodyPlant, spec: RobotSpec,
         effort += [float(a.effort_limit()) for a in acts]
     context = plant.CreateDefaultContext()
     geometry = _LegGeometry(plant, context, spec, legs, where)
+    leg_inertia = _LegInertia(plant, context, base, legs, geometry, model_instance, where)
     q_nominal = _NominalJointAngles(spec, geometry)
     partial = {
         "name": spec.name, "base_body": spec.base_body, "legs": tuple(legs),
@@ -360,7 +363,8 @@ def QuadrupedModelFromPlant(plant: MultibodyPlant, spec: RobotSpec,
         "plant_nq": plant.num_positions(), "plant_nv": plant.num_velocities(),
         "plant_nu": plant.num_actuated_dofs(),
         "base_q_start": int(base.floating_positions_start()),
-        "base_v_start": int(base.floating_velocities_start_in_v())}
+        "base_v_start": int(base.floating_velocities_start_in_v()),
+        "leg_inertia": leg_inertia}
     # Height: the lowest foot sphere touching flat ground, to a micrometre (so that a
     # YAML's 0.28 m depth and 0.02 m radius make 0.30 m, not 0.30000000000000004).
     stub = QuadrupedModel(**partial, nominal_base_height=1.0, mass=1.0, com_B=(0.0,) * 3,
@@ -381,6 +385,61 @@ def QuadrupedModelFromPlant(plant: MultibodyPlant, spec: RobotSpec,
         com_B=tuple(float(a) for a in M.get_com()),
         composite_inertia=_Rows(M.Shift(M.get_com()).CalcRotationalInertia()),
         base_inertia=_Rows(M_base.Shift(M_base.get_com()).CalcRotationalInertia()))
+
+
+def _LegInertia(plant, context, base, legs: list[LegModel], geometry: LegGeometry,
+                model_instance, where: str) -> LegInertia:
+    """The legs' mass distribution: each body of the robot goes to the stage of the first
+    leg joint on its path to the base (the bodies welded to a leg link, such as rotors and
+    feet, merge into it; bodies welded to the base belong to no leg), with its default
+    mass and center of mass expressed in the base frame at the zero configuration,
+    relative to the joint origins of ``geometry``."""
+    context = context.Clone()
+    stage_of = {}
+    for i, leg in enumerate(legs):
+        for k, name in enumerate(leg.joints):
+            joint = plant.GetJointByName(name, model_instance)
+            stage_of[joint.index()] = (i, k)
+            joint.set_angle(context, 0.0)
+    inboard = {}
+    for index in plant.GetJointIndices(model_instance):
+        joint = plant.get_joint(index)
+        inboard[joint.child_body().index()] = joint
+    moment = np.zeros((4, 3, 3))
+    masses = np.zeros((4, 3))
+    X_BW = plant.EvalBodyPoseInWorld(context, base).inverse()
+    for index in plant.GetBodyIndices(model_instance):
+        body = plant.get_body(index)
+        stage, b = None, body
+        while stage is None and b.index() != base.index() and b.index() in inboard:
+            joint = inboard[b.index()]
+            if joint.index() in stage_of:
+                stage = stage_of[joint.index()]
+            elif joint.num_velocities() == 0:
+                b = joint.parent_body()
+            else:
+                raise ConfigError(f"{where}: legs: body {body.name()!r} hangs from the "
+                                  f"{joint.type_name()} joint {joint.name()!r}, which is not "
+                                  "a leg joint (only the legs' 12 joints may move)")
+        if stage is None:
+            continue
+        mass = float(body.default_mass())
+        if not math.isfinite(mass) or mass == 0.0:
+            continue
+        X_BBody = X_BW @ plant.EvalBodyPoseInWorld(context, body)
+        p_B = X_BBody @ np.asarray(body.default_com(), dtype=float)
+        i, k = stage
+        masses[i, k] += mass
+        moment[i, k] += mass * p_B
+    coms = np.zeros((4, 3, 3))
+    for i in range(4):
+        dh, dk = np.array(geometry.hip_offsets[i]), np.array(geometry.knee_offsets[i])
+        origins = np.array(geometry.hip_positions[i]) + np.array([0 * dh, dh, dh + dk])
+        for k in range(3):
+            if masses[i, k] > 0:
+                coms[i, k] = moment[i, k] / masses[i, k] - origins[k]
+    return LegInertia(masses=masses.tolist(), coms=coms.tolist(),
+                      gravity_W=tuple(float(a) for a in plant.gravity_field().gravity_vector()))
 
 
 def _Rows(inertia) -> tuple[tuple[float, float, float], ...]:

@@ -35,6 +35,9 @@ class TorqueController(LeafSystem):
         self._gains.validate()
         self._limits = np.asarray(model.effort_limits, dtype=float)
         self._geom = model.geometry
+        self._inertia = model.leg_inertia
+        if self._gains.gravity_compensation and self._inertia is None:
+            raise ValueError("torque.gravity_compensation needs the model's leg_inertia")
         self._layout = layout = model.state_layout
         n = layout.q.stop - layout.q.start
         self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
@@ -57,7 +60,7 @@ class TorqueController(LeafSystem):
             np.asarray(self._state_port.Eval(context)), np.asarray(self._leg_port.Eval(context)),
             np.asarray(self._force_port.Eval(context)), self._gains,
             context.get_discrete_state(self._tau).get_value(), has_good > 0.5, self._geom,
-            self._layout, self._limits)
+            self._layout, self._limits, self._inertia)
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._faults).SetFromVector(
             [count + fault, float(fault), 1.0 if (has_good > 0.5 or not fault) else 0.0])
