@@ -38,6 +38,9 @@ defaults:
     # The force weight scaled with 1/mass^2 (the state error's weights as the paper's).
     w_f: [6.4e-6, 6.4e-6, 6.4e-6]
   torque:
+    # Heavy legs: the joints also hold the legs' own links against gravity (-J^T f
+    # balances only the ground's force on the foot).
+    gravity_compensation: true
     kd_stance: [4.0, 4.0, 4.0]
     kp_swing: [60.0, 60.0, 60.0]
     kd_swing: [2.0, 2.0, 2.0]

@@ -23,6 +23,9 @@ defaults:
     inertia_source: composite
     f_max: 160.0
   torque:
+    # Heavy legs: the joints also hold the legs' own links against gravity (-J^T f
+    # balances only the ground's force on the foot).
+    gravity_compensation: true
     kd_stance: [1.0, 1.0, 1.0]
     kp_swing: [20.0, 20.0, 20.0]
     kd_swing: [1.0, 1.0, 1.0]

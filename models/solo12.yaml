@@ -36,6 +36,9 @@ defaults:
     # The force weight scaled with 1/mass^2 (the state error's weights as the paper's).
     w_f: [2.8e-3, 2.8e-3, 2.8e-3]
   torque:
+    # Heavy legs: the joints also hold the legs' own links against gravity (-J^T f
+    # balances only the ground's force on the foot).
+    gravity_compensation: true
     kd_stance: [0.05, 0.05, 0.05]
     kp_swing: [3.0, 3.0, 3.0]
     kd_swing: [0.1, 0.1, 0.1]

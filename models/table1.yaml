@@ -36,6 +36,8 @@ defaults:
     kp_cartesian: [500.0, 500.0, 500.0]
     kd_cartesian: [10.0, 10.0, 10.0]
     safe_damping: 1.0
+    # The paper's massless legs: no leg gravity compensation.
+    gravity_compensation: false
   gait:
     period: 0.5
     swing_height: 0.08

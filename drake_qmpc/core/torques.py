@@ -125,7 +125,8 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains:
     the foot), and for a swing leg ``J_B^T f_imp`` with the Cartesian foot impedance
     ``f_imp = K_p^c (p_ref - p) + K_d^c (v_ref - J_B qdot)`` in the base frame. With
     ``gains.gravity_compensation``, every leg also gets :func:`leg_gravity_torques` at the
-    estimated attitude (a stance leg's MPC force carries the body, not the leg).
+    estimated attitude (``-J^T f`` balances the ground's force on a stance foot, not the
+    weight of the links between the joints and the foot).
 
     Args:
         x: estimated state (the plant layout ``layout``).
