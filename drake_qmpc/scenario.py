@@ -330,6 +330,41 @@ def _yaml_syntax_message(err) -> str:
     return f"invalid YAML: {problem}"
 
 
+def read_yaml_mapping(name_or_path: str | Path, known: dict[str, Path], what: str
+                      ) -> tuple[Path, dict]:
+    """The YAML mapping of a named file (a key of ``known``) or of a path.
+
+    Args:
+        name_or_path: a name (no suffix) or a file path.
+        known: name -> file of the named ones.
+        what: "scenario" or "robot", for the messages.
+
+    Raises:
+        ConfigError: unknown name (listing the known ones), missing or unreadable file,
+            invalid YAML (with line and column), or a document that is not a mapping.
+    """
+    import yaml
+    from pydrake.common.yaml import yaml_load
+
+    text = str(name_or_path)
+    path = Path(name_or_path)
+    if not path.suffix:
+        if text not in known:
+            raise ConfigError(f"unknown {what} {text!r}; known: {', '.join(known) or '(none)'}")
+        path = known[text]
+    if not path.is_file():
+        raise ConfigError(f"{what} file not found: {path}")
+    try:
+        raw = yaml_load(filename=str(path))
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: {_yaml_syntax_message(err)}") from None
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping of {what} fields, got {_show(raw)}")
+    return path, raw
+
+
 def scenarios_dir() -> Path:
     """The repository's ``diagrams/`` folder holding the scenario files."""
     return Path(__file__).resolve().parent.parent / "diagrams"
@@ -356,28 +391,11 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> "Sce
         ConfigError: unknown scenario or robot, unreadable file, unknown or mistyped key,
             bad value.
     """
-    import yaml
-    from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
+    from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
     from drake_qmpc.robots.spec import load_robot_spec, scenario_overlay
 
-    path = Path(name_or_path)
-    if not path.suffix:
-        known = list_scenarios()
-        if str(name_or_path) not in known:
-            raise ConfigError(f"unknown scenario {str(name_or_path)!r}; known: "
-                              f"{', '.join(known) or '(none)'}")
-        path = known[str(name_or_path)]
-    if not path.is_file():
-        raise ConfigError(f"scenario file not found: {path}")
-    try:
-        raw = yaml_load(filename=str(path))
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: {_yaml_syntax_message(err)}") from None
-    except OSError as err:
-        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of scenario fields, got {_show(raw)}")
+    path, raw = read_yaml_mapping(name_or_path, list_scenarios(), "scenario")
     problem = check_yaml(raw, Scenario)
     if problem:
         raise ConfigError(f"{path}: {problem}")

@@ -257,28 +257,11 @@ def load_robot_spec(name_or_path: str | os.PathLike) -> RobotSpec:
         ConfigError: unknown robot (listing the known ones), unreadable file, unknown or
             mistyped key (named with its path), bad value.
     """
-    import yaml
-    from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
+    from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
-    from drake_qmpc.scenario import Scenario, _yaml_syntax_message, check_yaml
+    from drake_qmpc.scenario import Scenario, check_yaml, read_yaml_mapping
 
-    text = str(name_or_path)
-    path = Path(text)
-    if not path.suffix:
-        known = list_robots()
-        if text not in known:
-            raise ConfigError(f"unknown robot {text!r}; known: {', '.join(known) or '(none)'}")
-        path = known[text]
-    if not path.is_file():
-        raise ConfigError(f"robot file not found: {path}")
-    try:
-        raw = yaml_load(filename=str(path))
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: {_yaml_syntax_message(err)}") from None
-    except OSError as err:
-        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of robot fields")
+    path, raw = read_yaml_mapping(name_or_path, list_robots(), "robot")
     defaults = raw.pop("defaults", None) or {}
     for hidden in ("source",):
         if hidden in raw:
