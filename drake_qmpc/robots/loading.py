@@ -162,7 +162,8 @@ class _HarmlessParserWarnings(logging.Filter):
     links (frames, sensors) that fails Drake's physical-validity test."""
 
     _NOISE = ("non-zero value for the 'friction' attribute",
-              "did not pass the test CouldBePhysicallyValid")
+              "did not pass the test CouldBePhysicallyValid",
+              "'safety_controller' found as a child of 'joint'")  # HyQ's
 
     def filter(self, record: logging.LogRecord) -> bool:
         message = record.getMessage()
@@ -180,9 +181,40 @@ def _ReadableUrdf(urdf: Path, packages: dict, *, drop_collisions: bool) -> Path:
     if not drop_collisions and "<mesh" not in text:
         return urdf
     if DrakeReadableUrdf is not None:
-        return Path(DrakeReadableUrdf(urdf, package_paths=packages,
-                                      drop_collisions=drop_collisions))
-    return _StrippedUrdf(urdf, packages, drop_collisions)
+        readable = Path(DrakeReadableUrdf(urdf, package_paths=packages,
+                                          drop_collisions=drop_collisions))
+    else:
+        readable = _StrippedUrdf(urdf, packages, drop_collisions)
+    return _UniqueMaterials(readable)
+
+
+def _UniqueMaterials(urdf: Path) -> Path:
+    """The URDF copy, with a visual's material that redefines a named one in another colour
+    renamed (HyQ's IMU box redefines "black" with alpha 0.9: Drake's parser refuses a
+    redefinition once visuals go to a SceneGraph). ``urdf`` is a copy this module wrote."""
+    root = ET.fromstring(urdf.read_bytes())
+
+    def content(material):
+        return [(child.tag, sorted(child.attrib.items())) for child in material]
+
+    defined: dict[str, list] = {}
+    renamed = 0
+    for material in root.iter("material"):
+        name = material.get("name")
+        if not name or not len(material):
+            continue  # a reference to a named material
+        if name not in defined:
+            defined[name] = content(material)
+        elif content(material) != defined[name]:
+            renamed += 1
+            material.set("name", f"{name}_{renamed}")
+    if not renamed:
+        return urdf
+    target = urdf.with_name(f"{urdf.stem}-materials.urdf")
+    tmp = target.with_suffix(f".{np.random.randint(1 << 30)}.tmp")
+    tmp.write_bytes(ET.tostring(root, encoding="utf-8", xml_declaration=True))
+    tmp.replace(target)
+    return target
 
 
 def _StrippedUrdf(urdf: Path, packages: dict, drop_collisions: bool) -> Path:
