@@ -137,7 +137,7 @@ def test_bad_scenario_file_exits_2_naming_the_problem(tmp_path, capsys, filename
         (["stand", "--controller", "mit"], "invalid choice: 'mit'"),
         (["stand", "--seed", "-2"], "--seed"),
         (["stand", "--duration", "soon"], "invalid float value"),
-        (["stand", "--robot", "nosuch"], "unknown robot 'nosuch'; known: a1, anymal_c, go1"),
+        (["stand", "--robot", "nosuch"], "unknown robot 'nosuch'; known: a1, anymal_b, anymal_c, b1"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, args, expected):
