@@ -95,6 +95,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
         # The controller does not know about the payload.
         mpc_cfg.mass = model.mass
     mpc_cfg.inertia = model.mpc_inertia(mpc_cfg.inertia_source, mpc_cfg.inertia)
+    mpc_cfg.com_B = list(model.com_B) if mpc_cfg.com == "model" else [0.0, 0.0, 0.0]
 
     estimator = builder.AddNamedSystem("estimator", StateEstimator(
         model, scenario.estimator, scenario.sensor_noise))

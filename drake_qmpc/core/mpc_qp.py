@@ -62,6 +62,12 @@ class MpcConfig:
     # paper's Table I), "composite" (the whole robot's composite rigid-body inertia about
     # its CoM in the nominal stance) or "base" (the base body's alone), both from the plant.
     inertia_source: str = "table"
+    # Where the MPC puts the centre of mass of (9)-(29), in the base frame [m]: "model"
+    # (the whole robot's CoM in the nominal stance, QuadrupedModel.com_B, set by the
+    # diagram) or "base_origin" (the base frame's origin, as Table I's massless legs have it).
+    com: str = "model"
+    # The CoM in the base frame the MPC uses [m] (filled from `com` by the diagram).
+    com_B: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     # Friction coefficient mu of Eq. (5) (Table I).
     mu: float = 0.5
     # Normal-force bounds f^L, f^U of a stance foot [N].
@@ -98,6 +104,11 @@ class MpcConfig:
         inertia = np.asarray(self.inertia, dtype=float)
         if inertia.shape != (3,) or not np.all(np.isfinite(inertia)) or np.any(inertia <= 0):
             raise ValueError(f"inertia must be 3 positive moments, got {self.inertia}")
+        if self.com not in ("model", "base_origin"):
+            raise ValueError(f"com must be 'model' or 'base_origin', got {self.com!r}")
+        c = np.asarray(self.com_B, dtype=float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"com_B must be 3 finite numbers [m], got {self.com_B}")
         if self.inertia_source not in INERTIA_SOURCES:
             raise ValueError(f"inertia_source must be one of {INERTIA_SOURCES}, got "
                              f"{self.inertia_source!r}")
@@ -225,6 +236,28 @@ def assemble_qp(As, b, x_ref, state_weights, force_weights, C, d, columns) -> Qp
     H.reshape(-1)[:: len(H) + 1] += 2.0 * force_weights  # the diagonal
     g = 2.0 * (WA.T @ (b - x_ref))
     return QpData(H=H, g=g, C=C, d=d, columns=columns)
+
+
+def com_state(p_WB, v_WB, R_WB, w_WB, com_B) -> tuple[np.ndarray, np.ndarray]:
+    """Position and velocity of a point fixed in the base (the CoM of the MPC's model) from
+    the base's pose and twist: ``p_WC = p_WB + R_WB c_B``, ``v_WC = v_WB + w x (R_WB c_B)``.
+
+    Args:
+        p_WB, v_WB: (3,) base origin position [m] and velocity [m/s] in world.
+        R_WB: (3, 3) base orientation; w_WB: (3,) angular velocity in world [rad/s].
+        com_B: (3,) the point in the base frame [m].
+    """
+    r = np.asarray(R_WB, dtype=float) @ np.asarray(com_B, dtype=float)
+    return np.asarray(p_WB, dtype=float) + r, np.asarray(v_WB, dtype=float) + np.cross(w_WB, r)
+
+
+def com_reference(reference: MpcReference, com_B) -> MpcReference:
+    """The reference of a point fixed in the base (the CoM) from a reference of the base
+    origin: :func:`com_state` at every step of the horizon."""
+    r = np.asarray(reference.R) @ np.asarray(com_B, dtype=float)  # (K, 3)
+    return MpcReference(p=np.asarray(reference.p) + r,
+                        v=np.asarray(reference.v) + np.cross(reference.w, r),
+                        R=reference.R, w=reference.w)
 
 
 def static_forces(schedule, mass: float, f_min: float, f_max: float,

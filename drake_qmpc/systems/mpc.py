@@ -13,6 +13,8 @@ from drake_qmpc.core.mpc_qp import (
     MpcConfig,
     MpcReference,
     MpcSolution,
+    com_reference,
+    com_state,
 )
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
@@ -49,6 +51,8 @@ class CentroidalMpc(LeafSystem):
             raise ValueError(f"mpc period must be > 0, got {period}")
         self._solver = CentroidalMpcSolver(config)
         self._layout = layout
+        com_B = np.asarray(config.com_B, dtype=float)
+        self._com_B = com_B if np.any(com_B != 0.0) else None
         self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
         K = config.horizon
         empty = MpcReference(p=np.zeros((K, 3)), v=np.zeros((K, 3)),
@@ -105,8 +109,15 @@ class CentroidalMpc(LeafSystem):
         t = context.get_time()
         windows = context.get_abstract_parameter(self._failures).get_value()
         previous: MpcSolution = context.get_abstract_state(self._plan).get_value()
-        sol = self._solver.solve(s["p"], s["v"], R0, s["w"], cmd.feet, cmd.schedule,
-                                 cmd.reference, previous=previous,
+        # The body reference and the estimate are the base origin's; the model of
+        # (9)-(29) is about the CoM, a point fixed in the base (MpcConfig.com_B).
+        reference, p0, v0 = cmd.reference, s["p"], s["v"]
+        if self._com_B is not None:
+            with np.errstate(all="ignore"):
+                p0, v0 = com_state(p0, v0, R0, s["w"], self._com_B)
+            reference = com_reference(reference, self._com_B)
+        sol = self._solver.solve(p0, v0, R0, s["w"], cmd.feet, cmd.schedule,
+                                 reference, previous=previous,
                                  inject_failure=any(a <= t < b for a, b in windows))
         state.get_mutable_abstract_state(self._plan).set_value(sol)
         n_solves, n_fallbacks = context.get_discrete_state(self._counters).get_value()

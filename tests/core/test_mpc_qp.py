@@ -185,3 +185,35 @@ def test_warm_start_is_the_previous_plan(robot):
     mpc.solve(*args, previous=plan)
     assert guesses[0] is None
     np.testing.assert_array_equal(guesses[1], plan.forces.reshape(-1))
+
+
+def test_com_state_and_reference_of_a_point_fixed_in_the_base():
+    from drake_qmpc.core.mpc_qp import com_reference, com_state
+
+    R = rpy_to_rotation([0.2, -0.1, 0.7])
+    c_B = np.array([0.01, -0.02, -0.05])
+    w = np.array([0.3, -0.2, 0.5])
+    p, v = com_state([1.0, 2.0, 0.3], [0.1, 0.0, 0.0], R, w, c_B)
+    np.testing.assert_allclose(p, [1.0, 2.0, 0.3] + R @ c_B)
+    # The velocity is the derivative of p_WB + R c_B along R' = hat(w) R.
+    h = 1e-7
+    from drake_qmpc.core.so3 import exp_so3
+    p_h, _ = com_state(np.array([1.0, 2.0, 0.3]) + h * np.array([0.1, 0.0, 0.0]), [0, 0, 0],
+                       exp_so3(h * w) @ R, w, c_B)
+    np.testing.assert_allclose(v, (p_h - p) / h, atol=1e-6)
+    K = 4
+    ref = MpcReference(p=np.tile([0.0, 0.0, 0.3], (K, 1)), v=np.zeros((K, 3)),
+                       R=np.tile(R, (K, 1, 1)), w=np.tile(w, (K, 1)))
+    shifted = com_reference(ref, c_B)
+    for k in range(K):
+        pk, vk = com_state(ref.p[k], ref.v[k], ref.R[k], ref.w[k], c_B)
+        np.testing.assert_allclose(shifted.p[k], pk)
+        np.testing.assert_allclose(shifted.v[k], vk)
+    assert shifted.R is ref.R and shifted.w is ref.w
+
+
+def test_config_com_fields_named():
+    with pytest.raises(ValueError, match="com must be"):
+        MpcConfig(com="feet").validate()
+    with pytest.raises(ValueError, match="com_B"):
+        MpcConfig(com_B=[0.0, 0.0]).validate()

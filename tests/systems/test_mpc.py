@@ -68,3 +68,29 @@ def test_plan_and_counters_live_in_the_context(plant_and_context):
     assert "injected_failure" in mpc.GetOutputPort("plan").Eval(b).status
     mpc.ExecuteForcedEvents(a)
     assert mpc.GetCounters(a) == (3, 0)
+
+
+def test_the_mpc_plans_about_its_com_not_the_base_origin(plant_and_context):
+    """With com_B set, one solve equals the core's solve of the CoM's state and reference."""
+    from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, com_reference, com_state
+    from drake_qmpc.core.so3 import quat_wxyz_to_rotation
+
+    plant, pctx = plant_and_context
+    c_B = [0.004, 0.0, -0.03]
+    cfg = MpcConfig(mass=13.16, com_B=c_B)
+    mpc = CentroidalMpc(cfg)
+    ctx = mpc.CreateDefaultContext()
+    x = standing_state(plant, pctx, rpy=(0.05, -0.04, 0.1))
+    cmd = command()
+    mpc.GetInputPort("estimated_state").FixValue(ctx, x)
+    mpc.GetInputPort("mpc_command").FixValue(ctx, cmd)
+    mpc.ExecuteForcedEvents(ctx)
+    got = mpc.GetOutputPort("plan").Eval(ctx).forces
+    R = quat_wxyz_to_rotation(x[0:4])
+    p, v = com_state(x[4:7], x[22:25], R, x[19:22], c_B)
+    want = CentroidalMpcSolver(cfg).solve(p, v, R, x[19:22], cmd.feet, cmd.schedule,
+                                          com_reference(cmd.reference, c_B)).forces
+    np.testing.assert_allclose(got, want, atol=1e-9)
+    base = CentroidalMpcSolver(cfg).solve(x[4:7], x[22:25], R, x[19:22], cmd.feet,
+                                          cmd.schedule, cmd.reference).forces
+    assert np.abs(got - base).max() > 0.1  # the offset changes the plan
