@@ -35,3 +35,22 @@ def qp_of_schedule(A, b, x_ref, state_weights, w_f, schedule, N_face, b_face):
     C, d = constraint_rows(N_face, b_face, n)
     return assemble_qp(np.asarray(A)[:, columns], b, x_ref, np.tile(state_weights, K),
                        np.tile(w_f, n), C, d, columns)
+
+
+def has_robots_extra() -> bool:
+    """True if the ``robots`` extra is installed (example-robot-data and trimesh)."""
+    import importlib.util
+
+    from drake_qmpc.errors import ConfigError
+    from drake_qmpc.robots.spec import example_robot_data_root
+
+    try:
+        example_robot_data_root()
+    except ConfigError:
+        return False
+    return importlib.util.find_spec("trimesh") is not None
+
+
+#: Skips a test of the real robots where the robots extra is not installed.
+requires_robots_extra = pytest.mark.skipif(
+    not has_robots_extra(), reason="needs the robots extra: pip install -e '.[robots]'")

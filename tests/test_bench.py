@@ -6,9 +6,8 @@ A benchmark is not a test: nothing here looks at a timing.
 import json
 import math
 
-import pytest
-
 from drake_qmpc import bench
+from tests.conftest import requires_robots_extra
 
 MPC_KEYS = {"variant", "backend", "horizon", "n_vars", "n_constraints", "median_ms", "p99_ms",
             "max_ms", "build_ms_median", "solve_ms_median", "max_force_err_N"}
@@ -41,19 +40,8 @@ def test_tiny_bench_prints_json_rows(capsys):
     assert row["robot"] == "table1"
 
 
-def _has_robots_extra() -> bool:
-    from drake_qmpc.errors import ConfigError
-    from drake_qmpc.robots.spec import example_robot_data_root
 
-    try:
-        example_robot_data_root()
-    except ConfigError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _has_robots_extra(),
-                    reason="needs the robots extra: pip install -e '.[robots]'")
+@requires_robots_extra
 def test_sim_robots_time_each_scenario_on_each_robot(capsys):
     code = bench.main(["--json", "--sequences", "", "--variants", "convex",
                        "--sim-robots", "table1,go1", "--sim-scenarios", "stand",

@@ -15,6 +15,7 @@ from drake_qmpc.sweep import (
     summarize,
     write_summary,
 )
+from tests.conftest import requires_robots_extra
 
 
 class CountingExecutor(Executor):
@@ -29,15 +30,6 @@ class CountingExecutor(Executor):
         fut.set_result(fn(*args, **kwargs))
         return fut
 
-
-def _has_robots_extra() -> bool:
-    from drake_qmpc.robots.spec import example_robot_data_root
-
-    try:
-        example_robot_data_root()
-    except ConfigError:
-        return False
-    return True
 
 
 def tiny_config():
@@ -79,8 +71,7 @@ def test_a_real_robot_without_the_extra_is_a_config_error(monkeypatch):
         make_specs(SweepConfig(robot="go1"))
 
 
-@pytest.mark.skipif(not _has_robots_extra(),
-                    reason="needs the robots extra: pip install -e '.[robots]'")
+@requires_robots_extra
 def test_a_go1_run_uses_go1():
     from drake_qmpc.sweep import scenario_for
 

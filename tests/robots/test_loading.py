@@ -2,7 +2,6 @@
 stands 1 s under both controllers. The real robots need the robots extra
 (example-robot-data): without it their tests are skipped with that reason."""
 
-import importlib.util
 
 import numpy as np
 import pytest
@@ -11,25 +10,14 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_qmpc.core.leg_kinematics import LEG_NAMES, foot_positions
 from drake_qmpc.robots.loading import AddQuadruped, CalcFootPositionsInWorld, SetStandingState
 from drake_qmpc.robots.spec import list_robots, load_robot_spec
+from tests.conftest import requires_robots_extra
 
 ROBOTS = sorted(list_robots())
 REAL = [r for r in ROBOTS if load_robot_spec(r).is_example_robot_data]
 
 
-def _has_extra() -> bool:
-    from drake_qmpc.errors import ConfigError
-    from drake_qmpc.robots.spec import example_robot_data_root
-
-    try:
-        example_robot_data_root()
-    except ConfigError:
-        return False
-    return importlib.util.find_spec("trimesh") is not None
-
-
 def _param(robot: str):
-    marks = [pytest.mark.skipif(not _has_extra(), reason="needs the robots extra: "
-                                "pip install -e '.[robots]'")] if robot in REAL else []
+    marks = [requires_robots_extra] if robot in REAL else []
     return pytest.param(robot, marks=marks, id=robot)
 
 
