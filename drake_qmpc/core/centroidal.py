@@ -95,8 +95,14 @@ def coupling_matrices(I0: np.ndarray, w0: np.ndarray) -> tuple[np.ndarray, np.nd
         I0: (3, 3) world-frame inertia at k = 0 [kg m^2].
         w0: (3,) w_WB_W at k = 0 [rad/s].
     """
-    w_hat = hat(w0)
-    Q = w_hat @ I0 - hat(I0 @ w0)
+    return _coupling(I0, hat(w0), I0 @ w0)
+
+
+def _coupling(I0: np.ndarray, w_hat: np.ndarray, I0_w0: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`coupling_matrices` from ``hat(w0)`` and ``I0 w0`` (which the 100 Hz path
+    also needs for the gyroscopic term)."""
+    Q = w_hat @ I0 - hat(I0_w0)
     return Q, w_hat @ Q.T
 
 
@@ -230,8 +236,9 @@ def prediction_factors(mass: float, I_B: np.ndarray, p0: np.ndarray, v0: np.ndar
 
     R = c.R_template.copy()  # (K+1, 12, 6): p, pdot rows filled, R[K] zero
     if variant == "proposed":
-        Q, P = coupling_matrices(I0, w0)  # Eq. (23)
-        gyro = hat(w0) @ (I0 @ w0)  # w0^ I_0 w0
+        w_hat, I0_w0 = hat(w0), I0 @ w0
+        Q, P = _coupling(I0, w_hat, I0_w0)  # Eq. (23), coupling_matrices
+        gyro = w_hat @ I0_w0  # w0^ I_0 w0
         # Eq. (25) solved for I_0 wdot_k, i.e. Eq. (26):
         #   I_0 wdot_k = M_k f_k - m g^ dp_k - Q dw_k + P dtheta_k - w0^ I_0 w0,
         # with dw_k = dt sum_{j<k} wdot_j and dtheta_k = dt^2 sum_{j<k}(k-j-1/2) wdot_j

@@ -40,7 +40,9 @@ def hat(v: np.ndarray) -> np.ndarray:
     """
     # One product with the Levi-Civita symbol (exact: its entries are 0 and +-1), which
     # costs a third of building the matrix from its entries (it runs in the 100 Hz MPC).
-    return (np.asarray(v, dtype=float).reshape(3) @ _LEVI_CIVITA).reshape(3, 3)
+    if type(v) is not np.ndarray or v.shape != (3,) or v.dtype != np.float64:
+        v = np.asarray(v, dtype=float).reshape(3)
+    return (v @ _LEVI_CIVITA).reshape(3, 3)
 
 
 # _LEVI_CIVITA[s] = hat(e_s), flattened: hat(v) = sum_s v_s hat(e_s).
@@ -100,8 +102,8 @@ def log_so3(R: np.ndarray) -> np.ndarray:
     small = angle < 1e-4
     scale = np.where(small, 1.0 + angle**2 / 6.0, angle / np.where(small, 1.0, np.sin(angle)))
     out = w * scale[:, None]
-    near_pi = np.pi - angle <= 1e-3
-    if near_pi.any():
+    if angle.max() >= np.pi - 1e-3:  # rare: only then build the mask
+        near_pi = np.pi - angle <= 1e-3
         # Near pi: R + R^T = 2 cos I + 2 (1 - cos) a a^T, so read the axis off the
         # largest diagonal entry of B = (R + I) / 2 ~ a a^T, and its sign off vee(R).
         Rk = flat[near_pi].reshape(-1, 3, 3)
