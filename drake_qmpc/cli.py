@@ -2,7 +2,7 @@
 
     qmpc --version
     qmpc list
-    qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|both]
+    qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|both] [--estimator KIND]
                       [--out DIR [--overwrite]] [--duration S] [--no-replay] [--seed N]
     qmpc sweep [--config SWEEP.yaml] [--robot ROBOT] [--out DIR] [--jobs N] [--duration S]
     qmpc bench [--json] [...]
@@ -103,6 +103,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         seed=args.seed,
         progress=_tqdm_progress,
         robot=args.robot,
+        estimator=args.estimator,
     )
     metrics = {c: r.metrics for c, r in outcome.runs.items()}
     first = next(iter(metrics.values()))
@@ -195,6 +196,13 @@ def _make_parser() -> argparse.ArgumentParser:
         default=None,
         help="the robot (see `qmpc list`) or a robot YAML, replacing the scenario's; its "
         "defaults apply under the scenario's values",
+    )
+    p_run.add_argument(
+        "--estimator",
+        metavar="KIND",
+        default=None,
+        help="the state estimator (estimator.kind), replacing the scenario's: truth, "
+        "mocap_imu or kinematic_inertial",
     )
     p_run.add_argument(
         "--controller",

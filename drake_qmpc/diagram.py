@@ -1,9 +1,15 @@
 """The closed loop of the paper's Fig. 2 as one Drake Diagram, and a runner for it.
 
-    plant --state--> StateEstimator --> ReferenceGenerator --> CentroidalMpc
-      ^                     |                  |                     |
-      |                     +------------------+---------------------+
+    plant --state--> [Sensors] --> estimator --> ReferenceGenerator --> CentroidalMpc
+      ^                                  |                  |                     |
+      |                                  +------------------+---------------------+
       +---- joint torques -- TorqueController <-- leg_reference, contact_forces
+
+The estimator is chosen by ``estimator.kind`` (:data:`ESTIMATOR_FACTORIES`): ``truth`` reads
+the plant's state; ``mocap_imu`` and ``kinematic_inertial`` read the simulated sensors
+(:class:`drake_qmpc.systems.sensors.Sensors`), wired to their input ports by name.
+``latency.sensing`` and ``latency.actuation`` put delay lines (in the Context) between the
+plant and the estimator's inputs and between the torque controller and the motors.
 """
 
 from __future__ import annotations
@@ -16,13 +22,20 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, EventStatus
-from pydrake.systems.primitives import LogVectorOutput, MatrixGain, VectorLogSink
+from pydrake.systems.primitives import (
+    DiscreteTimeDelay,
+    LogVectorOutput,
+    MatrixGain,
+    VectorLogSink,
+)
 
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.layout import log_layouts
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.mpc_qp import MpcConfig
+from drake_qmpc.core.sensors import delay_steps
+from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
 from drake_qmpc.robots.spec import load_robot_spec
 from drake_qmpc.scenario import Scenario
@@ -31,6 +44,7 @@ from drake_qmpc.systems.estimator import StateEstimator
 from drake_qmpc.systems.monitors import FallMonitor
 from drake_qmpc.systems.mpc import CentroidalMpc
 from drake_qmpc.systems.reference import ReferenceGenerator
+from drake_qmpc.systems.sensors import SENSOR_PORTS, Sensors, sensor_inputs_of
 from drake_qmpc.systems.torque import TorqueController
 
 
@@ -41,7 +55,7 @@ class QuadrupedDiagram:
     diagram: Diagram
     plant: MultibodyPlant
     scene_graph: object
-    estimator: StateEstimator
+    estimator: object  # the estimator of estimator.kind (a LeafSystem)
     reference: ReferenceGenerator
     mpc: CentroidalMpc
     torque: TorqueController
@@ -52,6 +66,10 @@ class QuadrupedDiagram:
     model: QuadrupedModel
     visualizer: object = None
     duration: float = 0.0
+    # The sensors the estimator reads (None for the truth estimator), and the sensing
+    # delay lines to fill at the initial state.
+    sensors: Sensors | None = None
+    sensing_delays: list = dataclasses.field(default_factory=list)
 
 
 #: Logged signals: name -> (system, output port (None: the system is a port), period [s]). A logger samples
@@ -60,6 +78,7 @@ class QuadrupedDiagram:
 _LOGS = {
     "plant_state": ("plant_state", None, 0.01),  # the true state, canonical layout
     "body_state": ("estimator", "body_state", 0.01),
+    "contact_estimate": ("estimator", "contact_estimate", 0.01),
     "body_reference": ("reference", "body_reference", 0.01),
     "contact_forces": ("mpc", "contact_forces", None),  # every MPC update
     "solve_info": ("mpc", "solve_info", None),
@@ -68,6 +87,48 @@ _LOGS = {
     "leg_reference": ("reference", "leg_reference", 0.01),
     "body_contact": ("monitor", "body_contact", 0.01),
     "push_wrench": ("pushes", "wrench", 0.01),
+}
+
+
+def _ground_height(terrain):
+    """The ground's height [m] under a world x [m] (the terrain's step, if any)."""
+    if terrain.step_height <= 0:
+        return None
+    return lambda x: terrain.step_height if x >= terrain.step_x else 0.0
+
+
+def _make_truth(model, scenario, plant):
+    return StateEstimator(model, scenario.estimator, scenario.sensor_noise,
+                          ground_height=_ground_height(scenario.terrain))
+
+
+def _make_mocap_imu(model, scenario, plant):
+    from drake_qmpc.systems.mocap_imu import MocapImuEstimator
+
+    mocap = scenario.sensors.mocap
+    return MocapImuEstimator(model, scenario.estimator,
+                             gravity_z=float(plant.gravity_field().gravity_vector()[2]),
+                             capture_period=mocap.period, latency=mocap.latency_s)
+
+
+def _make_kinematic_inertial(model, scenario, plant):
+    try:
+        from drake_qmpc.systems.kinematic_inertial import make_estimator
+    except ImportError as err:
+        raise ConfigError("estimator.kind: kinematic_inertial is not available in this tree "
+                          f"({err})") from err
+    return make_estimator(model, scenario, plant)
+
+
+#: ``estimator.kind`` -> factory ``(model, scenario, plant) -> LeafSystem``. The system's
+#: input ports are wired by name: a sensor port (``SENSOR_PORTS``), ``plant_state`` (the
+#: true state, canonical layout) or ``leg_reference`` (the ReferenceGenerator's: the gait
+#: schedule's stance flags); it outputs ``estimated_state``, ``foot_positions``,
+#: ``body_state`` and ``contact_estimate`` (INTERFACES.md).
+ESTIMATOR_FACTORIES = {
+    "truth": _make_truth,
+    "mocap_imu": _make_mocap_imu,
+    "kinematic_inertial": _make_kinematic_inertial,
 }
 
 
@@ -97,8 +158,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     mpc_cfg.inertia = model.mpc_inertia(mpc_cfg.inertia_source, mpc_cfg.inertia)
     mpc_cfg.com_B = list(model.com_B) if mpc_cfg.com == "model" else [0.0, 0.0, 0.0]
 
-    estimator = builder.AddNamedSystem("estimator", StateEstimator(
-        model, scenario.estimator, scenario.sensor_noise))
+    estimator = builder.AddNamedSystem("estimator", ESTIMATOR_FACTORIES[
+        scenario.estimator.kind](model, scenario, plant))
     reference = builder.AddNamedSystem("reference", ReferenceGenerator(
         model, body_reference, gait, horizon=mpc_cfg.horizon, dt=mpc_cfg.dt,
         period=scenario.reference_period, foothold=scenario.foothold))
@@ -122,7 +183,52 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
             "to_actuation", MatrixGain(model.torques_to_actuation()))
         c(to_actuation.get_output_port(), plant.get_actuation_input_port())
         actuation = to_actuation.get_input_port()
-    c(true_state, estimator.GetInputPort("plant_state"))
+    step = scenario.plant.multibody.time_step
+    n_act = delay_steps(scenario.latency.actuation, step)
+    applied = torque.GetOutputPort("joint_torques")
+    if n_act:
+        # The motors apply the torques commanded latency.actuation ago (zero before: as
+        # the torque controller's own output before its first update).
+        delay = builder.AddNamedSystem("actuation_delay", DiscreteTimeDelay(
+            step, n_act, applied.size()))
+        c(applied, delay.get_input_port())
+        applied = delay.get_output_port()
+    c(applied, actuation)
+    sensing_delays = []
+    n_sense = delay_steps(scenario.latency.sensing, step)
+    sensed_state = true_state
+    needs = sensor_inputs_of(estimator)
+    inputs = [estimator.get_input_port(i).get_name()
+              for i in range(estimator.num_input_ports())]
+    if "plant_state" in inputs and n_sense:
+        delay = builder.AddNamedSystem("sensing_delay", DiscreteTimeDelay(
+            step, n_sense, true_state.size()))
+        c(true_state, delay.get_input_port())
+        sensed_state = delay.get_output_port()
+        sensing_delays.append(delay)
+    sensors = None
+    if needs:
+        sensors = builder.AddNamedSystem("sensors", Sensors(
+            plant, model, scenario.sensors, scenario.latency, step, outputs=needs))
+        plant_ports = {"body_poses": plant.get_body_poses_output_port(),
+                       "body_spatial_velocities": plant.get_body_spatial_velocities_output_port(),
+                       "body_spatial_accelerations":
+                           plant.get_body_spatial_accelerations_output_port(),
+                       "plant_state": true_state, "applied_torques": applied}
+        for i in range(sensors.num_input_ports()):
+            port = sensors.get_input_port(i)
+            c(plant_ports[port.get_name()], port)
+    for name in inputs:
+        if name in SENSOR_PORTS:
+            c(sensors.GetOutputPort(name), estimator.GetInputPort(name))
+        elif name == "plant_state":
+            c(sensed_state, estimator.GetInputPort(name))
+        elif name == "leg_reference":
+            c(reference.GetOutputPort("leg_reference"), estimator.GetInputPort(name))
+        else:
+            raise ConfigError(f"estimator.kind: the {scenario.estimator.kind} estimator's "
+                              f"input {name!r} is none of the diagram's signals "
+                              f"({', '.join((*SENSOR_PORTS, 'plant_state', 'leg_reference'))})")
     pushes = None
     if scenario.pushes:  # the plant evaluates this input every step: only wire it if used
         pushes = builder.AddNamedSystem("pushes", PushApplier(
@@ -141,7 +247,6 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     c(estimate, torque.GetInputPort("estimated_state"))
     c(reference.GetOutputPort("leg_reference"), torque.GetInputPort("leg_reference"))
     c(mpc.GetOutputPort("contact_forces"), torque.GetInputPort("contact_forces"))
-    c(torque.GetOutputPort("joint_torques"), actuation)
     c(plant.get_state_output_port(), monitor.GetInputPort("plant_state"))
     c(scene_graph.get_query_output_port(), monitor.GetInputPort("geometry_query"))
 
@@ -150,7 +255,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     loggers = {}
     for name, (sys_name, port, period) in _LOGS.items():
         system = systems[sys_name]
-        if system is None:
+        if system is None or (port is not None and not system.HasOutputPort(port)):
             continue
         out = system if port is None else system.GetOutputPort(port)
         logger = LogVectorOutput(out, builder, publish_period=period or scenario.mpc_period)
@@ -171,7 +276,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
                             estimator=estimator, reference=reference, mpc=mpc, torque=torque,
                             monitor=monitor, loggers=loggers, scenario=scenario, model=model,
                             visualizer=visualizer,
-                            duration=scenario.sim_duration(body_reference))
+                            duration=scenario.sim_duration(body_reference),
+                            sensors=sensors, sensing_delays=sensing_delays)
 
 
 @dataclass
@@ -192,6 +298,14 @@ class SimulationResult:
 def SetInitialState(qd: QuadrupedDiagram, context: Context) -> None:
     """Put the robot in ``context`` (the diagram's) standing level at rest."""
     SetStandingState(qd.plant, qd.plant.GetMyMutableContextFromRoot(context), qd.model)
+    # The sensing delay lines hold the robot at rest, as if it had stood there before.
+    for delay in qd.sensing_delays:
+        ctx = delay.GetMyMutableContextFromRoot(context)
+        value = np.asarray(delay.get_input_port().Eval(ctx), dtype=float)
+        ctx.SetDiscreteState(np.tile(value, ctx.get_discrete_state_vector().size()
+                                     // value.size))
+    if qd.sensors is not None:
+        qd.sensors.Prime(context, qd.diagram)
 
 
 def ReadResult(qd: QuadrupedDiagram, context: Context, *, wall_time_s: float = 0.0

@@ -26,6 +26,7 @@ from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.mpc_qp import MpcConfig
+from drake_qmpc.core.sensors import LatencyConfig, SensorsConfig
 from drake_qmpc.core.torques import TorqueGains
 from drake_qmpc.core.trajectories import (
     BodyReference,
@@ -65,7 +66,12 @@ class Scenario:
     mpc_period: float = 0.01
     # Reference generator update period [s] (the paper: 500 Hz).
     reference_period: float = 0.002
+    # The state estimator (estimator.kind: truth, mocap_imu, kinematic_inertial).
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    # The simulated sensors the mocap_imu and kinematic_inertial estimators read (IMU,
+    # encoders, joint torques, motion capture), and the loop's delays (sensing, actuation).
+    sensors: SensorsConfig = field(default_factory=SensorsConfig)
+    latency: LatencyConfig = field(default_factory=LatencyConfig)
     torque: TorqueGains = field(default_factory=TorqueGains)
     plant: PlantConfig = field(default_factory=PlantConfig)
     # Drake's simulator options. The diagram is discrete (no continuous state), so only
@@ -106,7 +112,8 @@ class Scenario:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         sections = [(name, getattr(self, name)) for name in (
-            "reference", "gait", "foothold", "mpc", "estimator", "torque", "plant")]
+            "reference", "gait", "foothold", "mpc", "estimator", "sensors", "latency",
+            "torque", "plant")]
         sections.append(("simulator", _SimulatorChecks(self.simulator)))
         sections += [(f"pushes[{i}]", push) for i, push in enumerate(self.pushes)]
         sections += [(name, getattr(self, name)) for name in (

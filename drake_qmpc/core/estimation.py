@@ -13,6 +13,7 @@ import numpy as np
 
 from drake_qmpc.core.layout import STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import LegGeometry, foot_positions
+from drake_qmpc.core.mocap_imu import MocapImuConfig
 from drake_qmpc.core.so3 import (
     exp_so3,
     quat_to_rotation_floats,
@@ -21,17 +22,35 @@ from drake_qmpc.core.so3 import (
 )
 
 
+#: The values of ``estimator.kind``: ``truth`` reads the plant's true state (plus the
+#: optional ``sensor_noise``); ``mocap_imu`` fuses motion capture with the IMU (the paper's
+#: experiments); ``kinematic_inertial`` uses the onboard sensors only (IMU, encoders,
+#: torques: Fig. 2).
+ESTIMATOR_KINDS = ("truth", "mocap_imu", "kinematic_inertial")
+
+
 @dataclass
 class EstimatorConfig:
-    """Parameters of the StateEstimator."""
+    """Parameters of the state estimator."""
 
+    # Which estimator (ESTIMATOR_KINDS): truth, mocap_imu or kinematic_inertial.
+    kind: str = "truth"
     # Update period [s] (the paper: 500 Hz).
     period: float = 0.002
     # Cutoff of the first-order low-pass on the estimated base and joint velocities [Hz];
     # 0 disables the filter.
     velocity_cutoff_hz: float = 60.0
+    # Gains of the mocap_imu fusion.
+    mocap_imu: MocapImuConfig = field(default_factory=MocapImuConfig)
 
     def validate(self) -> None:
+        if self.kind not in ESTIMATOR_KINDS:
+            raise ValueError(f"kind must be one of {', '.join(ESTIMATOR_KINDS)}, got "
+                             f"{self.kind!r}")
+        try:
+            self.mocap_imu.validate()
+        except ValueError as err:
+            raise ValueError(f"mocap_imu.{err}") from err
         if not self.period > 0:
             raise ValueError(f"period must be > 0, got {self.period}")
         if self.velocity_cutoff_hz < 0:

@@ -115,6 +115,9 @@ JOINT_TORQUES = joint_torques_layout(JOINT_NAMES)
 #: The torque controller's ``torque_info`` (2,).
 TORQUE_INFO = VectorLayout("torque_info", [("fault_count", ("fault_count",)),
                                            ("fault_flag", ("fault_flag",))])
+#: The estimators' ``contact_estimate`` (4,): probability (or 0/1) of contact per foot.
+CONTACT_ESTIMATE = VectorLayout("contact_estimate", [
+    ("contact", tuple(f"contact_{leg}" for leg in LEG_NAMES))])
 #: The fall monitor's outputs.
 BODY_CONTACT = VectorLayout("body_contact", [("body_contact", ("body_contact",))])
 FALL = VectorLayout("fall", [("fell", ("fell",)), ("fall_time_s", ("fall_time_s",))])
@@ -131,6 +134,7 @@ def log_layouts(joints: Sequence[str] = JOINT_NAMES) -> dict[str, VectorLayout]:
         "solve_info": SOLVE_INFO, "joint_torques": joint_torques_layout(joints),
         "torque_info": TORQUE_INFO, "leg_reference": leg_reference_layout(joints),
         "body_contact": BODY_CONTACT, "push_wrench": WRENCH, "fall": FALL,
+        "contact_estimate": CONTACT_ESTIMATE,
     }
 
 

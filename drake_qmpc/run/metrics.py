@@ -17,15 +17,19 @@ import numpy as np
 from drake_qmpc.core.metrics import (
     TRACKED_COORDINATES,
     TRACKING_UNITS,
+    _time_mean,
     new_solve_rows,
     resample,
     solve_time_stats,
     tracking_errors,
 )
+from drake_qmpc.core.so3 import wrap_angle
 from drake_qmpc.run.logs import BODY_POSE_SOURCES, Logs, body_pose, select_columns
 from drake_qmpc.scenario import Scenario
 
 __all__ = [
+    "ESTIMATED_COORDINATES",
+    "estimation_from_logs",
     "format_summary",
     "run_metrics",
     "solve_stats_from_logs",
@@ -68,6 +72,42 @@ def tracking_from_logs(logs: Logs, source: str = "plant_state") -> dict:
     }
 
 
+#: Keys of ``estimation_error`` and their units.
+ESTIMATED_COORDINATES = {"x": "m", "y": "m", "z": "m", "vx": "m/s", "vy": "m/s", "vz": "m/s",
+                         "roll": "rad", "pitch": "rad", "yaw": "rad"}
+
+
+def estimation_from_logs(logs: Logs) -> dict:
+    """Max and mean absolute errors of the state estimate against the true state.
+
+    The estimate (``body_state``: base position, roll-pitch-yaw, linear velocity in world)
+    against the plant's (``plant_state``), at the estimate's sample times (the truth
+    interpolated there; both are logged every 10 ms); angles compared wrapped. The mean is
+    the time average, as for tracking (:func:`drake_qmpc.core.metrics.tracking_errors`).
+
+    Returns:
+        A JSON-ready dict ``{"estimate": "body_state", "truth": "plant_state", "units":
+        {...}, "errors": {"x": {"max": .., "mean": ..}, ..., "vx": ..., "yaw": ...}}``
+        (``errors`` empty if nothing was logged).
+    """
+    errors: dict[str, dict[str, float]] = {}
+    if "body_state" in logs and "plant_state" in logs:
+        t, est = select_columns(logs, "body_state",
+                                ["x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw"])
+        tt, p, rpy = body_pose(logs, "plant_state")
+        _, v = select_columns(logs, "plant_state", ["vx", "vy", "vz"])
+        if t.size and tt.size:
+            # The true roll-pitch-yaw is interpolated unwrapped (yaw crosses +-pi).
+            truth = resample(t, tt, np.hstack([p, v, np.unwrap(rpy, axis=0)]))
+            err = np.abs(est - truth)
+            err[:, 6:9] = np.abs(wrap_angle(est[:, 6:9] - truth[:, 6:9]))
+            mean = _time_mean(t, err)
+            for i, key in enumerate(ESTIMATED_COORDINATES):
+                errors[key] = {"max": float(err[:, i].max()), "mean": float(mean[i])}
+    return {"estimate": "body_state", "truth": "plant_state",
+            "units": dict(ESTIMATED_COORDINATES), "errors": errors}
+
+
 def solve_stats_from_logs(logs: Logs) -> dict:
     """MPC solve-time statistics (:func:`~drake_qmpc.core.metrics.solve_time_stats`) from
     the ``solve_info`` log: one entry per logged solve, fallbacks counted from its flags."""
@@ -88,7 +128,9 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
         A JSON-ready dict: ``scenario``, ``controller``, ``fell``, ``fall_time_s``,
         ``sim_time_s``, ``wall_time_s``, ``rtf`` (real-time factor, sim / wall),
         ``tracking`` (the true state's errors, :func:`tracking_from_logs`),
-        ``tracking_estimated`` (the estimate's), ``mpc`` (:func:`solve_stats_from_logs`),
+        ``tracking_estimated`` (the estimate's), ``estimator`` (its kind),
+        ``estimation_error`` (the estimate against the truth,
+        :func:`estimation_from_logs`), ``mpc`` (:func:`solve_stats_from_logs`),
         ``torque_faults``, and the settings that matter to compare runs (horizon, dt, seed,
         duration).
     """
@@ -105,6 +147,8 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
         "rtf": float(result.sim_time_s) / wall if wall > 0 else None,
         "tracking": tracking_from_logs(result.logs, "plant_state"),
         "tracking_estimated": tracking_from_logs(result.logs, "body_state"),
+        "estimator": scenario.estimator.kind,
+        "estimation_error": estimation_from_logs(result.logs),
         "mpc": solve_stats_from_logs(result.logs),
         "torque_faults": int(torque_info[-1, 0]) if torque_info.size else 0,
         "horizon": int(scenario.mpc.horizon),

@@ -48,6 +48,7 @@ from drake_qmpc.run.artifacts import (
 )
 from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
+from drake_qmpc.run.estimation_plots import ESTIMATION_PLOT, plot_estimation
 from drake_qmpc.run.plots import write_plots
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario
 
@@ -112,6 +113,7 @@ def prepare_scenario(
     duration: float | None = None,
     seed: int | None = None,
     robot: str | None = None,
+    estimator: str | None = None,
 ) -> Scenario:
     """Load a scenario, apply the overrides and give it the name of its output folder.
 
@@ -123,6 +125,7 @@ def prepare_scenario(
         robot: a robot name in ``models/`` or a robot YAML replacing the scenario's; its
             ``defaults`` apply under a scenario file's values (for a ``Scenario`` object
             only its ``robot`` is replaced). The folder's name then ends in ``-<robot>``.
+        estimator: the ``estimator.kind`` replacing the scenario's (``--estimator``).
 
     Returns:
         The validated scenario (its reference built once to check its parameters). Its
@@ -138,6 +141,11 @@ def prepare_scenario(
         raise ConfigError(f"--duration must be a positive number of seconds, got {duration}")
     if seed is not None and (int(seed) != seed or seed < 0):
         raise ConfigError(f"--seed must be a nonnegative integer, got {seed}")
+    from drake_qmpc.core.estimation import ESTIMATOR_KINDS
+
+    if estimator is not None and estimator not in ESTIMATOR_KINDS:
+        raise ConfigError(f"--estimator: unknown estimator {estimator!r}; choose one of "
+                          f"{', '.join(ESTIMATOR_KINDS)}")
     if isinstance(scenario, Scenario):
         sc, label = scenario, scenario.name
         if robot is not None:
@@ -158,6 +166,9 @@ def prepare_scenario(
         sc = dataclasses.replace(
             sc, sensor_noise=dataclasses.replace(sc.sensor_noise, seed=int(seed))
         )
+    if estimator is not None:
+        sc = dataclasses.replace(
+            sc, estimator=dataclasses.replace(sc.estimator, kind=str(estimator)))
     sc.validate()
     sc.make_reference()  # fail now, not after the output folder exists
     from pydrake.systems.framework import DiagramBuilder
@@ -281,6 +292,9 @@ def _write_controller(folder: Path, run: ControllerRun) -> None:
         scenario=run.scenario.name,
         fall_times={run.controller: run.result.fall_time_s},
     )
+    plot_estimation(run.result.logs, folder / ESTIMATION_PLOT,
+                    title=f"{run.scenario.name}: {run.controller}, "
+                          f"estimator {run.scenario.estimator.kind}")
     if run.replay_html is not None:
         write_replay(folder / "replay.html", run.replay_html)
 
@@ -296,6 +310,7 @@ def RunScenario(
     seed: int | None = None,
     progress: ProgressFactory | None = None,
     robot: str | None = None,
+    estimator: str | None = None,
 ) -> RunOutcome:
     """Simulate a scenario with one or both controllers and write the artefacts.
 
@@ -311,6 +326,7 @@ def RunScenario(
         seed: the seed of the estimator noise (``sensor_noise.seed``).
         progress: optional progress reporter (see :data:`ProgressFactory`).
         robot: the robot replacing the scenario's (see :func:`prepare_scenario`).
+        estimator: the ``estimator.kind`` replacing the scenario's.
 
     Returns:
         The output folder and each controller's run.
@@ -322,7 +338,8 @@ def RunScenario(
         Terminated: SIGTERM (in the main thread; nothing is written).
     """
     controllers = controllers_of(controller)
-    sc = prepare_scenario(scenario, duration=duration, seed=seed, robot=robot)
+    sc = prepare_scenario(scenario, duration=duration, seed=seed, robot=robot,
+                          estimator=estimator)
     fresh = out is None
     out_dir = default_out_dir(sc.name, controller) if fresh else Path(out)
     runs: dict[str, ControllerRun] = {}

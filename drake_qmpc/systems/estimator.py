@@ -36,18 +36,27 @@ class StateEstimator(LeafSystem):
         - estimated_state
         - foot_positions
         - body_state
+        - contact_estimate
 
     ``plant_state`` is the true state in the canonical layout of the robot's ``model``
     (``model.state_layout``: legs FL, FR, RL, RR), as the diagram's permutation of the
     plant's state gives it. ``estimated_state`` has the same layout x = [quat_WB (wxyz),
     p_WB, q_joints, w_WB_W, v_WB_W, qdot_joints] (37,). ``foot_positions`` (12,) stacks the four feet's
     contact points p_WF in world (leg order FL, FR, RL, RR). ``body_state`` (12,) is
-    [p_WB, roll-pitch-yaw, v_WB_W, w_WB_W] for logs and plots.
+    [p_WB, roll-pitch-yaw, v_WB_W, w_WB_W] for logs and plots. ``contact_estimate`` (4, FL
+    FR RL RR; 0/1) flags the feet whose estimated contact point is within
+    ``CONTACT_HEIGHT`` of the ground (``ground_height(x)``: flat by default).
+
+    This is ``estimator.kind: truth``.
     """
 
+    #: Height of a foot's contact point above the ground under which it is in contact [m].
+    CONTACT_HEIGHT = 0.005
+
     def __init__(self, model: QuadrupedModel, config: EstimatorConfig | None = None,
-                 noise: SensorNoise | None = None):
+                 noise: SensorNoise | None = None, ground_height=None):
         super().__init__()
+        self._ground = ground_height
         geometry, layout = model.geometry, model.state_layout
         self._cfg = config or EstimatorConfig()
         self._cfg.validate()
@@ -66,6 +75,7 @@ class StateEstimator(LeafSystem):
         # them every tick) and output straight from the state, like the estimate itself.
         self._feet_index = self.DeclareDiscreteState(
             contact_points_world(x_default, geometry, layout).reshape(-1))
+        self._contact_index = self.DeclareDiscreteState(np.ones(4))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._cfg.period, offset_sec=0.0, update=self._Update)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
@@ -74,6 +84,7 @@ class StateEstimator(LeafSystem):
         self._body_port = self.DeclareVectorOutputPort(
             "body_state", BODY_STATE.size, self._CalcBody,
             prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+        self.DeclareStateOutputPort("contact_estimate", self._contact_index)
 
     # -- events ----------------------------------------------------------------------
     def _Initialize(self, context, discrete_state):
@@ -87,8 +98,12 @@ class StateEstimator(LeafSystem):
 
     def _Store(self, discrete_state, x: np.ndarray) -> None:
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
-        discrete_state.get_mutable_vector(self._feet_index).SetFromVector(
-            contact_points_world(x, self._geom, self._layout).reshape(-1))
+        feet = contact_points_world(x, self._geom, self._layout)
+        discrete_state.get_mutable_vector(self._feet_index).SetFromVector(feet.reshape(-1))
+        ground = 0.0 if self._ground is None else np.array(
+            [self._ground(px) for px in feet[:, 0]])
+        discrete_state.get_mutable_vector(self._contact_index).SetFromVector(
+            (feet[:, 2] - ground < self.CONTACT_HEIGHT).astype(float))
 
     def _Measure(self, context, step: int) -> np.ndarray:
         x = np.array(self._plant_state_port.Eval(context), dtype=float)

@@ -1,0 +1,304 @@
+"""Simulated sensors (pure numpy): their configuration in datasheet units, and the noise
+models the sensor systems (:mod:`drake_qmpc.systems.sensors`) apply.
+
+The robot of Fig. 2 senses itself with an IMU on the base, joint encoders and joint torque
+measurements; the paper's experiments add motion capture of the base pose. Each sensor here
+has the error terms a datasheet gives for it:
+
+- **IMU** (accelerometer and gyroscope, sampled at ``rate_hz``): white noise of a noise
+  density ``N`` [(m/s^2)/sqrt(Hz), (rad/s)/sqrt(Hz)], a constant (turn-on, residual after
+  calibration) bias ``b0`` [m/s^2, rad/s], and a bias random walk of density ``K``
+  [(m/s^3)/sqrt(Hz), (rad/s^2)/sqrt(Hz)]. Sampled at period ``dt``, the discrete model is
+  the usual one (e.g. Kalibr's IMU noise model)::
+
+      y_k = u_k + b_k + (N / sqrt(dt)) n_k,      b_{k+1} = b_k + K sqrt(dt) m_k,  b_0 = b0
+
+  with ``n_k, m_k`` standard normal. The defaults are those of a Bosch BMI088 (the IMU of
+  many quadrupeds): accelerometer 175 ug/sqrt(Hz), gyroscope 0.014 (deg/s)/sqrt(Hz).
+- **Joint encoders**: the angle quantized to ``counts_per_rev`` counts per revolution
+  (rounding to the nearest count), plus white noise; the joint rate as a motor driver
+  reports it, the true rate plus white noise.
+- **Joint torques**: the applied torques plus white noise (and a constant bias).
+- **Motion capture** of the base pose at ``rate_hz``, with white position and orientation
+  noise, a latency, and dropouts (occlusions: a dropout starts at a capture with
+  probability ``dropout_probability`` and lasts ``dropout_duration_s``).
+
+Every random draw of sample ``k`` comes from the stream ``(seed, stream, k)``
+(:func:`sample_rng`), so a run is reproducible, and two runs of one seed agree whatever
+else ran before.
+"""
+
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Standard gravity [m/s^2] (the datasheets' g).
+G0 = 9.80665
+
+#: Random streams of the sensors (the second entry of a sample's seed).
+STREAM_IMU, STREAM_ENCODER, STREAM_TORQUE, STREAM_MOCAP = 1, 2, 3, 4
+
+
+def sample_rng(seed: int, stream: int, k: int) -> np.random.Generator:
+    """The generator of sample ``k`` of sensor ``stream`` (reproducible, independent)."""
+    return np.random.default_rng([int(seed), int(stream), int(k)])
+
+
+def _check_nonnegative(obj, names) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be >= 0, got {value}")
+
+
+def _check_triple(obj, names) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if len(value) != 3 or not all(math.isfinite(v) for v in value):
+            raise ValueError(f"{name} must have 3 finite values, got {value}")
+
+
+@dataclass
+class ImuConfig:
+    """An IMU on the base (accelerometer + gyroscope), in datasheet units."""
+
+    # Sample rate [Hz] (the estimator's 500 Hz).
+    rate_hz: float = 500.0
+    # Accelerometer noise density [(m/s^2)/sqrt(Hz)] (BMI088: 175 ug/sqrt(Hz)).
+    accel_noise_density: float = 175e-6 * G0
+    # Accelerometer bias random walk [(m/s^3)/sqrt(Hz)].
+    accel_bias_random_walk: float = 2e-4
+    # Constant accelerometer bias in the IMU frame [m/s^2] (~2-3 mg left after a
+    # calibration; the BMI088's uncalibrated zero-g offset is up to 20 mg).
+    accel_bias: list[float] = field(default_factory=lambda: [0.02, -0.02, 0.03])
+    # Gyroscope noise density [(rad/s)/sqrt(Hz)] (BMI088: 0.014 (deg/s)/sqrt(Hz)).
+    gyro_noise_density: float = math.radians(0.014)
+    # Gyroscope bias random walk [(rad/s^2)/sqrt(Hz)] (bias instability ~2 deg/h).
+    gyro_bias_random_walk: float = 2e-5
+    # Constant gyroscope bias in the IMU frame [rad/s] (~0.05 deg/s after a still
+    # calibration at start-up).
+    gyro_bias: list[float] = field(default_factory=lambda: [0.001, -0.0008, 0.0005])
+
+    _NONNEG = ("accel_noise_density", "accel_bias_random_walk", "gyro_noise_density",
+               "gyro_bias_random_walk")
+
+    def validate(self) -> None:
+        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise ValueError(f"rate_hz must be > 0, got {self.rate_hz}")
+        _check_nonnegative(self, self._NONNEG)
+        _check_triple(self, ("accel_bias", "gyro_bias"))
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+@dataclass
+class EncoderConfig:
+    """Joint encoders (angles) and the drivers' joint rates."""
+
+    # Counts per revolution of the joint angle (14 bit: 16384); 0 = no quantization.
+    counts_per_rev: int = 16384
+    # White noise on the angle [rad] and on the rate [rad/s] (standard deviations).
+    position_noise: float = 1e-4
+    velocity_noise: float = 0.02
+
+    def validate(self) -> None:
+        if not (isinstance(self.counts_per_rev, int) and self.counts_per_rev >= 0):
+            raise ValueError(f"counts_per_rev must be an integer >= 0, got "
+                             f"{self.counts_per_rev}")
+        _check_nonnegative(self, ("position_noise", "velocity_noise"))
+
+
+@dataclass
+class TorqueSensorConfig:
+    """Joint torque measurement (e.g. from the motor currents)."""
+
+    # White noise [N m] (standard deviation) and a constant bias [N m] on every joint.
+    noise: float = 0.1
+    bias: float = 0.0
+
+    def validate(self) -> None:
+        _check_nonnegative(self, ("noise",))
+        if not math.isfinite(self.bias):
+            raise ValueError(f"bias must be finite, got {self.bias}")
+
+
+@dataclass
+class MocapConfig:
+    """Motion capture of the base pose (the paper's experiments)."""
+
+    # Capture rate [Hz].
+    rate_hz: float = 120.0
+    # Latency from capture to the estimator [s].
+    latency_s: float = 0.005
+    # White noise: position [m], orientation (a rotation vector) [rad].
+    position_noise: float = 0.0005
+    orientation_noise: float = 0.002
+    # Occlusions: probability that a dropout starts at a capture, and its length [s].
+    dropout_probability: float = 0.005
+    dropout_duration_s: float = 0.05
+
+    def validate(self) -> None:
+        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise ValueError(f"rate_hz must be > 0, got {self.rate_hz}")
+        _check_nonnegative(self, ("latency_s", "position_noise", "orientation_noise",
+                                  "dropout_duration_s"))
+        if not 0 <= self.dropout_probability < 1:
+            raise ValueError(f"dropout_probability must be in [0, 1), got "
+                             f"{self.dropout_probability}")
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+@dataclass
+class SensorsConfig:
+    """The simulated sensors of the robot (used by the estimators that read sensors:
+    ``estimator.kind`` ``mocap_imu`` and ``kinematic_inertial``)."""
+
+    imu: ImuConfig = field(default_factory=ImuConfig)
+    encoders: EncoderConfig = field(default_factory=EncoderConfig)
+    torque: TorqueSensorConfig = field(default_factory=TorqueSensorConfig)
+    mocap: MocapConfig = field(default_factory=MocapConfig)
+    # Seed of every sensor's noise.
+    seed: int = 0
+
+    def validate(self) -> None:
+        for name in ("imu", "encoders", "torque", "mocap"):
+            try:
+                getattr(self, name).validate()
+            except ValueError as err:
+                raise ValueError(f"{name}.{err}") from err
+        if not (isinstance(self.seed, int) and self.seed >= 0):
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed}")
+
+
+@dataclass
+class LatencyConfig:
+    """Delays in the loop [s], realized as delay lines in the Context at the plant's time
+    step (rounded to a whole number of steps).
+
+    ``sensing``: from the robot to the estimator (every onboard sensor, or the true state
+    of the ``truth`` estimator; motion capture has its own ``sensors.mocap.latency_s``).
+    ``actuation``: from the torque controller to the motors.
+    """
+
+    sensing: float = 0.0
+    actuation: float = 0.0
+
+    def validate(self) -> None:
+        _check_nonnegative(self, ("sensing", "actuation"))
+
+
+def delay_steps(latency: float, step: float) -> int:
+    """Whole steps of ``step`` [s] nearest to ``latency`` [s]."""
+    return int(round(latency / step)) if latency > 0 else 0
+
+
+# --------------------------------------------------------------------------------------
+# Noise models
+# --------------------------------------------------------------------------------------
+
+
+def white_noise_std(noise_density: float, period: float) -> float:
+    """Standard deviation of one sample of white noise of density ``noise_density``
+    [unit/sqrt(Hz)] sampled at ``period`` [s]: ``N / sqrt(dt)``."""
+    return noise_density / math.sqrt(period)
+
+
+def bias_step_std(random_walk: float, period: float) -> float:
+    """Standard deviation of one step of a bias random walk of density ``random_walk``
+    [unit/s/sqrt(Hz)] over ``period`` [s]: ``K sqrt(dt)``."""
+    return random_walk * math.sqrt(period)
+
+
+def imu_sample(accel_true, gyro_true, bias: np.ndarray, cfg: ImuConfig, seed: int, k: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The IMU's sample ``k``, and its next bias.
+
+    Args:
+        accel_true: the true specific force in the IMU frame (3,) [m/s^2].
+        gyro_true: the true angular velocity in the IMU frame (3,) [rad/s].
+        bias: the bias random walk's current value [accel (3), gyro (3)] (without the
+            constant bias).
+        cfg: the IMU; seed, k: the sample's stream.
+
+    Returns:
+        accel (3,), gyro (3,) as measured; the random walk's next value (6,).
+    """
+    dt = cfg.period
+    n = sample_rng(seed, STREAM_IMU, k).standard_normal(12)
+    accel = (np.asarray(accel_true, dtype=float) + np.asarray(cfg.accel_bias) + bias[:3]
+             + white_noise_std(cfg.accel_noise_density, dt) * n[0:3])
+    gyro = (np.asarray(gyro_true, dtype=float) + np.asarray(cfg.gyro_bias) + bias[3:]
+            + white_noise_std(cfg.gyro_noise_density, dt) * n[3:6])
+    step = np.concatenate([bias_step_std(cfg.accel_bias_random_walk, dt) * n[6:9],
+                           bias_step_std(cfg.gyro_bias_random_walk, dt) * n[9:12]])
+    return accel, gyro, bias + step
+
+
+def quantize(q: np.ndarray, counts_per_rev: int) -> np.ndarray:
+    """Angles rounded to the nearest of ``counts_per_rev`` counts per revolution (none for
+    0)."""
+    if counts_per_rev <= 0:
+        return np.asarray(q, dtype=float)
+    lsb = 2.0 * math.pi / counts_per_rev
+    return np.round(np.asarray(q, dtype=float) / lsb) * lsb
+
+
+def encoder_sample(q_true, v_true, cfg: EncoderConfig, seed: int, k: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles (noise, then quantization: the count the encoder reads) and rates of
+    sample ``k``."""
+    q = np.asarray(q_true, dtype=float)
+    v = np.asarray(v_true, dtype=float)
+    if cfg.position_noise > 0 or cfg.velocity_noise > 0:
+        n = sample_rng(seed, STREAM_ENCODER, k).standard_normal(2 * q.size)
+        q = q + cfg.position_noise * n[:q.size]
+        v = v + cfg.velocity_noise * n[q.size:]
+    return quantize(q, cfg.counts_per_rev), v
+
+
+def torque_sample(tau_true, cfg: TorqueSensorConfig, seed: int, k: int) -> np.ndarray:
+    """Measured joint torques of sample ``k``."""
+    tau = np.asarray(tau_true, dtype=float) + cfg.bias
+    if cfg.noise > 0:
+        tau = tau + cfg.noise * sample_rng(seed, STREAM_TORQUE, k).standard_normal(tau.size)
+    return tau
+
+
+def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
+                  dropout_left: int) -> tuple[np.ndarray, bool, int]:
+    """Capture ``k`` of the motion capture.
+
+    Args:
+        p_true: the base position (3,) [m]; quat_true: its orientation (w, x, y, z).
+        dropout_left: captures left in the current dropout (0: none).
+
+    Returns:
+        The pose (7,) [x, y, z, qw, qx, qy, qz] (the noise applied; the previous one is
+        kept by the caller when invalid), whether the capture is valid, the captures left
+        in the dropout after this one.
+    """
+    from drake_qmpc.core.so3 import exp_so3, quat_wxyz_to_rotation, rotation_to_quat_wxyz
+
+    rng = sample_rng(seed, STREAM_MOCAP, k)
+    n = rng.standard_normal(6)
+    start = rng.random() < cfg.dropout_probability
+    if dropout_left > 0:
+        valid, left = False, dropout_left - 1
+    elif start:
+        length = max(1, int(round(cfg.dropout_duration_s * cfg.rate_hz)))
+        valid, left = False, length - 1
+    else:
+        valid, left = True, 0
+    p = np.asarray(p_true, dtype=float) + cfg.position_noise * n[:3]
+    quat = np.asarray(quat_true, dtype=float)
+    if cfg.orientation_noise > 0:
+        quat = rotation_to_quat_wxyz(exp_so3(cfg.orientation_noise * n[3:])
+                                     @ quat_wxyz_to_rotation(quat))
+    return np.concatenate([p, quat]), valid, left

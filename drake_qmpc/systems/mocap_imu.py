@@ -1,0 +1,134 @@
+"""MocapImuEstimator: the paper's experimental estimator (motion capture fused with the IMU,
+low-pass filtered velocities), over :mod:`drake_qmpc.core.mocap_imu`.
+
+``estimator.kind: mocap_imu``. It reads only sensors (:mod:`drake_qmpc.systems.sensors`)
+and outputs what every estimator outputs (INTERFACES.md), so the reference, MPC and torque
+systems do not change.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_qmpc.core.estimation import EstimatorConfig, contact_points_world, low_pass_gain
+from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE
+from drake_qmpc.core.leg_kinematics import LEG_NAMES
+from drake_qmpc.core.mocap_imu import FUSION_SIZE, fusion_initial, fusion_step, rotate
+from drake_qmpc.core.model import QuadrupedModel
+from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
+
+
+class MocapImuEstimator(LeafSystem):
+    """Motion capture + IMU fusion at the estimator's rate (500 Hz).
+
+    .. pydrake_system::
+
+        name: MocapImuEstimator
+        input_ports:
+        - accel
+        - gyro
+        - joint_q
+        - joint_v
+        - mocap_pose
+        - mocap_valid
+        - leg_reference
+        output_ports:
+        - estimated_state
+        - foot_positions
+        - body_state
+        - contact_estimate
+
+    ``estimated_state`` has the layout ``model.state_layout``; the joints are the encoders'
+    (angles as read, rates low-pass filtered), the base pose the fused one, its velocities
+    low-pass filtered (``estimator.velocity_cutoff_hz``). ``contact_estimate`` (4, FL FR RL
+    RR) is the gait schedule's stance (the ``leg_reference``'s flags), as in the paper's
+    experiments.
+
+    Args:
+        model: the robot. config: ``estimator`` (its ``mocap_imu`` gains).
+        gravity_z: g along world z [m/s^2]; capture_period, latency: the motion capture's
+            period and latency [s] (the latency is compensated if the config says so).
+    """
+
+    def __init__(self, model: QuadrupedModel, config: EstimatorConfig, *, gravity_z: float,
+                 capture_period: float, latency: float):
+        super().__init__()
+        self._cfg = config
+        self._fcfg = config.mocap_imu
+        self._geom, self._layout = model.geometry, model.state_layout
+        L = self._layout
+        n = L.q.stop - L.q.start
+        self._dt = config.period
+        self._gz = float(gravity_z)
+        self._Tm = float(capture_period)
+        self._latency = float(latency) if self._fcfg.compensate_latency else 0.0
+        self._alpha = low_pass_gain(config.velocity_cutoff_hz, config.period)
+        self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
+            ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("mocap_pose", 7),
+            ("mocap_valid", 1), ("leg_reference", LEG_REFERENCE.size))}
+        x0 = np.zeros(L.size)
+        x0[L.quat.start] = 1.0
+        self._fusion = self.DeclareDiscreteState(np.array(fusion_initial(np.zeros(3),
+                                                                         (1, 0, 0, 0))))
+        self._est = self.DeclareDiscreteState(x0)
+        self._feet = self.DeclareDiscreteState(
+            contact_points_world(x0, self._geom, L).reshape(-1))
+        self._contact = self.DeclareDiscreteState(np.ones(len(LEG_NAMES)))
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._Update)
+        self.DeclareStateOutputPort("estimated_state", self._est)
+        self.DeclareStateOutputPort("foot_positions", self._feet)
+        self.DeclareVectorOutputPort(
+            "body_state", BODY_STATE.size, self._CalcBody,
+            prerequisites_of_calc={self.discrete_state_ticket(self._est)})
+        self.DeclareStateOutputPort("contact_estimate", self._contact)
+        assert FUSION_SIZE == len(fusion_initial(np.zeros(3), (1, 0, 0, 0)))
+
+    def _Initialize(self, context, discrete_state):
+        pose = self._ports["mocap_pose"].Eval(context)
+        f = fusion_initial(pose[:3], pose[3:])
+        discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
+        x = self._estimate(context, f, np.zeros(3), previous=None)
+        self._store(discrete_state, x, np.ones(len(LEG_NAMES)))
+
+    def _Update(self, context, discrete_state):
+        f = context.get_discrete_state(self._fusion).get_value().tolist()
+        P = self._ports
+        f, w_B = fusion_step(
+            f, P["accel"].Eval(context).tolist(), P["gyro"].Eval(context).tolist(),
+            P["mocap_pose"].Eval(context), P["mocap_valid"].Eval(context)[0] > 0.5,
+            dt=self._dt, gravity_z=self._gz, capture_period=self._Tm,
+            latency=self._latency, cfg=self._fcfg)
+        discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
+        prev = context.get_discrete_state(self._est).get_value()
+        x = self._estimate(context, f, w_B, previous=prev)
+        stance = P["leg_reference"].Eval(context)[LEG_REFERENCE.stance]
+        self._store(discrete_state, x, stance)
+
+    def _estimate(self, context, f, w_B, previous) -> np.ndarray:
+        """The estimate: the fused pose, the encoders' joints; velocities filtered."""
+        L = self._layout
+        x = np.empty(L.size)
+        q = (f[0], f[1], f[2], f[3])
+        x[L.quat] = q
+        x[L.p] = f[7:10]
+        x[L.q] = self._ports["joint_q"].Eval(context)
+        x[L.w] = rotate(q, w_B)
+        x[L.v] = f[10:13]
+        x[L.qd] = self._ports["joint_v"].Eval(context)
+        if previous is not None:
+            v = slice(L.w.start, L.size)
+            x[v] = previous[v] + self._alpha * (x[v] - previous[v])
+        return x
+
+    def _store(self, discrete_state, x, stance) -> None:
+        discrete_state.get_mutable_vector(self._est).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._feet).SetFromVector(
+            contact_points_world(x, self._geom, self._layout).reshape(-1))
+        discrete_state.get_mutable_vector(self._contact).SetFromVector(stance)
+
+    def _CalcBody(self, context, output: BasicVector):
+        s = self._layout.unpack(context.get_discrete_state(self._est).get_value())
+        rpy = rotation_to_rpy(quat_wxyz_to_rotation(s["quat"]))
+        output.SetFromVector(np.concatenate([s["p"], rpy, s["v"], s["w"]]))

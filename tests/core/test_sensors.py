@@ -1,0 +1,132 @@
+"""The sensor noise models (seeded): mean and spread of each error term, quantization,
+motion-capture dropouts."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_qmpc.core.sensors import (
+    EncoderConfig,
+    ImuConfig,
+    LatencyConfig,
+    MocapConfig,
+    SensorsConfig,
+    TorqueSensorConfig,
+    delay_steps,
+    encoder_sample,
+    imu_sample,
+    mocap_capture,
+    quantize,
+    torque_sample,
+)
+
+N = 4000
+
+
+def _imu_run(cfg, seed=3, n=N):
+    bias = np.zeros(6)
+    a, g, biases = [], [], []
+    for k in range(n):
+        acc, gyr, bias = imu_sample(np.zeros(3), np.zeros(3), bias, cfg, seed, k)
+        a.append(acc)
+        g.append(gyr)
+        biases.append(bias)
+    return np.array(a), np.array(g), np.array(biases)
+
+
+def test_imu_white_noise_has_the_datasheet_spread_and_the_constant_bias_as_mean():
+    cfg = ImuConfig(accel_bias_random_walk=0.0, gyro_bias_random_walk=0.0)
+    a, g, _ = _imu_run(cfg)
+    # sigma = N sqrt(rate): BMI088 at 500 Hz, ~0.038 m/s^2 and ~0.0055 rad/s.
+    sa = cfg.accel_noise_density * math.sqrt(cfg.rate_hz)
+    sg = cfg.gyro_noise_density * math.sqrt(cfg.rate_hz)
+    assert sa == pytest.approx(0.0384, rel=0.01)
+    np.testing.assert_allclose(a.std(axis=0), sa, rtol=0.05)
+    np.testing.assert_allclose(g.std(axis=0), sg, rtol=0.05)
+    # the mean is the constant bias, within 4 standard errors
+    np.testing.assert_allclose(a.mean(axis=0), cfg.accel_bias, atol=4 * sa / math.sqrt(N))
+    np.testing.assert_allclose(g.mean(axis=0), cfg.gyro_bias, atol=4 * sg / math.sqrt(N))
+
+
+def test_imu_bias_random_walk_grows_as_sqrt_time():
+    cfg = ImuConfig(accel_noise_density=0.0, gyro_noise_density=0.0,
+                    accel_bias_random_walk=0.01, gyro_bias_random_walk=0.001)
+    ends = []
+    for seed in range(40):  # 40 walks of 1 s: Var b(T) = K^2 T
+        _, _, b = _imu_run(cfg, seed=seed, n=500)
+        ends.append(b[-1])
+    ends = np.array(ends)
+    T = 500 / cfg.rate_hz
+    assert np.std(ends[:, :3]) == pytest.approx(0.01 * math.sqrt(T), rel=0.25)
+    assert np.std(ends[:, 3:]) == pytest.approx(0.001 * math.sqrt(T), rel=0.25)
+
+
+def test_imu_noise_is_reproducible_and_differs_between_seeds():
+    cfg = ImuConfig()
+    a1, _, _ = _imu_run(cfg, seed=1, n=10)
+    a2, _, _ = _imu_run(cfg, seed=1, n=10)
+    a3, _, _ = _imu_run(cfg, seed=2, n=10)
+    assert np.array_equal(a1, a2) and not np.allclose(a1, a3)
+
+
+def test_encoders_quantize_to_the_count_and_add_noise():
+    lsb = 2 * math.pi / 16384
+    q = np.linspace(-1.0, 1.0, 12)
+    qq = quantize(q, 16384)
+    assert np.all(np.abs(qq - q) <= lsb / 2 + 1e-15)
+    assert np.allclose(np.round(qq / lsb), qq / lsb)
+    assert np.array_equal(quantize(q, 0), q)
+    cfg = EncoderConfig(counts_per_rev=0, position_noise=0.001, velocity_noise=0.05)
+    samples = np.array([np.concatenate(encoder_sample(q, np.ones(12), cfg, 0, k))
+                        for k in range(N // 4)])
+    np.testing.assert_allclose(samples[:, :12].std(axis=0).mean(), 0.001, rtol=0.05)
+    np.testing.assert_allclose(samples[:, 12:].mean(), 1.0, atol=0.005)
+    np.testing.assert_allclose(samples[:, 12:].std(axis=0).mean(), 0.05, rtol=0.05)
+
+
+def test_torque_noise_mean_and_spread():
+    cfg = TorqueSensorConfig(noise=0.2, bias=0.05)
+    tau = np.array([torque_sample(np.full(12, 3.0), cfg, 5, k) for k in range(N // 4)])
+    assert tau.mean() == pytest.approx(3.05, abs=0.01)
+    assert tau.std(axis=0).mean() == pytest.approx(0.2, rel=0.05)
+
+
+def test_mocap_noise_and_dropouts():
+    cfg = MocapConfig(dropout_probability=0.02, dropout_duration_s=0.05)  # 6 captures
+    left, valid, poses = 0, [], []
+    for k in range(N):
+        pose, ok, left = mocap_capture([1.0, 2.0, 0.3], [1, 0, 0, 0], cfg, 0, k, left)
+        valid.append(ok)
+        poses.append(pose)
+    valid, poses = np.array(valid), np.array(poses)
+    # a dropout of 6 captures starts with p = 0.02 at a valid capture
+    expected = 1.0 / (1.0 + 0.02 * 6)
+    assert valid.mean() == pytest.approx(expected, abs=0.03)
+    runs = np.diff(np.flatnonzero(np.diff(np.r_[1, valid.astype(int), 1]) != 0))[::2]
+    assert set(runs) == {6}  # every dropout lasts its 6 captures
+    np.testing.assert_allclose(poses[:, :3].mean(axis=0), [1, 2, 0.3], atol=5e-5)
+    assert poses[:, :3].std(axis=0).mean() == pytest.approx(cfg.position_noise, rel=0.05)
+    # orientation noise: 2 |vec(q)| ~ the rotation angle, per axis std ~ orientation_noise
+    assert (2 * poses[:, 4:7]).std(axis=0).mean() == pytest.approx(cfg.orientation_noise,
+                                                                    rel=0.05)
+
+
+@pytest.mark.parametrize(("section", "field", "value", "message"), [
+    ("imu", "accel_noise_density", -1e-3, "imu.accel_noise_density must be >= 0"),
+    ("imu", "gyro_bias_random_walk", -1.0, "imu.gyro_bias_random_walk must be >= 0"),
+    ("encoders", "counts_per_rev", -5, "encoders.counts_per_rev"),
+    ("mocap", "latency_s", -0.01, "mocap.latency_s must be >= 0"),
+    ("mocap", "dropout_probability", 1.5, "mocap.dropout_probability"),
+])
+def test_bad_sensor_values_name_the_field(section, field, value, message):
+    cfg = SensorsConfig()
+    setattr(getattr(cfg, section), field, value)
+    with pytest.raises(ValueError, match=message.replace(".", r"\.")):
+        cfg.validate()
+
+
+def test_latency_is_nonnegative_and_rounds_to_steps():
+    with pytest.raises(ValueError, match="sensing must be >= 0"):
+        LatencyConfig(sensing=-0.001).validate()
+    assert delay_steps(0.0, 0.001) == 0 and delay_steps(0.0024, 0.001) == 2
