@@ -41,7 +41,7 @@ from drake_qmpc.robots.spec import load_robot_spec
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.systems.estimator import StateEstimator
-from drake_qmpc.systems.monitors import FallMonitor
+from drake_qmpc.systems.monitors import FallMonitor, FootForces
 from drake_qmpc.systems.mpc import CentroidalMpc
 from drake_qmpc.systems.reference import ReferenceGenerator
 from drake_qmpc.systems.sensors import SENSOR_PORTS, Sensors, sensor_inputs_of
@@ -87,6 +87,7 @@ _LOGS = {
     "leg_reference": ("reference", "leg_reference", 0.01),
     "body_contact": ("monitor", "body_contact", 0.01),
     "push_wrench": ("pushes", "wrench", 0.01),
+    "foot_forces": ("foot_forces", "foot_forces", 0.01),  # measured (the plant's contacts)
 }
 
 
@@ -168,6 +169,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
         layout=model.state_layout))
     torque = builder.AddNamedSystem("torque", TorqueController(model, scenario.torque))
     monitor = builder.AddNamedSystem("monitor", FallMonitor(plant, model))
+    foot_forces = builder.AddNamedSystem("foot_forces", FootForces(plant, model))
 
     c = builder.Connect
     # The robot's own joint order meets the canonical one (legs FL, FR, RL, RR) in two
@@ -249,9 +251,11 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
     c(mpc.GetOutputPort("contact_forces"), torque.GetInputPort("contact_forces"))
     c(plant.get_state_output_port(), monitor.GetInputPort("plant_state"))
     c(scene_graph.get_query_output_port(), monitor.GetInputPort("geometry_query"))
+    c(plant.get_contact_results_output_port(), foot_forces.GetInputPort("contact_results"))
 
     systems = {"plant_state": true_state, "estimator": estimator, "reference": reference,
-               "mpc": mpc, "torque": torque, "monitor": monitor, "pushes": pushes}
+               "mpc": mpc, "torque": torque, "monitor": monitor, "pushes": pushes,
+               "foot_forces": foot_forces}
     loggers = {}
     for name, (sys_name, port, period) in _LOGS.items():
         system = systems[sys_name]

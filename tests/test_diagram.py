@@ -2,6 +2,8 @@
 
 from pathlib import Path
 
+import numpy as np
+
 import pytest
 
 from drake_qmpc.graphviz import (
@@ -91,3 +93,22 @@ def test_body_contact_monitor_sees_the_body_on_the_ground_not_the_feet():
     base = qd.plant.GetBodyByName("base")
     qd.plant.SetFreeBodyPose(plant_context, base, RigidTransform([0.0, 0.0, 0.04]))  # belly down
     assert port.Eval(monitor.GetMyContextFromRoot(context))[0] == 1.0
+
+
+def test_measured_foot_forces_carry_the_weight_standing():
+    # The FootForces system reads the plant's contact results: standing still, the ground
+    # carries the robot's weight on its four feet, each foot about a quarter of it.
+    import dataclasses
+
+    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+    from drake_qmpc.scenario import Scenario
+
+    qd = MakeQuadrupedDiagram(dataclasses.replace(Scenario(), duration=0.6))
+    result = SimulateQuadruped(qd)
+    log = result.logs["foot_forces"]
+    late = log["t"] >= 0.3
+    f = log["x"][late].reshape(-1, 4, 3)
+    weight = qd.model.mass * 9.81
+    assert abs(f[:, :, 2].sum(axis=1).mean() - weight) < 0.03 * weight
+    assert np.all(f[:, :, 2].mean(axis=0) > 0.15 * weight)
+    assert np.abs(f[:, :, :2]).max() < 0.05 * weight  # no sideways push standing

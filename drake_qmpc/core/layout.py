@@ -86,6 +86,8 @@ BODY_STATE = VectorLayout("body_state", [
 FOOT_POSITIONS = per_foot("foot_positions", "p")
 #: The MPC's forces f_0 on the feet in world (12,).
 CONTACT_FORCES = per_foot("contact_forces", "f")
+#: The measured forces of the ground on the feet in world (12,): the plant's contact results.
+FOOT_FORCES = per_foot("foot_forces", "f")
 #: The MPC's ``solve_info`` (10,).
 SOLVE_INFO = VectorLayout("solve_info", [
     ("solve_time_s", ("solve_time_s",)), ("fallback", ("fallback",)),
@@ -135,6 +137,7 @@ def log_layouts(joints: Sequence[str] = JOINT_NAMES) -> dict[str, VectorLayout]:
         "torque_info": TORQUE_INFO, "leg_reference": leg_reference_layout(joints),
         "body_contact": BODY_CONTACT, "push_wrench": WRENCH, "fall": FALL,
         "contact_estimate": CONTACT_ESTIMATE,
+        "foot_forces": FOOT_FORCES,
     }
 
 

@@ -49,7 +49,7 @@ from drake_qmpc.run.artifacts import (
 from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
 from drake_qmpc.run.estimation_plots import ESTIMATION_PLOT, plot_estimation
-from drake_qmpc.run.plots import write_plots
+from drake_qmpc.run.plots import ForceBounds, write_plots
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario
 
 __all__ = [
@@ -281,6 +281,17 @@ def _simulate(
     )
 
 
+def _plot_context(runs: dict[str, ControllerRun]) -> dict:
+    """The scenario's facts the plots draw: push windows, force bounds, falls."""
+    sc = next(iter(runs.values())).scenario
+    return {
+        "pushes": [(p.start, p.start + p.duration) for p in sc.pushes],
+        "bounds": {c: ForceBounds(r.scenario.mpc.f_min, r.scenario.mpc.f_max, r.scenario.mpc.mu)
+                   for c, r in runs.items()},
+        "fall_times": {c: r.result.fall_time_s for c, r in runs.items()},
+    }
+
+
 def _write_controller(folder: Path, run: ControllerRun) -> None:
     folder.mkdir(exist_ok=True)
     write_json(folder / "metrics.json", run.metrics)
@@ -290,7 +301,7 @@ def _write_controller(folder: Path, run: ControllerRun) -> None:
         {run.controller: run.result.logs},
         folder,
         scenario=run.scenario.name,
-        fall_times={run.controller: run.result.fall_time_s},
+        **_plot_context({run.controller: run}),
     )
     plot_estimation(run.result.logs, folder / ESTIMATION_PLOT,
                     title=f"{run.scenario.name}: {run.controller}, "
@@ -360,7 +371,7 @@ def RunScenario(
                 {c: r.result.logs for c, r in runs.items()},
                 stage.path,
                 scenario=sc.name,
-                fall_times={c: r.result.fall_time_s for c, r in runs.items()},
+                **_plot_context(runs),
             )
             write_json(stage.path / "summary.json", {c: r.metrics for c, r in runs.items()})
             if replay:

@@ -1,12 +1,15 @@
-"""FallMonitor: whether the robot has fallen, kept in the Context, and the run's stop."""
+"""FallMonitor: whether the robot has fallen, kept in the Context, and the run's stop;
+FootForces: the contact forces the ground applies on each foot (the plant's contact
+results), for the logs."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_qmpc.core.fall import FallCriteria, is_fallen
@@ -106,3 +109,65 @@ class FallMonitor(LeafSystem):
         if stop > 0.5:
             return EventStatus.ReachedTermination(self, f"fell at t = {t:.3f} s")
         return EventStatus.Succeeded()
+
+
+class FootForces(LeafSystem):
+    """The measured contact force on each foot: the sum of the plant's contact forces on
+    the foot's body, in world (what a foot force sensor would read, with the sign of the
+    force the ground applies on the foot, so f_z > 0 in stance).
+
+    Point contacts and hydroelastic contacts (``hydroelastic_with_fallback``) are both
+    read; a contact between two feet counts on both with opposite signs.
+
+    .. pydrake_system::
+
+        name: FootForces
+        input_ports:
+        - contact_results
+        output_ports:
+        - foot_forces
+
+    ``foot_forces`` (12,) is the layout ``CONTACT_FORCES`` (f_FL_x, f_FL_y, f_FL_z, ...),
+    the legs in canonical order (FL, FR, RL, RR).
+
+    Args:
+        plant: the finalized plant.
+        model: the robot: its legs' foot frames name the foot bodies.
+    """
+
+    def __init__(self, plant: MultibodyPlant, model: QuadrupedModel):
+        super().__init__()
+        bodies = [plant.GetFrameByName(frame).body() for frame in model.foot_frames]
+        self._leg_of_body = {int(b.index()): i for i, b in enumerate(bodies)}
+        self._leg_of_geometry = {g: i for i, b in enumerate(bodies)
+                                 for g in plant.GetCollisionGeometriesForBody(b)}
+        self._n_legs = len(bodies)
+        self._results_port = self.DeclareAbstractInputPort(
+            "contact_results", AbstractValue.Make(ContactResults()))
+        self.DeclareVectorOutputPort("foot_forces", 3 * self._n_legs, self._CalcFootForces)
+
+    def _CalcFootForces(self, context, output: BasicVector):
+        results = self._results_port.Eval(context)
+        f = np.zeros((self._n_legs, 3))
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            # contact_force is the force on body B; body A gets its opposite.
+            f_B = np.asarray(info.contact_force())
+            leg = self._leg_of_body.get(int(info.bodyB_index()))
+            if leg is not None:
+                f[leg] += f_B
+            leg = self._leg_of_body.get(int(info.bodyA_index()))
+            if leg is not None:
+                f[leg] -= f_B
+        for i in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(i)
+            # F_Ac_W acts on the body of geometry M; the body of N gets its opposite.
+            f_M = np.asarray(info.F_Ac_W().translational())
+            surface = info.contact_surface()
+            leg = self._leg_of_geometry.get(surface.id_M())
+            if leg is not None:
+                f[leg] += f_M
+            leg = self._leg_of_geometry.get(surface.id_N())
+            if leg is not None:
+                f[leg] -= f_M
+        output.SetFromVector(f.reshape(-1))
