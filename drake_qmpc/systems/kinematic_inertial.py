@@ -1,0 +1,137 @@
+"""KinematicInertialEstimator: the base state from the robot's own sensors (Fig. 2).
+
+A thin system over :class:`drake_qmpc.core.kinematic_inertial.KinematicInertialFilter`:
+the IMU's attitude filter, the contacts from the joint torques and the gait schedule, and
+the Kalman filter of the base position and velocity with the legs' kinematics as
+measurements, at 500 Hz, with the filter's state in the Context.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_qmpc.core.estimation import contact_points_world
+from drake_qmpc.core.kinematic_inertial import (
+    FILTER_STATE,
+    KinematicInertialConfig,
+    KinematicInertialFilter,
+    Measurements,
+)
+from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE
+from drake_qmpc.core.model import QuadrupedModel
+from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
+
+
+class KinematicInertialEstimator(LeafSystem):
+    """Estimates the base and joint state from the IMU, the encoders and the joint torques.
+
+    .. pydrake_system::
+
+        name: KinematicInertialEstimator
+        input_ports:
+        - accel
+        - gyro
+        - joint_q
+        - joint_v
+        - joint_tau
+        - leg_reference
+        - plant_state
+        output_ports:
+        - estimated_state
+        - foot_positions
+        - body_state
+        - contact_estimate
+
+    Inputs: ``accel`` (3, specific force in the IMU frame, the base's [m/s^2]), ``gyro``
+    (3 [rad/s]), ``joint_q``, ``joint_v``, ``joint_tau`` (the encoders' angles and rates
+    and the measured torques, canonical joint order); ``leg_reference`` (the
+    ReferenceGenerator's, :data:`~drake_qmpc.core.layout.LEG_REFERENCE`): its stance flags
+    are the gait schedule, the contact detector's prior; ``plant_state`` (the true state,
+    the state layout), read once, at initialization and never after: the initial pose
+    defines the world frame (position and yaw), as for a robot switched on at a known
+    place.
+
+    Outputs as :class:`~drake_qmpc.systems.estimator.StateEstimator`'s:
+    ``estimated_state`` (the state layout), ``foot_positions`` (12, the feet's contact
+    points in world from the estimate), ``body_state`` (12, [p, rpy, v, w]); and
+    ``contact_estimate`` (4, the fused contact probabilities, legs FL, FR, RL, RR).
+    """
+
+    def __init__(self, model: QuadrupedModel, config: KinematicInertialConfig | None = None,
+                 *, period: float = 0.002, velocity_cutoff_hz: float = 60.0):
+        super().__init__()
+        layout = model.state_layout
+        n = layout.q.stop - layout.q.start
+        self._geom, self._layout = model.geometry, layout
+        self._filter = KinematicInertialFilter(
+            config or KinematicInertialConfig(), model.geometry, period,
+            inertia=model.leg_inertia, layout=layout, velocity_cutoff_hz=velocity_cutoff_hz)
+        self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
+            ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("joint_tau", n),
+            ("leg_reference", LEG_REFERENCE.size), ("plant_state", layout.size))}
+        self._stance = LEG_REFERENCE.stance
+        x_default = np.zeros(layout.size)
+        x_default[layout.quat.start] = 1.0
+        self._filter_index = self.DeclareDiscreteState(self._filter.initial_state(x_default))
+        self._state_index = self.DeclareDiscreteState(x_default)
+        self._feet_index = self.DeclareDiscreteState(
+            contact_points_world(x_default, model.geometry, layout).reshape(-1))
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=period, offset_sec=0.0, update=self._Update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclareStateOutputPort("estimated_state", self._state_index)
+        self.DeclareStateOutputPort("foot_positions", self._feet_index)
+        self.DeclareVectorOutputPort(
+            "body_state", BODY_STATE.size, self._CalcBody,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+        self.DeclareVectorOutputPort(
+            "contact_estimate", 4, self._CalcContact,
+            prerequisites_of_calc={self.discrete_state_ticket(self._filter_index)})
+
+    @property
+    def filter(self) -> KinematicInertialFilter:
+        """The numpy filter this system steps."""
+        return self._filter
+
+    # -- events ----------------------------------------------------------------------
+    def _Initialize(self, context, discrete_state):
+        x0 = np.array(self._ports["plant_state"].Eval(context), dtype=float)
+        self._Store(discrete_state, self._filter.initial_state(x0), x0[self._layout.q])
+
+    def _Update(self, context, discrete_state):
+        p = self._ports
+        q = p["joint_q"].Eval(context)
+        m = Measurements(accel=p["accel"].Eval(context), gyro=p["gyro"].Eval(context),
+                         joint_q=q, joint_v=p["joint_v"].Eval(context),
+                         joint_tau=p["joint_tau"].Eval(context),
+                         stance=p["leg_reference"].Eval(context)[self._stance])
+        s = context.get_discrete_state(self._filter_index).get_value()
+        self._Store(discrete_state, self._filter.step(s, m, context.get_time()), q)
+
+    def _Store(self, discrete_state, s: np.ndarray, joint_q) -> None:
+        x = self._filter.estimate(s, joint_q)
+        discrete_state.get_mutable_vector(self._filter_index).SetFromVector(s)
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._feet_index).SetFromVector(
+            contact_points_world(x, self._geom, self._layout).reshape(-1))
+
+    # -- outputs ---------------------------------------------------------------------
+    def _CalcBody(self, context, output: BasicVector):
+        s = self._layout.unpack(context.get_discrete_state(self._state_index).get_value())
+        rpy = rotation_to_rpy(quat_wxyz_to_rotation(s["quat"]))
+        output.SetFromVector(np.concatenate([s["p"], rpy, s["v"], s["w"]]))
+
+    def _CalcContact(self, context, output: BasicVector):
+        output.SetFromVector(
+            context.get_discrete_state(self._filter_index).get_value()[FILTER_STATE.probability])
+
+
+def make_estimator(model: QuadrupedModel, scenario, plant=None) -> KinematicInertialEstimator:
+    """The ``kinematic_inertial`` estimator of a scenario (``estimator.kind``): its
+    ``estimator.kinematic_inertial`` settings, at ``estimator.period``, the output
+    velocities low-passed at ``estimator.velocity_cutoff_hz``. ``plant`` is unused (the
+    diagram's factories take it)."""
+    cfg = scenario.estimator
+    return KinematicInertialEstimator(model, cfg.kinematic_inertial, period=cfg.period,
+                                      velocity_cutoff_hz=cfg.velocity_cutoff_hz)

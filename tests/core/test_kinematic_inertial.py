@@ -1,0 +1,233 @@
+"""The kinematic_inertial estimator's math (core/kinematic_inertial.py)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_qmpc.core.kinematic_inertial import (
+    FILTER_STATE,
+    GRAVITY,
+    KinematicInertialConfig,
+    KinematicInertialFilter,
+    Measurements,
+    fused_contact_probability,
+)
+from drake_qmpc.core.layout import STATE
+from drake_qmpc.core.leg_kinematics import (
+    DEFAULT_GEOMETRY,
+    LegGeometry,
+    foot_positions,
+    foot_positions_and_jacobians,
+    leg_ik,
+    nominal_joint_positions,
+)
+from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy, rpy_to_rotation
+
+DT = 0.002
+
+
+def standing_state(p=(0.0, 0.0, 0.3), v=(0.0, 0.0, 0.0)) -> np.ndarray:
+    x = np.zeros(STATE.size)
+    x[STATE.quat] = [1.0, 0.0, 0.0, 0.0]
+    x[STATE.p] = p
+    x[STATE.v] = v
+    x[STATE.q] = nominal_joint_positions()
+    return x
+
+
+def stance_torques(q12, R_WB, f_z) -> np.ndarray:
+    """The joint torques of feet pushing down with a vertical ground force f_z [N] each
+    (per foot, or one for all): tau = -J^T R^T f."""
+    _, J = foot_positions_and_jacobians(q12)
+    f_z = np.broadcast_to(np.asarray(f_z, dtype=float), (4,))
+    return np.concatenate([-np.array(Ji).reshape(3, 3).T @ (R_WB.T @ [0.0, 0.0, fz])
+                           for Ji, fz in zip(J, f_z)])
+
+
+def rpy_of(s) -> np.ndarray:
+    return rotation_to_rpy(quat_wxyz_to_rotation(s[FILTER_STATE.quat]))
+
+
+def make_filter(**overrides) -> KinematicInertialFilter:
+    return KinematicInertialFilter(KinematicInertialConfig(**overrides), DEFAULT_GEOMETRY, DT)
+
+
+def test_attitude_converges_on_a_static_tilted_robot_and_learns_the_gyro_bias():
+    # The estimate starts level; the robot stands still, tilted, with a biased gyro.
+    filt = make_filter(leg_gravity=False)
+    x0 = standing_state()
+    s = filt.initial_state(x0)
+    rpy = np.array([0.12, -0.08, 0.3])
+    R = rpy_to_rotation(rpy)
+    bias = np.array([0.004, -0.003, 0.0])
+    m = Measurements(accel=R.T @ [0.0, 0.0, GRAVITY], gyro=bias, joint_q=x0[STATE.q],
+                     joint_v=np.zeros(12), joint_tau=stance_torques(x0[STATE.q], R, 30.0),
+                     stance=np.ones(4))
+    start_error = np.abs(rpy_of(s)[:2] - rpy[:2])
+    for k in range(15000):  # 30 s
+        s = filt.step(s, m, k * DT)
+    err = np.abs(rpy_of(s)[:2] - rpy[:2])
+    assert np.all(start_error > 0.07)
+    assert np.all(err < 2e-3), err
+    # The bias across gravity is learned; the one along it (yaw) is not observable.
+    b = s[FILTER_STATE.gyro_bias]
+    up_B = R.T @ [0.0, 0.0, 1.0]
+    b_perp, bias_perp = b - (b @ up_B) * up_B, bias - (bias @ up_B) * up_B
+    np.testing.assert_allclose(b_perp, bias_perp, atol=3e-4)
+
+
+def test_attitude_ignores_the_accelerometer_away_from_one_g():
+    # A 2 g reading (a landing) does not move the attitude when the gate closes.
+    filt = make_filter(accel_gate=0.1)
+    x0 = standing_state()
+    s0 = filt.initial_state(x0)
+    R = rpy_to_rotation([0.3, 0.0, 0.0])
+    m = Measurements(accel=R.T @ [0.0, 0.0, 2 * GRAVITY], gyro=np.zeros(3),
+                     joint_q=x0[STATE.q], joint_v=np.zeros(12),
+                     joint_tau=stance_torques(x0[STATE.q], np.eye(3), 30.0), stance=np.ones(4))
+    s = s0
+    for k in range(100):
+        s = filt.step(s, m, k * DT)
+    np.testing.assert_allclose(s[FILTER_STATE.quat], s0[FILTER_STATE.quat], atol=1e-12)
+
+
+def test_kf_tracks_a_constant_velocity_with_perfect_kinematics():
+    # The base moves at a constant velocity over four point feet fixed on the ground
+    # (z = 0); the estimate starts at rest and must find the velocity from the legs.
+    filt = KinematicInertialFilter(KinematicInertialConfig(), LegGeometry(foot_radius=0.0),
+                                   DT)
+    v = np.array([0.1, -0.05, 0.02])
+    p0 = np.array([0.0, 0.0, 0.28])
+    x0 = standing_state(p=p0)
+    p_WF = p0 + np.array(foot_positions(x0[STATE.q]))  # level base: R = I
+    s = filt.initial_state(x0)
+    for k in range(500):  # 1 s
+        t = k * DT
+        p = p0 + v * t
+        q, qd = leg_ik(p_WF - p, np.tile(-v, (4, 1)))
+        m = Measurements(accel=np.array([0.0, 0.0, GRAVITY]), gyro=np.zeros(3),
+                         joint_q=np.array(q), joint_v=np.array(qd),
+                         joint_tau=stance_torques(q, np.eye(3), 30.0), stance=np.ones(4))
+        s = filt.step(s, m, t)
+        if k == 0:
+            v_early = filt.estimate(s, q)[STATE.v]
+    x = filt.estimate(s, q)
+    assert np.linalg.norm(v_early - v) > 0.005  # it did start wrong
+    np.testing.assert_allclose(x[STATE.v], v, atol=1e-3)
+    np.testing.assert_allclose(x[STATE.p], p0 + v * t, atol=2e-3)
+    np.testing.assert_allclose(filt.feet_world(s), p_WF, atol=2e-3)
+    assert np.all(s[FILTER_STATE.contact] == 1.0)
+
+
+def test_kf_integrates_the_imu_when_no_foot_is_in_contact():
+    # In flight (no contact) the velocity follows the accelerometer: free fall.
+    filt = make_filter()
+    x0 = standing_state(v=(0.2, 0.0, 0.0))
+    s = filt.initial_state(x0)
+    q = x0[STATE.q]
+    m = Measurements(accel=np.zeros(3), gyro=np.zeros(3), joint_q=q, joint_v=np.zeros(12),
+                     joint_tau=np.zeros(12), stance=np.zeros(4))
+    v = []
+    for k in range(100):
+        s = filt.step(s, m, k * DT)
+        v.append(filt.estimate(s, q)[STATE.v])
+    assert np.all(s[FILTER_STATE.contact] == 0.0)
+    # Once the feet's positions are unknown (their swing noise), the legs say nothing.
+    # (to 0.5 %: the feet's noise is large, not infinite).
+    np.testing.assert_allclose(v[99] - v[49], [0.0, 0.0, -GRAVITY * 50 * DT], atol=5e-3)
+    np.testing.assert_allclose(v[99][:2], [0.2, 0.0], atol=1e-3)
+
+
+def run_contacts(filt, forces, stance):
+    x0 = standing_state()
+    s = filt.initial_state(x0)
+    flags, probs = [], []
+    for k, (f, st) in enumerate(zip(forces, stance)):
+        m = Measurements(accel=np.array([0.0, 0.0, GRAVITY]), gyro=np.zeros(3),
+                         joint_q=x0[STATE.q], joint_v=np.zeros(12),
+                         joint_tau=stance_torques(x0[STATE.q], np.eye(3), f),
+                         stance=np.asarray(st, dtype=float))
+        s = filt.step(s, m, k * DT)
+        flags.append(s[FILTER_STATE.contact].copy())
+        probs.append(s[FILTER_STATE.probability].copy())
+    return np.array(flags), np.array(probs)
+
+
+def test_contact_detection_on_a_stance_swing_sequence():
+    filt = make_filter(leg_gravity=False)
+    # A trot: FL and RR in stance for 50 ticks, then swing; FR and RL the other way.
+    # FR touches down 10 ticks late (no force yet: no contact though scheduled), RL 10
+    # ticks early (force before the schedule: contact).
+    n = 100
+    stance = np.zeros((n, 4))
+    stance[:50, [0, 3]] = 1.0
+    stance[50:, [1, 2]] = 1.0
+    forces = np.zeros((n, 4))
+    forces[:50, [0, 3]] = 60.0
+    forces[60:, 1] = 60.0
+    forces[40:, 2] = 60.0
+    rng = np.random.default_rng(0)
+    forces += rng.normal(scale=3.0, size=forces.shape)  # torque noise, as forces
+    flags, probs = run_contacts(filt, forces, stance)
+    np.testing.assert_array_equal(flags[:50, 0], 1.0)
+    np.testing.assert_array_equal(flags[51:, 0], 0.0)
+    np.testing.assert_array_equal(flags[:50, 3], 1.0)
+    np.testing.assert_array_equal(flags[51:, 3], 0.0)
+    np.testing.assert_array_equal(flags[:60, 1], 0.0)  # late touchdown
+    np.testing.assert_array_equal(flags[61:, 1], 1.0)
+    assert np.all(flags[:40, 2] == 0.0) and np.all(flags[41:, 2] == 1.0)  # early one
+    assert np.all((probs >= 0) & (probs <= 1))
+    # The KF trusts a new contact only after the ramp; the trust starts at the touchdown.
+    assert np.all(np.diff(flags[:, 1]) >= 0)
+
+
+def test_contact_hysteresis_does_not_chatter():
+    # A force hovering about the threshold: the fused probability crosses 0.5 often, the
+    # flag (on above 0.7, off below 0.3) switches far less.
+    c = KinematicInertialConfig(leg_gravity=False)
+    filt = KinematicInertialFilter(c, DEFAULT_GEOMETRY, DT)
+    n = 400
+    rng = np.random.default_rng(1)
+    # The force at which the fused probability of a scheduled stance is 0.5.
+    f_half = c.contact_force_threshold - c.contact_force_width * math.log(
+        c.schedule_confidence / (1 - c.schedule_confidence))
+    forces = f_half + rng.normal(scale=4.0, size=(n, 4))
+    flags, probs = run_contacts(filt, forces, np.ones((n, 4)))
+    switches = np.sum(np.abs(np.diff(flags, axis=0)))
+    crossings = np.sum(np.abs(np.diff(probs > 0.5, axis=0)))
+    assert crossings > 50
+    assert switches < crossings / 3
+
+
+def test_fused_contact_probability():
+    c = KinematicInertialConfig()
+    assert fused_contact_probability(c.contact_force_threshold, True, c) == \
+        pytest.approx(c.schedule_confidence)
+    assert fused_contact_probability(c.contact_force_threshold, False, c) == \
+        pytest.approx(1 - c.schedule_confidence)
+    assert fused_contact_probability(200.0, False, c) > 0.99
+    assert fused_contact_probability(-50.0, True, c) < 0.01
+    assert fused_contact_probability(math.nan, True, c) == c.schedule_confidence
+
+
+def test_a_lost_imu_sample_holds_the_filter():
+    filt = make_filter()
+    s = filt.initial_state(standing_state())
+    m = Measurements(accel=np.array([np.nan, 0.0, 0.0]), gyro=np.zeros(3),
+                     joint_q=np.zeros(12), joint_v=np.zeros(12), joint_tau=np.zeros(12),
+                     stance=np.ones(4))
+    np.testing.assert_array_equal(filt.step(s, m, 0.0), s)
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("accel_noise", -1.0, "accel_noise must be >= 0"),
+    ("kinematic_position_noise", 0.0, "kinematic_position_noise must be > 0"),
+    ("schedule_confidence", 1.0, "schedule_confidence must be in (0, 1)"),
+    ("contact_off", 0.9, "contact_off must be <= contact_on"),
+    ("attitude_kp", "fast", "attitude_kp must be a finite number"),
+    ("leg_gravity", 1, "leg_gravity must be true or false"),
+])
+def test_config_errors_name_the_field(field, value, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        KinematicInertialConfig(**{field: value}).validate()
