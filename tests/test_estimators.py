@@ -88,6 +88,10 @@ def test_latency_delays_the_loop_and_the_stand_holds():
     ("sensors:\n  imu:\n    gyro_noise_density: -0.1\n",
      "sensors.imu.gyro_noise_density must be >= 0"),
     ("latency:\n  actuation: -0.002\n", "latency.actuation must be >= 0"),
+    ("estimator:\n  kinematic_inertial:\n    accel_noise: -1\n",
+     "estimator.kinematic_inertial.accel_noise must be >= 0"),
+    ("estimator:\n  kinematic_inertial:\n    contact_on: 2\n",
+     "estimator.kinematic_inertial.contact_on must be in (0, 1)"),
     ("sensors:\n  mocap:\n    latency_s: -1\n", "sensors.mocap.latency_s must be >= 0"),
 ])
 def test_bad_estimator_sensor_latency_values_exit_2(tmp_path, capsys, yaml, expected):

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_qmpc.core.kinematic_inertial import KinematicInertialConfig
 from drake_qmpc.core.layout import STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import LegGeometry, foot_positions
 from drake_qmpc.core.mocap_imu import MocapImuConfig
@@ -20,7 +21,6 @@ from drake_qmpc.core.so3 import (
     quat_wxyz_to_rotation,
     rotation_to_quat_wxyz,
 )
-
 
 #: The values of ``estimator.kind``: ``truth`` reads the plant's true state (plus the
 #: optional ``sensor_noise``); ``mocap_imu`` fuses motion capture with the IMU (the paper's
@@ -42,15 +42,19 @@ class EstimatorConfig:
     velocity_cutoff_hz: float = 60.0
     # Gains of the mocap_imu fusion.
     mocap_imu: MocapImuConfig = field(default_factory=MocapImuConfig)
+    # Noises, gains and contact thresholds of the kinematic_inertial estimator.
+    kinematic_inertial: KinematicInertialConfig = field(
+        default_factory=KinematicInertialConfig)
 
     def validate(self) -> None:
         if self.kind not in ESTIMATOR_KINDS:
             raise ValueError(f"kind must be one of {', '.join(ESTIMATOR_KINDS)}, got "
                              f"{self.kind!r}")
-        try:
-            self.mocap_imu.validate()
-        except ValueError as err:
-            raise ValueError(f"mocap_imu.{err}") from err
+        for name in ("mocap_imu", "kinematic_inertial"):
+            try:
+                getattr(self, name).validate()
+            except ValueError as err:
+                raise ValueError(f"{name}.{err}") from err
         if not self.period > 0:
             raise ValueError(f"period must be > 0, got {self.period}")
         if self.velocity_cutoff_hz < 0:

@@ -33,8 +33,6 @@ The filter's whole state is one vector (:data:`FILTER_STATE`), kept in the syste
 Context; :class:`KinematicInertialFilter` is its (stateless) step function.
 """
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass
 
