@@ -2,8 +2,9 @@
 
     qmpc --version
     qmpc list
-    qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|both] [--estimator KIND]
-                      [--out DIR [--overwrite]] [--duration S] [--no-replay] [--seed N]
+    qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|mit|both|all]
+                      [--estimator KIND] [--weights FILE] [--out DIR [--overwrite]]
+                      [--duration S] [--no-replay] [--seed N]
     qmpc sweep [--config SWEEP.yaml] [--robot ROBOT] [--out DIR] [--jobs N] [--duration S]
     qmpc bench [--json] [...]
 
@@ -104,6 +105,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         progress=_tqdm_progress,
         robot=args.robot,
         estimator=args.estimator,
+        weights=args.weights,
     )
     metrics = {c: r.metrics for c, r in outcome.runs.items()}
     first = next(iter(metrics.values()))
@@ -176,7 +178,8 @@ def _make_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="qmpc",
         description="Quadruped MPC in Drake: the paper's linearized "
-        "centroidal MPC (proposed) and the convex MPC baseline.",
+        "centroidal MPC (proposed), the convex MPC baseline as the paper describes it "
+        "(convex) and as MIT's Cheetah-Software builds it (mit).",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -208,7 +211,15 @@ def _make_parser() -> argparse.ArgumentParser:
         "--controller",
         choices=CONTROLLER_CHOICES,
         default="proposed",
-        help="MPC linearization to run, or both on the same plots (default: %(default)s)",
+        help="MPC variant to run; both = proposed and convex, all = the three, on the "
+        "same plots (default: %(default)s)",
+    )
+    p_run.add_argument(
+        "--weights",
+        metavar="FILE",
+        default=None,
+        help="a partial scenario YAML (e.g. a tuning's best.yaml: {mpc: {variants: {mit: "
+        "{w_theta: [...]}}}}) deep-merged over the scenario",
     )
     p_run.add_argument(
         "--out",

@@ -17,11 +17,13 @@ the YAML tag names the trajectory's parameter class::
 import dataclasses
 import types
 import typing
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from pydrake.systems.analysis import SimulatorConfig
 
+from drake_qmpc.core.centroidal import VARIANTS
 from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
@@ -39,7 +41,8 @@ from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.environment import PlantConfig
 from drake_qmpc.robots.spec import DEFAULT_ROBOT
 
-CONTROLLERS = ("proposed", "convex")
+#: The MPC variants a scenario runs with (drake_qmpc.core.centroidal.VARIANTS).
+CONTROLLERS = VARIANTS
 
 
 @dataclass
@@ -136,10 +139,21 @@ class Scenario:
         return (reference or self.make_reference()).duration
 
     def with_controller(self, controller: str) -> "Scenario":
+        """The scenario as ``controller`` (an MPC variant) runs it: ``mpc.variant`` set and
+        the variant's overlays ``mpc.variants.<v>`` and ``torque.variants.<v>`` applied over
+        the shared ``mpc`` and ``torque``, with no overlays left (so its YAML dump records
+        the values used).
+
+        Raises:
+            ConfigError: an unknown controller; a bad value in its overlays (named by its
+                path, e.g. ``mpc.variants.mit.w_p``).
+        """
         if controller not in CONTROLLERS:
             raise ConfigError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
-        mpc = dataclasses.replace(self.mpc, variant=controller)
-        return dataclasses.replace(self, mpc=mpc)
+        for path, section in (("mpc", self.mpc), ("torque", self.torque)):
+            _validate_section(path, section)
+        return dataclasses.replace(self, mpc=self.mpc.resolved(controller),
+                                   torque=self.torque.resolved(controller))
 
 
 def _validate_section(path: str, section) -> None:
@@ -383,20 +397,28 @@ def list_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(folder.glob("*.yaml"))}
 
 
-def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> "Scenario":
+def load_scenario(name_or_path: str | Path, *, robot: str | None = None,
+                  overlays: Sequence[str | Path | Mapping] = ()) -> "Scenario":
     """Load a scenario by name (a file in diagrams/) or from a YAML path.
 
     The values come from, in this order (a later one wins): the code's defaults, the
-    robot's ``defaults`` (:mod:`drake_qmpc.robots.spec`), the scenario file.
+    robot's ``defaults`` (:mod:`drake_qmpc.robots.spec`), the scenario file, each of
+    ``overlays`` in turn.
 
     Args:
         name_or_path: a scenario name or a YAML file.
         robot: the robot (a name in models/ or a robot YAML path) replacing the file's
             ``robot``; its defaults apply.
+        overlays: partial scenario mappings (a YAML file, e.g. ``qmpc run --weights
+            FILE`` or a tuning's ``best.yaml``, or an already parsed mapping), each
+            deep-merged over the file's YAML before the typed loading (mappings merge key
+            by key, anything else is replaced), e.g. ``{mpc: {variants: {convex:
+            {w_theta: [25, 25, 1000]}}}}``.
 
     Raises:
         ConfigError: unknown scenario or robot, unreadable file, unknown or mistyped key,
-            bad value.
+            bad value; for an overlay, a missing or unreadable file or a bad key in it
+            (named by the overlay's file and the key's path).
     """
     from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
@@ -406,6 +428,8 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> "Sce
     problem = check_yaml(raw, Scenario)
     if problem:
         raise ConfigError(f"{path}: {problem}")
+    for over in overlays:
+        raw = _merged(raw, read_overlay(over))
     if robot is not None:
         raw["robot"] = str(robot)
     robot_name = raw.get("robot", DEFAULT_ROBOT)
@@ -427,6 +451,69 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None) -> "Sce
     except ConfigError as err:
         raise ConfigError(f"{path}: {err}") from err
     return scenario
+
+
+def read_overlay(overlay: str | Path | Mapping) -> dict:
+    """A partial scenario mapping (``--weights FILE``), read and checked against the schema.
+
+    Args:
+        overlay: a YAML file path, or a mapping (parsed YAML: tags as ``_tag`` keys).
+
+    Raises:
+        ConfigError: a missing or unreadable file, invalid YAML, a document that is not a
+            mapping, or a key or value that does not fit the scenario's schema (the file
+            and the key's path named, e.g. ``best.yaml: mpc.variants.mit.w_q: unknown key``).
+    """
+    if isinstance(overlay, Mapping):
+        where, raw = "overlay", dict(overlay)
+    else:
+        path, raw = _read_overlay_file(Path(overlay))
+        where = str(path)
+    problem = check_yaml(raw, Scenario)
+    if problem:
+        raise ConfigError(f"{where}: {problem}")
+    return raw
+
+
+def _read_overlay_file(path: Path) -> tuple[Path, dict]:
+    """The mapping of an overlay file (a path, never a name, whatever its suffix)."""
+    import yaml
+    from pydrake.common.yaml import yaml_load
+
+    if not path.is_file():
+        raise ConfigError(f"weights file not found: {path}")
+    try:
+        raw = yaml_load(filename=str(path))
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: {_yaml_syntax_message(err)}") from None
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping of scenario fields, got {_show(raw)}")
+    return path, raw
+
+
+def overlay_scenario(scenario: "Scenario", overlays: Sequence[str | Path | Mapping]
+                     ) -> "Scenario":
+    """A :class:`Scenario` object with partial scenario mappings deep-merged over it (as
+    :func:`load_scenario` merges them over a file), validated.
+
+    Raises:
+        ConfigError: as :func:`read_overlay`, or a bad value after the merge.
+    """
+    from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load, yaml_load_typed
+
+    if not overlays:
+        return scenario
+    raw = yaml_load(data=yaml_dump_typed(scenario))
+    for over in overlays:
+        raw = _merged(raw, read_overlay(over))
+    try:
+        out = yaml_load_typed(schema=Scenario, data=yaml_dump(raw), defaults=Scenario())
+    except Exception as err:  # anything check_yaml lets through
+        raise ConfigError(f"overlay: {type(err).__name__}: {err}") from err
+    out.validate()
+    return out
 
 
 def _reference_class(raw_reference) -> type:

@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
-"""Change an MPC weight, a torque gain or the horizon in Python; compare both controllers.
+"""Change an MPC weight, a torque gain or the horizon in Python; compare the controllers.
 
 A scenario is a tree of dataclasses (``Scenario.mpc: MpcConfig``, ``Scenario.torque:
 TorqueGains``, ...). Change it with ``dataclasses.replace`` on the nested config, check it
 with ``validate()`` (a bad value raises a ConfigError naming the field, e.g.
-``mpc.horizon``), and simulate it with the paper's linearization ("proposed") and the
-convex MPC ("convex") through ``scenario.with_controller``.
+``mpc.horizon``), and simulate it with the paper's linearization ("proposed"), the
+convex MPC ("convex") and MIT's code ("mit") through ``scenario.with_controller`` (which
+lays a variant's own ``mpc.variants`` weights over the shared ones).
 
     python scripts/change_a_gain.py                          # 4x the attitude weight
     python scripts/change_a_gain.py --w-theta 200 200 100 --horizon 5

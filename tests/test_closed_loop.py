@@ -63,7 +63,7 @@ def test_stand_holds_height_and_attitude(variant):
     check_forces(qd, res)
 
 
-@pytest.mark.parametrize("variant", ["proposed", "convex"])
+@pytest.mark.parametrize("variant", ["proposed", "convex", "mit"])
 def test_trot_in_place_stays_up(variant):
     qd, res = run("trot_in_place", variant)
     assert not res.fell

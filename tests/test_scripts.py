@@ -55,7 +55,7 @@ def check_simulate_scenario(out: str, folder: Path) -> None:
 def check_change_a_gain(out: str, folder: Path) -> None:
     result = json.loads((folder / "comparison.json").read_text())
     runs = {(r["controller"], r["config"]): r for r in result["runs"]}
-    assert set(runs) == {(c, k) for c in ("proposed", "convex") for k in ("baseline", "changed")}
+    assert set(runs) == {(c, k) for c in ("proposed", "convex", "mit") for k in ("baseline", "changed")}
     assert result["changes"] and "w_theta" in result["changes"][0]
     for r in runs.values():
         assert not r["fell"]

@@ -11,6 +11,10 @@ linearizations:
 - ``"convex"``: the MIT convex MPC baseline (the paper's ref. [36]) as the paper
   describes it: ``I_0`` from the yaw of ``R_0`` only and ``I_0 wdot_k = sum_i (r_i -
   p_0)^ f_{i,k}``, with the same (9)-(11), (18), (21) for the rest.
+- ``"mit"``: MIT Cheetah-Software's convex MPC as its code builds it
+  (:mod:`drake_qmpc.core.mit_model`): state [rpy, p, omega, v, g], ``rpy_dot = R_yaw^T
+  omega``, zero-order hold by the matrix exponential. Its ``x_k`` carries the predicted
+  roll, pitch, yaw ``Theta_k`` in place of ``dtheta_k``.
 
 Pure numpy, no Python loop over the horizon. The prediction is linear time-invariant in
 the per-step inputs ``u_j = [tau_j, F_j]`` (the moment ``sum_i (r_i - p0)^ f_ij`` and the
@@ -28,10 +32,11 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg.lapack import dtrtrs
 
+from drake_qmpc.core.mit_model import response_blocks, rpy_of_one
 from drake_qmpc.core.so3 import hat, rot_z
 
-VARIANTS = ("proposed", "convex")
-STATE_DIM = 12  # [p, pdot, dtheta, omega]
+VARIANTS = ("proposed", "convex", "mit")
+STATE_DIM = 12  # [p, pdot, dtheta, omega] (mit: [p, pdot, rpy, omega])
 
 
 @lru_cache(maxsize=64)
@@ -134,14 +139,17 @@ def prediction_matrices(
             inside the horizon).
         dt: time step Delta T [s], > 0.
         horizon: number of predicted steps K >= 1.
-        variant: ``"proposed"`` (the paper's Eqs. (9)-(29)) or ``"convex"`` ([36]).
+        variant: ``"proposed"`` (the paper's Eqs. (9)-(29)), ``"convex"`` ([36] as the
+            paper describes it) or ``"mit"`` (MIT's code, :mod:`drake_qmpc.core.mit_model`).
         gravity: (3,) gravitational acceleration g in world [m/s^2].
 
     Returns:
         A: (12 K, 3 n_feet K) mapping f (stacked f[k, i, :], k outer, i inner) to X.
         b: (12 K,) the prediction with zero contact forces.
         X stacks x_k = [p_k, pdot_k, dtheta_k, omega_k] for k = 1..K, with dtheta_k the
-        exponential coordinates of R_k R_0^T, Eq. (16)-(17).
+        exponential coordinates of R_k R_0^T, Eq. (16)-(17); for ``"mit"``, x_k = [p_k,
+        pdot_k, Theta_k, omega_k] with Theta_k the predicted roll, pitch, yaw (R = Rz(yaw)
+        Ry(pitch) Rx(roll)), starting from those of R_0.
 
     Raises:
         ValueError: unknown variant, wrong shapes, non-finite inputs, non-positive mass,
@@ -227,6 +235,16 @@ def prediction_factors(mass: float, I_B: np.ndarray, p0: np.ndarray, v0: np.ndar
     """
     n_feet = feet_k.shape[1]
     c = _constants(K, n_feet, dt, mass)
+    if variant == "mit":
+        # MIT's c2qp: the per-input responses Adt^d Bdt and the free motion Adt^k x_0.
+        rpy0 = rpy_of_one(R0)
+        R = np.zeros((K + 1, STATE_DIM, 6))
+        R[:K], free = response_blocks(mass, _inverse(I_B), float(rpy0[2]), dt, K, rpy0,
+                                      p0, w0=w0, v0=v0, g=g)
+        B = c.B_template.copy()
+        B[:, 0:3] = ((feet_k - p0).reshape(K, 3 * n_feet) @ c.hat_map).reshape(
+            K, 3, 3 * n_feet)
+        return np.matmul(R.reshape((K + 1) * STATE_DIM, 6), B), free.reshape(-1)
     # Eq. (2) at k = 0 (yaw only for [36]); I_0^-1 = R I_B^-1 R^T.
     Rr = R0 if variant == "proposed" else yaw_only_rotation(R0)
     I0 = Rr @ I_B @ Rr.T
@@ -388,6 +406,7 @@ _ORTHO_TOL = 1e-6 + 1e-5 * _I3
 
 
 def unpack_states(X: np.ndarray, horizon: int) -> dict[str, np.ndarray]:
-    """Split a stacked prediction X (12 K,) into (K, 3) arrays p, v, dtheta, omega."""
+    """Split a stacked prediction X (12 K,) into (K, 3) arrays p, v, dtheta, omega (for
+    the ``mit`` variant, ``dtheta`` holds roll, pitch, yaw)."""
     Xk = np.asarray(X, dtype=float).reshape(horizon, 4, 3)
     return {"p": Xk[:, 0], "v": Xk[:, 1], "dtheta": Xk[:, 2], "omega": Xk[:, 3]}

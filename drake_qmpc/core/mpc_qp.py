@@ -21,6 +21,8 @@ are gathered; the constraint rows of every contact count are built once.
 """
 
 
+import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -36,6 +38,8 @@ from drake_qmpc.core.centroidal import (
     prediction_matrices,
 )
 from drake_qmpc.core.friction import friction_pyramid, friction_violation, tangent_basis
+from drake_qmpc.core.mit_model import rpy_of
+from drake_qmpc.core.overlays import apply_overlay, overlay_class
 from drake_qmpc.core.qp_backends import QpData, QpOptions, check_backend, make_backend
 from drake_qmpc.core.so3 import log_so3
 
@@ -46,10 +50,12 @@ INERTIA_SOURCES = ("table", "composite", "base")
 
 
 @dataclass
-class MpcConfig:
-    """Parameters of the centroidal MPC (model of Table I, weights of (30), QP options)."""
+class MpcParams:
+    """Parameters of the centroidal MPC (model of Table I, weights of (30), QP options);
+    :class:`MpcConfig` adds the per-variant overlays."""
 
-    # Linearization: "proposed" (the paper) or "convex" (MIT convex MPC, ref. [36]).
+    # Linearization: "proposed" (the paper), "convex" (MIT convex MPC, ref. [36], as the
+    # paper describes it) or "mit" (MIT Cheetah-Software's code: rpy state, cost on rpy).
     variant: str = "proposed"
     # Prediction horizon K [steps] and step Delta T [s]; 10 x 0.05 s = one 0.5 s gait cycle.
     horizon: int = 10
@@ -74,7 +80,8 @@ class MpcConfig:
     f_min: float = 1.0
     f_max: float = 160.0
     # Diagonal weights of the state error (31): position [1/m^2], velocity [s^2/m^2],
-    # orientation dtheta [1/rad^2], angular velocity [s^2/rad^2].
+    # orientation dtheta (mit: roll, pitch, yaw error) [1/rad^2], angular velocity
+    # [s^2/rad^2]. MIT's Q (ConvexMPCLocomotion.cpp) is in these units and order.
     w_p: list[float] = field(default_factory=lambda: [40.0, 40.0, 100.0])
     w_pdot: list[float] = field(default_factory=lambda: [2.0, 2.0, 2.0])
     w_theta: list[float] = field(default_factory=lambda: [200.0, 200.0, 100.0])
@@ -134,6 +141,53 @@ class MpcConfig:
         return np.concatenate([self.w_p, self.w_pdot, self.w_theta, self.w_omega]).astype(float)
 
 
+#: A partial MpcParams (every field but ``variant`` and ``qp``, None = not set): one
+#: variant's own weights, bounds or model settings over the shared ones.
+MpcOverlay = overlay_class(MpcParams, "MpcOverlay", exclude=("variant", "qp"))
+
+
+@dataclass
+class MpcConfig(MpcParams):
+    """Parameters of the centroidal MPC, with per-variant overlays.
+
+    In a scenario YAML::
+
+        mpc:
+          w_theta: [200, 200, 100]        # shared by every variant
+          variants:
+            mit: {w_theta: [25, 25, 1000], w_p: [200, 200, 5000]}
+
+    :meth:`resolved` gives the configuration one variant runs with.
+    """
+
+    # Per-variant overlays: variant name -> the MpcParams fields that variant uses instead
+    # of the shared ones above (Scenario.with_controller applies them).
+    variants: dict[str, MpcOverlay] = field(default_factory=dict)
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad field (``variants.mit.w_p ...`` for one of
+        an overlay)."""
+        super().validate()
+        for name in self.variants:
+            if name not in VARIANTS:
+                raise ValueError(f"variants.{name}: unknown variant (known: "
+                                 f"{', '.join(VARIANTS)})")
+            try:
+                MpcParams.validate(self.resolved(name))
+            except ValueError as err:
+                raise ValueError(f"variants.{name}.{err}") from err
+
+    def resolved(self, variant: str) -> "MpcConfig":
+        """The configuration of ``variant``: its overlay over the shared fields, with
+        ``variant`` set and no overlays left (what a run records in its scenario.yaml)."""
+        if variant not in VARIANTS:
+            raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+        overlay = self.variants.get(variant)
+        if overlay is None:
+            return dataclasses.replace(self, variant=variant, variants={})
+        return apply_overlay(self, overlay, variant=variant, variants={})
+
+
 def _read_only(*arrays) -> None:
     """Freeze the arrays of an immutable value (copies shared by Drake stay unchanged)."""
     for a in arrays:
@@ -179,7 +233,7 @@ class MpcSolution:
     """The MPC's answer: the whole force plan and what it predicts (immutable)."""
 
     forces: np.ndarray  # (K, n_feet, 3) world contact forces [N], zero for swing feet
-    states: np.ndarray  # (K, 12) predicted x_1..x_K = [p, pdot, dtheta, omega]
+    states: np.ndarray  # (K, 12) predicted x_1..x_K = [p, pdot, dtheta (mit: rpy), omega]
     status: str  # "solved", "solved_inaccurate", or why the fallback was used
     fallback: bool  # True when `forces` is a fallback plan, not an optimal one
     solve_time_s: float  # wall time of the whole update: prediction, assembly, solve [s]
@@ -258,6 +312,23 @@ def com_reference(reference: MpcReference, com_B) -> MpcReference:
     return MpcReference(p=np.asarray(reference.p) + r,
                         v=np.asarray(reference.v) + np.cross(reference.w, r),
                         R=reference.R, w=reference.w)
+
+
+def mit_rpy_reference(R_ref: np.ndarray, R0: np.ndarray) -> np.ndarray:
+    """The ``mit`` variant's attitude reference: roll, pitch, yaw of each ``R_ref_k``, (K, 3).
+
+    MIT's reference (``ConvexMPCLocomotion::updateMPCIfNeeded``, ``trajAll``) is in rpy and
+    its yaw continues from the current yaw (``trajAll[2] = rpy[2]``, then ``+= dt *
+    yaw_rate``). Here the yaw of the reference is unwrapped to lie within pi of the
+    current yaw of ``R0`` at k = 1 and continuous along the horizon, so a yaw near +-pi
+    has no 2 pi jump in the error.
+    """
+    rpy = rpy_of(R_ref)
+    yaw0 = math.atan2(R0[1, 0], R0[0, 0])
+    yaw = np.empty(len(rpy) + 1)
+    yaw[0], yaw[1:] = yaw0, rpy[:, 2]
+    rpy[:, 2] = np.unwrap(yaw)[1:]
+    return rpy
 
 
 def static_forces(schedule, mass: float, f_min: float, f_max: float,
@@ -415,7 +486,8 @@ class CentroidalMpcSolver:
         )
 
     def reference_vector(self, ref: MpcReference, R0: np.ndarray) -> np.ndarray:
-        """Stack x_k^ref = [p, pdot, dtheta_ref = log(R_ref_k R0^T), omega] for k = 1..K."""
+        """Stack x_k^ref = [p, pdot, dtheta_ref = log(R_ref_k R0^T), omega] for k = 1..K
+        (``mit``: [p, pdot, rpy_ref_k, omega], :func:`mit_rpy_reference`)."""
         K = self.config.horizon
         p, v = np.asarray(ref.p, float), np.asarray(ref.v, float)
         R, w = np.asarray(ref.R, float), np.asarray(ref.w, float)
@@ -431,7 +503,10 @@ class CentroidalMpcSolver:
                     raise ValueError(f"reference.{name} contains non-finite values")
         x_ref = np.empty((K, 4, 3))
         x_ref[:, 0], x_ref[:, 1], x_ref[:, 3] = p, v, w
-        x_ref[:, 2] = log_so3(R @ np.asarray(R0, dtype=float).T)
+        if self.config.variant == "mit":
+            x_ref[:, 2] = mit_rpy_reference(R, R0)
+        else:
+            x_ref[:, 2] = log_so3(R @ np.asarray(R0, dtype=float).T)
         return x_ref.reshape(-1)
 
     # ------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """Joint torques of the paper's Eqs. (6)-(8) and their gains (plain floats: they run at
 500 Hz)."""
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -12,6 +13,7 @@ from drake_qmpc.core.leg_kinematics import (
     foot_positions_and_jacobians,
 )
 from drake_qmpc.core.model import LegInertia
+from drake_qmpc.core.overlays import apply_overlay, overlay_class
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 
 _Q_REF, _QD_REF = LEG_REFERENCE.q_ref.start, LEG_REFERENCE.qd_ref.start
@@ -20,10 +22,11 @@ _STANCE = LEG_REFERENCE.stance.start
 
 
 @dataclass
-class TorqueGains:
+class TorqueParams:
     """Gains of the joint PD (7), the swing-leg impedance and the output limits.
 
     Per-joint values are [abad, hip pitch, knee], the same for every leg.
+    :class:`TorqueGains` adds the per-variant overlays.
     """
 
     # Update period of the zero-order-held torque [s] (500 Hz; 0.001 for 1 kHz).
@@ -62,6 +65,40 @@ class TorqueGains:
         if not isinstance(self.gravity_compensation, bool):
             raise ValueError(f"gravity_compensation must be true or false, got "
                              f"{self.gravity_compensation!r}")
+
+
+#: A partial TorqueParams (None = not set): one MPC variant's own gains. (``effort_limit:
+#: null`` reads as "not set": an overlay cannot reset it to the model's limits.)
+TorqueOverlay = overlay_class(TorqueParams, "TorqueOverlay")
+
+
+@dataclass
+class TorqueGains(TorqueParams):
+    """:class:`TorqueParams` with per-variant overlays (``torque.variants: {mit: {kd_stance:
+    [...]}}`` in a scenario YAML); :meth:`resolved` gives the gains one variant runs with."""
+
+    # Per-variant overlays: MPC variant name -> the gains it uses instead of the shared ones.
+    variants: dict[str, TorqueOverlay] = field(default_factory=dict)
+
+    def validate(self) -> None:
+        super().validate()
+        from drake_qmpc.core.centroidal import VARIANTS
+
+        for name in self.variants:
+            if name not in VARIANTS:
+                raise ValueError(f"variants.{name}: unknown variant (known: "
+                                 f"{', '.join(VARIANTS)})")
+            try:
+                TorqueParams.validate(self.resolved(name))
+            except ValueError as err:
+                raise ValueError(f"variants.{name}.{err}") from err
+
+    def resolved(self, variant: str) -> "TorqueGains":
+        """The gains of ``variant``: its overlay over the shared ones, no overlays left."""
+        overlay = self.variants.get(variant)
+        if overlay is None:
+            return dataclasses.replace(self, variants={})
+        return apply_overlay(self, overlay, variants={})
 
 
 def leg_gravity_torques(q12, g_B, inertia: LegInertia, geom: LegGeometry) -> list[float]:

@@ -3,7 +3,7 @@
 Every function takes the logs of one or more controllers (``{controller: logs}``, each
 ``logs`` as :class:`drake_qmpc.diagram.SimulationResult` holds them: name ->
 ``{"t": (N,), "x": (N, n)}``) and writes one PNG. The reference is drawn dotted, the
-controllers solid (proposed) and dashed (convex), as in Fig. 5; with a single controller the
+controllers solid (proposed), dashed (convex) and dash-dotted (mit), as in Fig. 5; with a single controller the
 reference is red and the realized curve blue, as in Fig. 4. The realized state is the true
 state (the plant's base pose), the one whose errors ``metrics.json`` reports
 (:func:`drake_qmpc.run.metrics.tracking_from_logs`); the paper plots "the realized

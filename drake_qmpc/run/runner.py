@@ -11,7 +11,8 @@ The artefacts of a run in its output folder ``DIR``:
 
 With ``controller="both"`` the folder holds ``proposed/`` and ``convex/`` (each as above, with
 its own ``replay.html``), the plots of both controllers on the same axes, ``summary.json``
-(both metrics) and a ``replay.html`` that shows the two replays side by side.
+(both metrics) and a ``replay.html`` that shows the two replays side by side;
+``controller="all"`` does the same for ``proposed/``, ``convex/`` and ``mit/``.
 
 ``DIR`` is by default a fresh folder ``runs/SCENARIO/CONTROLLER/<timestamp>`` with a link
 ``latest`` next to it; a given folder that holds a run is replaced only with
@@ -50,7 +51,7 @@ from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
 from drake_qmpc.run.estimation_plots import ESTIMATION_PLOT, plot_estimation
 from drake_qmpc.run.plots import ForceBounds, write_plots
-from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario
+from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario, overlay_scenario
 
 __all__ = [
     "CONTROLLER_CHOICES",
@@ -63,8 +64,11 @@ __all__ = [
     "prepare_scenario",
 ]
 
-#: Values of ``--controller``: one of the two MPC variants, or both one after the other.
-CONTROLLER_CHOICES = (*CONTROLLERS, "both")
+#: Values of ``--controller``: one MPC variant, ``both`` (proposed and convex, the paper's
+#: pair) or ``all`` (every variant), one after the other.
+CONTROLLER_CHOICES = (*CONTROLLERS, "both", "all")
+#: The controllers of each multi-controller choice.
+CONTROLLER_GROUPS = {"both": ("proposed", "convex"), "all": CONTROLLERS}
 
 #: A progress reporter: called with (controller, duration [s]) before a simulation, it
 #: returns a context manager that yields the callback SimulateQuadruped calls with t [s].
@@ -85,13 +89,14 @@ class Terminated(BaseException):
 
 
 def controllers_of(choice: str) -> tuple[str, ...]:
-    """``"proposed"``, ``"convex"`` or ``"both"`` -> the controllers to run, in order.
+    """A ``--controller`` value (:data:`CONTROLLER_CHOICES`) -> the controllers to run, in
+    order.
 
     Raises:
         ConfigError: for any other value.
     """
-    if choice == "both":
-        return CONTROLLERS
+    if choice in CONTROLLER_GROUPS:
+        return CONTROLLER_GROUPS[choice]
     if choice in CONTROLLERS:
         return (choice,)
     raise ConfigError(
@@ -114,6 +119,7 @@ def prepare_scenario(
     seed: int | None = None,
     robot: str | None = None,
     estimator: str | None = None,
+    weights: str | Path | None = None,
 ) -> Scenario:
     """Load a scenario, apply the overrides and give it the name of its output folder.
 
@@ -126,6 +132,8 @@ def prepare_scenario(
             ``defaults`` apply under a scenario file's values (for a ``Scenario`` object
             only its ``robot`` is replaced). The folder's name then ends in ``-<robot>``.
         estimator: the ``estimator.kind`` replacing the scenario's (``--estimator``).
+        weights: a partial scenario YAML (``--weights FILE``) deep-merged over the
+            scenario (:func:`~drake_qmpc.scenario.load_scenario`'s ``overlays``).
 
     Returns:
         The validated scenario (its reference built once to check its parameters). Its
@@ -150,8 +158,10 @@ def prepare_scenario(
         sc, label = scenario, scenario.name
         if robot is not None:
             sc = dataclasses.replace(sc, robot=str(robot))
+        if weights is not None:
+            sc = overlay_scenario(sc, [weights])
     elif isinstance(scenario, str | Path):
-        sc = load_scenario(scenario, robot=robot)
+        sc = load_scenario(scenario, robot=robot, overlays=[] if weights is None else [weights])
         label = Path(scenario).stem if Path(scenario).suffix else str(scenario)
     else:
         raise ConfigError(
@@ -322,13 +332,15 @@ def RunScenario(
     progress: ProgressFactory | None = None,
     robot: str | None = None,
     estimator: str | None = None,
+    weights: str | Path | None = None,
 ) -> RunOutcome:
     """Simulate a scenario with one or both controllers and write the artefacts.
 
     Args:
         scenario: a scenario name from ``diagrams/``, a path to a YAML file, or a
             :class:`~drake_qmpc.scenario.Scenario` (see :func:`prepare_scenario`).
-        controller: ``"proposed"``, ``"convex"`` or ``"both"``.
+        controller: a variant (``"proposed"``, ``"convex"``, ``"mit"``), ``"both"``
+            (proposed and convex) or ``"all"``.
         out: output folder; by default a fresh ``runs/SCENARIO/CONTROLLER/<timestamp>``
             (relative to the working folder) with a link ``latest`` next to it.
         overwrite: replace ``out`` if it holds an earlier run (refused otherwise).
@@ -338,6 +350,7 @@ def RunScenario(
         progress: optional progress reporter (see :data:`ProgressFactory`).
         robot: the robot replacing the scenario's (see :func:`prepare_scenario`).
         estimator: the ``estimator.kind`` replacing the scenario's.
+        weights: a partial scenario YAML merged over the scenario (``--weights``).
 
     Returns:
         The output folder and each controller's run.
@@ -350,7 +363,7 @@ def RunScenario(
     """
     controllers = controllers_of(controller)
     sc = prepare_scenario(scenario, duration=duration, seed=seed, robot=robot,
-                          estimator=estimator)
+                          estimator=estimator, weights=weights)
     fresh = out is None
     out_dir = default_out_dir(sc.name, controller) if fresh else Path(out)
     runs: dict[str, ControllerRun] = {}

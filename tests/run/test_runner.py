@@ -32,8 +32,10 @@ from drake_qmpc.scenario import load_scenario, scenarios_dir
 def test_controllers_and_overrides():
     assert controllers_of("both") == ("proposed", "convex")
     assert controllers_of("convex") == ("convex",)
+    assert controllers_of("all") == ("proposed", "convex", "mit")
+    assert controllers_of("mit") == ("mit",)
     with pytest.raises(ConfigError, match="controller"):
-        controllers_of("mit")
+        controllers_of("cheetah")
     scenario = prepare_scenario("stand", duration=0.5, seed=7)
     assert scenario.name == "stand" and scenario.duration == 0.5
     assert scenario.sensor_noise.seed == 7
