@@ -146,8 +146,9 @@ def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
 
 
 def mpc_config(seq: RecordedSequence, variant: str, horizon: int, backend: str, **kw):
-    """The sequence's MPC configuration with the bench's variant, horizon and backend."""
-    cfg = dataclasses.replace(seq.scenario.mpc, variant=variant, horizon=horizon,
+    """The sequence's MPC configuration of the bench's variant (its own weights,
+    ``mpc.variants``), with the bench's horizon and backend."""
+    cfg = dataclasses.replace(seq.scenario.mpc.resolved(variant), horizon=horizon,
                               backend=backend, mass=seq.mass, **kw)
     cfg.validate()
     return cfg
@@ -416,7 +417,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--backends", type=_csv(str), default=None,
                    help="comma-separated QP backends (default: every installed one)")
     p.add_argument("--variants", type=_csv(str), default=d.variants,
-                   help="comma-separated MPC variants (default proposed,convex)")
+                   help="comma-separated MPC variants: proposed, convex, mit (default "
+                        "proposed,convex)")
     p.add_argument("--sequences", type=_csv(str), default=d.sequences,
                    help="comma-separated recorded sequences (default trot,stand)")
     p.add_argument("--ref-samples", type=int, default=d.ref_samples,
