@@ -4,7 +4,7 @@
     qmpc list
     qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|mit|both|all]
                       [--estimator KIND] [--weights FILE] [--out DIR [--overwrite]]
-                      [--duration S] [--no-replay] [--seed N]
+                      [--duration S] [--no-replay] [--forces] [--seed N]
     qmpc sweep [--config SWEEP.yaml] [--robot ROBOT] [--out DIR] [--jobs N] [--duration S]
     qmpc bench [--json] [...]
 
@@ -106,6 +106,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         robot=args.robot,
         estimator=args.estimator,
         weights=args.weights,
+        forces=args.forces,
     )
     metrics = {c: r.metrics for c, r in outcome.runs.items()}
     first = next(iter(metrics.values()))
@@ -242,6 +243,10 @@ def _make_parser() -> argparse.ArgumentParser:
     )
     p_run.add_argument(
         "--no-replay", action="store_true", help="do not record a Meshcat replay (replay.html)"
+    )
+    p_run.add_argument(
+        "--forces", action="store_true",
+        help="draw the contact forces at the feet in the replay (measured red, MPC plan green)",
     )
     p_run.add_argument(
         "--seed",

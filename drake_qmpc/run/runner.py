@@ -7,11 +7,14 @@ The artefacts of a run in its output folder ``DIR``:
   (:func:`drake_qmpc.run.logs.write_log`);
 - ``scenario.yaml``: the scenario exactly as run (controller, duration, seed applied);
 - PNG plots in the style of the paper's Figs. 4-7 (:mod:`drake_qmpc.run.plots`);
-- ``replay.html``: a self-contained Meshcat recording of the run (unless ``replay=False``).
+- ``replay.html``: a self-contained Meshcat recording of the run (unless ``replay=False``),
+  recorded from the logs (:mod:`drake_qmpc.run.replay`): the camera follows the robot, a
+  translucent ghost and a line show the reference, and ``forces=True`` draws the contact
+  forces at the feet.
 
 With ``controller="both"`` the folder holds ``proposed/`` and ``convex/`` (each as above, with
 its own ``replay.html``), the plots of both controllers on the same axes, ``summary.json``
-(both metrics) and a ``replay.html`` that shows the two replays side by side;
+(both metrics) and a ``replay.html`` that shows both robots side by side in one scene;
 ``controller="all"`` does the same for ``proposed/``, ``convex/`` and ``mit/``.
 
 ``DIR`` is by default a fresh folder ``runs/SCENARIO/CONTROLLER/<timestamp>`` with a link
@@ -25,7 +28,6 @@ its own ``replay.html``), the plots of both controllers on the same axes, ``summ
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
 import signal
 import threading
@@ -33,8 +35,6 @@ from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.run.artifacts import (
@@ -45,12 +45,12 @@ from drake_qmpc.run.artifacts import (
     write_json,
     write_replay,
     write_scenario,
-    write_side_by_side,
 )
+from drake_qmpc.run.estimation_plots import ESTIMATION_PLOT, plot_estimation
 from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
-from drake_qmpc.run.estimation_plots import ESTIMATION_PLOT, plot_estimation
 from drake_qmpc.run.plots import ForceBounds, write_plots
+from drake_qmpc.run.replay import RecordReplay, replay_tracks
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario, overlay_scenario
 
 __all__ = [
@@ -215,18 +215,6 @@ class RunOutcome:
 
 
 @contextmanager
-def _quiet_drake_info() -> Iterator[None]:
-    """Hide Drake's "Meshcat listening at http://..." line: the replay is a file, not a URL."""
-    logger = logging.getLogger("drake")
-    level = logger.level
-    logger.setLevel(logging.WARNING)
-    try:
-        yield
-    finally:
-        logger.setLevel(level)
-
-
-@contextmanager
 def _sigterm_raises() -> Iterator[None]:
     """Turn SIGTERM into :class:`Terminated` in the main thread for the duration of the block.
 
@@ -248,47 +236,28 @@ def _sigterm_raises() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _frame_camera(meshcat, scenario: Scenario) -> None:
-    """Aim the replay's camera at the reference path, from the front left and above.
-
-    Meshcat's default camera stands far off; this one sees the whole path (the 2 m walk,
-    the 1 m circle) and the robot large enough to see its legs.
-    """
-    ref = scenario.make_reference()
-    p = ref.eval_many(ref.times[:: max(1, ref.times.size // 500)]).p_WC
-    lo, hi = p.min(axis=0), p.max(axis=0)
-    center = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.2])
-    reach = max(1.2, 0.9 * float(np.max(hi[:2] - lo[:2])))
-    meshcat.SetCameraPose(center + reach * np.array([0.9, -1.3, 0.8]), center)
-
-
 def _simulate(
-    scenario: Scenario, controller: str, *, replay: bool, progress: ProgressFactory | None
+    scenario: Scenario, controller: str, *, replay: bool, progress: ProgressFactory | None,
+    forces: bool = False,
 ) -> ControllerRun:
     from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 
-    meshcat = None
-    if replay:
-        from pydrake.geometry import Meshcat, MeshcatParams
-
-        with _quiet_drake_info():
-            meshcat = Meshcat(MeshcatParams(host="localhost"))
-        _frame_camera(meshcat, scenario)
-    qd = MakeQuadrupedDiagram(scenario, meshcat=meshcat)
+    qd = MakeQuadrupedDiagram(scenario)
     reporter = progress(controller, qd.duration) if progress is not None else nullcontext(None)
     with reporter as update:
         result = SimulateQuadruped(qd, progress=update)
         if update is not None:
             update(result.sim_time_s)
-    # The Meshcat's server stops when the diagram and this function release it.
-    html = meshcat.StaticHtml() if meshcat is not None else None
-    return ControllerRun(
+    run = ControllerRun(
         controller=controller,
         scenario=scenario,
         result=result,
         metrics=run_metrics(result, scenario=scenario, controller=controller),
-        replay_html=html,
     )
+    if replay:
+        # Recorded from the logs (drake_qmpc.run.replay): camera following, ghost, forces.
+        run.replay_html = RecordReplay(replay_tracks({controller: run}), forces=forces)
+    return run
 
 
 def _plot_context(runs: dict[str, ControllerRun]) -> dict:
@@ -333,6 +302,7 @@ def RunScenario(
     robot: str | None = None,
     estimator: str | None = None,
     weights: str | Path | None = None,
+    forces: bool = False,
 ) -> RunOutcome:
     """Simulate a scenario with one or both controllers and write the artefacts.
 
@@ -345,10 +315,12 @@ def RunScenario(
             (relative to the working folder) with a link ``latest`` next to it.
         overwrite: replace ``out`` if it holds an earlier run (refused otherwise).
         duration: simulated time [s] replacing the scenario's.
-        replay: record the run in a Meshcat and write ``replay.html``.
+        replay: record the run in a Meshcat and write ``replay.html``
+            (:func:`drake_qmpc.run.replay.RecordReplay`).
         seed: the seed of the estimator noise (``sensor_noise.seed``).
         progress: optional progress reporter (see :data:`ProgressFactory`).
         robot: the robot replacing the scenario's (see :func:`prepare_scenario`).
+        forces: draw the measured and planned contact forces at the feet in the replays.
         estimator: the ``estimator.kind`` replacing the scenario's.
         weights: a partial scenario YAML merged over the scenario (``--weights``).
 
@@ -377,7 +349,8 @@ def RunScenario(
             check_latest(out_dir.parent)
         single = len(controllers) == 1
         for c in controllers:
-            runs[c] = _simulate(sc.with_controller(c), c, replay=replay, progress=progress)
+            runs[c] = _simulate(sc.with_controller(c), c, replay=replay, progress=progress,
+                                forces=forces)
             _write_controller(stage.path if single else stage.path / c, runs[c])
         if not single:
             write_plots(
@@ -387,12 +360,9 @@ def RunScenario(
                 **_plot_context(runs),
             )
             write_json(stage.path / "summary.json", {c: r.metrics for c, r in runs.items()})
-            if replay:
-                write_side_by_side(
-                    stage.path / "replay.html",
-                    {c: f"{c}/replay.html" for c in runs},
-                    title=f"{sc.name}: {' vs '.join(runs)}",
-                )
+            if replay:  # both robots in one scene, side by side
+                write_replay(stage.path / "replay.html",
+                             RecordReplay(replay_tracks(runs), forces=forces))
         out_dir = stage.commit()
         if fresh:
             update_latest(out_dir)

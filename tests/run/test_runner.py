@@ -187,9 +187,11 @@ def test_run_both_controllers_layout_replacing_an_earlier_run(tmp_path):
         _check_common_artefacts(out / c, c, 0.3)
         assert any(b"set_animation" in cmd
                    for cmd in _embedded_commands((out / c / "replay.html").read_text()))
-    # The top replay shows both controllers' replays side by side, by relative links.
-    panes = re.findall(r'<iframe src="([^"]+)"', (out / "replay.html").read_text())
-    assert panes == ["proposed/replay.html", "convex/replay.html"]
+    # The top replay shows both robots in one scene, side by side (one recording).
+    top = _embedded_commands((out / "replay.html").read_text())
+    animation = [c for c in top if b"set_animation" in c]
+    assert len(animation) == 1
+    assert b"/drake/proposed/" in animation[0] and b"/drake/convex/" in animation[0]
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == {"proposed", "convex"}
     for key in ("x_y_yaw", "attitude", "solve_times", "contact_forces"):
