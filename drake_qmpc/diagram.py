@@ -29,8 +29,9 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
+from drake_qmpc.core.command import CommandMode, CommandTimelineParams
 from drake_qmpc.core.fall import FallCriteria
-from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.gait import Gait, gait_index
 from drake_qmpc.core.layout import log_layouts
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.mpc_qp import MpcConfig
@@ -39,6 +40,7 @@ from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
 from drake_qmpc.robots.spec import load_robot_spec
 from drake_qmpc.scenario import Scenario
+from drake_qmpc.systems.command import CommandTimelineSource
 from drake_qmpc.systems.disturbances import PushApplier, StateFaultInjector
 from drake_qmpc.systems.estimator import StateEstimator
 from drake_qmpc.systems.monitors import FallMonitor, FootForces
@@ -133,12 +135,41 @@ ESTIMATOR_FACTORIES = {
 }
 
 
-def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagram:
+def MakeCommandMode(scenario: Scenario) -> CommandMode:
+    """The command mode of a scenario: its timeline's limits and gaits, or (an offline
+    reference, for a diagram driven from its ``command`` port) the defaults, standing at
+    the reference's base height in the scenario's gait."""
+    ref = scenario.reference
+    if isinstance(ref, CommandTimelineParams):
+        ref.validate()
+        return CommandMode(limits=ref.limits, gaits=ref.gait_configs(),
+                           switch_lead=ref.switch_lead,
+                           default=np.array([0, 0, 0, ref.base_height, 0, 0.0]),
+                           initial_gait=ref.initial_gait())
+    timeline = CommandTimelineParams(base_height=getattr(ref, "base_height", 0.3))
+    gaits = timeline.gait_configs()
+    index = gait_index(scenario.gait.name)
+    gaits[index] = dataclasses.replace(scenario.gait, start_time=0.0)
+    return CommandMode(limits=timeline.limits, gaits=gaits, switch_lead=timeline.switch_lead,
+                       default=np.array([0, 0, 0, timeline.base_height, 0, 0.0]),
+                       initial_gait=index)
+
+
+def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
+                         command_input: bool = False) -> QuadrupedDiagram:
     """Wire plant + SceneGraph + estimator, reference, MPC and torque systems.
+
+    The diagram has two input ports, ``command`` (:data:`~drake_qmpc.core.layout.COMMAND`)
+    and ``gait`` (an index into :data:`~drake_qmpc.core.gait.GAIT_NAMES`). With an offline
+    reference they are ignored; with a command timeline (``reference:
+    !CommandTimelineParams``) a source inside the diagram drives them and they are not
+    exported; with ``command_input=True`` the diagram follows them (the timeline, if any,
+    gives only the limits, gaits and starting height), e.g. for ``qmpc drive``.
 
     Args:
         scenario: the experiment (validated here).
         meshcat: a ``pydrake.geometry.Meshcat`` to draw into (and record), or None.
+        command_input: follow the exported ``command`` and ``gait`` ports.
 
     Returns:
         The diagram with loggers for every signal the metrics need.
@@ -150,8 +181,12 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
         terrain=scenario.terrain)
     plant.set_name("plant")
 
-    body_reference = scenario.make_reference()
-    gait = Gait(scenario.gait)
+    command_mode = None
+    if scenario.has_command or command_input:
+        command_mode = MakeCommandMode(scenario)
+    body_reference = None if scenario.has_command else scenario.make_reference()
+    gait = Gait(scenario.gait if command_mode is None
+                else command_mode.gaits[command_mode.initial_gait])
     mpc_cfg: MpcConfig = dataclasses.replace(scenario.mpc)
     if scenario.mpc_mass_from_plant:
         # The controller does not know about the payload.
@@ -163,7 +198,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
         scenario.estimator.kind](model, scenario, plant))
     reference = builder.AddNamedSystem("reference", ReferenceGenerator(
         model, body_reference, gait, horizon=mpc_cfg.horizon, dt=mpc_cfg.dt,
-        period=scenario.reference_period, foothold=scenario.foothold))
+        period=scenario.reference_period, foothold=scenario.foothold, command=command_mode))
     mpc = builder.AddNamedSystem("mpc", CentroidalMpc(
         mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure,
         layout=model.state_layout))
@@ -242,6 +277,14 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None) -> QuadrupedDiagra
             estimate.size(), scenario.faults.nan_state))
         c(estimate, injector.get_input_port())
         estimate = injector.get_output_port()
+    if scenario.has_command and not command_input:
+        source = builder.AddNamedSystem("command_timeline",
+                                        CommandTimelineSource(scenario.reference))
+        c(source.GetOutputPort("command"), reference.GetInputPort("command"))
+        c(source.GetOutputPort("gait"), reference.GetInputPort("gait"))
+    else:
+        builder.ExportInput(reference.GetInputPort("command"), "command")
+        builder.ExportInput(reference.GetInputPort("gait"), "gait")
     c(estimate, reference.GetInputPort("estimated_state"))
     c(estimator.GetOutputPort("foot_positions"), reference.GetInputPort("foot_positions"))
     c(estimate, mpc.GetInputPort("estimated_state"))

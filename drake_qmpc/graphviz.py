@@ -95,20 +95,40 @@ def diagram_structure(diagram) -> DiagramStructure:
                              for i in range(system.num_input_ports()))
         outputs[name] = tuple(system.get_output_port(i).get_name()
                               for i in range(system.num_output_ports()))
-    if diagram.num_input_ports() or diagram.num_output_ports():
-        raise ValueError(f"diagram {diagram.get_name()!r} exports ports: "
-                         "diagram_structure reads closed diagrams only")
-    connections = frozenset(
+    if diagram.num_output_ports():
+        raise ValueError(f"diagram {diagram.get_name()!r} exports output ports: "
+                         "diagram_structure reads diagrams that export inputs only")
+    connections = {
         (src.get_name(), src.get_output_port(int(out)).get_name(),
          dst.get_name(), dst.get_input_port(int(inp)).get_name())
-        for (dst, inp), (src, out) in diagram.connection_map().items())
-    return DiagramStructure(systems, inputs, outputs, connections)
+        for (dst, inp), (src, out) in diagram.connection_map().items()}
+    if diagram.num_input_ports():
+        # The diagram's own input ports, as the outputs of one block (Drake's Graphviz
+        # draws them so).
+        from pydrake.systems.framework import InputPortIndex
+
+        names = tuple(diagram.get_input_port(i).get_name()
+                      for i in range(diagram.num_input_ports()))
+        systems[INPUTS_BLOCK], inputs[INPUTS_BLOCK], outputs[INPUTS_BLOCK] = \
+            INPUTS_BLOCK, (), names
+        for i, name in enumerate(names):
+            for dst, inp in diagram.GetInputPortLocators(InputPortIndex(i)):
+                connections.add((INPUTS_BLOCK, name, dst.get_name(),
+                                 dst.get_input_port(int(inp)).get_name()))
+    return DiagramStructure(systems, inputs, outputs, frozenset(connections))
+
+
+#: The name (and class) of the block of a diagram's exported input ports.
+INPUTS_BLOCK = "input ports"
 
 
 _NODE = re.compile(r"^(s\d+) \[shape=none.*?^>\];$", re.S | re.M)
 _HEADER = re.compile(r"<B>(.*?)</B><BR/>\s*name=(.*?)\s*</TD>", re.S)
 _PORT = re.compile(r'<TD PORT="([uy])(\d+)"[^>]*>(.*?)</TD>', re.S)
 _EDGE = re.compile(r"^(s\d+):y(\d+):e -> (s\d+):u(\d+):w$")
+_IN_NODE = re.compile(r"^(s\d+in) \[shape=none.*?^>\];$", re.S | re.M)
+_IN_PORT = re.compile(r'<TD BORDER="1" PORT="(\d+)">(.*?)</TD>', re.S)
+_IN_EDGE = re.compile(r"^(s\d+in):(\d+):e -> (s\d+):u(\d+):w \[color=blue\];$")
 
 
 def parse_graphviz(text: str) -> DiagramStructure:
@@ -135,9 +155,26 @@ def parse_graphviz(text: str) -> DiagramStructure:
         outputs[name] = tuple(ports["y"][i] for i in sorted(ports["y"]))
     if not systems:
         raise ValueError("no system blocks in the Graphviz text")
+    exported = {}
+    for node in _IN_NODE.finditer(text):
+        exported = {int(i): html.unescape(label).strip()
+                    for i, label in _IN_PORT.findall(node.group(0))}
+        ids[node.group(1)] = INPUTS_BLOCK
+        systems[INPUTS_BLOCK], inputs[INPUTS_BLOCK] = INPUTS_BLOCK, ()
+        outputs[INPUTS_BLOCK] = tuple(exported[i] for i in sorted(exported))
     connections = set()
     for line in text.splitlines():
         if "->" not in line:
+            continue
+        edge = _IN_EDGE.match(line.strip())
+        if edge is not None:
+            src, out, dst, inp = edge.groups()
+            try:
+                connections.add((INPUTS_BLOCK, exported[int(out)], ids[dst],
+                                 inputs[ids[dst]][int(inp)]))
+            except (KeyError, IndexError):
+                raise ValueError(f"Graphviz edge {line.strip()!r} names no known port") \
+                    from None
             continue
         edge = _EDGE.match(line.strip())
         if edge is None:

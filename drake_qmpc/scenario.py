@@ -24,6 +24,7 @@ from pathlib import Path
 from pydrake.systems.analysis import SimulatorConfig
 
 from drake_qmpc.core.centroidal import VARIANTS
+from drake_qmpc.core.command import CommandTimelineParams
 from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
@@ -133,9 +134,16 @@ class Scenario:
         _validate_section("reference", self.reference)
         return make_reference(self.reference)
 
+    @property
+    def has_command(self) -> bool:
+        """True if the reference is a velocity-command timeline (closed loop)."""
+        return isinstance(self.reference, CommandTimelineParams)
+
     def sim_duration(self, reference: BodyReference | None = None) -> float:
         if self.duration > 0:
             return self.duration
+        if self.has_command:
+            return self.reference.duration
         return (reference or self.make_reference()).duration
 
     def with_controller(self, controller: str) -> "Scenario":

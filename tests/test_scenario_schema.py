@@ -96,7 +96,7 @@ BAD = {
                   "plant.time_step: unknown key (known: multibody, "),
     "unknown_tag": ("reference: !Gallop {}", (
         "reference: unknown tag !Gallop (known: !StandParams, !TrotStraightParams, "
-        "!StandAttitudeParams, !TrotCircleAttitudeParams)")),
+        "!StandAttitudeParams, !TrotCircleAttitudeParams, !CommandTimelineParams)")),
     "reference_typo": ("reference: !TrotStraightParams {cruise_sped: 0.4}",
                        "reference.cruise_sped: unknown key (known: settle_time, "),
     "tag_on_plain_section": ("gait: !GaitConfig {name: trot}",

@@ -34,13 +34,60 @@ import numpy as np
 
 from drake_qmpc.core.grid import GridWindow
 
-# Standard phase offsets (FL, FR, RL, RR) of each named gait, in cycles.
-_STANDARD_OFFSETS = {
-    "stand": (0.0, 0.0, 0.0, 0.0),
-    "trot": (0.0, 0.5, 0.5, 0.0),  # diagonal pairs FL+RR, FR+RL
-    "pace": (0.0, 0.5, 0.0, 0.5),  # lateral pairs FL+RL, FR+RR
-    "bound": (0.0, 0.0, 0.5, 0.5),  # front pair, rear pair
+
+
+@dataclass(frozen=True)
+class GaitSpec:
+    """One row of :data:`GAIT_TABLE`: a named gait as data."""
+
+    # Gait cycle duration [s].
+    period: float
+    # Fraction of the cycle each foot spends in stance, in (0, 1] [-].
+    duty_factor: float
+    # Touchdown phase offsets (FL, FR, RL, RR) [cycles]: leg i touches down when the
+    # gait clock reads -offset_i (mod 1).
+    phase_offsets: tuple[float, float, float, float]
+    # Apex height of a swing foot [m].
+    swing_height: float
+    # One line for `qmpc list` and the docs.
+    description: str = ""
+
+
+#: The named gaits, tuned on the paper's robot (table1). Phase offsets follow MIT
+#: Cheetah's OffsetDurationGait convention (phase 0 = touchdown); the walk is a lateral-
+#: sequence four-beat walk (lift-offs RL, FL, RR, FR, a quarter cycle apart); the gallop
+#: a rotary gallop (FL, FR, RR, RL). Gaits with a duty factor below 0.5 have flight phases.
+GAIT_TABLE: dict[str, GaitSpec] = {
+    "stand": GaitSpec(0.5, 1.0, (0.0, 0.0, 0.0, 0.0), 0.0, "all four feet down"),
+    "walk": GaitSpec(0.8, 0.75, (0.25, 0.75, 0.0, 0.5), 0.08,
+                     "four-beat walk, three feet down"),
+    "trot": GaitSpec(0.5, 0.5, (0.0, 0.5, 0.5, 0.0), 0.08, "diagonal pairs (the paper's)"),
+    "flying_trot": GaitSpec(0.4, 0.4, (0.0, 0.5, 0.5, 0.0), 0.08,
+                            "trot with a flight phase after each pair"),
+    "pace": GaitSpec(0.3, 0.5, (0.0, 0.5, 0.0, 0.5), 0.06, "lateral pairs"),
+    "bound": GaitSpec(0.3, 0.5, (0.0, 0.0, 0.5, 0.5), 0.08, "front pair, rear pair"),
+    "pronk": GaitSpec(0.4, 0.5, (0.0, 0.0, 0.0, 0.0), 0.06, "all four feet together"),
+    "gallop": GaitSpec(0.4, 0.4, (0.0, 0.8, 0.3, 0.5), 0.08,
+                       "rotary gallop (stretch)"),
 }
+
+#: Gait names in the order of the diagram's ``gait`` port (an index into this tuple).
+GAIT_NAMES: tuple[str, ...] = tuple(GAIT_TABLE)
+
+# Standard phase offsets (FL, FR, RL, RR) of each named gait, in cycles.
+_STANDARD_OFFSETS = {name: spec.phase_offsets for name, spec in GAIT_TABLE.items()}
+
+
+def gait_index(name: str) -> int:
+    """Index of a gait name in :data:`GAIT_NAMES` (the ``gait`` port's value).
+
+    Raises:
+        ValueError: for an unknown name, listing the known ones.
+    """
+    try:
+        return GAIT_NAMES.index(name)
+    except ValueError:
+        raise ValueError(f"unknown gait {name!r}; known: {', '.join(GAIT_NAMES)}") from None
 
 # Tolerance on phases [cycles]: events closer than this count as having happened.
 _EPS = 1e-9
@@ -52,25 +99,38 @@ _MEMO_MAX_TIMES = 64
 class GaitConfig:
     """Timing of a periodic gait (checked by :meth:`validate`, which :class:`Gait` calls)."""
 
-    # Gait name: "stand" (all feet always in stance), "trot", "pace" or "bound".
+    # Gait name, one of GAIT_NAMES (stand, walk, trot, flying_trot, pace, bound, pronk,
+    # gallop); "stand" keeps all feet in stance. The other fields default to its row of
+    # GAIT_TABLE.
     name: str = "trot"
-    # Gait cycle duration [s].
-    period: float = 0.5
-    # Fraction of the period each foot spends in stance, in (0, 1] [-].
-    duty_factor: float = 0.5
-    # Per-leg phase offsets (FL, FR, RL, RR) in [0, 1) [cycles]; None = the standard
+    # Gait cycle duration [s]; None = the table's.
+    period: float | None = None
+    # Fraction of the period each foot spends in stance, in (0, 1] [-]; None = the table's.
+    duty_factor: float | None = None
+    # Per-leg phase offsets (FL, FR, RL, RR) in [0, 1) [cycles]; None = the table's
     # offsets of `name` (trot: 0, 0.5, 0.5, 0). A list so that Drake's YAML loader
     # accepts it.
     phase_offsets: list[float] | None = None
-    # Apex height of a swing foot above the higher of its lift-off and touchdown points [m].
-    swing_height: float = 0.08
+    # Apex height of a swing foot above the higher of its lift-off and touchdown points
+    # [m]; None = the table's.
+    swing_height: float | None = None
     # Time before which every foot is in stance (standing start) [s].
     start_time: float = 0.0
 
+    def __post_init__(self) -> None:
+        # Fill the table's values (an unknown name is left for validate() to report).
+        spec = GAIT_TABLE.get(self.name)
+        if spec is not None:
+            for field_name in ("period", "duty_factor", "swing_height"):
+                if getattr(self, field_name) is None:
+                    setattr(self, field_name, getattr(spec, field_name))
+
     def validate(self) -> None:
-        """Raise ValueError naming the first field out of range."""
-        if self.name not in _STANDARD_OFFSETS:
-            raise ValueError(f"name must be one of {sorted(_STANDARD_OFFSETS)}, got {self.name!r}")
+        """Raise ValueError naming the first field out of range (and fill the fields left
+        None from the table: Drake's YAML loader sets fields after construction)."""
+        if self.name not in GAIT_TABLE:
+            raise ValueError(f"name: unknown gait {self.name!r}; known: {', '.join(GAIT_NAMES)}")
+        self.__post_init__()
         if not (math.isfinite(self.period) and self.period > 0.0):
             raise ValueError(f"period must be finite and > 0 [s], got {self.period}")
         if not (0.0 < self.duty_factor <= 1.0):
@@ -115,6 +175,9 @@ class GaitState:
     time_to_touchdown: np.ndarray
     # Time until the next lift-off [s]; inf for a static gait.
     time_to_liftoff: np.ndarray
+    # Duration of the leg's current (stance feet: next) swing [s]; 0 for a static gait.
+    # Per leg, as a gait switch lets a leg finish the old gait's swing.
+    swing_duration: np.ndarray
 
 
 class Gait:
@@ -130,10 +193,18 @@ class Gait:
         config: the gait timing.
     """
 
-    def __init__(self, config: GaitConfig = GaitConfig()) -> None:
+    def __init__(self, config: GaitConfig | None = None, *, clock_start: float | None = None,
+                 hold: np.ndarray | None = None) -> None:
+        config = GaitConfig() if config is None else config
         config.validate()
         self._config = config
         self._offsets = config.offsets()
+        # The clock starts at clock_start (default: config.start_time); leg i stays in
+        # stance before hold[i] (default: the clock start) and skips the swings that
+        # would lift off before it (a gait switch's handover, GaitTransition).
+        self._clock_start = float(config.start_time if clock_start is None else clock_start)
+        self._hold = (np.full(4, self._clock_start) if hold is None
+                      else np.asarray(hold, dtype=float).reshape(4).copy())
         # "stand" and a duty factor of 1 never lift a foot.
         self._static = config.name == "stand" or config.duty_factor >= 1.0
         # The last few states of a scalar time or a short array of times (read-only): a
@@ -217,14 +288,14 @@ class Gait:
     def _packed(self, times: np.ndarray) -> np.ndarray:
         s = self._evaluate(times)
         return np.hstack([s.phase, s.in_stance, s.stance_phase, s.swing_phase,
-                          s.time_to_touchdown, s.time_to_liftoff])
+                          s.time_to_touchdown, s.time_to_liftoff, s.swing_duration])
 
     @staticmethod
     def _unpack(rows: np.ndarray) -> GaitState:
         stance = rows[..., 4:8] > 0.5
         stance.setflags(write=False)
         return GaitState(rows[..., 0:4], stance, rows[..., 8:12], rows[..., 12:16],
-                         rows[..., 16:20], rows[..., 20:24])
+                         rows[..., 16:20], rows[..., 20:24], rows[..., 24:28])
 
     @staticmethod
     def _frozen(state: GaitState) -> GaitState:
@@ -240,9 +311,9 @@ class Gait:
     def _evaluate(self, t: float | np.ndarray) -> GaitState:
         cfg = self._config
         T = cfg.period
+        c = self._clock_start
         t = np.asarray(t, dtype=float)[..., None]
-        wait = np.maximum(cfg.start_time - t, 0.0)  # time left standing before the start
-        tau = np.maximum(t - cfg.start_time, 0.0)
+        tau = np.maximum(t - c, 0.0)  # the clock is frozen before its start
         cycles = tau / T + self._offsets
         phase = np.clip(cycles - np.floor(cycles + _EPS), 0.0, 1.0 - _EPS)
         shape = phase.shape
@@ -250,29 +321,37 @@ class Gait:
         if self._static:
             inf = np.full(shape, math.inf)
             zero = np.zeros(shape)
-            return GaitState(phase, np.ones(shape, dtype=bool), zero, zero.copy(), inf, inf.copy())
+            return GaitState(phase, np.ones(shape, dtype=bool), zero, zero.copy(), inf,
+                             inf.copy(), zero.copy())
 
-        duty = cfg.duty_factor
-        clock_swing = phase >= duty - _EPS
-        # A swing whose lift-off precedes start_time is skipped (the foot stays down).
-        skipped = clock_swing & (tau - (phase - duty) * T < -_EPS * T)
-        in_stance = ~clock_swing | skipped | (wait > _EPS * T)
+        duty, t_sw, t_st = cfg.duty_factor, self.swing_duration, self.stance_duration
+        # Lift-offs of leg i are at c + (n + duty - offset_i) T, n integer; the swing of
+        # lift-off L_n lasts until L_n + t_sw. A swing whose lift-off precedes the leg's
+        # hold time is skipped (the foot stays down).
+        lift0 = c + (duty - self._offsets) * T  # n = 0
+        hold = self._hold
+        n_last = np.floor((t - lift0) / T + _EPS)  # latest lift-off at or before t
+        last = lift0 + n_last * T
+        in_swing = (t - last < t_sw - _EPS * T) & (last >= hold - _EPS * T) & (t >= c)
+        in_stance = ~in_swing
+        # Next valid lift-off strictly after t (or at t for a foot still down).
+        start = np.maximum(t, hold)
+        n_next = np.ceil((start - lift0) / T - _EPS)
+        nxt = lift0 + n_next * T
+        # A lift-off exactly at t counts as happened (the foot is in swing then), so a
+        # stance foot's next lift-off is later than t.
+        nxt = np.where(in_stance & (nxt <= t + _EPS * T) & (start <= t), nxt + T, nxt)
+        nxt = np.where(in_stance & (nxt < t - _EPS * T), nxt + T, nxt)
+        ttl_stance = nxt - t
+        ttd_swing = last + t_sw - t
+        time_to_liftoff = np.where(in_stance, ttl_stance, ttd_swing + t_st)
+        time_to_touchdown = np.where(in_stance, ttl_stance + t_sw, ttd_swing)
 
-        # Stance feet: next lift-off is this cycle's, or (skipped swing) the next cycle's.
-        ttl_stance = wait + np.where(
-            skipped, (1.0 - phase + duty) * T, np.maximum(duty - phase, 0.0) * T
-        )
-        ttd_swing = (1.0 - phase) * T
-        time_to_liftoff = np.where(in_stance, ttl_stance, ttd_swing + self.stance_duration)
-        time_to_touchdown = np.where(in_stance, ttl_stance + self.swing_duration, ttd_swing)
-
-        stance_phase = np.where(
-            in_stance, np.clip(1.0 - time_to_liftoff / self.stance_duration, 0.0, 1.0), 0.0
-        )
-        swing_phase = np.where(in_stance, 0.0, np.clip((phase - duty) / (1.0 - duty), 0.0, 1.0))
-        return GaitState(
-            phase, in_stance, stance_phase, swing_phase, time_to_touchdown, time_to_liftoff
-        )
+        stance_phase = np.where(in_stance, np.clip(1.0 - time_to_liftoff / t_st, 0.0, 1.0),
+                                0.0)
+        swing_phase = np.where(in_stance, 0.0, np.clip((t - last) / t_sw, 0.0, 1.0))
+        return GaitState(phase, in_stance, stance_phase, swing_phase, time_to_touchdown,
+                         time_to_liftoff, np.full(shape, t_sw))
 
     def leg_phase(self, t: float | np.ndarray) -> np.ndarray:
         """Clock phase of each leg in [0, 1) [cycles], shape ``np.shape(t) + (4,)``."""
@@ -341,3 +420,170 @@ class Gait:
         if int(horizon) != horizon or horizon < 1:
             raise ValueError(f"horizon must be an integer >= 1, got {horizon}")
         return t + dt * np.arange(int(horizon))
+
+
+# --------------------------------------------------------------------------------------
+# Switching gaits
+# --------------------------------------------------------------------------------------
+
+#: Size of a gait switch's state (kept in the Context): [old gait index, old clock start,
+#: old holds (4), new gait index, new clock start, new holds (4), handover times (4)].
+SWITCH_STATE_SIZE = 16
+_OLD, _OLD_CLOCK, _OLD_HOLD = 0, 1, slice(2, 6)
+_NEW, _NEW_CLOCK, _NEW_HOLD, _HANDOVER = 6, 7, slice(8, 12), slice(12, 16)
+_LONG_AGO = -1.0e9
+
+
+class GaitTransition:
+    """The contact schedule across a gait switch: leg i follows the old gait before its
+    handover time ``h_i`` and the new gait from then on.
+
+    A switch happens at an instant ``t_s`` (:func:`switch_gait`); a leg in stance at
+    ``t_s`` hands over at ``t_s``, a leg in swing finishes the old gait's swing and hands
+    over at its touchdown. The new gait's clock starts at ``t_s`` and it skips every swing
+    that would lift a leg off before its hold time (a leg that just landed stays down for
+    at least half a stance), so no foot is ever asked to be in the air where it is not,
+    and no stance is cut short. It has the interface of :class:`Gait` that the motion
+    generator uses (``evaluate``, ``in_stance``, ``contact_schedule``, ``step_times``,
+    ``stance_duration``, ``swing_duration``).
+
+    Args:
+        old, new: the gaits before and after.
+        handover: (4,) handover times [s].
+    """
+
+    def __init__(self, old: Gait, new: Gait, handover) -> None:
+        self.old, self.new = old, new
+        self._handover = np.asarray(handover, dtype=float).reshape(4)
+        self._plain = bool(np.all(self._handover <= _LONG_AGO / 2))
+        self._memo: dict[object, GaitState] = {}
+        self.step_times = Gait.step_times
+
+    @property
+    def config(self) -> GaitConfig:
+        return self.new.config
+
+    @property
+    def is_static(self) -> bool:
+        return self.new.is_static and self._plain
+
+    @property
+    def period(self) -> float:
+        return self.new.period
+
+    @property
+    def stance_duration(self) -> float:
+        """The new gait's stance duration (the footholds are the new gait's), or the old
+        one's when the new gait is static (its swings are the old gait's)."""
+        d = self.new.stance_duration
+        return d if math.isfinite(d) else self.old.stance_duration
+
+    @property
+    def swing_duration(self) -> float:
+        d = self.new.swing_duration
+        return d if d > 0.0 else self.old.swing_duration
+
+    def evaluate(self, t: float | np.ndarray) -> GaitState:
+        """As :meth:`Gait.evaluate`, leg by leg from the old or the new gait."""
+        if self._plain:
+            return self.new.evaluate(t)
+        key = float(t) if np.ndim(t) == 0 else (np.shape(t), np.asarray(t, float).tobytes())
+        state = self._memo.get(key)
+        if state is not None:
+            return state
+        a, b = self.old.evaluate(t), self.new.evaluate(t)
+        use_new = np.asarray(t, dtype=float)[..., None] >= self._handover
+        state = GaitState(*(np.where(use_new, getattr(b, f), getattr(a, f))
+                            for f in GaitState.__dataclass_fields__))
+        if len(self._memo) >= 8:
+            self._memo.clear()
+        self._memo[key] = state
+        return state
+
+    def in_stance(self, t):
+        return self.evaluate(t).in_stance
+
+    def contact_schedule(self, t: float, dt: float, horizon: int) -> np.ndarray:
+        return self.evaluate(self.step_times(t, dt, horizon)).in_stance.T.copy()
+
+
+def initial_switch_state(index: int, t0: float, lead: float) -> np.ndarray:
+    """(16,) switch state of a run that starts standing in gait ``index`` at ``t0``: the
+    gait's clock starts at ``t0 + lead`` (every foot down until then)."""
+    start = t0 + lead
+    out = np.zeros(SWITCH_STATE_SIZE)
+    out[_OLD] = out[_NEW] = index
+    out[_OLD_CLOCK] = out[_NEW_CLOCK] = start
+    out[_OLD_HOLD] = out[_NEW_HOLD] = start
+    out[_HANDOVER] = _LONG_AGO
+    return out
+
+
+def switch_index(state) -> int:
+    """The gait a switch state is in (or switching to): an index into GAIT_NAMES."""
+    return int(round(float(state[_NEW])))
+
+
+def make_transition(state, configs) -> GaitTransition:
+    """The :class:`GaitTransition` of a switch state.
+
+    Args:
+        state: (16,) switch state.
+        configs: GaitConfig per gait index (GAIT_NAMES order).
+    """
+    s = np.asarray(state, dtype=float)
+    old = Gait(configs[int(round(s[_OLD]))], clock_start=s[_OLD_CLOCK], hold=s[_OLD_HOLD])
+    new = Gait(configs[int(round(s[_NEW]))], clock_start=s[_NEW_CLOCK], hold=s[_NEW_HOLD])
+    return GaitTransition(old, new, s[_HANDOVER])
+
+
+def switch_gait(state, t: float, requested: int, configs, lead: float) -> np.ndarray:
+    """The switch state after a request for gait ``requested`` at time t.
+
+    A request is taken when the previous switch is complete (every leg handed over) and
+    becomes effective at the next phase-consistent instant ``t_s >= t + lead``: for a
+    static gait any instant, else the start of a cycle of the current gait's clock (its
+    phase 0, where the reference leg touches down). ``lead`` lets the MPC see the new
+    schedule over its horizon before it starts. Until then the state is unchanged, and
+    the caller asks again at its next tick.
+
+    Args:
+        state: (16,) the switch state.
+        t: time [s].
+        requested: index of the requested gait (GAIT_NAMES).
+        configs: GaitConfig per gait index.
+        lead: least time from the request to the switch [s].
+
+    Returns:
+        (16,) the new switch state (the same values if nothing changes).
+    """
+    s = np.asarray(state, dtype=float).copy()
+    if requested == switch_index(s) or t < float(np.max(s[_HANDOVER])):
+        return s
+    current = make_transition(s, configs)
+    gait = current.new
+    earliest = t + lead
+    if gait.is_static:
+        t_s = earliest
+    else:
+        c, T = s[_NEW_CLOCK], gait.period
+        t_s = c + math.ceil((earliest - c) / T - _EPS) * T
+        t_s = max(t_s, earliest) if t_s < c else t_s
+    at = current.evaluate(t_s)
+    stance = np.asarray(at.in_stance)
+    handover = np.where(stance, t_s, t_s + np.asarray(at.time_to_touchdown))
+    new_cfg = configs[requested]
+    new_gait = Gait(new_cfg)
+    # A leg stays down at least half a stance of the new gait after its touchdown, the
+    # last one before t_s or the one that ends its swing.
+    settle = 0.0 if new_gait.is_static else 0.5 * new_gait.stance_duration
+    old_stance = current.stance_duration
+    with np.errstate(invalid="ignore"):
+        elapsed = old_stance - np.asarray(at.time_to_liftoff)  # in stance so far at t_s
+    elapsed = np.where(np.isfinite(elapsed), elapsed, math.inf)
+    hold = np.where(stance, np.maximum(t_s, t_s - elapsed + settle), handover + settle)
+    out = s.copy()
+    out[_OLD], out[_OLD_CLOCK], out[_OLD_HOLD] = s[_NEW], s[_NEW_CLOCK], s[_NEW_HOLD]
+    out[_NEW], out[_NEW_CLOCK], out[_NEW_HOLD] = requested, t_s, hold
+    out[_HANDOVER] = handover
+    return out

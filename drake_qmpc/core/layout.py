@@ -123,6 +123,12 @@ CONTACT_ESTIMATE = VectorLayout("contact_estimate", [
 #: The fall monitor's outputs.
 BODY_CONTACT = VectorLayout("body_contact", [("body_contact", ("body_contact",))])
 FALL = VectorLayout("fall", [("fell", ("fell",)), ("fall_time_s", ("fall_time_s",))])
+#: The velocity command (6,), in the heading frame (the base's yaw frame): forward and
+#: lateral speed [m/s], yaw rate [rad/s], base height above the ground [m], roll and pitch
+#: offsets [rad]. The diagram's ``command`` input port.
+COMMAND = VectorLayout("command", [
+    ("v_x", ("v_x",)), ("v_y", ("v_y",)), ("yaw_rate", ("yaw_rate",)),
+    ("height", ("height",)), ("roll", ("roll",)), ("pitch", ("pitch",))])
 #: An external wrench on the base [torque (3), force (3)] in world.
 WRENCH = VectorLayout("push_wrench", [("torque", ("tx", "ty", "tz")),
                                       ("force", ("fx", "fy", "fz"))])

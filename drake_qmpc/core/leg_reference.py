@@ -62,7 +62,7 @@ class LegReferencePlanner:
         self._p_BH = [tuple(row) for row in foothold_centers_base(geometry).tolist()]
 
     def __call__(self, t: float, x: np.ndarray, feet: np.ndarray, liftoff: np.ndarray,
-                 v_des: np.ndarray, yaw_rate_des: float) -> np.ndarray:
+                 v_des: np.ndarray, yaw_rate_des: float, gait=None) -> np.ndarray:
         """The leg reference (52,) at time t.
 
         Args:
@@ -72,6 +72,8 @@ class LegReferencePlanner:
             liftoff: (4, 3) lift-off points of the feet in world [m] (swing feet start there).
             v_des, yaw_rate_des: the body reference's velocity [m/s] and yaw rate [rad/s]
                 at t (for the footholds).
+            gait: the gait to follow instead of this planner's (a
+                :class:`~drake_qmpc.core.gait.GaitTransition` across a gait switch).
 
         Returns:
             (52,) finite; if a reference comes out non-finite, "hold the legs where they
@@ -83,13 +85,18 @@ class LegReferencePlanner:
         px, py, pz = p_WB
         wx, wy, wz = xs[L.w]
         vx, vy, vz = v_WB
-        gs = self._gait.evaluate(t)
+        if gait is None:
+            gait, swing_height = self._gait, self._swing_height
+        else:
+            swing_height = gait.config.swing_height
+        gs = gait.evaluate(t)
         stance = gs.in_stance.tolist()
         targets = feet.tolist()
         vels = [(0.0, 0.0, 0.0)] * 4
         if not all(stance):
-            gait, cfg = self._gait, self._cfg
+            cfg = self._cfg
             ttd = gs.time_to_touchdown.tolist()
+            swing_duration = gs.swing_duration.tolist()
             phase = gs.swing_phase.tolist()
             lift = liftoff.tolist()
             v_des = np.asarray(v_des, dtype=float).tolist()
@@ -102,8 +109,8 @@ class LegReferencePlanner:
                     continue
                 hx, hy, _ = predict_hip_position(p_WB, r, v_des, yaw, ttd[i], self._p_BH[i])
                 targets[i], vels[i] = swing_trajectory(
-                    lift[i], (hx + ox, hy + oy, cfg.ground_height), self._swing_height,
-                    phase[i], gait.swing_duration)
+                    lift[i], (hx + ox, hy + oy, cfg.ground_height), swing_height,
+                    phase[i], swing_duration[i])
         p_B, v_B = [], []
         for (tx, ty, tz), (ux, uy, uz) in zip(targets, vels):
             # Foot centre relative to the base, and its velocity relative to the base's

@@ -38,7 +38,8 @@ class MotionGenerator:
     """Body references over the horizon, contact schedule, footholds and leg references.
 
     Args:
-        body_reference: the offline body reference.
+        body_reference: the offline body reference (None: every call gives the body
+            reference's rows, e.g. a velocity command's).
         gait: the gait (read on this generator's grid of ``period``).
         horizon: MPC steps K; dt: MPC step Delta T [s].
         period: the grid the caller evaluates on (its update period) [s].
@@ -47,7 +48,7 @@ class MotionGenerator:
         layout: the layout of the estimated state.
     """
 
-    def __init__(self, body_reference: BodyReference, gait: Gait, *, horizon: int, dt: float,
+    def __init__(self, body_reference: BodyReference | None, gait: Gait, *, horizon: int, dt: float,
                  period: float, geometry: LegGeometry, foothold: FootholdConfig | None = None,
                  layout: VectorLayout = STATE):
         self.body_reference = body_reference
@@ -63,14 +64,15 @@ class MotionGenerator:
                                          self._foothold, layout)
         # The leg references need the body reference at every tick, the MPC command on
         # its horizon: both read one grid sampled ahead.
-        self._grid = GridSampler(body_reference, period)
+        self._grid = None if body_reference is None else GridSampler(body_reference, period)
 
     def body_reference_at(self, t: float) -> np.ndarray:
         """(12,) [p_ref, rpy_ref, v_ref, w_ref] at time t."""
         row = self._grid.row(t)
         return np.concatenate([row[_P], row[_RPY], row[_V], row[_W]])
 
-    def mpc_command(self, t: float, v_WB: np.ndarray, feet: np.ndarray) -> MpcCommand:
+    def mpc_command(self, t: float, v_WB: np.ndarray, feet: np.ndarray, *, rows=None,
+                    gait=None) -> MpcCommand:
         """The MPC's command at time t.
 
         The footholds inside the horizon follow the body reference; the measured velocity
@@ -80,26 +82,33 @@ class MotionGenerator:
             t: time of step 0 [s].
             v_WB: (3,) estimated base velocity in world [m/s].
             feet: (4, 3) contact points of the feet in world [m].
+            rows: (K + 1, 24) body reference rows at t + k dt (GridSampler.COLUMNS), in
+                place of the offline reference's (a velocity command's,
+                :func:`drake_qmpc.core.command.horizon_reference`).
+            gait: the gait in place of this generator's (across a gait switch).
 
         Returns:
             References x_1..x_K, the (4, K) schedule and the (K, 4, 3) contact points.
         """
         K, dt = self.horizon, self.dt
-        rows = self._grid.rows(t + dt * np.arange(K + 1))  # x_0 .. x_K
+        if rows is None:
+            rows = self._grid.rows(t + dt * np.arange(K + 1))  # x_0 .. x_K
+        gait = self.gait if gait is None else gait
         p, v, w = rows[:, _P], rows[:, _V], rows[:, _W]
         R = rows[:, _R].reshape(K + 1, 3, 3)
-        schedule = self.gait.contact_schedule(t, dt, K)
-        feet_k = horizon_footholds(self.gait, t, dt, K, feet, p[:K], R[:K], v_WB, v[0],
+        schedule = gait.contact_schedule(t, dt, K)
+        feet_k = horizon_footholds(gait, t, dt, K, feet, p[:K], R[:K], v_WB, v[0],
                                    float(w[0, 2]), self._foothold, self._p_BH)
         reference = MpcReference(p=p[1:], v=v[1:], R=R[1:], w=w[1:])
         return MpcCommand(t, reference, schedule, feet_k)
 
-    def initial_liftoff(self, t: float, feet: np.ndarray) -> np.ndarray:
+    def initial_liftoff(self, t: float, feet: np.ndarray, gait=None) -> np.ndarray:
         """(16,) bookkeeping at the start: [stance (4), lift-off points (12) = the feet]."""
-        stance = self.gait.in_stance(t).astype(float)
+        stance = (self.gait if gait is None else gait).in_stance(t).astype(float)
         return np.concatenate([stance, np.asarray(feet, dtype=float).reshape(-1)])
 
-    def update_liftoff(self, book: np.ndarray, t: float, feet: np.ndarray) -> list[float]:
+    def update_liftoff(self, book: np.ndarray, t: float, feet: np.ndarray, gait=None
+                       ) -> list[float]:
         """The bookkeeping after time t: a foot in stance keeps updating its lift-off
         point to its contact point; it freezes when the foot lifts.
 
@@ -108,7 +117,7 @@ class MotionGenerator:
             t: time [s]; feet: (12,) contact points of the feet in world [m].
         """
         book = np.asarray(book, dtype=float).tolist()
-        stance = self.gait.in_stance(t).tolist()
+        stance = (self.gait if gait is None else gait).in_stance(t).tolist()
         feet = np.asarray(feet, dtype=float).reshape(-1).tolist()
         for i in range(4):
             book[i] = float(stance[i])
@@ -117,7 +126,7 @@ class MotionGenerator:
         return book
 
     def leg_reference(self, t: float, x: np.ndarray, feet: np.ndarray,
-                      book: np.ndarray) -> np.ndarray:
+                      book: np.ndarray, *, row=None, gait=None) -> np.ndarray:
         """Joint and foot references (the ``leg_reference`` layout) at time t.
 
         Stance legs: the foot stays at its contact point (q_ref by IK of it in the
@@ -128,7 +137,10 @@ class MotionGenerator:
         Args:
             t: time [s]; x: the estimated state (plant layout); feet: (4, 3) contact
                 points [m]; book: (16,) the lift-off bookkeeping.
+            row: (24,) the body reference row at t in place of the offline one's.
+            gait: the gait in place of this generator's.
         """
-        row = self._grid.row(t)
+        if row is None:
+            row = self._grid.row(t)
         return self._legs(t, x, feet, np.asarray(book)[4:].reshape(4, 3), row[_V],
-                          row[_W][2])
+                          row[_W][2], gait)

@@ -31,6 +31,7 @@ from typing import Any, ClassVar, TypeVar, get_args
 
 import numpy as np
 
+from drake_qmpc.core.command import CommandTimelineParams
 from drake_qmpc.core.grid import GridWindow
 from drake_qmpc.core.so3 import rpy_rates_to_angular_velocity, rpy_to_rotation
 
@@ -404,10 +405,13 @@ class TrotCircleAttitudeParams:
             )
 
 
-ReferenceParams = StandParams | TrotStraightParams | StandAttitudeParams | TrotCircleAttitudeParams
+ReferenceParams = (StandParams | TrotStraightParams | StandAttitudeParams
+                   | TrotCircleAttitudeParams | CommandTimelineParams)
 """The parameters of any trajectory: a tagged union, as Drake's YAML loader reads it (the
 tag names the class, e.g. ``!TrotStraightParams {}``; an untagged mapping is the first,
-:class:`StandParams`)."""
+:class:`StandParams`). :class:`~drake_qmpc.core.command.CommandTimelineParams` is a
+velocity-command timeline in place of an offline trajectory (the diagram follows it in
+closed loop; :func:`make_reference` does not build it)."""
 
 
 # --------------------------------------------------------------------------------------
@@ -714,6 +718,7 @@ REFERENCE_BUILDERS: dict[str, Callable[..., BodyReference]] = {
 
 _BUILDER_OF_PARAMS: dict[type, Callable[..., BodyReference]] = {
     params: REFERENCE_BUILDERS[params.name] for params in get_args(ReferenceParams)
+    if params.name in REFERENCE_BUILDERS
 }
 
 
@@ -738,6 +743,9 @@ def make_reference(params: ReferenceParams | str, /, **overrides: Any) -> BodyRe
                 f"unknown reference name {params!r}; expected one of {sorted(REFERENCE_BUILDERS)}"
             ) from None
         return builder(**overrides)
+    if isinstance(params, CommandTimelineParams):
+        raise ValueError("a command timeline (!CommandTimelineParams) is followed in closed "
+                         "loop, not built as an offline trajectory")
     try:
         builder = _BUILDER_OF_PARAMS[type(params)]
     except KeyError:

@@ -180,7 +180,8 @@ def prepare_scenario(
         sc = dataclasses.replace(
             sc, estimator=dataclasses.replace(sc.estimator, kind=str(estimator)))
     sc.validate()
-    sc.make_reference()  # fail now, not after the output folder exists
+    if not sc.has_command:
+        sc.make_reference()  # fail now, not after the output folder exists
     from pydrake.systems.framework import DiagramBuilder
 
     from drake_qmpc.robots.loading import AddQuadruped
