@@ -18,8 +18,12 @@ def test_scenario_loads_and_builds(name):
     scenario = load_scenario(name)
     assert scenario.name == name  # the output folder and the file agree
     assert scenario.description.strip() and "\n" not in scenario.description
-    reference = scenario.make_reference()
-    assert reference.name == scenario.reference.name
+    if scenario.has_command:  # a command timeline, followed in closed loop
+        reference = None
+        assert scenario.sim_duration() == pytest.approx(scenario.reference.duration)
+    else:
+        reference = scenario.make_reference()
+        assert reference.name == scenario.reference.name
     assert scenario.sim_duration(reference) > 0
     qd = MakeQuadrupedDiagram(scenario)
     assert qd.duration == pytest.approx(scenario.sim_duration(reference))

@@ -34,6 +34,7 @@ __all__ = [
     "run_metrics",
     "solve_stats_from_logs",
     "tracking_from_logs",
+    "velocity_from_logs",
 ]
 
 
@@ -108,6 +109,54 @@ def estimation_from_logs(logs: Logs) -> dict:
             "units": dict(ESTIMATED_COORDINATES), "errors": errors}
 
 
+def velocity_from_logs(logs: Logs, scenario: Scenario) -> dict | None:
+    """Commanded and actual mean velocity of a run that follows a command timeline.
+
+    Both are ``[v_x, v_y, yaw_rate]`` in the body's heading frame (the frame of its yaw)
+    [m/s, m/s, rad/s], time-averaged over the window where the timeline commands a motion
+    (a nonzero v_x, v_y or yaw rate; if it never does, from its first gait other than
+    ``stand``): "commanded" is the body reference's (the command after its acceleration
+    limits and smoothing, drake_qmpc.core.command) in the reference's heading, "actual" the
+    TRUE state's (the plant's) in its own heading.
+
+    Returns:
+        ``{"commanded_mean": [3], "actual_mean": [3], "window_s": [t0, t1], "frame":
+        "heading", "units": [...]}``, or None for a run without a command timeline.
+    """
+    if not scenario.has_command or "plant_state" not in logs:
+        return None
+    from drake_qmpc.core.command import timeline_at
+    from drake_qmpc.core.gait import gait_index
+
+    t, x = select_columns(logs, "plant_state", ["vx", "vy", "wz"])
+    _, _, rpy = body_pose(logs, "plant_state")
+    if t.size < 2:
+        return None
+    params = scenario.reference
+    commands = [timeline_at(params, ti) for ti in t]
+    moving = np.array([np.any(u[:3] != 0.0) for u, _ in commands])
+    if not moving.any():
+        moving = np.array([g != gait_index("stand") for _, g in commands])
+    if not moving.any():
+        return None
+    ref_t, ref = select_columns(logs, "body_reference", ["vx", "vy", "wz", "yaw"])
+    ref = resample(t, ref_t, ref)
+
+    def heading(v, yaw):
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], v[:, 2]],
+                        axis=1)
+
+    window = np.flatnonzero(moving)
+    sl = slice(window[0], window[-1] + 1)
+    actual = _time_mean(t[sl], heading(x[sl], rpy[sl, 2]))
+    commanded = _time_mean(t[sl], heading(ref[sl, :3], ref[sl, 3]))
+    return {"commanded_mean": [float(v) for v in commanded],
+            "actual_mean": [float(v) for v in actual],
+            "window_s": [float(t[sl][0]), float(t[sl][-1])], "frame": "heading",
+            "units": ["m/s", "m/s", "rad/s"]}
+
+
 def solve_stats_from_logs(logs: Logs) -> dict:
     """MPC solve-time statistics (:func:`~drake_qmpc.core.metrics.solve_time_stats`) from
     the ``solve_info`` log: one entry per logged solve, fallbacks counted from its flags."""
@@ -128,7 +177,9 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
         A JSON-ready dict: ``scenario``, ``controller``, ``fell``, ``fall_time_s``,
         ``sim_time_s``, ``wall_time_s``, ``rtf`` (real-time factor, sim / wall),
         ``tracking`` (the true state's errors, :func:`tracking_from_logs`),
-        ``tracking_estimated`` (the estimate's), ``estimator`` (its kind),
+        ``tracking_estimated`` (the estimate's), ``velocity`` (commanded and actual mean
+        velocity of a command timeline, :func:`velocity_from_logs`; None without one),
+        ``estimator`` (its kind),
         ``estimation_error`` (the estimate against the truth,
         :func:`estimation_from_logs`), ``mpc`` (:func:`solve_stats_from_logs`),
         ``torque_faults``, and the settings that matter to compare runs (horizon, dt, seed,
@@ -147,6 +198,7 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
         "rtf": float(result.sim_time_s) / wall if wall > 0 else None,
         "tracking": tracking_from_logs(result.logs, "plant_state"),
         "tracking_estimated": tracking_from_logs(result.logs, "body_state"),
+        "velocity": velocity_from_logs(result.logs, scenario),
         "estimator": scenario.estimator.kind,
         "estimation_error": estimation_from_logs(result.logs),
         "mpc": solve_stats_from_logs(result.logs),
