@@ -140,13 +140,19 @@ def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.
 
 
 @lru_cache(maxsize=64)
-def _lag_weights(K: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """(K,) ``(d + 1/2) dt^2`` for lags d = 0..K-1 and (K,) ``k dt`` for k = 1..K."""
+def _templates(K: int, dt: float, mass: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What depends only on (K, dt, m): the (K, 12, 6) responses with the p and v rows
+    filled, ``(d + 1/2) dt^2`` as (K, 1, 1) for lags d = 0..K-1, and ``k dt`` as (K, 1)
+    for k = 1..K."""
     d = np.arange(K, dtype=float)
     half, t = (d + 0.5) * dt * dt, (d + 1.0) * dt
-    half.setflags(write=False)
-    t.setflags(write=False)
-    return half, t
+    R = np.zeros((K, 12, 6))
+    i3 = np.arange(3)
+    R[:, i3, 3 + i3] = half[:, None] / mass
+    R[:, 3 + i3, 3 + i3] = dt / mass
+    for a in (R, half, t):
+        a.setflags(write=False)
+    return R, half[:, None, None], t[:, None]
 
 
 def response_blocks(mass: float, inertia_body_inv: np.ndarray, yaw: float, dt: float,
@@ -175,19 +181,14 @@ def response_blocks(mass: float, inertia_body_inv: np.ndarray, yaw: float, dt: f
     """
     c, s = math.cos(yaw), math.sin(yaw)
     R_yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    I_inv = R_yaw @ inertia_body_inv @ R_yaw.T
     rate = inertia_body_inv @ R_yaw.T  # R_yaw^T I_world^-1
-    half, t = _lag_weights(K, dt)
-    R = np.zeros((K, 12, 6))
-    i3 = np.arange(3)
-    R[:, i3, 3 + i3] = half[:, None] / mass
-    R[:, 3 + i3, 3 + i3] = dt / mass
-    R[:, 6:9, 0:3] = half[:, None, None] * rate
-    R[:, 9:12, 0:3] = dt * I_inv
+    template, half, t = _templates(K, dt, mass)
+    R = template.copy()
+    R[:, 6:9, 0:3] = half * rate
+    R[:, 9:12, 0:3] = dt * (R_yaw @ rate)  # I_world^-1 = R_yaw I_body^-1 R_yaw^T
     free = np.empty((K, 12))
-    tc = t[:, None]
-    free[:, 0:3] = p0 + tc * v0 + (0.5 * tc * tc) * g
-    free[:, 3:6] = v0 + tc * g
-    free[:, 6:9] = rpy0 + tc * (R_yaw.T @ w0)
+    free[:, 0:3] = p0 + t * v0 + (0.5 * t * t) * g
+    free[:, 3:6] = v0 + t * g
+    free[:, 6:9] = rpy0 + t * (R_yaw.T @ w0)
     free[:, 9:12] = w0
     return R, free

@@ -324,10 +324,12 @@ def mit_rpy_reference(R_ref: np.ndarray, R0: np.ndarray) -> np.ndarray:
     has no 2 pi jump in the error.
     """
     rpy = rpy_of(R_ref)
-    yaw0 = math.atan2(R0[1, 0], R0[0, 0])
-    yaw = np.empty(len(rpy) + 1)
-    yaw[0], yaw[1:] = yaw0, rpy[:, 2]
-    rpy[:, 2] = np.unwrap(yaw)[1:]
+    yaw = rpy[:, 2]
+    step = np.empty_like(yaw)  # yaw_ref_1 - yaw_0, then yaw_ref_k - yaw_ref_{k-1}
+    step[0] = yaw[0] - math.atan2(R0[1, 0], R0[0, 0])
+    step[1:] = yaw[1:] - yaw[:-1]
+    # Each step wrapped to [-pi, pi) and summed: yaw unwrapped from the current one.
+    rpy[:, 2] = (yaw[0] - step[0]) + np.cumsum((step + math.pi) % (2.0 * math.pi) - math.pi)
     return rpy
 
 
