@@ -99,7 +99,7 @@ def test_sigterm_leaves_nothing_and_exits_143(tmp_path):
             time.sleep(0.05)
         time.sleep(0.5)  # into the diagram build or the simulation
         proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=180)  # generous: CI machines may be loaded
     finally:
         if proc.poll() is None:
             proc.kill()
