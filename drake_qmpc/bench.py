@@ -71,6 +71,9 @@ class BenchConfig:
     sim_robots: list[str] = field(default_factory=lambda: ["table1"])
     # The robot of the MPC rows' recorded sequences.
     robot: str = "table1"
+    # State estimators (estimator.kind) of the timed closed loops; several alternate
+    # innermost, so their rows of one scenario run back to back (paired rtf).
+    sim_estimators: list[str] = field(default_factory=lambda: ["truth"])
 
 
 # ----------------------------------------------------------------------------------
@@ -237,9 +240,9 @@ def _robot_label(robot: str) -> str:
 
 
 def time_simulation(name: str, variant: str, backend: str, duration: float,
-                    robot: str = "table1") -> dict:
+                    robot: str = "table1", estimator: str | None = None) -> dict:
     """Simulate a scenario file on ``robot`` and time it (building the diagram is not
-    timed)."""
+    timed); ``estimator`` replaces the scenario's ``estimator.kind``."""
     from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
     from drake_qmpc.scenario import load_scenario
 
@@ -249,6 +252,9 @@ def time_simulation(name: str, variant: str, backend: str, duration: float,
     if duration > 0:
         scenario = dataclasses.replace(scenario,
                                        duration=min(duration, scenario.sim_duration()))
+    if estimator is not None:
+        scenario = dataclasses.replace(scenario, estimator=dataclasses.replace(
+            scenario.estimator, kind=estimator))
     qd = MakeQuadrupedDiagram(scenario)
     result = SimulateQuadruped(qd)
     solve_ms = result.logs["solve_info"]["x"][1:, 0] * 1e3
@@ -259,6 +265,7 @@ def time_simulation(name: str, variant: str, backend: str, duration: float,
         "rtf": float(result.sim_time_s / result.wall_time_s), "fell": bool(result.fell),
         "mpc_median_ms": float(np.median(solve_ms)) if solve_ms.size else math.nan,
         "mpc_fallbacks": int(result.mpc_fallbacks),
+        "estimator": scenario.estimator.kind,
     }
 
 
@@ -368,7 +375,9 @@ def _run_bench(cfg: BenchConfig, emit) -> list[dict]:
         for variant in cfg.variants:
             for backend in cfg.sim_backends:
                 for robot in cfg.sim_robots:
-                    out(time_simulation(name, variant, backend, cfg.sim_duration, robot))
+                    for estimator in cfg.sim_estimators:
+                        out(time_simulation(name, variant, backend, cfg.sim_duration, robot,
+                                            estimator))
     return rows
 
 
@@ -383,14 +392,15 @@ def format_row(row: dict) -> str:
                 f"{err:>9.2e} {row['instances']:>5}{'*' if row['truncated'] else ''}")
     return (f"{row['scenario']:<22} {row['robot']:<9} {row['variant']:<9} {row['backend']:<10} "
             f"{row['horizon']:>3} {row['sim_s']:>7.2f} {row['wall_s']:>7.2f} "
-            f"{row['rtf']:>6.2f} {row['mpc_median_ms']:>8.3f}{'  FELL' if row['fell'] else ''}")
+            f"{row['rtf']:>6.2f} {row['mpc_median_ms']:>8.3f} {row.get('estimator', '-'):<18}"
+            f"{'  FELL' if row['fell'] else ''}")
 
 
 MPC_HEADER = (f"{'seq':<6} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'vars':>5} {'cons':>5} "
               f"{'med ms':>8} {'p99 ms':>8} {'max ms':>8} {'build':>8} {'solve':>8} "
               f"{'err N':>9} {'n':>5}")
 SIM_HEADER = (f"{'scenario':<22} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'sim s':>7} "
-              f"{'wall s':>7} {'rtf':>6} {'mpc ms':>8}")
+              f"{'wall s':>7} {'rtf':>6} {'mpc ms':>8} {'estimator':<18}")
 
 
 def _csv(kind):
@@ -437,6 +447,9 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--sim-robots", type=_csv(str), default=d.sim_robots,
                    help="comma-separated robots (see `qmpc list`) or robot YAMLs of the "
                         "closed loops and bare-plant rows (default table1)")
+    p.add_argument("--sim-estimators", type=_csv(str), default=d.sim_estimators,
+                   help="comma-separated estimators (estimator.kind) of the closed loops, "
+                        "timed one after the other per scenario (default truth)")
     p.add_argument("--robot", default=d.robot,
                    help="the robot of the MPC rows' recorded sequences (default table1)")
     return p
@@ -454,7 +467,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                       sequences=args.sequences, ref_samples=args.ref_samples,
                       row_budget_s=args.row_budget, sim_scenarios=args.sim_scenarios,
                       sim_duration=args.sim_duration, sim_backends=args.sim_backends,
-                      sim_robots=args.sim_robots, robot=args.robot)
+                      sim_robots=args.sim_robots, robot=args.robot,
+                      sim_estimators=args.sim_estimators)
     try:
         _check(cfg)
         if not args.json:
@@ -496,6 +510,11 @@ def _check(cfg: BenchConfig) -> None:
         raise QmpcError(f"--sim-duration must be >= 0, got {cfg.sim_duration}")
     if not cfg.sim_robots:
         raise QmpcError("--sim-robots: name at least one robot (see `qmpc list`)")
+    from drake_qmpc.core.estimation import ESTIMATOR_KINDS
+
+    if not cfg.sim_estimators or any(e not in ESTIMATOR_KINDS for e in cfg.sim_estimators):
+        raise QmpcError(f"--sim-estimators: choose from {', '.join(ESTIMATOR_KINDS)}, got "
+                        f"{','.join(cfg.sim_estimators) or '(none)'}")
     # Every robot asked for loads before anything is measured: an unknown robot, a bad
     # robot YAML or a real robot without the robots extra is one line, not a traceback
     # minutes into the run.
