@@ -23,12 +23,13 @@ has the error terms a datasheet gives for it:
   noise, a latency, and dropouts (occlusions: a dropout starts at a capture with
   probability ``dropout_probability`` and lasts ``dropout_duration_s``).
 
-Every random draw of sample ``k`` comes from the stream ``(seed, stream, k)``
-(:func:`sample_rng`), so a run is reproducible, and two runs of one seed agree whatever
-else ran before.
+Every random draw of sample ``k`` is a pure function of ``(seed, stream, k)``
+(:func:`standard_normals`), so a run is reproducible, and two runs of one seed agree
+whatever else ran before.
 """
 
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -41,9 +42,23 @@ G0 = 9.80665
 STREAM_IMU, STREAM_ENCODER, STREAM_TORQUE, STREAM_MOCAP = 1, 2, 3, 4
 
 
-def sample_rng(seed: int, stream: int, k: int) -> np.random.Generator:
-    """The generator of sample ``k`` of sensor ``stream`` (reproducible, independent)."""
-    return np.random.default_rng([int(seed), int(stream), int(k)])
+#: Samples per block of :func:`standard_normals`.
+_BLOCK = 256
+
+
+@functools.lru_cache(maxsize=64)
+def _normal_block(seed: int, stream: int, block: int, width: int) -> np.ndarray:
+    out = np.random.default_rng([seed, stream, block, width]).standard_normal((_BLOCK, width))
+    out.setflags(write=False)
+    return out
+
+
+def standard_normals(seed: int, stream: int, k: int, width: int) -> np.ndarray:
+    """``width`` standard normal draws of sample ``k`` of sensor ``stream``: a pure
+    function of its arguments (drawn a block of samples at a time and memoized, since a
+    generator per sample costs ~30 us at 500 Hz)."""
+    block, i = divmod(int(k), _BLOCK)
+    return _normal_block(int(seed), int(stream), block, int(width))[i]
 
 
 def _check_nonnegative(obj, names) -> None:
@@ -231,7 +246,7 @@ def imu_sample(accel_true, gyro_true, bias: np.ndarray, cfg: ImuConfig, seed: in
         accel (3,), gyro (3,) as measured; the random walk's next value (6,).
     """
     dt = cfg.period
-    n = sample_rng(seed, STREAM_IMU, k).standard_normal(12)
+    n = standard_normals(seed, STREAM_IMU, k, 12)
     accel = (np.asarray(accel_true, dtype=float) + np.asarray(cfg.accel_bias) + bias[:3]
              + white_noise_std(cfg.accel_noise_density, dt) * n[0:3])
     gyro = (np.asarray(gyro_true, dtype=float) + np.asarray(cfg.gyro_bias) + bias[3:]
@@ -257,7 +272,7 @@ def encoder_sample(q_true, v_true, cfg: EncoderConfig, seed: int, k: int
     q = np.asarray(q_true, dtype=float)
     v = np.asarray(v_true, dtype=float)
     if cfg.position_noise > 0 or cfg.velocity_noise > 0:
-        n = sample_rng(seed, STREAM_ENCODER, k).standard_normal(2 * q.size)
+        n = standard_normals(seed, STREAM_ENCODER, k, 2 * q.size)
         q = q + cfg.position_noise * n[:q.size]
         v = v + cfg.velocity_noise * n[q.size:]
     return quantize(q, cfg.counts_per_rev), v
@@ -267,8 +282,18 @@ def torque_sample(tau_true, cfg: TorqueSensorConfig, seed: int, k: int) -> np.nd
     """Measured joint torques of sample ``k``."""
     tau = np.asarray(tau_true, dtype=float) + cfg.bias
     if cfg.noise > 0:
-        tau = tau + cfg.noise * sample_rng(seed, STREAM_TORQUE, k).standard_normal(tau.size)
+        tau = tau + cfg.noise * standard_normals(seed, STREAM_TORQUE, k, tau.size)
     return tau
+
+
+@functools.lru_cache(maxsize=16)
+def _normal_quantile(p: float) -> float:
+    """The standard normal's quantile of probability p (-inf for 0)."""
+    if p <= 0:
+        return -math.inf
+    from statistics import NormalDist
+
+    return NormalDist().inv_cdf(p)
 
 
 def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
@@ -286,9 +311,9 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
     """
     from drake_qmpc.core.so3 import exp_so3, quat_wxyz_to_rotation, rotation_to_quat_wxyz
 
-    rng = sample_rng(seed, STREAM_MOCAP, k)
-    n = rng.standard_normal(6)
-    start = rng.random() < cfg.dropout_probability
+    n = standard_normals(seed, STREAM_MOCAP, k, 7)
+    # a standard normal below this quantile has the dropout probability
+    start = n[6] < _normal_quantile(cfg.dropout_probability)
     if dropout_left > 0:
         valid, left = False, dropout_left - 1
     elif start:
@@ -299,6 +324,6 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
     p = np.asarray(p_true, dtype=float) + cfg.position_noise * n[:3]
     quat = np.asarray(quat_true, dtype=float)
     if cfg.orientation_noise > 0:
-        quat = rotation_to_quat_wxyz(exp_so3(cfg.orientation_noise * n[3:])
+        quat = rotation_to_quat_wxyz(exp_so3(cfg.orientation_noise * n[3:6])
                                      @ quat_wxyz_to_rotation(quat))
     return np.concatenate([p, quat]), valid, left

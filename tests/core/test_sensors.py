@@ -100,11 +100,11 @@ def test_mocap_noise_and_dropouts():
         valid.append(ok)
         poses.append(pose)
     valid, poses = np.array(valid), np.array(poses)
-    # a dropout of 6 captures starts with p = 0.02 at a valid capture
-    expected = 1.0 / (1.0 + 0.02 * 6)
-    assert valid.mean() == pytest.approx(expected, abs=0.03)
+    # outside a dropout, a capture starts one of 6 captures with p = 0.02
+    expected = 0.98 / (0.98 + 0.02 * 6)
+    assert valid.mean() == pytest.approx(expected, abs=0.02)
     runs = np.diff(np.flatnonzero(np.diff(np.r_[1, valid.astype(int), 1]) != 0))[::2]
-    assert set(runs) == {6}  # every dropout lasts its 6 captures
+    assert len(runs) > 10 and np.all(runs % 6 == 0)  # dropouts of 6 (back to back: 12)
     np.testing.assert_allclose(poses[:, :3].mean(axis=0), [1, 2, 0.3], atol=5e-5)
     assert poses[:, :3].std(axis=0).mean() == pytest.approx(cfg.position_noise, rel=0.05)
     # orientation noise: 2 |vec(q)| ~ the rotation angle, per axis std ~ orientation_noise
