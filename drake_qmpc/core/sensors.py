@@ -39,7 +39,7 @@ import numpy as np
 G0 = 9.80665
 
 #: Random streams of the sensors (the second entry of a sample's seed).
-STREAM_IMU, STREAM_ENCODER, STREAM_TORQUE, STREAM_MOCAP = 1, 2, 3, 4
+STREAM_IMU, STREAM_ENCODER, STREAM_TORQUE, STREAM_MOCAP, STREAM_IMU_BIAS = 1, 2, 3, 4, 5
 
 
 #: Samples per block of :func:`standard_normals`.
@@ -51,6 +51,31 @@ def _normal_block(seed: int, stream: int, block: int, width: int) -> np.ndarray:
     out = np.random.default_rng([seed, stream, block, width]).standard_normal((_BLOCK, width))
     out.setflags(write=False)
     return out
+
+
+@functools.lru_cache(maxsize=64)
+def _walk_block(seed: int, stream: int, block: int, width: int) -> np.ndarray:
+    """Partial sums of the block's draws: row i is the sum of its rows 0..i-1."""
+    n = _normal_block(seed, stream, block, width)
+    out = np.vstack([np.zeros((1, width)), np.cumsum(n, axis=0)])
+    out.setflags(write=False)
+    return out
+
+
+#: (seed, stream, width) -> the random walks' values at the start of each block.
+_WALK_STARTS: dict[tuple[int, int, int], list[np.ndarray]] = {}
+
+
+def random_walk(seed: int, stream: int, k: int, width: int) -> np.ndarray:
+    """``sum_{i < k} n_i`` of standard normal draws (``width`` each): a unit random walk
+    at step ``k`` (0 at k = 0), a pure function of its arguments (memoized by blocks)."""
+    key = (int(seed), int(stream), int(width))
+    block, i = divmod(int(k), _BLOCK)
+    starts = _WALK_STARTS.setdefault(key, [np.zeros(width)])
+    while len(starts) <= block:
+        j = len(starts) - 1
+        starts.append(starts[j] + _walk_block(*key[:2], j, width)[_BLOCK])
+    return starts[block] + _walk_block(key[0], key[1], block, key[2])[i]
 
 
 def standard_normals(seed: int, stream: int, k: int, width: int) -> np.ndarray:
@@ -231,29 +256,42 @@ def bias_step_std(random_walk: float, period: float) -> float:
     return random_walk * math.sqrt(period)
 
 
-def imu_sample(accel_true, gyro_true, bias: np.ndarray, cfg: ImuConfig, seed: int, k: int
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The IMU's sample ``k``, and its next bias.
+def imu_sample(accel_true, gyro_true, cfg: ImuConfig, seed: int, k: int,
+               scales=None) -> tuple[np.ndarray, np.ndarray]:
+    """The IMU's sample ``k``: the true values, the constant bias, the bias random walk
+    at step k (:func:`random_walk`: a pure function of the seed and k, so the sensor
+    holds no state), the white noise.
 
     Args:
         accel_true: the true specific force in the IMU frame (3,) [m/s^2].
         gyro_true: the true angular velocity in the IMU frame (3,) [rad/s].
-        bias: the bias random walk's current value [accel (3), gyro (3)] (without the
-            constant bias).
         cfg: the IMU; seed, k: the sample's stream.
+        scales: ``imu_scales(cfg)``, if the caller keeps it (computed otherwise).
 
     Returns:
-        accel (3,), gyro (3,) as measured; the random walk's next value (6,).
+        accel (3,), gyro (3,) as measured.
     """
+    white, constant, step = imu_scales(cfg) if scales is None else scales
+    y = (np.concatenate([accel_true, gyro_true]) + constant
+         + step * random_walk(seed, STREAM_IMU_BIAS, k, 6)
+         + white * standard_normals(seed, STREAM_IMU, k, 6))
+    return y[:3], y[3:]
+
+
+def imu_bias(cfg: ImuConfig, seed: int, k: int) -> np.ndarray:
+    """The IMU's total bias at sample ``k`` [accel (3), gyro (3)]."""
+    _, constant, step = imu_scales(cfg)
+    return constant + step * random_walk(seed, STREAM_IMU_BIAS, k, 6)
+
+
+def imu_scales(cfg: ImuConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(6,) white-noise sigmas, constant biases and random-walk step sigmas [accel, gyro]."""
     dt = cfg.period
-    n = standard_normals(seed, STREAM_IMU, k, 12)
-    accel = (np.asarray(accel_true, dtype=float) + np.asarray(cfg.accel_bias) + bias[:3]
-             + white_noise_std(cfg.accel_noise_density, dt) * n[0:3])
-    gyro = (np.asarray(gyro_true, dtype=float) + np.asarray(cfg.gyro_bias) + bias[3:]
-            + white_noise_std(cfg.gyro_noise_density, dt) * n[3:6])
-    step = np.concatenate([bias_step_std(cfg.accel_bias_random_walk, dt) * n[6:9],
-                           bias_step_std(cfg.gyro_bias_random_walk, dt) * n[9:12]])
-    return accel, gyro, bias + step
+    white = np.repeat([white_noise_std(cfg.accel_noise_density, dt),
+                       white_noise_std(cfg.gyro_noise_density, dt)], 3)
+    step = np.repeat([bias_step_std(cfg.accel_bias_random_walk, dt),
+                      bias_step_std(cfg.gyro_bias_random_walk, dt)], 3)
+    return white, np.concatenate([cfg.accel_bias, cfg.gyro_bias]).astype(float), step
 
 
 def quantize(q: np.ndarray, counts_per_rev: int) -> np.ndarray:
@@ -262,7 +300,7 @@ def quantize(q: np.ndarray, counts_per_rev: int) -> np.ndarray:
     if counts_per_rev <= 0:
         return np.asarray(q, dtype=float)
     lsb = 2.0 * math.pi / counts_per_rev
-    return np.round(np.asarray(q, dtype=float) / lsb) * lsb
+    return np.rint(np.asarray(q, dtype=float) * (1.0 / lsb)) * lsb
 
 
 def encoder_sample(q_true, v_true, cfg: EncoderConfig, seed: int, k: int
@@ -309,7 +347,7 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
         kept by the caller when invalid), whether the capture is valid, the captures left
         in the dropout after this one.
     """
-    from drake_qmpc.core.so3 import exp_so3, quat_wxyz_to_rotation, rotation_to_quat_wxyz
+    from drake_qmpc.core.mocap_imu import quat_exp, quat_mul
 
     n = standard_normals(seed, STREAM_MOCAP, k, 7)
     # a standard normal below this quantile has the dropout probability
@@ -322,8 +360,8 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
     else:
         valid, left = True, 0
     p = np.asarray(p_true, dtype=float) + cfg.position_noise * n[:3]
-    quat = np.asarray(quat_true, dtype=float)
-    if cfg.orientation_noise > 0:
-        quat = rotation_to_quat_wxyz(exp_so3(cfg.orientation_noise * n[3:6])
-                                     @ quat_wxyz_to_rotation(quat))
+    quat = tuple(float(c) for c in quat_true)
+    if cfg.orientation_noise > 0:  # a rotation in world: q_noise (x) q
+        r = cfg.orientation_noise
+        quat = quat_mul(quat_exp(r * n[3], r * n[4], r * n[5]), quat)
     return np.concatenate([p, quat]), valid, left

@@ -43,6 +43,7 @@ from drake_qmpc.core.sensors import (
     delay_steps,
     encoder_sample,
     imu_sample,
+    imu_scales,
     mocap_capture,
     torque_sample,
 )
@@ -66,19 +67,18 @@ class ImuNoise(LeafSystem):
     """The IMU's errors on the true specific force and angular velocity.
 
     Inputs ``accel_true``, ``gyro_true`` (3 each, IMU frame); outputs ``accel``, ``gyro``.
-    State: the bias random walk (6), stepped every ``1 / rate_hz``.
+    Stateless: the bias random walk at sample k is a pure function of the seed and k
+    (:func:`drake_qmpc.core.sensors.imu_sample`).
     """
 
     def __init__(self, cfg: ImuConfig, seed: int):
         super().__init__()
         self._cfg, self._seed = cfg, int(seed)
+        self._scales = imu_scales(cfg)
         self._accel_in = self.DeclareVectorInputPort("accel_true", 3)
         self._gyro_in = self.DeclareVectorInputPort("gyro_true", 3)
-        self._bias = self.DeclareDiscreteState(6)
-        self.DeclarePeriodicDiscreteUpdateEvent(cfg.period, 0.0, self._Step)
-        self._cache = _cache_of(self, "sample", 12, self._CalcSample, {
-            self.discrete_state_ticket(self._bias), self.time_ticket(),
-            self.input_port_ticket(self._accel_in.get_index()),
+        self._cache = _cache_of(self, "sample", 6, self._CalcSample, {
+            self.time_ticket(), self.input_port_ticket(self._accel_in.get_index()),
             self.input_port_ticket(self._gyro_in.get_index())})
         deps = {self._cache.ticket()}
         self.DeclareVectorOutputPort("accel", 3, lambda c, o: o.SetFromVector(
@@ -88,15 +88,9 @@ class ImuNoise(LeafSystem):
 
     def _CalcSample(self, context, value):
         k = _step_of(context.get_time(), self._cfg.period)
-        bias = context.get_discrete_state(self._bias).get_value()
-        accel, gyro, nxt = imu_sample(self._accel_in.Eval(context),
-                                      self._gyro_in.Eval(context), bias, self._cfg,
-                                      self._seed, k)
-        value.set_value(np.concatenate([accel, gyro, nxt]))
-
-    def _Step(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._bias).SetFromVector(
-            self._cache.Eval(context)[6:12])
+        accel, gyro = imu_sample(self._accel_in.Eval(context), self._gyro_in.Eval(context),
+                                 self._cfg, self._seed, k, self._scales)
+        value.set_value(np.concatenate([accel, gyro]))
 
 
 class JointSensors(LeafSystem):

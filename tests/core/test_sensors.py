@@ -15,6 +15,7 @@ from drake_qmpc.core.sensors import (
     TorqueSensorConfig,
     delay_steps,
     encoder_sample,
+    imu_bias,
     imu_sample,
     mocap_capture,
     quantize,
@@ -25,13 +26,12 @@ N = 4000
 
 
 def _imu_run(cfg, seed=3, n=N):
-    bias = np.zeros(6)
     a, g, biases = [], [], []
     for k in range(n):
-        acc, gyr, bias = imu_sample(np.zeros(3), np.zeros(3), bias, cfg, seed, k)
+        acc, gyr = imu_sample(np.zeros(3), np.zeros(3), cfg, seed, k)
         a.append(acc)
         g.append(gyr)
-        biases.append(bias)
+        biases.append(imu_bias(cfg, seed, k))
     return np.array(a), np.array(g), np.array(biases)
 
 
@@ -56,10 +56,13 @@ def test_imu_bias_random_walk_grows_as_sqrt_time():
     for seed in range(40):  # 40 walks of 1 s: Var b(T) = K^2 T
         _, _, b = _imu_run(cfg, seed=seed, n=500)
         ends.append(b[-1])
-    ends = np.array(ends)
+    ends = np.array(ends) - np.concatenate([cfg.accel_bias, cfg.gyro_bias])
     T = 500 / cfg.rate_hz
     assert np.std(ends[:, :3]) == pytest.approx(0.01 * math.sqrt(T), rel=0.25)
     assert np.std(ends[:, 3:]) == pytest.approx(0.001 * math.sqrt(T), rel=0.25)
+    # the walk is continuous across the memo's blocks of 256 samples: steps stay small
+    _, _, b = _imu_run(cfg, seed=0, n=600)
+    assert np.max(np.abs(np.diff(b[:, 0]))) < 6 * 0.01 * math.sqrt(cfg.period)
 
 
 def test_imu_noise_is_reproducible_and_differs_between_seeds():
