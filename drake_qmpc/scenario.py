@@ -458,6 +458,9 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None,
         scenario.validate()
     except ConfigError as err:
         raise ConfigError(f"{path}: {err}") from err
+    # The gait as run (the table's values in the fields the file left out), so that the
+    # run's scenario.yaml records them.
+    scenario.gait = scenario.gait.resolved()
     return scenario
 
 

@@ -195,3 +195,14 @@ def test_the_simulator_config_is_applied(monkeypatch):
     sc.validate()
     diagram.SimulateQuadruped(diagram.MakeQuadrupedDiagram(sc))
     assert applied == [50.0]
+
+
+def test_a_gait_named_in_a_file_takes_its_own_table_row(tmp_path):
+    # The Scenario's default gait is "stand" (duty 1, swing 0): a file naming "trot" and
+    # nothing else must get the trot's row, not the stand's values filled in beforehand.
+    path = tmp_path / "trot.yaml"
+    path.write_text("gait:\n  name: trot\n  start_time: 0.5\n")
+    gait = load_scenario(path).gait
+    assert (gait.name, gait.period, gait.duty_factor) == ("trot", 0.5, 0.5)
+    from drake_qmpc.core.gait import Gait
+    assert not Gait(gait).is_static

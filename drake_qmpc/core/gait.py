@@ -27,6 +27,7 @@ Legs are ordered FL, FR, RL, RR throughout
 """
 
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -117,20 +118,26 @@ class GaitConfig:
     # Time before which every foot is in stance (standing start) [s].
     start_time: float = 0.0
 
-    def __post_init__(self) -> None:
-        # Fill the table's values (an unknown name is left for validate() to report).
+    def resolved(self) -> "GaitConfig":
+        """A copy with the fields left None filled from the table's row of ``name``.
+
+        The fields stay None in the configuration itself: Drake's YAML loader sets them
+        after construction (on a default ``GaitConfig(name="stand")``, for instance), so a
+        value filled in at construction could not be told from one the file gave.
+        """
         spec = GAIT_TABLE.get(self.name)
-        if spec is not None:
-            for field_name in ("period", "duty_factor", "swing_height"):
-                if getattr(self, field_name) is None:
-                    setattr(self, field_name, getattr(spec, field_name))
+        if spec is None:
+            return dataclasses.replace(self)
+        return dataclasses.replace(self, **{
+            f: getattr(spec, f) if getattr(self, f) is None else getattr(self, f)
+            for f in ("period", "duty_factor", "swing_height")})
 
     def validate(self) -> None:
-        """Raise ValueError naming the first field out of range (and fill the fields left
-        None from the table: Drake's YAML loader sets fields after construction)."""
+        """Raise ValueError naming the first field out of range (fields left None take
+        the table's values, :meth:`resolved`)."""
         if self.name not in GAIT_TABLE:
             raise ValueError(f"name: unknown gait {self.name!r}; known: {', '.join(GAIT_NAMES)}")
-        self.__post_init__()
+        self = self.resolved()
         if not (math.isfinite(self.period) and self.period > 0.0):
             raise ValueError(f"period must be finite and > 0 [s], got {self.period}")
         if not (0.0 < self.duty_factor <= 1.0):
@@ -195,7 +202,7 @@ class Gait:
 
     def __init__(self, config: GaitConfig | None = None, *, clock_start: float | None = None,
                  hold: np.ndarray | None = None) -> None:
-        config = GaitConfig() if config is None else config
+        config = (GaitConfig() if config is None else config).resolved()
         config.validate()
         self._config = config
         self._offsets = config.offsets()
