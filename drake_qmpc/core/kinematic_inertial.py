@@ -5,10 +5,15 @@ Three parts, run in this order every tick (500 Hz):
 
 * **Attitude.** A Mahony complementary filter on SO(3) (Mahony, Hamel, Pflimlin 2008):
   the gyro, less its estimated bias, is integrated, and the accelerometer's direction
-  pulls the estimated "up" toward it, ``omega = gyro - b + kp w e`` and ``b' = -ki w e``
-  with ``e = a/|a| x R^T e_z`` and a weight ``w`` that falls to 0 as ``|a|`` leaves g (a
-  trotting body's accelerations are not gravity). The accelerometer tells roll and pitch,
-  not yaw: yaw is the integrated gyro and drifts with the gyro's bias about the vertical.
+  pulls the estimated specific force toward it, ``omega = gyro - b + kp w e`` and
+  ``b' = -ki w e`` with ``e = a/|a| x f/|f|``, ``f = R^T (a_W + g e_z)`` the specific force
+  expected from the attitude and the base's acceleration ``a_W`` (the derivative of the
+  KF's velocity, which the legs hold, low-passed: so a sustained acceleration does not
+  tilt the estimate), and a weight ``w`` that falls as the reading's norm leaves the
+  expected one and as the base accelerates (a wide gate by default: a narrow one,
+  opening and closing within a trot cycle, biases the average correction). The
+  accelerometer tells roll and pitch, not yaw: yaw is the integrated gyro and drifts with
+  the gyro's bias about the vertical.
 * **Contacts.** Each foot's ground force from the measured joint torques,
   ``f = -J^-T (tau - tau_g)`` (``tau_g`` the torques that hold the leg's own links,
   :func:`~drake_qmpc.core.torques.leg_gravity_torques`), its vertical component in world
@@ -21,7 +26,8 @@ Three parts, run in this order every tick (500 Hz):
   acceleration rotated to world with gravity removed, and the measurements are, for each
   foot, its position relative to the base from the leg kinematics (``p - p_F = -R p_BF``),
   for the feet in contact the base velocity that a still foot implies
-  (``v = -R (omega x p_BF + J qdot)``) and their height on flat ground. A foot's trust
+  (``v = -R (omega x p_BF + J qdot) + r w_shank x e_z``: the foot sphere of radius r
+  rolls, its lowest point still, its center not) and their height on flat ground. A foot's trust
   (0 to 1) is its contact flag, ramped in over ``trust_ramp`` after touchdown: it scales
   the velocity and height measurements' information and moves the foot's process noise
   from the stance value to the swing one (a swinging foot is free). In world the model
@@ -215,8 +221,6 @@ class KinematicInertialFilter:
         c, dt = config, period
         self._C = _measurement_matrices()
         self._Ct = np.ascontiguousarray(self._C.transpose(0, 2, 1))
-        self._diag6 = (slice(None), np.arange(_N_KF), np.arange(_N_KF))
-        self._diag9 = (slice(None), np.arange(_N_Y), np.arange(_N_Y))
         # Process noise per tick: base position, velocity (accelerometer noise), feet.
         self._q_p = c.position_process_noise ** 2 * dt
         self._q_v = c.accel_noise ** 2 * dt
@@ -252,7 +256,8 @@ class KinematicInertialFilter:
         s[F.kf] = kf.reshape(-1)
         c = self.config
         P = np.zeros((3, _N_KF, _N_KF))
-        P[self._diag6] = [1e-8, c.initial_velocity_std ** 2] + [c.initial_foot_std ** 2] * 4
+        P[:, range(_N_KF), range(_N_KF)] = [1e-8, c.initial_velocity_std ** 2] + [
+            c.initial_foot_std ** 2] * 4
         s[F.cov] = P.reshape(-1)
         s[F.w] = x0[L.w]
         s[F.v_lp] = x0[L.v]
@@ -375,11 +380,11 @@ class KinematicInertialFilter:
         x = arr[self._kf].reshape(3, _N_KF)  # views of arr
         P = arr[self._cov].reshape(3, _N_KF, _N_KF)
         h = 0.5 * dt * dt
-        x[:, 0] += [dt * vk[6 * k + 1] + h * u[k] for k in range(3)]
-        x[:, 1] += [dt * u[k] for k in range(3)]
+        x[:, :2] += [(dt * vk[6 * k + 1] + h * u[k], dt * u[k]) for k in range(3)]
         P[:, 0, :] += dt * P[:, 1, :]
         P[:, :, 0] += dt * P[:, :, 1]
-        P[self._diag6] += [self._q_p, self._q_v] + [
+        # The diagonals, as strided views of the flat covariances (no fancy indexing).
+        P.reshape(3, _N_KF * _N_KF)[:, ::_N_KF + 1] += [self._q_p, self._q_v] + [
             self._q_f * tr + self._q_swing * (1.0 - tr) for tr in trust]
         if w_sum > 0:
             v_meas, r_v = [v / w_sum for v in v_sum], self._r_v / w_sum
@@ -424,7 +429,7 @@ class KinematicInertialFilter:
         C, Ct = self._C, self._Ct
         PCt = P @ Ct  # (3, 6, 9)
         S = C @ PCt
-        S[self._diag9] += rd
+        S.reshape(3, _N_Y * _N_Y)[:, ::_N_Y + 1] += rd
         Kt = np.linalg.solve(S, PCt.transpose(0, 2, 1))  # (3, 9, 6) = K^T
         resid = y - (C @ x[:, :, None])[:, :, 0]
         x = x + (resid[:, None, :] @ Kt)[:, 0, :]
