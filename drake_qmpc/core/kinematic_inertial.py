@@ -85,9 +85,10 @@ class KinematicInertialConfig:
     # -- attitude (Mahony filter) --
     # Proportional gain of the accelerometer's correction [rad/s per unit error]: the
     # bandwidth at which roll and pitch follow the accelerometer (small: trotting shakes).
-    attitude_kp: float = 1.0
-    # Integral gain [rad/s^2 per unit error]: how fast the gyro bias is learned.
-    attitude_ki: float = 0.2
+    attitude_kp: float = 0.3
+    # Integral gain [rad/s^2 per unit error]: how fast the gyro bias is learned (slowly:
+    # a fast integral learns the trot's transients as a bias).
+    attitude_ki: float = 0.01
     # Cutoff of the base acceleration the accelerometer's reading is compensated for [Hz]:
     # the derivative of the KF's velocity (which the legs' kinematics hold), low-passed;
     # 0: no compensation (a sustained acceleration then tilts the estimate).
@@ -118,6 +119,10 @@ class KinematicInertialConfig:
     ground_height: float = 0.0
     # A foot's trust ramps from 0 to 1 over this time after its touchdown [s].
     trust_ramp: float = 0.02
+    # Slip gate: a contact foot whose still-foot velocity is farther than this many
+    # standard deviations from the predicted base velocity loses trust as the square of
+    # the ratio [-]; 0: no gate.
+    slip_gate: float = 3.0
     # Initial standard deviations of the base velocity [m/s] and of the feet relative to
     # the base [m] (the position and attitude start from the initial state).
     initial_velocity_std: float = 0.1
@@ -139,7 +144,7 @@ class KinematicInertialConfig:
     leg_gravity: bool = True
 
     _NONNEGATIVE = ("attitude_kp", "attitude_ki", "acceleration_cutoff_hz", "accel_gate", "accel_noise",
-                    "position_process_noise", "foot_height_noise", "trust_ramp")
+                    "position_process_noise", "foot_height_noise", "trust_ramp", "slip_gate")
     _POSITIVE = ("foot_process_noise", "swing_foot_process_noise", "kinematic_position_noise",
                  "kinematic_velocity_noise", "initial_velocity_std", "initial_foot_std",
                  "contact_force_width")
@@ -303,6 +308,11 @@ class KinematicInertialFilter:
             ux, uy, uz = ax / n, ay / n, az / n  # measured direction, in B
             vx, vy, vz = vx / nv, vy / nv, vz / nv  # estimated direction, in B
             ex, ey, ez = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            # Only roll and pitch: the part of e about the vertical (R^T e_z), which the
+            # accelerometer cannot tell but the compensation's errors can put there, is
+            # dropped, so yaw is the gyro's alone.
+            ez_up = ex * r[6] + ey * r[7] + ez * r[8]
+            ex, ey, ez = ex - ez_up * r[6], ey - ez_up * r[7], ez - ez_up * r[8]
             kp, ki = c.attitude_kp * weight, c.attitude_ki * weight * dt
             wx, wy, wz = wx + kp * ex, wy + kp * ey, wz + kp * ez
             bx, by, bz = bx - ki * ex, by - ki * ey, bz - ki * ez
@@ -332,7 +342,7 @@ class KinematicInertialFilter:
         touchdown = st[F.touchdown]
         prob = []
         trust = []
-        y_p, v_sum, w_sum = [], [0.0, 0.0, 0.0], 0.0
+        y_p, v_feet = [], []
         rf = self.geometry.foot_radius
         for i in range(4):
             j = 3 * i
@@ -367,10 +377,9 @@ class KinematicInertialFilter:
                 sx, sy, sz = ox + g0 * d0, oy + math.cos(a0) * b12, oz + math.sin(a0) * b12
                 wsx = r[0] * sx + r[1] * sy + r[2] * sz
                 wsy = r[3] * sx + r[4] * sy + r[5] * sz
-                v_sum[0] -= tr * (r[0] * ux + r[1] * uy + r[2] * uz - rf * wsy)
-                v_sum[1] -= tr * (r[3] * ux + r[4] * uy + r[5] * uz + rf * wsx)
-                v_sum[2] -= tr * (r[6] * ux + r[7] * uy + r[8] * uz)
-                w_sum += tr
+                v_feet.append((i, -(r[0] * ux + r[1] * uy + r[2] * uz - rf * wsy),
+                               -(r[3] * ux + r[4] * uy + r[5] * uz + rf * wsx),
+                               -(r[6] * ux + r[7] * uy + r[8] * uz)))
 
         # Position and velocity: the Kalman filter, three axes in one batch.
         u = (r[0] * ax + r[1] * ay + r[2] * az,
@@ -383,13 +392,30 @@ class KinematicInertialFilter:
         x[:, :2] += [(dt * vk[6 * k + 1] + h * u[k], dt * u[k]) for k in range(3)]
         P[:, 0, :] += dt * P[:, 1, :]
         P[:, :, 0] += dt * P[:, :, 1]
+        # A foot whose velocity disagrees with the prediction beyond the gate slips (or
+        # is not in contact): its trust falls as 1 / (its Mahalanobis distance)^2.
+        v_pred = [vk[6 * k + 1] + dt * u[k] for k in range(3)]
+        s_v = [P[k, 1, 1] + self._q_v + self._r_v for k in range(3)]
+        v_sum, w_sum, gate2 = [0.0, 0.0, 0.0], 0.0, c.slip_gate ** 2
+        for i, vx, vy, vz in v_feet:
+            tr = trust[i]
+            if gate2 > 0:
+                m2 = ((vx - v_pred[0]) ** 2 / s_v[0] + (vy - v_pred[1]) ** 2 / s_v[1]
+                      + (vz - v_pred[2]) ** 2 / s_v[2])
+                if m2 > gate2:
+                    tr *= gate2 / m2
+                    trust[i] = tr
+            v_sum[0] += tr * vx
+            v_sum[1] += tr * vy
+            v_sum[2] += tr * vz
+            w_sum += tr
         # The diagonals, as strided views of the flat covariances (no fancy indexing).
         P.reshape(3, _N_KF * _N_KF)[:, ::_N_KF + 1] += [self._q_p, self._q_v] + [
             self._q_f * tr + self._q_swing * (1.0 - tr) for tr in trust]
         if w_sum > 0:
             v_meas, r_v = [v / w_sum for v in v_sum], self._r_v / w_sum
         else:  # no foot in contact: no velocity measurement (the residual is zero)
-            v_meas, r_v = [vk[6 * k + 1] + dt * u[k] for k in range(3)], 1.0
+            v_meas, r_v = v_pred, 1.0
         r_p = self._r_p
         y = [[-y_p[0][k], -y_p[1][k], -y_p[2][k], -y_p[3][k], v_meas[k], 0.0, 0.0, 0.0, 0.0]
              for k in range(3)]

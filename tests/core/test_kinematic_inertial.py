@@ -55,7 +55,9 @@ def make_filter(**overrides) -> KinematicInertialFilter:
 
 def test_attitude_converges_on_a_static_tilted_robot_and_learns_the_gyro_bias():
     # The estimate starts level; the robot stands still, tilted, with a biased gyro.
-    filt = make_filter(leg_gravity=False)
+    # (Gains faster than the defaults, which are slow for trotting, to learn the bias
+    # within the test's 30 s.)
+    filt = make_filter(leg_gravity=False, attitude_kp=1.0, attitude_ki=0.2)
     x0 = standing_state()
     s = filt.initial_state(x0)
     rpy = np.array([0.12, -0.08, 0.3])
@@ -231,3 +233,37 @@ def test_a_lost_imu_sample_holds_the_filter():
 def test_config_errors_name_the_field(field, value, message):
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
         KinematicInertialConfig(**{field: value}).validate()
+
+
+def test_a_slipping_foot_loses_trust():
+    # The base stands still; FL's joints say its foot slides at 1 m/s (a slip the torques
+    # do not show). The gate keeps the estimate with the three other feet.
+    def final_velocity(**overrides):
+        filt = make_filter(**overrides)
+        x0 = standing_state()
+        s = filt.initial_state(x0)
+        q = x0[STATE.q]
+        _, qd = leg_ik(np.array(foot_positions(q)), [[-1.0, 0.0, 0.0]] + [[0.0] * 3] * 3)
+        m = Measurements(accel=np.array([0.0, 0.0, GRAVITY]), gyro=np.zeros(3), joint_q=q,
+                         joint_v=np.array(qd), joint_tau=stance_torques(q, np.eye(3), 30.0),
+                         stance=np.ones(4))
+        for k in range(250):
+            s = filt.step(s, m, k * DT)
+        return filt.estimate(s, q)[STATE.v]
+
+    assert np.linalg.norm(final_velocity()) < 0.02
+    assert np.linalg.norm(final_velocity(slip_gate=0.0)) > 0.2
+
+
+def test_attitude_converges_with_the_default_gains():
+    filt = make_filter()
+    x0 = standing_state()
+    s = filt.initial_state(x0)
+    rpy = np.array([-0.1, 0.06, 0.0])
+    R = rpy_to_rotation(rpy)
+    m = Measurements(accel=R.T @ [0.0, 0.0, GRAVITY], gyro=np.zeros(3), joint_q=x0[STATE.q],
+                     joint_v=np.zeros(12), joint_tau=stance_torques(x0[STATE.q], R, 30.0),
+                     stance=np.ones(4))
+    for k in range(10000):  # 20 s
+        s = filt.step(s, m, k * DT)
+    np.testing.assert_allclose(rpy_of(s)[:2], rpy[:2], atol=0.01)
