@@ -15,6 +15,7 @@ plant and the estimator's inputs and between the torque controller and the motor
 from __future__ import annotations
 
 import dataclasses
+import logging
 import time
 from dataclasses import dataclass
 
@@ -135,6 +136,30 @@ ESTIMATOR_FACTORIES = {
 }
 
 
+#: Gaits with two-foot support lines or flight phases (see _warn_dynamic_gait_weights).
+DYNAMIC_GAITS = ("flying_trot", "pace", "bound", "pronk", "gallop")
+
+
+def _warn_dynamic_gait_weights(scenario: Scenario) -> None:
+    """One warning when a dynamic gait runs with attitude weighted over height.
+
+    On a line of two feet (pace, bound) or in flight, every newton that holds the base up
+    also rolls or pitches it; with the paper's weights (w_p z = 100 against w_theta = 200)
+    the QP gives up height, the base sinks a few cm a cycle and falls within about 0.5 s.
+    """
+    gaits = {scenario.gait.name}
+    if scenario.has_command:
+        gaits = {s.gait for s in scenario.reference.steps}
+    dynamic = sorted(g for g in gaits if g in DYNAMIC_GAITS)
+    w_p, w_theta = scenario.mpc.w_p, scenario.mpc.w_theta
+    if dynamic and w_p[2] < 2.0 * max(w_theta[0], w_theta[1]):
+        logging.getLogger("drake_qmpc").warning(
+            "gait %s with mpc.w_p z = %g below twice mpc.w_theta roll/pitch = %g: these "
+            "gaits need height weighted over attitude (diagrams/gait_pace.yaml: w_p z 1000, "
+            "w_pdot z 10, w_theta roll/pitch 20) or the base sinks and falls",
+            ", ".join(dynamic), w_p[2], max(w_theta[0], w_theta[1]))
+
+
 def MakeCommandMode(scenario: Scenario) -> CommandMode:
     """The command mode of a scenario: its timeline's limits and gaits, or (an offline
     reference, for a diagram driven from its ``command`` port) the defaults, standing at
@@ -181,6 +206,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
         terrain=scenario.terrain)
     plant.set_name("plant")
 
+    _warn_dynamic_gait_weights(scenario)
     command_mode = None
     if scenario.has_command or command_input:
         command_mode = MakeCommandMode(scenario)

@@ -113,6 +113,19 @@ BAD_YAML = {
     "malformed.yaml": ("name: x\nreference: [\n", "malformed.yaml"),
     "misspelled.yaml": ("name: x\ngaitt:\n  name: trot\n", "gaitt"),
     "bad_param.yaml": ("reference: !StandParams\n  durration: 2.0\n", "reference.durration"),
+    # Gaits and command timelines (issue 13).
+    "unknown_gait.yaml": ("gait:\n  name: canter\n", "gait.name: unknown gait 'canter'; known: "
+                          "stand, walk, trot"),
+    "bad_duty.yaml": ("gait:\n  name: trot\n  duty_factor: 1.2\n",
+                      "gait.duty_factor must be in (0, 1], got 1.2"),
+    "timeline_gait.yaml": ("reference: !CommandTimelineParams\n  steps:\n    - {t: 0, gait: skip}\n",
+                           "reference.steps[0].gait: unknown gait 'skip'"),
+    "timeline_order.yaml": ("reference: !CommandTimelineParams\n  steps:\n    - {t: 1.0}\n"
+                            "    - {t: 0.5, v_x: 0.3}\n",
+                            "reference.steps[1].t: the timeline is out of order"),
+    "timeline_duty.yaml": ("reference: !CommandTimelineParams\n  gaits:\n"
+                           "    - {name: pace, duty_factor: 0.0}\n",
+                           "reference.gaits[0].duty_factor must be in (0, 1]"),
 }
 
 
@@ -241,3 +254,15 @@ def test_real_robot_without_the_extra_says_how_to_install_it(tmp_path, capsys, m
     assert main(["run", "stand", "--robot", "go1", "--out", str(out)]) == 2
     assert "pip install -e '.[robots]'" in _one_error_line(capsys)
     assert not out.exists()
+
+
+def test_a_command_beyond_the_limits_is_clamped_with_one_warning(tmp_path, caplog):
+    path = tmp_path / "fast.yaml"
+    path.write_text("name: fast\nreference: !CommandTimelineParams\n  duration: 0.1\n"
+                    "  steps:\n    - {t: 0.0, gait: stand, v_x: 5.0}\n"
+                    "    - {t: 0.05, v_x: 6.0}\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-replay"]) == 0
+    warnings = [r.getMessage() for r in caplog.records if "beyond the robot's limits"
+                in r.getMessage()]
+    assert warnings == ["command: v_x beyond the robot's limits at t = 0.00 s, clamped to "
+                        "v_x=1.5"]

@@ -21,6 +21,7 @@ formula" referred to below)
 
     p_foot_xy = p_hip_xy + clamp( T_st / 2 * v_xy                       (mid-stance)
                                   + k_raibert * (v_xy - v_des_xy)       (velocity feedback)
+                                  + k_capture sqrt(h / g) (v_xy - v_des_xy)  (capture point)
                                   + h / (2 g) * (v x w_des)_xy,         (centripetal)
                                   max_step )
     p_foot_z  = ground_height
@@ -31,7 +32,11 @@ and ``h`` the base height above the ground [m]. ``clamp`` scales the horizontal 
 down to a norm of at most ``max_step``, keeping its direction. This is the formula of
 MIT's ``ConvexMPCLocomotion`` (which clamps each component instead of the norm). The
 first term places the foot so that the hip passes over it at mid-stance, the second is
-Raibert's velocity feedback, the third leans the support into a turn.
+Raibert's velocity feedback, the third leans the support into a turn. The capture-point
+term (off by default, ``k_capture = 0``) is the linear inverted pendulum's: a foot placed
+``sqrt(h / g) (v - v_des)`` ahead of the hip stops the velocity error in one step
+(Quadruped-PyMPC's and Pratt's capture point). The offset's clamp ``max_step`` is the leg's
+reach for the robot (each robot's YAML sets it).
 """
 
 
@@ -58,6 +63,8 @@ class FootholdConfig:
 
     # Raibert velocity-feedback gain k on (v - v_des) [s] (MIT Cheetah: 0.03).
     k_raibert: float = 0.03
+    # Gain of the capture-point term sqrt(h / g) (v - v_des) [-] (0: off, the paper's).
+    k_capture: float = 0.0
     # Largest horizontal distance of a foothold from its projected hip [m].
     max_step: float = 0.25
     # Height of the flat ground, where footholds are placed [m].
@@ -69,6 +76,8 @@ class FootholdConfig:
         """Raise ValueError naming the first field out of range."""
         if not (math.isfinite(self.k_raibert) and self.k_raibert >= 0.0):
             raise ValueError(f"k_raibert must be finite and >= 0 [s], got {self.k_raibert}")
+        if not (math.isfinite(self.k_capture) and self.k_capture >= 0.0):
+            raise ValueError(f"k_capture must be finite and >= 0, got {self.k_capture}")
         if not (math.isfinite(self.max_step) and self.max_step > 0.0):
             raise ValueError(f"max_step must be finite and > 0 [m], got {self.max_step}")
         if not math.isfinite(self.ground_height):
@@ -145,8 +154,11 @@ def raibert_offset(
     half_t = 0.5 * stance_duration
     c_h = 0.5 * base_height / cfg.gravity
     # (v x w_des)_xy = (v_y, -v_x) yaw_rate_des.
-    ox = half_t * vx + cfg.k_raibert * (vx - v_des_W[0]) + c_h * (vy * yaw_rate_des)
-    oy = half_t * vy + cfg.k_raibert * (vy - v_des_W[1]) + c_h * (vx * -yaw_rate_des)
+    k = cfg.k_raibert
+    if cfg.k_capture > 0.0:
+        k += cfg.k_capture * math.sqrt(max(base_height, 0.0) / cfg.gravity)
+    ox = half_t * vx + k * (vx - v_des_W[0]) + c_h * (vy * yaw_rate_des)
+    oy = half_t * vy + k * (vy - v_des_W[1]) + c_h * (vx * -yaw_rate_des)
     norm = math.sqrt(ox * ox + oy * oy)
     scale = min(1.0, cfg.max_step / max(norm, 1e-300))
     return ox * scale, oy * scale

@@ -57,7 +57,8 @@ class GaitSpec:
 #: The named gaits, tuned on the paper's robot (table1). Phase offsets follow MIT
 #: Cheetah's OffsetDurationGait convention (phase 0 = touchdown); the walk is a lateral-
 #: sequence four-beat walk (lift-offs RL, FL, RR, FR, a quarter cycle apart); the gallop
-#: a rotary gallop (FL, FR, RR, RL). Gaits with a duty factor below 0.5 have flight phases.
+#: a transverse gallop (touchdowns FL, FR, RL, RR at 0, 0.2, 0.7, 0.9 of the cycle, MIT's
+#: ``galloping`` mirrored). Gaits with a duty factor below 0.5 have flight phases.
 GAIT_TABLE: dict[str, GaitSpec] = {
     "stand": GaitSpec(0.5, 1.0, (0.0, 0.0, 0.0, 0.0), 0.0, "all four feet down"),
     "walk": GaitSpec(0.8, 0.75, (0.25, 0.75, 0.0, 0.5), 0.08,
@@ -67,9 +68,9 @@ GAIT_TABLE: dict[str, GaitSpec] = {
                             "trot with a flight phase after each pair"),
     "pace": GaitSpec(0.3, 0.5, (0.0, 0.5, 0.0, 0.5), 0.06, "lateral pairs"),
     "bound": GaitSpec(0.3, 0.5, (0.0, 0.0, 0.5, 0.5), 0.08, "front pair, rear pair"),
-    "pronk": GaitSpec(0.4, 0.5, (0.0, 0.0, 0.0, 0.0), 0.06, "all four feet together"),
-    "gallop": GaitSpec(0.4, 0.4, (0.0, 0.8, 0.3, 0.5), 0.08,
-                       "rotary gallop (stretch)"),
+    "pronk": GaitSpec(0.3, 0.5, (0.0, 0.0, 0.0, 0.0), 0.06, "all four feet together"),
+    "gallop": GaitSpec(0.3, 0.4, (0.0, 0.8, 0.3, 0.1), 0.08,
+                       "transverse gallop (stretch)"),
 }
 
 #: Gait names in the order of the diagram's ``gait`` port (an index into this tuple).

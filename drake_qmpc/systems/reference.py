@@ -115,7 +115,7 @@ class ReferenceGenerator(LeafSystem):
             "mpc_command", lambda: AbstractValue.Make(empty), self._CalcCommand)
         self._leg_port = self.DeclareVectorOutputPort(
             "leg_reference", LEG_REFERENCE.size, self._CalcLegReference)
-        body_prereq = {self.time_ticket()} if command is None else {self.all_state_ticket()}
+        body_prereq = {self.time_ticket()} if command is None else {self.all_sources_ticket()}
         self._body_port = self.DeclareVectorOutputPort(
             "body_reference", BODY_STATE.size, self._CalcBodyReference,
             prerequisites_of_calc=body_prereq)

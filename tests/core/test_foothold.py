@@ -333,3 +333,15 @@ def test_swing_is_c2_with_zero_acceleration_at_liftoff_apex_and_touchdown():
 def test_swing_rejects_a_zero_duration():
     with pytest.raises(ValueError, match="swing_duration"):
         swing_trajectory(P0, P1, 0.08, 0.5, 0.0)
+
+
+def test_capture_point_term_adds_sqrt_h_over_g_times_the_velocity_error():
+    h, g = 0.3, 9.81
+    base = FootholdConfig(k_raibert=0.03, max_step=10.0)
+    cp = FootholdConfig(k_raibert=0.03, k_capture=1.0, max_step=10.0)
+    v, v_des = [0.8, -0.2, 0.0], [0.5, 0.0, 0.0]
+    a = np.array(raibert_offset(v, v_des, 0.0, 0.25, h, base))
+    b = np.array(raibert_offset(v, v_des, 0.0, 0.25, h, cp))
+    np.testing.assert_allclose(b - a, np.sqrt(h / g) * np.array([0.3, -0.2]), atol=1e-12)
+    with pytest.raises(ValueError, match="k_capture"):
+        FootholdConfig(k_capture=-1.0).validate()
