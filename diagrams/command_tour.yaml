@@ -15,7 +15,10 @@ reference: !CommandTimelineParams
     - {t: 15.0, gait: trot, ramp: 0.5}
     - {t: 16.5, gait: stand}
 # Dynamic gaits: height over attitude (as MIT's weights), see drake_qmpc/core/command.py.
+# mu: the MPC's friction pyramid is aligned with the world axes; 0.5 / sqrt(2) inscribes it
+# in the ground's cone (mu 0.5), so that a bound heading diagonally does not slip.
 mpc:
+  mu: 0.35
   w_p: [40.0, 40.0, 1000.0]
   w_pdot: [2.0, 2.0, 10.0]
   w_theta: [20.0, 20.0, 100.0]

@@ -10,7 +10,10 @@ reference: !CommandTimelineParams
     - {t: 0.5, gait: walk}
     - {t: 1.0, v_x: 0.3, v_y: 0.0, yaw_rate: 0.0, ramp: 1.0}
 # Dynamic gaits: height over attitude (as MIT's weights), see drake_qmpc/core/command.py.
+# mu: the MPC's friction pyramid is aligned with the world axes; 0.5 / sqrt(2) inscribes it
+# in the ground's cone (mu 0.5), so that a bound heading diagonally does not slip.
 mpc:
+  mu: 0.35
   w_p: [40.0, 40.0, 1000.0]
   w_pdot: [2.0, 2.0, 10.0]
   w_theta: [20.0, 20.0, 100.0]

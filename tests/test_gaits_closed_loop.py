@@ -12,7 +12,8 @@ from drake_qmpc.run.metrics import velocity_from_logs
 from drake_qmpc.scenario import Scenario
 
 # The weights of the gait scenarios (diagrams/gait_*.yaml): height over attitude.
-DYNAMIC = dict(w_p=[40.0, 40.0, 1000.0], w_pdot=[2.0, 2.0, 10.0], w_theta=[20.0, 20.0, 100.0])
+DYNAMIC = dict(mu=0.35, w_p=[40.0, 40.0, 1000.0], w_pdot=[2.0, 2.0, 10.0],
+               w_theta=[20.0, 20.0, 100.0])
 SPEED = {"stand": 0.0, "pronk": 0.0, "walk": 0.2}  # the others: 0.4 m/s
 
 

@@ -441,3 +441,29 @@ def open_loop_path(params: CommandTimelineParams, dt: float = 0.02) -> np.ndarra
         target = clamp_command(timeline_at(params, i * dt)[0], lim)[0]
         state = advance_anchor(state, target, dt, far, state[6], state[7], state[8])
     return out
+
+
+def reference_row(state, target, dt: float, limits: CommandLimits) -> np.ndarray:
+    """Row 0 of :func:`horizon_reference` (the reference now), on floats: the legs' 500 Hz
+    path reads it (about 10x cheaper than the vectorized horizon for one row)."""
+    st = state.tolist() if isinstance(state, np.ndarray) else list(state)
+    tg = target.tolist() if isinstance(target, np.ndarray) else list(target)
+    acc = limits.accel
+    # The ramp's rate over the first step, (s(dt) - s) / dt.
+    rate = [min(max(tg[i] - st[i], -acc[i] * dt), acc[i] * dt) / dt for i in range(6)]
+    vx, vy, r, h, roll, pitch = st[:6]
+    x, y, yaw = st[6], st[7], st[8]
+    c, s = math.cos(yaw), math.sin(yaw)
+    rd, pd = rate[4], rate[5]
+    cp, sp, cr, sr = math.cos(pitch), math.sin(pitch), math.cos(roll), math.sin(roll)
+    # w_WB_W from the rpy rates (roll rd, pitch pd, yaw r): Rz Ry [rd,0,0] + Rz [0,pd,0]
+    # + [0,0,r], as drake_qmpc.core.so3.rpy_rates_to_angular_velocity.
+    wx = c * cp * rd - s * pd
+    wy = s * cp * rd + c * pd
+    wz = -sp * rd + r
+    # R = Rz(yaw) Ry(pitch) Rx(roll), row-major.
+    R = [c * cp, c * sp * sr - s * cr, c * sp * cr + s * sr,
+         s * cp, s * sp * sr + c * cr, s * sp * cr - c * sr,
+         -sp, cp * sr, cp * cr]
+    return np.array([x, y, h, c * vx - s * vy, s * vx + c * vy, rate[3], roll, pitch, yaw,
+                     rd, pd, r, wx, wy, wz, *R])

@@ -450,8 +450,9 @@ class GaitTransition:
     ``t_s`` hands over at ``t_s``, a leg in swing finishes the old gait's swing and hands
     over at its touchdown. The new gait's clock starts at ``t_s`` and it skips every swing
     that would lift a leg off before its hold time (a leg that just landed stays down for
-    at least half a stance), so no foot is ever asked to be in the air where it is not,
-    and no stance is cut short. It has the interface of :class:`Gait` that the motion
+    at least half a stance, and no leg lifts before the last old swing has landed), so no
+    foot is ever asked to be in the air where it is not, no stance is cut short, and the
+    two gaits' swings never overlap. It has the interface of :class:`Gait` that the motion
     generator uses (``evaluate``, ``in_stance``, ``contact_schedule``, ``step_times``,
     ``stance_duration``, ``swing_duration``).
 
@@ -590,6 +591,9 @@ def switch_gait(state, t: float, requested: int, configs, lead: float) -> np.nda
         elapsed = old_stance - np.asarray(at.time_to_liftoff)  # in stance so far at t_s
     elapsed = np.where(np.isfinite(elapsed), elapsed, math.inf)
     hold = np.where(stance, np.maximum(t_s, t_s - elapsed + settle), handover + settle)
+    # No leg starts a swing of the new gait while one still finishes the old gait's: two
+    # gaits' swings overlapping can leave a single foot down.
+    hold = np.maximum(hold, float(np.max(handover)))
     out = s.copy()
     out[_OLD], out[_OLD_CLOCK], out[_OLD_HOLD] = s[_NEW], s[_NEW_CLOCK], s[_NEW_HOLD]
     out[_NEW], out[_NEW_CLOCK], out[_NEW_HOLD] = requested, t_s, hold

@@ -25,6 +25,7 @@ from drake_qmpc.core.command import (
     clamp_command,
     horizon_reference,
     initial_filter,
+    reference_row,
 )
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import (
@@ -152,6 +153,11 @@ class ReferenceGenerator(LeafSystem):
         return horizon_reference(context.get_discrete_state(self._filter).get_value(),
                                  target, self._motion.dt, steps, self._mode.limits)
 
+    def _RowNow(self, context) -> np.ndarray:
+        target, _ = self._Target(context)
+        return reference_row(context.get_discrete_state(self._filter).get_value(), target,
+                             self._motion.dt, self._mode.limits)
+
     def _Pose(self, context) -> tuple[float, float, float]:
         x = np.asarray(self._state_port.Eval(context))
         L = self._layout
@@ -231,7 +237,7 @@ class ReferenceGenerator(LeafSystem):
         if self._mode is None:
             output.SetFromVector(self._motion.body_reference_at(context.get_time()))
             return
-        row = self._Rows(context, 1)[0]
+        row = self._RowNow(context)
         output.SetFromVector(np.concatenate([row[_C["p_WC"]], row[_C["rpy"]],
                                              row[_C["v_WC"]], row[_C["w_WB_W"]]]))
 
@@ -255,4 +261,4 @@ class ReferenceGenerator(LeafSystem):
             output.SetFromVector(self._motion.leg_reference(t, x, feet, book))
             return
         output.SetFromVector(self._motion.leg_reference(
-            t, x, feet, book, row=self._Rows(context, 1)[0], gait=self.GetGait(context)))
+            t, x, feet, book, row=self._RowNow(context), gait=self.GetGait(context)))

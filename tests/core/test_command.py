@@ -130,3 +130,14 @@ def test_timeline_gait_overrides_are_checked():
     p = CommandTimelineParams(gaits=[GaitConfig(name="pace", period=0.25)])
     p.validate()
     assert p.gait_configs()[gait_index("pace")].period == 0.25
+
+
+def test_reference_row_is_the_horizons_first_row():
+    from drake_qmpc.core.command import reference_row
+
+    rng = np.random.default_rng(3)
+    lim = CommandLimits()
+    for _ in range(20):
+        u, s = rng.normal(0, 0.3, 6), rng.normal(0, 0.3, 9)
+        np.testing.assert_allclose(reference_row(s, u, 0.05, lim),
+                                   horizon_reference(s, u, 0.05, 1, lim)[0], atol=1e-12)
