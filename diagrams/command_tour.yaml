@@ -14,7 +14,7 @@ reference: !CommandTimelineParams
     - {t: 12.0, gait: bound, v_x: 0.6, ramp: 0.5}
     - {t: 15.0, gait: trot, ramp: 0.5}
     - {t: 16.5, gait: stand}
-# Dynamic gaits: height over attitude (as MIT's weights), see drake_qmpc/core/command.py.
+# Dynamic gaits: height weighted over attitude (as in MIT's weights); README "Gaits".
 # mu: the MPC's friction pyramid is aligned with the world axes; 0.5 / sqrt(2) inscribes it
 # in the ground's cone (mu 0.5), so that a bound heading diagonally does not slip.
 mpc:

@@ -9,7 +9,7 @@ reference: !CommandTimelineParams
     - {t: 0.0, gait: stand}
     - {t: 0.5, gait: trot}
     - {t: 1.0, v_x: 0.5, v_y: 0.0, yaw_rate: 1.0, ramp: 1.0}
-# Dynamic gaits: height over attitude (as MIT's weights), see drake_qmpc/core/command.py.
+# Dynamic gaits: height weighted over attitude (as in MIT's weights); README "Gaits".
 # mu: the MPC's friction pyramid is aligned with the world axes; 0.5 / sqrt(2) inscribes it
 # in the ground's cone (mu 0.5), so that a bound heading diagonally does not slip.
 mpc:
