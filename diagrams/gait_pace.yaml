@@ -10,10 +10,11 @@ reference: !CommandTimelineParams
     - {t: 0.5, gait: pace}
     - {t: 1.0, v_x: 0.5, v_y: 0.0, yaw_rate: 0.0, ramp: 1.0}
 # Dynamic gaits: height weighted over attitude (as in MIT's weights); README "Gaits".
-# mu: the MPC's friction pyramid is aligned with the world axes; 0.5 / sqrt(2) inscribes it
-# in the ground's cone (mu 0.5), so that a bound heading diagonally does not slip.
+# mu: the ground's 0.5 (the other gait files inscribe the MPC's world-aligned pyramid in
+# the cone, 0.35): the pace holds its roll with lateral pushes up to mu f_z, and heads along
+# x here, where the pyramid and the cone agree on the lateral push. At 0.35 Go1 falls.
 mpc:
-  mu: 0.35
+  mu: 0.5
   w_p: [40.0, 40.0, 1000.0]
   w_pdot: [2.0, 2.0, 10.0]
   w_theta: [20.0, 20.0, 100.0]
