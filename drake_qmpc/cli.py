@@ -5,7 +5,12 @@
     qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|mit|both|all]
                       [--estimator KIND] [--weights FILE] [--out DIR [--overwrite]]
                       [--duration S] [--no-replay] [--forces] [--seed N]
-    qmpc sweep [--config SWEEP.yaml] [--robot ROBOT] [--out DIR] [--jobs N] [--duration S]
+    qmpc sweep [--config SWEEP.yaml] [--robot ROBOT] [--out DIR] [--duration S]
+               [--scenario S (--grid FIELD=[V,...])... [--grid-file G.yaml] [--seeds N,M]
+                [--weights FILE]] [--controller V|both|all]
+               [--engine local|ray] [--address ADDR] [--jobs N]
+    qmpc tune SCENARIO --controller V --trials N --out DIR [--seeds S] [--space SPACE]
+               [--engine local|ray] [--address ADDR] [--jobs N] [--storage URL] [--robot R]
     qmpc bench [--json] [...]
 
 Expected errors (unknown scenario or robot, bad YAML or key, bad option value, unwritable output
@@ -125,18 +130,49 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from tqdm import tqdm
 
-    from drake_qmpc.sweep import load_sweep_config, make_specs, run_sweep, write_summary
+    from drake_qmpc import sweep
+    from drake_qmpc.engines import make_engine
 
-    cfg = load_sweep_config(args.config)
-    if args.robot is not None:
-        cfg = dataclasses.replace(cfg, robot=args.robot)
-    if args.duration is not None:
-        if not args.duration > 0:
-            raise QmpcError(f"--duration must be > 0, got {args.duration}")
-        cfg = dataclasses.replace(cfg, duration=args.duration)
+    if args.duration is not None and not args.duration > 0:
+        raise QmpcError(f"--duration must be > 0, got {args.duration}")
     if args.jobs < 1:
         raise QmpcError(f"--jobs must be >= 1, got {args.jobs}")
-    specs = make_specs(cfg)
+    weights = None
+    if args.weights is not None:
+        from drake_qmpc.scenario import read_overlay
+
+        weights = read_overlay(args.weights)
+    grid_given = bool(args.grid or args.grid_file)
+    if args.scenario is None and grid_given:
+        raise QmpcError("--grid and --grid-file need --scenario (the file the grid varies)")
+    if args.scenario is not None:
+        if args.config is not None:
+            raise QmpcError("--config is the built-in robustness sweep's; with --scenario "
+                            "use --grid / --grid-file")
+        from drake_qmpc.run import controllers_of
+
+        grid = sweep.load_grid_file(args.grid_file) if args.grid_file else {}
+        for text in args.grid or []:
+            key, values = sweep.parse_grid_option(text)
+            grid[key] = values
+        seeds = [-1] if args.seeds is None else _int_list(args.seeds, "--seeds")
+        specs = sweep.make_grid_specs(args.scenario, grid,
+                                      controllers=controllers_of(args.controller or "both"),
+                                      robot=args.robot, duration=args.duration,
+                                      noise_seeds=seeds, weights=weights)
+        write = sweep.write_grid_summary
+    else:
+        cfg = sweep.load_sweep_config(args.config)
+        if args.robot is not None:
+            cfg = dataclasses.replace(cfg, robot=args.robot)
+        if args.duration is not None:
+            cfg = dataclasses.replace(cfg, duration=args.duration)
+        if args.controller is not None:
+            from drake_qmpc.run import controllers_of
+
+            cfg = dataclasses.replace(cfg, controllers=list(controllers_of(args.controller)))
+        specs = sweep.make_specs(cfg, weights)
+        write = sweep.write_summary
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise QmpcError(f"--out {out} is not a folder")
@@ -144,15 +180,55 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise QmpcError(f"cannot create --out {out}: {err.strerror}") from err
+    executor = make_engine(args.engine, jobs=args.jobs, address=args.address)
     bar = tqdm(total=len(specs), desc="sweep", unit="run", file=sys.stderr, disable=None)
     try:
-        rows = run_sweep(specs, out, jobs=args.jobs,
-                         progress=lambda done, total: bar.update(1))
+        rows = sweep.run_sweep(specs, out, executor=executor,
+                               progress=lambda done, total: bar.update(1))
     finally:
         bar.close()
-    write_summary(rows, out)
+        executor.shutdown()
+    write(rows, out)
     print((out / "summary.md").read_text())
     print(f"wrote {out}/runs.csv, summary.json, summary.md ({len(rows)} runs)")
+    return EXIT_OK
+
+
+def _int_list(text: str, option: str) -> list[int]:
+    try:
+        return [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise QmpcError(f"{option}: expected integers separated by commas, got {text!r}") \
+            from None
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from drake_qmpc.tune import TuneConfig, run_tune
+
+    cfg = TuneConfig(scenario=args.scenario, controller=args.controller, trials=args.trials,
+                     seeds=args.seeds, space=args.space, robot=args.robot,
+                     duration=args.duration, sampler_seed=args.sampler_seed)
+    cfg.validate()
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise QmpcError(f"--out {out} is not a folder")
+    bar = tqdm(total=cfg.trials, desc=f"tune {cfg.controller}", unit="trial", file=sys.stderr,
+               disable=None)
+    try:
+        summary = run_tune(cfg, out, engine=args.engine, jobs=args.jobs, address=args.address,
+                           storage=args.storage,
+                           progress=lambda done, total: bar.update(done - bar.n))
+    finally:
+        bar.close()
+    print(f"{summary['study']}: {summary['trials_complete']} trials, best objective "
+          f"{summary['best_value']:.4f} (trial {summary['best_trial']}; the shared weights: "
+          f"{summary['seed_set_values'][0] if summary['seed_set_values'] else float('nan'):.4f})")
+    print(f"wrote {out}/best.yaml, trials.csv, study.json, history.png, importance.png "
+          f"(qmpc run {cfg.scenario} --controller {cfg.controller} --weights {out}/best.yaml)")
     return EXIT_OK
 
 
@@ -171,6 +247,16 @@ def _version() -> str:
         from drake_qmpc import __version__
 
         return __version__
+
+
+def _engine_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--engine", default="local",
+                   help="where runs go: local (processes) or ray (default: %(default)s)")
+    p.add_argument("--address", metavar="ADDR", default=None,
+                   help="a Ray cluster's address (ray://HEAD:10001, HEAD:6379 or auto); "
+                   "without it --engine ray starts a local Ray with --jobs CPUs")
+    p.add_argument("--jobs", metavar="N", type=int, default=2,
+                   help="local processes, or a local Ray's CPUs (default: %(default)s)")
 
 
 def _make_parser() -> argparse.ArgumentParser:
@@ -265,14 +351,61 @@ def _make_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument("--out", metavar="DIR", default="runs/sweep",
                          help="output folder; rows already there are kept (resume) "
                          "(default: %(default)s)")
-    p_sweep.add_argument("--jobs", metavar="N", type=int, default=2,
-                         help="parallel processes (default: %(default)s)")
     p_sweep.add_argument("--duration", metavar="S", type=float, default=None,
                          help="simulated time of each run [s]")
     p_sweep.add_argument("--robot", metavar="ROBOT", default=None,
                          help="the robot (see `qmpc list`) or a robot YAML, replacing the "
                               "config's robot (default table1)")
+    p_sweep.add_argument("--scenario", metavar="SCENARIO", default=None,
+                         help="sweep a grid over this scenario (a name or a YAML file) "
+                         "instead of the built-in robustness sweep")
+    p_sweep.add_argument("--grid", metavar="FIELD=[V,...]", action="append",
+                         help="a field of the scenario and its values, e.g. "
+                         "mpc.horizon=[5,10] or 'mpc.w_theta=[[200,200,100],[25,25,1000]]' "
+                         "(repeatable; the grid is their product)")
+    p_sweep.add_argument("--grid-file", metavar="GRID.yaml", default=None,
+                         help="a YAML mapping of FIELD: [values] (combined with --grid)")
+    p_sweep.add_argument("--controller", default=None,
+                         help="the controllers: a variant, both or all (default: both, or "
+                         "the config's)")
+    p_sweep.add_argument("--weights", metavar="FILE", default=None,
+                         help="a partial scenario (e.g. qmpc tune's best.yaml) laid over "
+                         "every run's scenario")
+    p_sweep.add_argument("--seeds", metavar="N,M", default=None,
+                         help="estimator-noise seeds of every grid point (default: no noise)")
+    _engine_options(p_sweep)
     p_sweep.set_defaults(func=_cmd_sweep)
+
+    p_tune = sub.add_parser(
+        "tune", help="tune one controller's MPC weights on a scenario with Optuna (resumable)")
+    p_tune.add_argument("scenario", metavar="SCENARIO",
+                        help="a scenario name (see `qmpc list`) or a YAML file")
+    p_tune.add_argument("--controller", metavar="V", default="proposed",
+                        help="the variant to tune (default: %(default)s)")
+    p_tune.add_argument("--trials", metavar="N", type=int, default=30,
+                        help="the study's total number of trials; a rerun resumes up to it "
+                        "(default: %(default)s)")
+    p_tune.add_argument("--seeds", metavar="S", type=int, default=2,
+                        help="seeded perturbations (noise and a push) per trial "
+                        "(default: %(default)s)")
+    p_tune.add_argument("--space", default="weights",
+                        help="what to tune: weights (the MPC's state weights), weights+force "
+                        "(and the force weight), all (and the swing and stance gains) "
+                        "(default: %(default)s)")
+    p_tune.add_argument("--duration", metavar="S", type=float, default=None,
+                        help="simulated time of each evaluation [s] (default: the scenario's)")
+    p_tune.add_argument("--robot", metavar="ROBOT", default=None,
+                        help="the robot (see `qmpc list`) or a robot YAML")
+    p_tune.add_argument("--out", metavar="DIR", required=True,
+                        help="the study's folder (study.db, best.yaml, plots); resumed if it "
+                        "holds one")
+    p_tune.add_argument("--storage", metavar="URL", default=None,
+                        help="an Optuna RDB storage URL instead of DIR/study.db "
+                        "(e.g. postgresql://user:pw@host/db)")
+    _engine_options(p_tune)
+    p_tune.add_argument("--sampler-seed", metavar="N", type=int, default=0,
+                        help="seed of the TPE sampler (default: %(default)s)")
+    p_tune.set_defaults(func=_cmd_tune)
 
     p_bench = sub.add_parser("bench", help="time the MPC update and the closed loop",
                              add_help=False)

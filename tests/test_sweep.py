@@ -46,7 +46,7 @@ def test_specs_are_stable_and_unique():
     assert {s["condition"] for s in specs} >= {"nominal", "push_forward", "push_lateral",
                                                "payload", "friction", "noise"}
     with pytest.raises(ConfigError, match="controller"):
-        make_specs(SweepConfig(controllers=["mit"]))
+        make_specs(SweepConfig(controllers=["nope"]))
 
 
 def test_the_robot_is_part_of_every_spec_and_its_id():

@@ -1,0 +1,428 @@
+"""Tuning one controller on one experiment with Optuna (``qmpc tune``).
+
+A trial is a set of MPC weights (and optionally the force weight and the swing and stance
+gains), sampled on log scales by Optuna's TPE sampler (seeded, multivariate). Its
+objective is the experiment's own figure of merit (:data:`FIGURES`): the tracking errors
+the paper reports for that figure, of the TRUE state (:func:`drake_qmpc.run.metrics.
+tracking_from_logs`, the one definition), each divided by the paper's value, averaged over
+the axes; a fall scores :data:`FALL_PENALTY` plus the share of the run it missed. A trial is
+scored on ``seeds`` seeded perturbations of the experiment (:func:`perturbed`: estimator
+noise and a small push in a seeded direction and time) and the mean is its value, so a set
+that only works on one noiseless run loses.
+
+The study lives in Optuna RDB storage (SQLite ``DIR/study.db`` by default, or any
+``--storage`` URL, e.g. PostgreSQL); ``--trials N`` is the study's total, so running the same
+command again resumes it: trials left running by a stopped tune are re-queued with their
+parameters (none is lost), and only the missing ones run. Only this process (the driver)
+talks to the storage; evaluations are specs mapped by an engine
+(:mod:`drake_qmpc.engines`: local processes or Ray tasks), so SQLite is fine on a cluster.
+
+The first two trials of every fresh study are the same for every variant: the shipped
+shared weights and a set in the MIT Cheetah's proportions (``SEED_SETS``).
+
+Writes ``DIR/best.yaml`` (a partial scenario, ``{mpc: {variants: {V: {...}}}}``, which
+``qmpc run ... --weights DIR/best.yaml`` accepts), ``DIR/trials.csv``, ``DIR/history.png``,
+``DIR/importance.png`` and ``DIR/study.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, Future, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from drake_qmpc.errors import ConfigError
+
+#: Per experiment (the reference's name): the paper's reported errors of its figure, as
+#: (coordinate, "max" | "mean", the paper's value). Sec. IV-B, Fig. 4: max x 0.109 m, y 0.068 m,
+#: yaw 4.5 deg, mean x 0.035 m, y 0.023 m. Sec. IV-C, Fig. 5: the paper gives one number, the
+#: yaw error at the valley, 0.088 rad; it is the scale of all three angles. Sec. IV-D, Figs.
+#: 6-7: mean x and y errors around 0.1 m, max pitch 0.13 rad (roll has the same amplitude).
+FIGURES: dict[str, tuple[tuple[str, str, float], ...]] = {
+    "trot_straight": (("x", "max", 0.109), ("y", "max", 0.068), ("yaw", "max", 0.0785),
+                      ("x", "mean", 0.035), ("y", "mean", 0.023)),
+    "stand_attitude": (("roll", "max", 0.088), ("pitch", "max", 0.088), ("yaw", "max", 0.088)),
+    "trot_circle_attitude": (("x", "mean", 0.1), ("y", "mean", 0.1), ("roll", "max", 0.13),
+                             ("pitch", "max", 0.13)),
+}
+#: Any other experiment: every coordinate's max error over 5 cm / 0.05 rad.
+DEFAULT_FIGURE = tuple((k, "max", 0.05) for k in ("x", "y", "z", "roll", "pitch", "yaw"))
+#: The score of a fall (plus the share of the run that was not simulated).
+FALL_PENALTY = 100.0
+
+#: The search spaces: name -> the parameters it adds (see :data:`PARAMETERS`).
+SPACES = {
+    "weights": ("p_xy", "p_z", "pdot_xy", "pdot_z", "theta_rp", "theta_yaw", "omega_rp",
+                "omega_yaw"),
+    "weights+force": ("p_xy", "p_z", "pdot_xy", "pdot_z", "theta_rp", "theta_yaw",
+                      "omega_rp", "omega_yaw", "f"),
+    "all": ("p_xy", "p_z", "pdot_xy", "pdot_z", "theta_rp", "theta_yaw", "omega_rp",
+            "omega_yaw", "f", "kp_cartesian", "kd_cartesian", "kd_stance"),
+}
+#: A parameter: (section, field, indices it sets, log-uniform low, high).
+PARAMETERS = {
+    "p_xy": ("mpc", "w_p", (0, 1), 1.0, 1e4),
+    "p_z": ("mpc", "w_p", (2,), 1.0, 1e5),
+    "pdot_xy": ("mpc", "w_pdot", (0, 1), 0.01, 1e3),
+    "pdot_z": ("mpc", "w_pdot", (2,), 0.01, 1e3),
+    "theta_rp": ("mpc", "w_theta", (0, 1), 1.0, 1e4),
+    "theta_yaw": ("mpc", "w_theta", (2,), 1.0, 1e4),
+    "omega_rp": ("mpc", "w_omega", (0, 1), 1e-3, 1e2),
+    "omega_yaw": ("mpc", "w_omega", (2,), 1e-3, 1e2),
+    "f": ("mpc", "w_f", (0, 1, 2), 1e-6, 1e-2),
+    "kp_cartesian": ("torque", "kp_cartesian", (0, 1, 2), 50.0, 3000.0),
+    "kd_cartesian": ("torque", "kd_cartesian", (0, 1, 2), 1.0, 100.0),
+    "kd_stance": ("torque", "kd_stance", (0, 1, 2), 0.05, 5.0),
+}
+#: Trials enqueued first in every fresh study, the same for every variant: the shipped
+#: shared weights, and the MIT Cheetah's proportions (x100; the issue's hand probe).
+SEED_SETS = (
+    {"p_xy": 40.0, "p_z": 100.0, "pdot_xy": 2.0, "pdot_z": 2.0, "theta_rp": 200.0,
+     "theta_yaw": 100.0, "omega_rp": 0.5, "omega_yaw": 0.5},
+    {"p_xy": 200.0, "p_z": 5000.0, "pdot_xy": 20.0, "pdot_z": 10.0, "theta_rp": 25.0,
+     "theta_yaw": 1000.0, "omega_rp": 1e-3, "omega_yaw": 30.0},
+)
+#: The perturbations: estimator noise (position [m], orientation [rad], angular velocity
+#: [rad/s], linear velocity [m/s], as `qmpc sweep`'s) and a push of this impulse [N s] over
+#: 0.1 s, horizontal, in a seeded direction, at a seeded time.
+NOISE = (0.002, 0.005, 0.05, 0.02)
+PUSH_IMPULSE = 3.0
+
+
+@dataclass
+class TuneConfig:
+    """One study: a controller on an experiment, with its budget."""
+
+    scenario: str
+    controller: str = "proposed"
+    trials: int = 30
+    seeds: int = 2
+    space: str = "weights"
+    robot: str | None = None
+    # Simulated time of each evaluation [s]; None: the scenario's.
+    duration: float | None = None
+    sampler_seed: int = 0
+
+    def validate(self) -> None:
+        from drake_qmpc.scenario import CONTROLLERS
+
+        if self.controller not in CONTROLLERS:
+            raise ConfigError(f"--controller: unknown variant {self.controller!r}; use one of "
+                              f"{', '.join(CONTROLLERS)}")
+        if not isinstance(self.trials, int) or self.trials < 1:
+            raise ConfigError(f"--trials must be >= 1, got {self.trials}")
+        if not isinstance(self.seeds, int) or self.seeds < 1:
+            raise ConfigError(f"--seeds must be >= 1, got {self.seeds}")
+        if self.space not in SPACES:
+            raise ConfigError(f"--space: unknown space {self.space!r}; use one of "
+                              f"{', '.join(SPACES)}")
+        if self.duration is not None and not self.duration > 0:
+            raise ConfigError(f"--duration must be > 0, got {self.duration}")
+
+
+def figure_of(scenario) -> tuple[tuple[str, str, float], ...]:
+    """The figure of merit of a scenario (by its reference's name)."""
+    return FIGURES.get(getattr(scenario.reference, "name", ""), DEFAULT_FIGURE)
+
+
+def score(errors: dict, figure, fell: bool, sim_time: float, duration: float) -> float:
+    """The objective of one run: mean over ``figure`` of error / the paper's value; a fall
+    (or a run without errors) scores FALL_PENALTY plus the share of the run it missed."""
+    if fell or not errors:
+        missed = 1.0 - min(max(sim_time / duration, 0.0), 1.0) if duration > 0 else 1.0
+        return FALL_PENALTY * (1.0 + missed)
+    return float(np.mean([errors[k][stat] / scale for k, stat, scale in figure]))
+
+
+def overlay_of(params: dict[str, float], controller: str) -> dict:
+    """A parameter set as the partial scenario ``qmpc run --weights`` takes:
+    ``{mpc: {variants: {V: {w_p: [..], ...}}}, torque: {variants: {V: {...}}}}``; fields
+    not in ``params`` keep the scenario's values (filled from its shared section)."""
+    out: dict[str, dict[str, list[float]]] = {}
+    for name, value in params.items():
+        section, fld, idx, _, _ = PARAMETERS[name]
+        vec = out.setdefault(section, {}).setdefault(fld, [None, None, None])
+        for i in idx:
+            vec[i] = float(value)
+    return {section: {"variants": {controller: fields}} for section, fields in out.items()}
+
+
+def apply_params(sc, params: dict[str, float]):
+    """The scenario with a parameter set laid over its (resolved) mpc and torque sections."""
+    sections = {"mpc": dataclasses.asdict(sc.mpc), "torque": dataclasses.asdict(sc.torque)}
+    for name, value in params.items():
+        section, fld, idx, _, _ = PARAMETERS[name]
+        vec = list(sections[section][fld])
+        for i in idx:
+            vec[i] = float(value)
+        sections[section][fld] = vec
+    mpc = dataclasses.replace(sc.mpc, **{k: sections["mpc"][k] for k in
+                                         ("w_p", "w_pdot", "w_theta", "w_omega", "w_f")})
+    torque = dataclasses.replace(sc.torque, **{k: sections["torque"][k] for k in
+                                               ("kp_cartesian", "kd_cartesian", "kd_stance")})
+    return dataclasses.replace(sc, mpc=mpc, torque=torque)
+
+
+def perturbed(sc, seed: int, duration: float):
+    """The scenario under perturbation ``seed``: estimator noise (NOISE, seeded) and a
+    PUSH_IMPULSE push of 0.1 s, horizontal, its direction and start (in [1 s, T - 1 s])
+    drawn from the seed."""
+    from drake_qmpc.core.estimation import SensorNoise
+    from drake_qmpc.disturbances import Push
+
+    rng = np.random.default_rng(1000 + seed)
+    angle = rng.uniform(0.0, 2.0 * np.pi)
+    start = rng.uniform(1.0, max(1.0, duration - 1.0))
+    f = PUSH_IMPULSE / 0.1
+    p, o, w, v = NOISE
+    noise = SensorNoise(position=p, orientation=o, angular_velocity=w, linear_velocity=v,
+                        seed=int(seed))
+    push = Push(start=float(start), duration=0.1,
+                force=[float(f * np.cos(angle)), float(f * np.sin(angle)), 0.0])
+    return dataclasses.replace(sc, sensor_noise=noise, pushes=[*sc.pushes, push])
+
+
+def evaluate(spec: dict) -> dict:
+    """One evaluation (a pure function of its spec; never raises: an error scores as a
+    fall and is recorded). ``spec``: scenario, robot, controller, params, seed, duration,
+    trial (only carried)."""
+    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+    from drake_qmpc.run.metrics import tracking_from_logs
+    from drake_qmpc.scenario import load_scenario
+
+    t0 = time.perf_counter()
+    row = {"trial": spec.get("trial"), "seed": spec["seed"], "error": ""}
+    try:
+        sc = load_scenario(spec["scenario"], robot=spec.get("robot"))
+        sc = sc.with_controller(spec["controller"])
+        if spec.get("duration"):
+            sc = dataclasses.replace(sc, duration=float(spec["duration"]))
+        duration = sc.sim_duration()
+        sc = dataclasses.replace(sc, duration=duration)
+        sc = perturbed(apply_params(sc, spec["params"]), int(spec["seed"]), duration)
+        res = SimulateQuadruped(MakeQuadrupedDiagram(sc))
+        errors = tracking_from_logs(res.logs)["errors"]
+        row.update(fell=bool(res.fell), sim_time_s=float(res.sim_time_s),
+                   value=score(errors, figure_of(sc), bool(res.fell), float(res.sim_time_s),
+                               duration),
+                   errors={k: {s: float(v) for s, v in e.items()} for k, e in errors.items()})
+    except Exception as e:  # noqa: BLE001  a failed evaluation is a bad trial, not the end
+        row.update(fell=True, sim_time_s=0.0, value=FALL_PENALTY * 2.0, errors={},
+                   error=f"{type(e).__name__}: {e}"[:200])
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+# --------------------------------------------------------------------------------------
+
+
+def study_name(cfg: TuneConfig) -> str:
+    return f"{Path(str(cfg.scenario)).stem}-{cfg.controller}-{cfg.space}"
+
+
+def _sample(trial, space: str) -> dict[str, float]:
+    return {name: trial.suggest_float(name, PARAMETERS[name][3], PARAMETERS[name][4], log=True)
+            for name in SPACES[space]}
+
+
+def _seed_sets(space: str) -> list[dict[str, float]]:
+    """SEED_SETS completed for ``space`` (extra parameters at their defaults)."""
+    extra = {"f": 1e-4, "kp_cartesian": 500.0, "kd_cartesian": 10.0, "kd_stance": 1.0}
+    return [{n: s.get(n, extra.get(n)) for n in SPACES[space]} for s in SEED_SETS]
+
+
+def open_study(cfg: TuneConfig, out: Path, storage: str | None = None):
+    """Create or load the study (in ``out/study.db`` unless ``storage`` is a URL), with
+    trials a stopped tune left running re-queued (their parameters enqueued again)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    url = storage or f"sqlite:///{(out / 'study.db').resolve()}"
+    try:
+        store = optuna.storages.RDBStorage(url)
+    except Exception as err:  # noqa: BLE001  a bad URL, an unreachable server
+        raise ConfigError(f"--storage: cannot open {url!r}: "
+                          f"{' '.join(str(err).split())[:200]}") from None
+    name = study_name(cfg)
+    fresh = name not in [s.study_name for s in optuna.get_all_study_summaries(store)]
+    sampler = optuna.samplers.TPESampler(seed=cfg.sampler_seed, multivariate=True,
+                                         n_startup_trials=8, constant_liar=True)
+    study = optuna.create_study(study_name=name, storage=store, sampler=sampler,
+                                direction="minimize", load_if_exists=True)
+    if fresh:
+        study.set_user_attr("config", dataclasses.asdict(cfg))
+        for params in _seed_sets(cfg.space):
+            study.enqueue_trial(params)
+    else:
+        old = study.user_attrs.get("config", {})
+        for key in ("seeds", "space", "duration", "robot"):
+            if key in old and old[key] != getattr(cfg, key):
+                raise ConfigError(f"--{key}: the study in {out} was run with {key} = "
+                                  f"{old[key]!r}, not {getattr(cfg, key)!r} (use another --out)")
+        # Re-seed the sampler, so a resumed study does not repeat the first run's draws.
+        study.sampler = optuna.samplers.TPESampler(
+            seed=cfg.sampler_seed + len(study.trials), multivariate=True, n_startup_trials=8,
+            constant_liar=True)
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+        study.enqueue_trial(t.params, user_attrs={"requeued_from": t.number})
+    return study
+
+
+def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2,
+             address: str | None = None, storage: str | None = None, progress=None,
+             executor=None) -> dict:
+    """Run (or resume) a study until it has ``cfg.trials`` complete trials; write the
+    artefacts. Returns ``study.json``'s content.
+
+    Args:
+        executor: an engine (:func:`drake_qmpc.engines.make_engine`) to use and leave open
+            (tests share one Ray); else one is made from ``engine``, ``jobs``, ``address``.
+        progress: optional callable(done, total) after each finished trial.
+    """
+    import optuna
+    from optuna.trial import TrialState
+
+    from drake_qmpc.engines import engine_width, make_engine
+    from drake_qmpc.scenario import load_scenario
+
+    cfg.validate()
+    # Fails early on a bad scenario or robot, with its own message.
+    load_scenario(cfg.scenario, robot=cfg.robot).with_controller(cfg.controller)
+    own = executor is None
+    if own:  # before anything is written: a bad engine or address is an error at once
+        executor = make_engine(engine, jobs=jobs, address=address)
+    try:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise ConfigError(f"cannot create --out {out}: {err.strerror}") from err
+        study = open_study(cfg, out, storage)
+
+        def n_complete():
+            return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+
+        todo = cfg.trials - n_complete()
+        # A file by its absolute path, so that every worker finds it.
+        scenario = str(Path(cfg.scenario).resolve()) if Path(str(cfg.scenario)).suffix \
+            else str(cfg.scenario)
+        if todo > 0:
+            width = engine_width(executor, jobs)
+            parallel = max(1, math.ceil(width / cfg.seeds))
+            running: dict[int, tuple[optuna.Trial, dict, list[Future]]] = {}
+            asked = 0
+            while todo > 0 or running:
+                while asked < todo and len(running) < parallel:
+                    trial = study.ask()
+                    params = _sample(trial, cfg.space)
+                    specs = [{"scenario": scenario, "robot": cfg.robot,
+                              "controller": cfg.controller, "params": params, "seed": s,
+                              "duration": cfg.duration, "trial": trial.number}
+                             for s in range(cfg.seeds)]
+                    running[trial.number] = (trial, params,
+                                             [executor.submit(evaluate, s) for s in specs])
+                    asked += 1
+                futures = [f for _, _, fs in running.values() for f in fs]
+                wait(futures, return_when=FIRST_COMPLETED)
+                for number in [n for n, (_, _, fs) in running.items()
+                               if all(f.done() for f in fs)]:
+                    trial, params, fs = running.pop(number)
+                    rows = [f.result() for f in fs]
+                    value = float(np.mean([r["value"] for r in rows]))
+                    trial.set_user_attr("runs", rows)
+                    study.tell(trial, value)
+                    todo -= 1
+                    asked -= 1
+                    if progress:
+                        progress(n_complete(), cfg.trials)
+    except BaseException:
+        # Stopped (Ctrl-C, SIGTERM): trials in flight stay RUNNING in the storage and are
+        # re-queued by the next `qmpc tune`; do not wait for their runs.
+        if own:
+            executor.shutdown(wait=False, cancel_futures=True)
+            own = False
+        raise
+    finally:
+        if own:
+            executor.shutdown()
+    return write_artifacts(study, cfg, out)
+
+
+def write_artifacts(study, cfg: TuneConfig, out: Path) -> dict:
+    """best.yaml, trials.csv, study.json, history.png, importance.png."""
+    import yaml
+    from optuna.trial import TrialState
+
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    best = study.best_trial
+    runs = best.user_attrs.get("runs", [])
+    overlay = overlay_of(best.params, cfg.controller)
+    header = (f"# qmpc tune {cfg.scenario} --controller {cfg.controller}: best of "
+              f"{len(complete)} trials (trial {best.number}), objective {best.value:.4f}\n"
+              f"# (mean over {cfg.seeds} seeded perturbations of the figure of merit / the "
+              f"paper's value; drake_qmpc.tune). Use: qmpc run SCENARIO --weights THIS_FILE\n")
+    (out / "best.yaml").write_text(header + yaml.safe_dump(overlay, sort_keys=False,
+                                                           default_flow_style=None))
+    names = SPACES[cfg.space]
+    with (out / "trials.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["number", "state", "value", "falls", *names, "requeued_from"])
+        for t in study.get_trials(deepcopy=False):
+            falls = sum(bool(r.get("fell")) for r in t.user_attrs.get("runs", []))
+            w.writerow([t.number, t.state.name, "" if t.value is None else f"{t.value:.6g}",
+                        falls, *(f"{t.params[n]:.6g}" if n in t.params else "" for n in names),
+                        t.user_attrs.get("requeued_from", "")])
+    summary = {
+        "study": study.study_name, "scenario": str(cfg.scenario), "controller": cfg.controller,
+        "robot": cfg.robot, "space": cfg.space, "seeds": cfg.seeds, "duration": cfg.duration,
+        "trials_complete": len(complete), "best_trial": best.number, "best_value": best.value,
+        "best_params": best.params, "best_runs": runs,
+        "figure": [list(x) for x in FIGURES.get(_ref_name(cfg), DEFAULT_FIGURE)],
+        "first_value": complete[0].value if complete else None,
+        "seed_set_values": [t.value for t in complete if t.number < len(SEED_SETS)],
+    }
+    (out / "study.json").write_text(json.dumps(summary, indent=2))
+    _plots(study, out)
+    return summary
+
+
+def _ref_name(cfg: TuneConfig) -> str:
+    from drake_qmpc.scenario import load_scenario
+
+    return getattr(load_scenario(cfg.scenario, robot=cfg.robot).reference, "name", "")
+
+
+def _plots(study, out: Path) -> None:
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from optuna.visualization import matplotlib as ovm
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # optuna's ExperimentalWarning
+        ax = ovm.plot_optimization_history(study)
+        ax.set_yscale("log")
+        ax.figure.tight_layout()
+        ax.figure.savefig(out / "history.png", dpi=110)
+        plt.close(ax.figure)
+        try:
+            ax = ovm.plot_param_importances(study)
+            ax.figure.tight_layout()
+            ax.figure.savefig(out / "importance.png", dpi=110)
+            plt.close(ax.figure)
+        except (RuntimeError, ValueError, ZeroDivisionError) as err:
+            # Fewer than two complete trials, or no variance: nothing to rank.
+            (out / "importance.png").unlink(missing_ok=True)
+            print(f"qmpc tune: no importance plot ({err})", file=sys.stderr)
