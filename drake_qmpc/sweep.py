@@ -7,9 +7,13 @@ pushes of growing impulse forward and sideways while standing and while trotting
 unknown payloads, lower friction, estimator-noise seeds. Each run is a pure function of
 its spec (:func:`run_spec`), identified by a hash of it, so a sweep can be resumed (rows
 already in ``runs.csv`` are skipped) and its rows compared across versions. Runs are
-mapped with a ``concurrent.futures.Executor``: local processes by default; a Ray or Dask
-executor (both offer the same interface) can be passed instead without changing any
-scenario code.
+mapped with a ``concurrent.futures.Executor``: local processes by default, Ray tasks
+(:mod:`drake_qmpc.engines`), or any other (Dask's) without changing any scenario code.
+
+A grid sweep (:func:`make_grid_specs`, ``qmpc sweep --scenario S --grid FIELD=[...]``) is
+the same over any scenario file: the product of values of any of its fields (dotted paths,
+checked against the schema, :func:`set_field`), controllers and noise seeds; its rows have
+the columns :data:`GRID_COLUMNS`.
 """
 
 

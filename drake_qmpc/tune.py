@@ -12,7 +12,8 @@ that only works on one noiseless run loses.
 
 The study lives in Optuna RDB storage (SQLite ``DIR/study.db`` by default, or any
 ``--storage`` URL, e.g. PostgreSQL); ``--trials N`` is the study's total, so running the same
-command again resumes it: trials left running by a stopped tune are re-queued with their
+command again resumes it (and a study with more trials is read at the first N, so that
+studies can be compared at one budget): trials left running by a stopped tune are re-queued with their
 parameters (none is lost), and only the missing ones run. Only this process (the driver)
 talks to the storage; evaluations are specs mapped by an engine
 (:mod:`drake_qmpc.engines`: local processes or Ray tasks), so SQLite is fine on a cluster.
@@ -362,8 +363,11 @@ def write_artifacts(study, cfg: TuneConfig, out: Path) -> dict:
     import yaml
     from optuna.trial import TrialState
 
-    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    best = study.best_trial
+    # The budget: the first `trials` complete trials (a study run further, or one variant's
+    # that got further than another's, is read at the same budget).
+    complete = sorted(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)),
+                      key=lambda t: t.number)[:cfg.trials]
+    best = min(complete, key=lambda t: t.value)
     runs = best.user_attrs.get("runs", [])
     overlay = overlay_of(best.params, cfg.controller)
     header = (f"# qmpc tune {cfg.scenario} --controller {cfg.controller}: best of "

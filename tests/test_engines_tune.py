@@ -118,8 +118,11 @@ def test_a_stopped_tune_resumes_without_losing_a_trial(tmp_path):
     requeued = [t for t in study.trials if t.user_attrs.get("requeued_from") == orphan.number]
     assert len(requeued) == 1 and requeued[0].state.name == "COMPLETE"
     assert requeued[0].params == pytest.approx(lost)
-    # Resuming a finished study runs nothing.
+    # Resuming a finished study runs nothing; a smaller budget reads its first trials.
     run_tune(cfg3, tmp_path, executor=engine)
+    assert engine.submitted == 3
+    first2 = run_tune(TuneConfig(**{**cfg.__dict__}), tmp_path, executor=engine)
+    assert first2["trials_complete"] == 2 and first2["best_trial"] in (0, 1)
     assert engine.submitted == 3
     with pytest.raises(ConfigError, match="--seeds: the study"):
         run_tune(TuneConfig(**{**cfg3.__dict__, "seeds": 2}), tmp_path, executor=engine)
