@@ -170,3 +170,16 @@ def test_an_unreachable_ray_address_exits_2(tmp_path):
          "--out", str(tmp_path / "t")], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2, proc.stderr
     assert "--address: no Ray cluster answers at 127.0.0.1:1" in proc.stderr
+
+
+def test_a_weights_overlay_goes_under_every_grid_run_and_into_its_id():
+    from drake_qmpc.sweep import grid_scenario
+
+    overlay = {"mpc": {"variants": {"convex": {"w_theta": [25.0, 25.0, 1000.0]}}}}
+    plain = make_grid_specs("stand", {"mpc.horizon": [5]}, controllers=("convex",))
+    tuned = make_grid_specs("stand", {"mpc.horizon": [5]}, controllers=("convex",),
+                            weights=overlay)
+    assert plain[0]["run_id"] != tuned[0]["run_id"]
+    assert grid_scenario(tuned[0]).mpc.w_theta == [25.0, 25.0, 1000.0]
+    assert grid_scenario(plain[0]).mpc.w_theta != [25.0, 25.0, 1000.0]
+    assert grid_scenario(tuned[0]).mpc.horizon == 5
