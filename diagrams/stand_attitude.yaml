@@ -8,13 +8,22 @@ gait:
 mpc:
   horizon: 10
   dt: 0.05
-  # Per-variant weights over the shared ones above (Scenario.with_controller). mit, until
-  # its tuned set exists: MIT Cheetah-Software's own proportions (ConvexMPCLocomotion.cpp
-  # Q = [0.25, 0.25, 10, 2, 2, 50, 0, 0, 0.3, 0.2, 0.2, 0.1] for rpy, p, omega, v) x 100,
-  # with the shared force weight w_f (MIT's alpha 4e-5 x 100 = 4e-3 tracked worse here).
+  # Per-variant weights over the shared ones above (Scenario.with_controller): each
+  # variant's own set from `qmpc tune` with one budget for all three (6 trials
+  # x 2 seeded perturbations, on docs/tuning/stand_attitude_short.yaml (14 s); README, Tuning study).
   variants:
-    mit:
-      w_theta: [25.0, 25.0, 1000.0]
-      w_p: [200.0, 200.0, 5000.0]
-      w_omega: [0.0, 0.0, 30.0]
-      w_pdot: [20.0, 20.0, 10.0]
+    proposed:  # objective 0.159 (shared weights: 0.290)
+      w_p: [7156, 7156, 82.64]
+      w_pdot: [90.91, 90.91, 4.41]
+      w_theta: [187.1, 187.1, 5039]
+      w_omega: [0.002266, 0.002266, 0.002727]
+    convex:  # objective 0.219 (shared weights: 0.449)
+      w_p: [7156, 7156, 82.64]
+      w_pdot: [90.91, 90.91, 4.41]
+      w_theta: [187.1, 187.1, 5039]
+      w_omega: [0.002266, 0.002266, 0.002727]
+    mit:  # objective 0.294 (shared weights: 0.621)
+      w_p: [7156, 7156, 82.64]
+      w_pdot: [90.91, 90.91, 4.41]
+      w_theta: [187.1, 187.1, 5039]
+      w_omega: [0.002266, 0.002266, 0.002727]

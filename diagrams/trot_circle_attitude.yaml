@@ -9,13 +9,22 @@ gait:
 mpc:
   horizon: 10
   dt: 0.05
-  # Per-variant weights over the shared ones above (Scenario.with_controller). mit, until
-  # its tuned set exists: MIT Cheetah-Software's own proportions (ConvexMPCLocomotion.cpp
-  # Q = [0.25, 0.25, 10, 2, 2, 50, 0, 0, 0.3, 0.2, 0.2, 0.1] for rpy, p, omega, v) x 100,
-  # with the shared force weight w_f (MIT's alpha 4e-5 x 100 = 4e-3 tracked worse here).
+  # Per-variant weights over the shared ones above (Scenario.with_controller): each
+  # variant's own set from `qmpc tune` with one budget for all three (3 trials
+  # x 2 seeded perturbations, on its first 10 s; README, Tuning study).
   variants:
-    mit:
-      w_theta: [25.0, 25.0, 1000.0]
-      w_p: [200.0, 200.0, 5000.0]
-      w_omega: [0.0, 0.0, 30.0]
-      w_pdot: [20.0, 20.0, 10.0]
+    proposed:  # objective 0.123 (shared weights: 0.123)
+      w_p: [40, 40, 100]
+      w_pdot: [2, 2, 2]
+      w_theta: [200, 200, 100]
+      w_omega: [0.5, 0.5, 0.5]
+    convex:  # objective 0.270 (shared weights: 57.198)
+      w_p: [156.8, 156.8, 3767]
+      w_pdot: [10.32, 10.32, 5.302]
+      w_theta: [49.5, 49.5, 383.3]
+      w_omega: [0.1541, 0.1541, 28.77]
+    mit:  # objective 0.291 (shared weights: 0.990)
+      w_p: [200, 200, 5000]
+      w_pdot: [20, 20, 10]
+      w_theta: [25, 25, 1000]
+      w_omega: [0.001, 0.001, 30]
