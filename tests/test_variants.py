@@ -116,12 +116,28 @@ def test_run_all_controllers_with_weights(tmp_path, capsys):
 
 
 def test_the_shipped_mit_weights_are_mits_proportions():
-    """The shipped default of mit: MIT's Q (ConvexMPCLocomotion.cpp) x 100, force weight
-    alpha x 100, in this project's order."""
-    for name in ("stand", "stand_attitude", "trot_in_place", "trot_straight",
-                 "trot_circle_attitude"):
+    """The shipped default of mit where no tuned set exists: MIT's Q (ConvexMPCLocomotion.cpp)
+    x 100, force weight alpha x 100, in this project's order."""
+    for name in ("stand", "trot_in_place", "trot_straight"):
         mpc = load_scenario(name).with_controller("mit").mpc
         np.testing.assert_allclose(mpc.w_theta, [25, 25, 1000])
         np.testing.assert_allclose(mpc.w_p, [200, 200, 5000])
         np.testing.assert_allclose(mpc.w_omega, [0, 0, 30])
         np.testing.assert_allclose(mpc.w_pdot, [20, 20, 10])
+
+
+def test_the_tuned_experiments_ship_each_variants_tuned_set():
+    """stand_attitude and trot_circle_attitude carry the tuning study's sets
+    (docs/tuning/study/final.json), every variant its own."""
+    import json
+    from pathlib import Path
+
+    final = json.loads((Path(__file__).resolve().parent.parent / "docs" / "tuning" / "study"
+                        / "final.json").read_text())
+    for name in ("stand_attitude", "trot_circle_attitude"):
+        sc = load_scenario(name)
+        for variant, tuned in final[name]["variants"].items():
+            mpc = sc.with_controller(variant).mpc
+            for field, value in tuned["overlay"].items():
+                np.testing.assert_allclose(getattr(mpc, field), value, rtol=1e-3,
+                                           err_msg=f"{name} {variant} {field}")
