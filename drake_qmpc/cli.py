@@ -11,6 +11,8 @@
                [--engine local|ray] [--address ADDR] [--jobs N]
     qmpc tune SCENARIO --controller V --trials N --out DIR [--seeds S] [--space SPACE]
                [--engine local|ray] [--address ADDR] [--jobs N] [--storage URL] [--robot R]
+    qmpc drive [--robot ROBOT] [--gait G] [--controller proposed|convex|mit] [--duration S]
+               [--record [--out DIR [--overwrite]]] [--port N]
     qmpc bench [--json] [...]
 
 Expected errors (unknown scenario or robot, bad YAML or key, bad option value, unwritable output
@@ -94,6 +96,15 @@ def _cmd_list(args: argparse.Namespace) -> int:
                 continue
             print(f"{name.ljust(width)}  {description}")
     return EXIT_USAGE if failed else EXIT_OK
+
+
+def _cmd_drive(args: argparse.Namespace) -> int:
+    from drake_qmpc.run.drive import Drive
+
+    Drive(robot=args.robot, gait=args.gait, controller=args.controller,
+          duration=args.duration, record=args.record, out=args.out, overwrite=args.overwrite,
+          port=args.port)
+    return EXIT_OK
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -406,6 +417,26 @@ def _make_parser() -> argparse.ArgumentParser:
     p_tune.add_argument("--sampler-seed", metavar="N", type=int, default=0,
                         help="seed of the TPE sampler (default: %(default)s)")
     p_tune.set_defaults(func=_cmd_tune)
+    p_drive = sub.add_parser(
+        "drive", help="drive the robot live in a Meshcat page (sliders, buttons, keys, gamepad)")
+    p_drive.add_argument("--robot", metavar="ROBOT", default=None,
+                         help="the robot (see `qmpc list`) or a robot YAML (default table1)")
+    p_drive.add_argument("--gait", metavar="G", default="trot",
+                         help="the gait to start in (default: %(default)s)")
+    p_drive.add_argument("--controller", choices=("proposed", "convex", "mit"), default="proposed",
+                         help="the MPC linearization (default: %(default)s)")
+    p_drive.add_argument("--duration", metavar="S", type=float, default=None,
+                         help="stop after S simulated seconds (default: at Stop or Esc)")
+    p_drive.add_argument("--record", action="store_true",
+                         help="write the run's folder with replay.html at the end")
+    p_drive.add_argument("--out", metavar="DIR", default=None,
+                         help="with --record: the output folder (default: "
+                         "runs/drive/CONTROLLER/<timestamp>)")
+    p_drive.add_argument("--overwrite", action="store_true",
+                         help="with --record: replace --out if it holds an earlier run")
+    p_drive.add_argument("--port", metavar="N", type=int, default=None,
+                         help="the Meshcat port (default: the first free from 7000)")
+    p_drive.set_defaults(func=_cmd_drive)
 
     p_bench = sub.add_parser("bench", help="time the MPC update and the closed loop",
                              add_help=False)

@@ -1,0 +1,105 @@
+"""qmpc drive without a person: sliders set from Python, and a real headless browser."""
+
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from drake_qmpc.errors import ConfigError
+
+CHROMIUM = os.environ.get("QMPC_CHROMIUM", "/usr/bin/chromium")
+
+
+@pytest.fixture(scope="module")
+def meshcat():
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    return Meshcat(MeshcatParams(host="localhost"))
+
+
+def _driver(meshcat, gait="trot"):
+    from drake_qmpc.run.drive import LiveDriver
+    from drake_qmpc.run.runner import prepare_scenario
+
+    meshcat.DeleteAddedControls()
+    return LiveDriver(prepare_scenario("stand"), meshcat=meshcat, gait=gait)
+
+
+def _mean_velocity(driver, duration: float, settle: float) -> np.ndarray:
+    rows = []
+    driver.run(duration=driver.context.get_time() + duration, realtime=0.0,
+               on_step=lambda s: rows.append((s.t, *s.v_heading)))
+    rows = np.array(rows)
+    return rows[rows[:, 0] >= rows[-1, 0] - (duration - settle), 1:].mean(axis=0)
+
+
+def test_the_robot_follows_the_sliders(meshcat):
+    driver = _driver(meshcat)
+    assert meshcat.GetSliderValue("v_x [m/s]") == 0.0
+    assert "Stop (Esc)" in meshcat.GetButtonNames()
+    meshcat.SetSliderValue("v_x [m/s]", 0.4)
+    v = _mean_velocity(driver, 3.0, settle=1.8)
+    assert driver.command[0] == pytest.approx(0.4) and driver.gait == "trot"
+    assert v[0] == pytest.approx(0.4, abs=0.08), v
+    assert abs(v[1]) < 0.08 and abs(v[2]) < 0.15
+    # A slider beyond the command's limits is clamped by the slider's range.
+    meshcat.SetSliderValue("yaw rate [rad/s]", 99.0)
+    driver.read_controls()
+    assert driver.command[2] == pytest.approx(driver.limits.yaw_rate_max)
+    assert not driver.result().fell
+    driver.close()
+
+
+def test_an_unknown_gait_is_refused(meshcat, capsys):
+    from drake_qmpc.cli import main
+
+    with pytest.raises(ConfigError, match="--gait: unknown gait 'gallopp'"):
+        _driver(meshcat, gait="gallopp")
+    assert main(["drive", "--gait", "gallopp"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--gait: unknown gait 'gallopp'" in err[0]
+    assert main(["drive", "--duration", "-1"]) == 2
+
+
+@pytest.mark.skipif(not shutil.which(CHROMIUM) and not os.path.exists(CHROMIUM),
+                    reason=f"no chromium at {CHROMIUM} (apt-get install chromium; "
+                           "QMPC_CHROMIUM names another)")
+def test_a_slider_moved_in_a_real_browser_drives_the_robot(meshcat):
+    sync_api = pytest.importorskip("playwright.sync_api",
+                                   reason="the playwright package is not installed")
+    driver = _driver(meshcat)
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=[
+            "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
+        try:
+            page = browser.new_page()
+            page.goto(meshcat.web_url())
+            field = page.locator("li.cr.number", has_text="v_x").locator("input")
+            field.wait_for(timeout=30000)
+            field.fill("0.3")
+            field.press("Enter")
+            for _ in range(100):
+                if meshcat.GetSliderValue("v_x [m/s]") == pytest.approx(0.3):
+                    break
+                page.wait_for_timeout(50)
+            assert meshcat.GetSliderValue("v_x [m/s]") == pytest.approx(0.3)
+            v = _mean_velocity(driver, 2.5, settle=1.5)
+            assert v[0] == pytest.approx(0.3, abs=0.08), v
+            # The keyboard: W steps v_x up by 0.1 (the slider moves too); Esc stops.
+            page.locator("body").click(position={"x": 200, "y": 300})
+            page.keyboard.press("KeyW")
+            page.keyboard.press("Escape")
+            for _ in range(100):
+                driver.read_controls()
+                if driver.stopped:
+                    break
+                page.wait_for_timeout(50)
+            assert driver.stopped
+            assert driver.command[0] == pytest.approx(0.4)
+            t = driver.context.get_time()
+            driver.run(duration=t + 5.0, realtime=0.0)
+            assert driver.context.get_time() == pytest.approx(t)  # stopped: no step taken
+        finally:
+            browser.close()
+    driver.close()
