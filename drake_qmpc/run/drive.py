@@ -125,6 +125,7 @@ class LiveDriver:
         self.follow = follow
         self.stopped = False
         self._clicks: dict[str, int] = {}
+        self._history: list[tuple[float, np.ndarray]] = []  # (t, command fixed from t)
         self._add_controls()
         self._fix_ports()
         self.simulator.Initialize()
@@ -234,6 +235,7 @@ class LiveDriver:
         """Read the controls, fix the ports and advance ``dt`` [s] of simulated time."""
         self.read_controls()
         self._fix_ports()
+        self._history.append((self.context.get_time(), self.command.copy()))
         if not self.stopped and not self.fell():
             self.simulator.AdvanceTo(self.context.get_time() + dt)
         if self.follow:
@@ -263,10 +265,15 @@ class LiveDriver:
         return status
 
     def result(self):
-        """The run's :class:`~drake_qmpc.diagram.SimulationResult` so far."""
+        """The run's :class:`~drake_qmpc.diagram.SimulationResult` so far, with the
+        commands the loop fixed as the log ``command`` (each held from its time on)."""
         from drake_qmpc.diagram import ReadResult
 
-        return ReadResult(self.qd, self.context)
+        result = ReadResult(self.qd, self.context)
+        if self._history:
+            result.logs["command"] = {"t": np.array([t for t, _ in self._history]),
+                                      "x": np.array([c for _, c in self._history])}
+        return result
 
     def close(self) -> None:
         """Remove the controls from the page."""

@@ -618,17 +618,22 @@ def _smooth(t: np.ndarray, y: np.ndarray, window: float) -> np.ndarray:
 _VELOCITY_AXES = (("v_x", "m/s"), ("v_y", "m/s"), ("yaw rate", "rad/s"))
 
 
-def _command_velocity(runs: Mapping[str, Logs]) -> tuple[str, np.ndarray, np.ndarray]:
-    """What the robot was asked to do: the ``command`` log ([v_x, v_y, yaw rate, ...] in the
-    heading frame) when there is one, else the reference's velocity in its heading frame."""
+def _command_velocity(runs: Mapping[str, Logs]) -> tuple[np.ndarray, np.ndarray] | None:
+    """The ``command`` log ([v_x, v_y, yaw rate, ...] in the heading frame, as the robot was
+    asked), if a run has one: t (N,), (N, 3)."""
     for logs in runs.values():
         if "command" in logs and np.asarray(logs["command"]["t"]).size:
             t = np.asarray(logs["command"]["t"], dtype=float)
             x = np.asarray(logs["command"]["x"], dtype=float).reshape(t.size, -1)
-            return "commanded", t, x[:, 0:3]
+            return t, x[:, 0:3]
+    return None
+
+
+def _reference_velocity(runs: Mapping[str, Logs]) -> tuple[np.ndarray, np.ndarray]:
+    """The body reference's [v_x, v_y, yaw rate] in its heading frame: t (N,), (N, 3)."""
     logs = max(runs.values(), key=lambda lg: np.asarray(lg["body_reference"]["t"]).size)
     t, ref = select_columns(logs, "body_reference", ["vx", "vy", "yaw", "wz"])
-    return "reference", t, _heading_velocity(t, ref[:, 0:2], ref[:, 2], ref[:, 3])
+    return t, _heading_velocity(t, ref[:, 0:2], ref[:, 2], ref[:, 3])
 
 
 def plot_velocity(
@@ -640,12 +645,16 @@ def plot_velocity(
     pushes: PushWindows | None = None,
     smoothing: float = 0.25,
 ) -> Path:
-    """Commanded (or, without a command, the reference's) against actual velocity: v_x, v_y
+    """Commanded (the ``command`` log, when there is one, and the body reference, which is the
+    command after its acceleration limits and smoothing) against actual velocity: v_x, v_y
     in the heading frame and the yaw rate, of the true state. The actual velocity is drawn
     raw (thin) and averaged over ``smoothing`` [s] (thick), the stride's oscillation
     removed."""
     pushes = _pushes(runs, pushes)
-    kind, cmd_t, cmd = _command_velocity(runs)
+    command = _command_velocity(runs)
+    ref_t, ref_v = _reference_velocity(runs)
+    # With a command, the reference is the command after its limits and smoothing.
+    kind = "commanded" if command is not None else "reference"
     fig, axes = _new_figure(3, height=2.0)
     single = len(runs) == 1
     for controller, logs in runs.items():
@@ -660,7 +669,12 @@ def plot_velocity(
                     **_line_kwargs(controller, len(runs), color))
     for j, ax in enumerate(axes[:, 0]):
         name, unit = _VELOCITY_AXES[j]
-        ax.plot(cmd_t, cmd[:, j], color="tab:red", linestyle=":", linewidth=1.8, label=kind)
+        if command is not None:
+            ax.step(command[0], command[1][:, j], where="post", color="black",
+                    linestyle="--", linewidth=1.0, label="command (as asked)")
+        ax.plot(ref_t, ref_v[:, j], color="tab:red", linestyle=":", linewidth=1.8,
+                label="reference (command after its limits)" if command is not None
+                else "reference")
         _decorate(ax, runs, fall_times, pushes)
         ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(True, alpha=0.3)

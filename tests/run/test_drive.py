@@ -47,7 +47,9 @@ def test_the_robot_follows_the_sliders(meshcat):
     meshcat.SetSliderValue("yaw rate [rad/s]", 99.0)
     driver.read_controls()
     assert driver.command[2] == pytest.approx(driver.limits.yaw_rate_max)
-    assert not driver.result().fell
+    result = driver.result()
+    assert not result.fell
+    assert result.logs["command"]["x"][-1][0] == pytest.approx(0.4)  # what the loop fixed
     driver.close()
 
 
