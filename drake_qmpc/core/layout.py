@@ -142,6 +142,7 @@ def log_layouts(joints: Sequence[str] = JOINT_NAMES) -> dict[str, VectorLayout]:
         "solve_info": SOLVE_INFO, "joint_torques": joint_torques_layout(joints),
         "torque_info": TORQUE_INFO, "leg_reference": leg_reference_layout(joints),
         "body_contact": BODY_CONTACT, "push_wrench": WRENCH, "fall": FALL,
+        "command": COMMAND,
         "contact_estimate": CONTACT_ESTIMATE,
         "foot_forces": FOOT_FORCES,
     }

@@ -36,6 +36,8 @@ from contextlib import AbstractContextManager, contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.run.artifacts import (
     StagedDir,
@@ -249,6 +251,15 @@ def _simulate(
         result = SimulateQuadruped(qd, progress=update)
         if update is not None:
             update(result.sim_time_s)
+    if scenario.has_command:
+        # The command as the timeline asks it (the plots draw it beside the reference, the
+        # command after its limits), at the true state's sample times.
+        from drake_qmpc.core.command import timeline_at
+
+        t = np.asarray(result.logs["plant_state"]["t"], dtype=float)
+        result.logs["command"] = {
+            "t": t, "x": np.array([timeline_at(scenario.reference, ti)[0] for ti in t])
+            .reshape(t.size, -1)}
     run = ControllerRun(
         controller=controller,
         scenario=scenario,

@@ -39,7 +39,7 @@ def test_the_robot_follows_the_sliders(meshcat):
     assert meshcat.GetSliderValue("v_x [m/s]") == 0.0
     assert "Stop (Esc)" in meshcat.GetButtonNames()
     meshcat.SetSliderValue("v_x [m/s]", 0.4)
-    v = _mean_velocity(driver, 3.0, settle=1.8)
+    v = _mean_velocity(driver, 2.5, settle=1.5)
     assert driver.command[0] == pytest.approx(0.4) and driver.gait == "trot"
     assert v[0] == pytest.approx(0.4, abs=0.08), v
     assert abs(v[1]) < 0.08 and abs(v[2]) < 0.15
@@ -86,7 +86,7 @@ def test_a_slider_moved_in_a_real_browser_drives_the_robot(meshcat):
                     break
                 page.wait_for_timeout(50)
             assert meshcat.GetSliderValue("v_x [m/s]") == pytest.approx(0.3)
-            v = _mean_velocity(driver, 2.5, settle=1.5)
+            v = _mean_velocity(driver, 2.0, settle=1.2)
             assert v[0] == pytest.approx(0.3, abs=0.08), v
             # The keyboard: W steps v_x up by 0.1 (the slider moves too); Esc stops.
             page.locator("body").click(position={"x": 200, "y": 300})
