@@ -118,9 +118,8 @@ class LiveDriver:
                                     FallCriteria(), stop_on_fall=True)
         self._command_port = self.qd.diagram.GetInputPort("command")
         self._gait_port = self.qd.diagram.GetInputPort("gait")
+        # Standing at the robot's base height (the command mode's default).
         self.command = np.array(mode.default, dtype=float)
-        self.command[COMMAND.height] = self.qd.model.nominal_base_height \
-            if not np.isfinite(self.command[COMMAND.height][0]) else self.command[COMMAND.height]
         self.gait = gait
         self.follow = follow
         self.stopped = False
@@ -339,14 +338,17 @@ def Drive(
         print_fn(f"qmpc drive: open {meshcat.web_url()} (sliders and buttons under "
                  "'Open Controls'; keys W/S A/D Q/E, 1-8 gaits, Space zero, C camera, "
                  "Esc stop)")
-        last = [time.monotonic()]
+        last = [time.monotonic(), 0.0]
 
         def report(status: DriveStatus) -> None:
-            if time.monotonic() - last[0] >= 2.0:
-                last[0] = time.monotonic()
+            now = time.monotonic()
+            if now - last[0] >= 2.0:
+                rate = (status.t - last[1]) / (now - last[0])
+                last[0], last[1] = now, status.t
                 v = status.v_heading
                 print_fn(f"t {status.t:6.1f} s  {status.gait:<12} v_x {v[0]:+.2f} "
-                         f"v_y {v[1]:+.2f} m/s  yaw rate {v[2]:+.2f} rad/s")
+                         f"v_y {v[1]:+.2f} m/s  yaw rate {v[2]:+.2f} rad/s  "
+                         f"(x{rate:.2f} real time)")
 
         try:
             status = driver.run(duration=duration, realtime=realtime, on_step=report)
