@@ -372,17 +372,23 @@ def read_yaml_mapping(name_or_path: str | Path, known: dict[str, Path], what: st
         ConfigError: unknown name (listing the known ones), missing or unreadable file,
             invalid YAML (with line and column), or a document that is not a mapping.
     """
-    import yaml
-    from pydrake.common.yaml import yaml_load
-
     text = str(name_or_path)
     path = Path(name_or_path)
     if not path.suffix:
         if text not in known:
             raise ConfigError(f"unknown {what} {text!r}; known: {', '.join(known) or '(none)'}")
         path = known[text]
+    return path, _read_mapping_file(path, f"{what} file", what)
+
+
+def _read_mapping_file(path: Path, file_kind: str, fields_of: str) -> dict:
+    """The YAML mapping in ``path`` (messages: "<file_kind> not found", "expected a
+    mapping of <fields_of> fields")."""
+    import yaml
+    from pydrake.common.yaml import yaml_load
+
     if not path.is_file():
-        raise ConfigError(f"{what} file not found: {path}")
+        raise ConfigError(f"{file_kind} not found: {path}")
     try:
         raw = yaml_load(filename=str(path))
     except yaml.YAMLError as err:
@@ -390,8 +396,8 @@ def read_yaml_mapping(name_or_path: str | Path, known: dict[str, Path], what: st
     except OSError as err:
         raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
     if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of {what} fields, got {_show(raw)}")
-    return path, raw
+        raise ConfigError(f"{path}: expected a mapping of {fields_of} fields, got {_show(raw)}")
+    return raw
 
 
 def scenarios_dir() -> Path:
@@ -488,20 +494,7 @@ def read_overlay(overlay: str | Path | Mapping) -> dict:
 
 def _read_overlay_file(path: Path) -> tuple[Path, dict]:
     """The mapping of an overlay file (a path, never a name, whatever its suffix)."""
-    import yaml
-    from pydrake.common.yaml import yaml_load
-
-    if not path.is_file():
-        raise ConfigError(f"weights file not found: {path}")
-    try:
-        raw = yaml_load(filename=str(path))
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: {_yaml_syntax_message(err)}") from None
-    except OSError as err:
-        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of scenario fields, got {_show(raw)}")
-    return path, raw
+    return path, _read_mapping_file(path, "weights file", "scenario")
 
 
 def overlay_scenario(scenario: "Scenario", overlays: Sequence[str | Path | Mapping]

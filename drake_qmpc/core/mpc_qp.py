@@ -39,7 +39,7 @@ from drake_qmpc.core.centroidal import (
 )
 from drake_qmpc.core.friction import friction_pyramid, friction_violation, tangent_basis
 from drake_qmpc.core.mit_model import rpy_of
-from drake_qmpc.core.overlays import apply_overlay, overlay_class
+from drake_qmpc.core.overlays import apply_overlay, overlay_class, validate_overlays
 from drake_qmpc.core.qp_backends import QpData, QpOptions, check_backend, make_backend
 from drake_qmpc.core.so3 import log_so3
 
@@ -168,14 +168,7 @@ class MpcConfig(MpcParams):
         """Raise ValueError naming the first bad field (``variants.mit.w_p ...`` for one of
         an overlay)."""
         super().validate()
-        for name in self.variants:
-            if name not in VARIANTS:
-                raise ValueError(f"variants.{name}: unknown variant (known: "
-                                 f"{', '.join(VARIANTS)})")
-            try:
-                MpcParams.validate(self.resolved(name))
-            except ValueError as err:
-                raise ValueError(f"variants.{name}.{err}") from err
+        validate_overlays(self, MpcParams, VARIANTS)
 
     def resolved(self, variant: str) -> "MpcConfig":
         """The configuration of ``variant``: its overlay over the shared fields, with

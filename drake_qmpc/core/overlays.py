@@ -46,3 +46,21 @@ def apply_overlay(config, overlay, **changes):
     values = {k: list(v) if isinstance(v, list) else v for k, v in set_fields(overlay).items()}
     values.update(changes)
     return dataclasses.replace(config, **values)
+
+
+def validate_overlays(config, params_cls: type, variants: typing.Sequence[str]) -> None:
+    """Check ``config.variants``: every key a known variant and every resolved
+    configuration valid by ``params_cls.validate``.
+
+    Raises:
+        ValueError: naming the overlay, ``variants.mit.w_p ...`` or ``variants.cheetah:
+            unknown variant (known: ...)``.
+    """
+    for name in config.variants:
+        if name not in variants:
+            raise ValueError(f"variants.{name}: unknown variant (known: "
+                             f"{', '.join(variants)})")
+        try:
+            params_cls.validate(config.resolved(name))
+        except ValueError as err:
+            raise ValueError(f"variants.{name}.{err}") from err

@@ -13,7 +13,7 @@ from drake_qmpc.core.leg_kinematics import (
     foot_positions_and_jacobians,
 )
 from drake_qmpc.core.model import LegInertia
-from drake_qmpc.core.overlays import apply_overlay, overlay_class
+from drake_qmpc.core.overlays import apply_overlay, overlay_class, validate_overlays
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 
 _Q_REF, _QD_REF = LEG_REFERENCE.q_ref.start, LEG_REFERENCE.qd_ref.start
@@ -84,14 +84,7 @@ class TorqueGains(TorqueParams):
         super().validate()
         from drake_qmpc.core.centroidal import VARIANTS
 
-        for name in self.variants:
-            if name not in VARIANTS:
-                raise ValueError(f"variants.{name}: unknown variant (known: "
-                                 f"{', '.join(VARIANTS)})")
-            try:
-                TorqueParams.validate(self.resolved(name))
-            except ValueError as err:
-                raise ValueError(f"variants.{name}.{err}") from err
+        validate_overlays(self, TorqueParams, VARIANTS)
 
     def resolved(self, variant: str) -> "TorqueGains":
         """The gains of ``variant``: its overlay over the shared ones, no overlays left."""
