@@ -429,19 +429,25 @@ def _damped_solve(J, v, damping: float) -> tuple[float, float, float]:
 # the product with e^{i a}, and its angle is atan2(x, z).
 
 
+#: What :func:`_fk_jac` returns for a Jacobian not asked for (a tuple, as a Jacobian, so
+#: that the compiled twin of :mod:`drake_qmpc.core.jit` has one return type).
+_NO_JACOBIAN = (math.nan,) * 9
+
+
 def _fk_jac(q0: float, q1: float, q2: float, c: tuple, jacobian: bool):
-    """Foot center (3 floats) and, if asked, the Jacobian (9 floats, row-major) of a leg
-    with the constants ``c`` of :func:`_fk_consts`."""
+    """Foot center (3 floats) and, if asked, the Jacobian (9 floats, row-major; else
+    NaNs) of a leg with the constants ``c`` of :func:`_fk_consts`. Plain floats, no
+    exceptions: the same source runs compiled (:mod:`drake_qmpc.core.jit`)."""
     hx, hy, hz, dhx, dhz, y, dkx, dkz, dfx, dfz, g0, g1, g2 = c
     a1 = g1 * q1
     a12 = a1 + g2 * q2
-    try:
+    a0 = g0 * q0
+    if math.isinf(a0) or math.isinf(a1) or math.isinf(a12):  # NaN out, as numpy would
+        s1 = c1 = s12 = c12 = c0 = s0 = math.nan
+    else:
         s1, c1 = math.sin(a1), math.cos(a1)
         s12, c12 = math.sin(a12), math.cos(a12)
-        a0 = g0 * q0
         c0, s0 = math.cos(a0), math.sin(a0)
-    except ValueError:  # an infinite angle: NaN out, as numpy would
-        s1 = c1 = s12 = c12 = c0 = s0 = math.nan
     # Thigh t = Ry(a1) d_knee and shank e = Ry(a1 + a2) d_foot (x, z), in the ab/ad frame.
     tx, tz = dkx * c1 + dkz * s1, dkz * c1 - dkx * s1
     ex, ez = dfx * c12 + dfz * s12, dfz * c12 - dfx * s12
@@ -451,7 +457,7 @@ def _fk_jac(q0: float, q1: float, q2: float, c: tuple, jacobian: bool):
     ry, rz = c0 * y - s0 * z, s0 * y + c0 * z
     p = (hx + x, hy + ry, hz + rz)
     if not jacobian:
-        return p, None
+        return p, _NO_JACOBIAN
     # Column j: axis_j x (foot - joint_j) in B. For the ab/ad joint s0 x x (ry, rz); for
     # the hip and knee Rx(a0) applied to y x (vx, vz) = (vz, -vx), v = t + e resp. e.
     vx, vz = tx + ex, tz + ez

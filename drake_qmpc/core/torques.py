@@ -2,6 +2,7 @@
 500 Hz)."""
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -113,35 +114,51 @@ def leg_gravity_torques(q12, g_B, inertia: LegInertia, geom: LegGeometry) -> lis
     """
     q = q12 if type(q12) is list else np.asarray(q12, dtype=float).reshape(-1).tolist()
     gx, gy, gz = g_B
-    cos, sin = math.cos, math.sin
+    out = []
+    for i, c in enumerate(leg_gravity_constants(inertia, geom)):
+        j = 3 * i
+        out += _leg_gravity(q[j], q[j + 1], q[j + 2], gx, gy, gz, c)
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def leg_gravity_constants(inertia: LegInertia, geom: LegGeometry) -> tuple[tuple, ...]:
+    """Per leg, the constants :func:`_leg_gravity` unpacks (19 floats): the axis signs,
+    the stages' masses, their centers of mass, the hip and knee offsets."""
     out = []
     for i in range(4):
-        s0, s1, s2 = geom.axis_signs[i]
-        m0, m1, m2 = inertia.masses[i]
         (_, r0y, r0z), (r1x, r1y, r1z), (r2x, r2y, r2z) = inertia.coms[i]
         _, dhy, dhz = geom.hip_offsets[i]
-        dkx, dky, dkz = geom.knee_offsets[i]
-        j = 3 * i
-        a0, a1 = s0 * q[j], s1 * q[j + 1]
-        a12 = a1 + s2 * q[j + 2]
-        c0, n0 = cos(a0), sin(a0)
-        c1, n1 = cos(a1), sin(a1)
-        c12, n12 = cos(a12), sin(a12)
-        # Gravity in the ab/ad joint's rotated frame, Rx(a0)^T g_B (x unchanged); there
-        # the hip and knee turn about y, Ry(a) (x, z) = (x c + z s, z c - x s).
-        hy, hz = c0 * gy + n0 * gz, c0 * gz - n0 * gy
-        e1x, e1z = r1x * c1 + r1z * n1, r1z * c1 - r1x * n1  # thigh CoM from the hip
-        tx, tz = dkx * c1 + dkz * n1, dkz * c1 - dkx * n1  # knee from the hip
-        e2x, e2z = r2x * c12 + r2z * n12, r2z * c12 - r2x * n12  # shank CoM from the knee
-        v2x, v2z = tx + e2x, tz + e2z  # shank CoM from the hip
-        # Gravity's moment about y of m g at v: m (v_z g_x - v_x g_z); about x of the
-        # leg's first moment (from the ab/ad joint): y_s g_z - z_s g_y.
-        k2 = s2 * m2 * (e2z * gx - e2x * hz)
-        k1 = s1 * (m1 * (e1z * gx - e1x * hz) + m2 * (v2z * gx - v2x * hz))
-        ys = m0 * r0y + m1 * (dhy + r1y) + m2 * (dhy + dky + r2y)
-        zs = m0 * r0z + m1 * (dhz + e1z) + m2 * (dhz + v2z)
-        out += (s0 * (zs * hy - ys * hz), -k1, -k2)
-    return out
+        out.append(tuple(float(v) for v in (*geom.axis_signs[i], *inertia.masses[i], r0y, r0z,
+                                            r1x, r1y, r1z, r2x, r2y, r2z, dhy, dhz,
+                                            *geom.knee_offsets[i])))
+    return tuple(out)
+
+
+def _leg_gravity(q0: float, q1: float, q2: float, gx: float, gy: float, gz: float, c):
+    """One leg's gravity torques (3 floats) at the angles (q0, q1, q2), gravity (gx, gy,
+    gz) in B, with the constants ``c`` of :func:`leg_gravity_constants` (plain floats:
+    the same source runs compiled in :mod:`drake_qmpc.core.kinematic_inertial`)."""
+    s0, s1, s2, m0, m1, m2, r0y, r0z, r1x, r1y, r1z, r2x, r2y, r2z, dhy, dhz, dkx, dky, dkz = c
+    a0, a1 = s0 * q0, s1 * q1
+    a12 = a1 + s2 * q2
+    c0, n0 = math.cos(a0), math.sin(a0)
+    c1, n1 = math.cos(a1), math.sin(a1)
+    c12, n12 = math.cos(a12), math.sin(a12)
+    # Gravity in the ab/ad joint's rotated frame, Rx(a0)^T g_B (x unchanged); there the
+    # hip and knee turn about y, Ry(a) (x, z) = (x c + z s, z c - x s).
+    hy, hz = c0 * gy + n0 * gz, c0 * gz - n0 * gy
+    e1x, e1z = r1x * c1 + r1z * n1, r1z * c1 - r1x * n1  # thigh CoM from the hip
+    tx, tz = dkx * c1 + dkz * n1, dkz * c1 - dkx * n1  # knee from the hip
+    e2x, e2z = r2x * c12 + r2z * n12, r2z * c12 - r2x * n12  # shank CoM from the knee
+    v2x, v2z = tx + e2x, tz + e2z  # shank CoM from the hip
+    # Gravity's moment about y of m g at v: m (v_z g_x - v_x g_z); about x of the leg's
+    # first moment (from the ab/ad joint): y_s g_z - z_s g_y.
+    k2 = s2 * m2 * (e2z * gx - e2x * hz)
+    k1 = s1 * (m1 * (e1z * gx - e1x * hz) + m2 * (v2z * gx - v2x * hz))
+    ys = m0 * r0y + m1 * (dhy + r1y) + m2 * (dhy + dky + r2y)
+    zs = m0 * r0z + m1 * (dhz + e1z) + m2 * (dhz + v2z)
+    return (s0 * (zs * hy - ys * hz), -k1, -k2)
 
 
 def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains: TorqueGains,

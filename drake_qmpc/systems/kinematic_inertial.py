@@ -16,7 +16,6 @@ from drake_qmpc.core.kinematic_inertial import (
     FILTER_STATE,
     KinematicInertialConfig,
     KinematicInertialFilter,
-    Measurements,
 )
 from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE
 from drake_qmpc.core.model import QuadrupedModel
@@ -101,20 +100,21 @@ class KinematicInertialEstimator(LeafSystem):
 
     def _Update(self, context, discrete_state):
         p = self._ports
-        q = p["joint_q"].Eval(context)
-        m = Measurements(accel=p["accel"].Eval(context), gyro=p["gyro"].Eval(context),
-                         joint_q=q, joint_v=p["joint_v"].Eval(context),
-                         joint_tau=p["joint_tau"].Eval(context),
-                         stance=p["leg_reference"].Eval(context)[self._stance])
-        s = context.get_discrete_state(self._filter_index).get_value()
-        self._Store(discrete_state, self._filter.step(s, m, context.get_time()), q)
+        est = discrete_state.get_mutable_vector(self._state_index).get_mutable_value()
+        feet = discrete_state.get_mutable_vector(self._feet_index).get_mutable_value()
+        s = self._filter.step_arrays(
+            context.get_discrete_state(self._filter_index).get_value(),
+            p["accel"].Eval(context), p["gyro"].Eval(context), p["joint_q"].Eval(context),
+            p["joint_v"].Eval(context), p["joint_tau"].Eval(context),
+            p["leg_reference"].Eval(context)[self._stance], context.get_time(), est, feet)
+        discrete_state.get_mutable_vector(self._filter_index).SetFromVector(s)
 
     def _Store(self, discrete_state, s: np.ndarray, joint_q) -> None:
-        x = self._filter.estimate(s, joint_q)
         discrete_state.get_mutable_vector(self._filter_index).SetFromVector(s)
-        discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(
+            self._filter.estimate(s, joint_q))
         discrete_state.get_mutable_vector(self._feet_index).SetFromVector(
-            contact_points_world(x, self._geom, self._layout).reshape(-1))
+            self._filter.contact_points(s, joint_q))
 
     # -- outputs ---------------------------------------------------------------------
     def _CalcBody(self, context, output: BasicVector):

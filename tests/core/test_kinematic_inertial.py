@@ -267,3 +267,104 @@ def test_attitude_converges_with_the_default_gains():
     for k in range(10000):  # 20 s
         s = filt.step(s, m, k * DT)
     np.testing.assert_allclose(rpy_of(s)[:2], rpy[:2], atol=0.01)
+
+
+# -- the compiled kernel (drake_qmpc.core.jit) ----------------------------------------------
+
+def _trotting_inputs(seed: int, n: int = 200):
+    """A seeded sequence of readings of a robot trotting in place, with noise: two feet
+    loaded, two in the air, switching every 0.1 s."""
+    rng = np.random.default_rng(seed)
+    q0 = np.asarray(nominal_joint_positions())
+    out = []
+    for k in range(n):
+        t = k * DT
+        stance = np.array([1, 0, 0, 1.0]) if (t // 0.1) % 2 == 0 else np.array([0, 1, 1, 0.0])
+        q = q0 + 0.05 * rng.standard_normal(12)
+        tau = stance_torques(q, np.eye(3), 60.0 * np.repeat(stance, 1)) + rng.standard_normal(12)
+        out.append((np.array([0.0, 0.0, GRAVITY]) + 0.3 * rng.standard_normal(3),
+                    0.05 * rng.standard_normal(3), q, 0.5 * rng.standard_normal(12), tau,
+                    stance, t))
+    return out
+
+
+def _batch_kf_update(x, P, y, rd):
+    """The batch Kalman update of the three axes' filters (the estimator's first form):
+    C per axis has rows p - p_Fi (4), v (1) and, for z only, p_Fi (4)."""
+    C = np.zeros((3, 9, 6))
+    for a in range(3):
+        for i in range(4):
+            C[a, i, 0], C[a, i, 2 + i] = 1.0, -1.0
+            if a == 2:
+                C[a, 5 + i, 2 + i] = 1.0
+        C[a, 4, 1] = 1.0
+    S = C @ P @ C.transpose(0, 2, 1) + np.stack([np.diag(r) for r in rd])
+    K = P @ C.transpose(0, 2, 1) @ np.linalg.inv(S)
+    x = x + (K @ (y - (C @ x[:, :, None])[:, :, 0])[:, :, None])[:, :, 0]
+    return x, P - K @ C @ P
+
+
+def test_sequential_scalar_updates_give_the_batch_posterior():
+    # The kernel's KF processes the measurements one scalar at a time; with independent
+    # noises that is the batch update exactly (up to rounding).
+    from drake_qmpc.core.kinematic_inertial import _kf_measure
+
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((3, 6, 6))
+    P = A @ A.transpose(0, 2, 1) + 0.1 * np.eye(6)
+    P[1] = P[0]  # x and y share their covariance in the filter
+    x = rng.standard_normal((3, 6))
+    y = rng.standard_normal((3, 9))
+    y[:2, 5:] = 0.0
+    rd = np.abs(rng.standard_normal((3, 9))) + 0.01
+    rd[1] = rd[0]
+    rd[:2, 5:] = 1.0
+    want_x, want_P = _batch_kf_update(x, P, y, rd)
+    for axes, n, Pa in ((slice(0, 2), 2, P[0].copy()), (slice(2, 3), 1, P[2].copy())):
+        xs = x[axes].copy()
+        meas = [(0, i) for i in range(4)] + [(1, 0)]
+        if n == 1:
+            meas += [(2, i) for i in range(4)]
+        for j, (kind, i) in enumerate(meas):
+            _kf_measure(Pa, xs, n, kind, i, np.ascontiguousarray(y[axes, j]), rd[axes][0, j])
+        np.testing.assert_allclose(xs, want_x[axes], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(Pa, want_P[axes][0], rtol=1e-9, atol=1e-9)
+    # ... and a wrong variance would not (the test can fail).
+    xs = x[2:3].copy()
+    _kf_measure(P[2].copy(), xs, 1, 1, 0, np.ascontiguousarray(y[2:3, 4]), 2 * rd[2, 4])
+    assert not np.allclose(xs[0, 1], want_x[2, 1], rtol=1e-6)
+
+
+def test_the_compiled_kernel_equals_its_python_source():
+    # The same tick, compiled and as plain Python (the fallback without numba).
+    from drake_qmpc.core import jit
+    from drake_qmpc.core.kinematic_inertial import _step_kernel
+
+    filt = make_filter()
+    s = filt.initial_state(standing_state())
+    for accel, gyro, q, qd, tau, stance, t in _trotting_inputs(1, n=60):
+        args = (s, accel, gyro, q, qd, tau, stance, t, filt._prm, filt._fk, filt._grav,
+                filt._signs, filt._lay)
+        est_c, feet_c, est_p, feet_p = (np.zeros(STATE.size), np.zeros(12),
+                                        np.zeros(STATE.size), np.zeros(12))
+        got = _step_kernel(*args, est_c, feet_c)
+        want = (_step_kernel.py_func if jit.COMPILED else _step_kernel)(*args, est_p, feet_p)
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(est_c, est_p, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(feet_c, feet_p, rtol=1e-12, atol=1e-12)
+        s = got
+
+
+def test_step_writes_the_estimate_and_the_feet_of_the_new_state():
+    from drake_qmpc.core.estimation import contact_points_world
+
+    filt = make_filter()
+    s = filt.initial_state(standing_state(p=(0.1, -0.2, 0.31)))
+    for accel, gyro, q, qd, tau, stance, t in _trotting_inputs(2, n=40):
+        est, feet = np.full(STATE.size, np.nan), np.full(12, np.nan)
+        s = filt.step_arrays(s, accel, gyro, q, qd, tau, stance, t, est, feet)
+        np.testing.assert_array_equal(est, filt.estimate(s, q))
+        np.testing.assert_allclose(feet, contact_points_world(est, DEFAULT_GEOMETRY).reshape(-1),
+                                   rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(est[STATE.q], q)
+    assert np.all(np.isfinite(s[FILTER_STATE.cov]))
