@@ -323,7 +323,9 @@ class Sensors(Diagram):
                 value = np.zeros(3)
             else:
                 value = np.asarray(delay.get_input_port().Eval(ctx), dtype=float)
-            ctx.SetDiscreteState(np.tile(value, self._n_delay))
+            # (a DiscreteTimeDelay of n steps holds n + 1 samples)
+            ctx.SetDiscreteState(np.tile(value, ctx.get_discrete_state_vector().size()
+                                         // value.size))
 
 
 def delayed_input(b: DiagramBuilder, owner: Sensors, port, size: int, kind: str,
