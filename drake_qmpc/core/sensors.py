@@ -43,7 +43,7 @@ STREAM_IMU, STREAM_ENCODER, STREAM_TORQUE, STREAM_MOCAP, STREAM_IMU_BIAS = 1, 2,
 
 
 #: Samples per block of :func:`standard_normals`.
-_BLOCK = 256
+_BLOCK = SAMPLES_PER_BLOCK = 256
 
 
 @functools.lru_cache(maxsize=64)
@@ -66,16 +66,22 @@ def _walk_block(seed: int, stream: int, block: int, width: int) -> np.ndarray:
 _WALK_STARTS: dict[tuple[int, int, int], list[np.ndarray]] = {}
 
 
-def random_walk(seed: int, stream: int, k: int, width: int) -> np.ndarray:
-    """``sum_{i < k} n_i`` of standard normal draws (``width`` each): a unit random walk
-    at step ``k`` (0 at k = 0), a pure function of its arguments (memoized by blocks)."""
+def _walk_start(seed: int, stream: int, block: int, width: int) -> np.ndarray:
+    """The unit random walk at the first sample of ``block``."""
     key = (int(seed), int(stream), int(width))
-    block, i = divmod(int(k), _BLOCK)
     starts = _WALK_STARTS.setdefault(key, [np.zeros(width)])
     while len(starts) <= block:
         j = len(starts) - 1
         starts.append(starts[j] + _walk_block(*key[:2], j, width)[_BLOCK])
-    return starts[block] + _walk_block(key[0], key[1], block, key[2])[i]
+    return starts[block]
+
+
+def random_walk(seed: int, stream: int, k: int, width: int) -> np.ndarray:
+    """``sum_{i < k} n_i`` of standard normal draws (``width`` each): a unit random walk
+    at step ``k`` (0 at k = 0), a pure function of its arguments (memoized by blocks)."""
+    block, i = divmod(int(k), _BLOCK)
+    return (_walk_start(seed, stream, block, width)
+            + _walk_block(int(seed), int(stream), block, int(width))[i])
 
 
 def standard_normals(seed: int, stream: int, k: int, width: int) -> np.ndarray:
@@ -292,6 +298,32 @@ def imu_scales(cfg: ImuConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     step = np.repeat([bias_step_std(cfg.accel_bias_random_walk, dt),
                       bias_step_std(cfg.gyro_bias_random_walk, dt)], 3)
     return white, np.concatenate([cfg.accel_bias, cfg.gyro_bias]).astype(float), step
+
+
+def imu_noise_rows(cfg: ImuConfig, seed: int, block: int) -> tuple[np.ndarray, np.ndarray]:
+    """The IMU's bias-walk and white-noise terms of the samples ``k`` of ``block`` (rows
+    ``k - block * SAMPLES_PER_BLOCK``), (SAMPLES_PER_BLOCK, 6) each [accel, gyro]: row by
+    row the values :func:`imu_sample` adds, so ``((u + constant) + walk) + white`` is its
+    sample bit for bit (the sensor systems add them in C++, a row per sample)."""
+    white, _, step = imu_scales(cfg)
+    walk = step * (_walk_start(seed, STREAM_IMU_BIAS, block, 6)
+                   + _walk_block(int(seed), STREAM_IMU_BIAS, block, 6)[:_BLOCK])
+    return walk, white * _normal_block(int(seed), STREAM_IMU, block, 6)
+
+
+def encoder_noise_rows(cfg: EncoderConfig, seed: int, block: int, n: int
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """The encoders' angle and rate noise of the samples of ``block``
+    (SAMPLES_PER_BLOCK, n) each, as :func:`encoder_sample` adds them (zeros without
+    noise)."""
+    normals = _normal_block(int(seed), STREAM_ENCODER, block, 2 * n)
+    return cfg.position_noise * normals[:, :n], cfg.velocity_noise * normals[:, n:]
+
+
+def torque_noise_rows(cfg: TorqueSensorConfig, seed: int, block: int, n: int) -> np.ndarray:
+    """The torque measurement's white noise of the samples of ``block``
+    (SAMPLES_PER_BLOCK, n), as :func:`torque_sample` adds it after the bias."""
+    return cfg.noise * _normal_block(int(seed), STREAM_TORQUE, block, n)
 
 
 def quantize(q: np.ndarray, counts_per_rev: int) -> np.ndarray:

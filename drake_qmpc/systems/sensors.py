@@ -22,30 +22,35 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import (
     BasicVector,
     Diagram,
     DiagramBuilder,
     LeafSystem,
-    ValueProducer,
 )
-from pydrake.systems.primitives import DiscreteTimeDelay
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    Demultiplexer,
+    DiscreteTimeDelay,
+    Gain,
+    Multiplexer,
+)
 from pydrake.systems.sensors import Accelerometer, Gyroscope
 
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.sensors import (
-    ImuConfig,
     LatencyConfig,
     MocapConfig,
     SensorsConfig,
+    SAMPLES_PER_BLOCK,
     delay_steps,
-    encoder_sample,
-    imu_sample,
+    encoder_noise_rows,
+    imu_noise_rows,
     imu_scales,
     mocap_capture,
-    torque_sample,
+    torque_noise_rows,
 )
 
 #: The Sensors diagram's output ports.
@@ -57,80 +62,68 @@ def _step_of(t: float, period: float) -> int:
     return int(math.floor(t / period + 1e-6))
 
 
-def _cache_of(system, name, size, calc, prerequisites):
-    return system.DeclareCacheEntry(
-        name, ValueProducer(allocate=AbstractValue.Make(np.zeros(size)).Clone, calc=calc),
-        prerequisites_of_calc=prerequisites)
+class SensorNoise(LeafSystem):
+    """The onboard sensors' noise terms of sample ``k = floor(t / period)``: one output
+    ``noise``, the concatenation of ``terms`` (name, size), a function of the time only.
 
-
-class ImuNoise(LeafSystem):
-    """The IMU's errors on the true specific force and angular velocity.
-
-    Inputs ``accel_true``, ``gyro_true`` (3 each, IMU frame); outputs ``accel``, ``gyro``.
-    Stateless: the bias random walk at sample k is a pure function of the seed and k
-    (:func:`drake_qmpc.core.sensors.imu_sample`).
+    A term of sample k is row ``k mod SAMPLES_PER_BLOCK`` of ``rows(block)`` (a
+    (SAMPLES_PER_BLOCK, size) array, a pure function of the block; the last block is
+    memoized), so a sample costs one row lookup; C++ adders put the terms on the true
+    signals (:class:`Sensors`).
     """
 
-    def __init__(self, cfg: ImuConfig, seed: int):
+    def __init__(self, period: float, terms):
         super().__init__()
-        self._cfg, self._seed = cfg, int(seed)
-        self._scales = imu_scales(cfg)
-        self._accel_in = self.DeclareVectorInputPort("accel_true", 3)
-        self._gyro_in = self.DeclareVectorInputPort("gyro_true", 3)
-        self._cache = _cache_of(self, "sample", 6, self._CalcSample, {
-            self.time_ticket(), self.input_port_ticket(self._accel_in.get_index()),
-            self.input_port_ticket(self._gyro_in.get_index())})
-        deps = {self._cache.ticket()}
-        self.DeclareVectorOutputPort("accel", 3, lambda c, o: o.SetFromVector(
-            self._cache.Eval(c)[0:3]), prerequisites_of_calc=deps)
-        self.DeclareVectorOutputPort("gyro", 3, lambda c, o: o.SetFromVector(
-            self._cache.Eval(c)[3:6]), prerequisites_of_calc=deps)
+        self._period = float(period)
+        self._terms = tuple(terms)  # (name, size, rows(block) -> (SAMPLES_PER_BLOCK, size))
+        self._memo = (-1, None)
+        size = sum(n for _, n, _ in self._terms)
+        self.DeclareVectorOutputPort("noise", size, self._CalcNoise,
+                                     prerequisites_of_calc={self.time_ticket()})
 
-    def _CalcSample(self, context, value):
-        k = _step_of(context.get_time(), self._cfg.period)
-        accel, gyro = imu_sample(self._accel_in.Eval(context), self._gyro_in.Eval(context),
-                                 self._cfg, self._seed, k, self._scales)
-        value.set_value(np.concatenate([accel, gyro]))
+    @property
+    def sizes(self) -> list[int]:
+        return [n for _, n, _ in self._terms]
+
+    def block_rows(self, block: int) -> np.ndarray:
+        """(SAMPLES_PER_BLOCK, size): every term of the samples of ``block``."""
+        rows = np.hstack([rows_of(block) for _, _, rows_of in self._terms])
+        rows.setflags(write=False)
+        return rows
+
+    def _CalcNoise(self, context, output: BasicVector):
+        block, i = divmod(int(math.floor(context.get_time() / self._period + 1e-6)),
+                          SAMPLES_PER_BLOCK)
+        memo_block, rows = self._memo
+        if memo_block != block:
+            rows = self.block_rows(block)
+            self._memo = (block, rows)  # one assignment: safe across threads
+        output.SetFromVector(rows[i])
 
 
-class JointSensors(LeafSystem):
-    """Encoders and torque measurement.
+#: 1.5 * 2^52: for |y| < 2^51, ``(y + _RINT) - _RINT`` is y rounded to the nearest
+#: integer, ties to even (IEEE double arithmetic), i.e. ``np.rint(y)``.
+_RINT = 1.5 * 2.0**52
 
-    Inputs ``plant_state`` (the canonical state layout), ``applied_torques`` (12,
-    canonical); outputs ``joint_q``, ``joint_v``, ``joint_tau``.
-    """
 
-    def __init__(self, model: QuadrupedModel, cfg: SensorsConfig):
-        super().__init__()
-        layout = model.state_layout
-        self._q, self._qd = layout.q, layout.qd
-        n = layout.q.stop - layout.q.start
-        self._cfg, self._seed = cfg, int(cfg.seed)
-        self._period = cfg.imu.period
-        self._state_in = self.DeclareVectorInputPort("plant_state", layout.size)
-        self._tau_in = self.DeclareVectorInputPort("applied_torques", n)
-        self._enc = _cache_of(self, "encoders", 2 * n, self._CalcEncoders, {
-            self.time_ticket(), self.input_port_ticket(self._state_in.get_index())})
-        deps = {self._enc.ticket()}
-        self.DeclareVectorOutputPort("joint_q", n, lambda c, o: o.SetFromVector(
-            self._enc.Eval(c)[:n]), prerequisites_of_calc=deps)
-        self.DeclareVectorOutputPort("joint_v", n, lambda c, o: o.SetFromVector(
-            self._enc.Eval(c)[n:]), prerequisites_of_calc=deps)
-        self.DeclareVectorOutputPort(
-            "joint_tau", n, self._CalcTau,
-            prerequisites_of_calc={self.time_ticket(),
-                                   self.input_port_ticket(self._tau_in.get_index())})
-
-    def _CalcEncoders(self, context, value):
-        x = self._state_in.Eval(context)
-        k = _step_of(context.get_time(), self._period)
-        q, v = encoder_sample(x[self._q], x[self._qd], self._cfg.encoders, self._seed, k)
-        value.set_value(np.concatenate([q, v]))
-
-    def _CalcTau(self, context, output: BasicVector):
-        k = _step_of(context.get_time(), self._period)
-        output.SetFromVector(torque_sample(self._tau_in.Eval(context), self._cfg.torque,
-                                           self._seed, k))
+def quantizer(b: DiagramBuilder, n: int, counts_per_rev: int):
+    """The encoders' count in C++ (no Python per sample): the (input, output) ports of
+    ``((u / lsb + _RINT) - _RINT) lsb``, bit for bit
+    :func:`drake_qmpc.core.sensors.quantize` (``np.rint(u * (1 / lsb)) * lsb``, for
+    angles below 2^51 counts)."""
+    lsb = 2.0 * math.pi / counts_per_rev
+    to_counts = b.AddNamedSystem("encoder_counts", Gain(1.0 / lsb, n))
+    port = to_counts.get_output_port()
+    for sign in (1.0, -1.0):
+        add = b.AddNamedSystem(f"encoder_round{'_back' if sign < 0 else ''}", Adder(2, n))
+        shift = b.AddNamedSystem(f"encoder_round_shift{'_back' if sign < 0 else ''}",
+                                 ConstantVectorSource(np.full(n, sign * _RINT)))
+        b.Connect(port, add.get_input_port(0))
+        b.Connect(shift.get_output_port(), add.get_input_port(1))
+        port = add.get_output_port()
+    to_angle = b.AddNamedSystem("encoder_angles", Gain(lsb, n))
+    b.Connect(port, to_angle.get_input_port())
+    return to_counts.get_input_port(), to_angle.get_output_port()
 
 
 class MotionCapture(LeafSystem):
@@ -254,6 +247,8 @@ class Sensors(Diagram):
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
         self._n_delay = n_delay
+        # the noise terms: (name, size, the adder's input, rows(block)), one SensorNoise
+        noise = []
 
         def delayed(port, size, kind):
             if n_delay == 0:
@@ -275,26 +270,79 @@ class Sensors(Diagram):
                           "body_spatial_accelerations")
             b.ConnectInput(poses, gyr.get_body_poses_input_port())
             b.ConnectInput(velocities, gyr.get_body_velocities_input_port())
-            imu = b.AddNamedSystem("imu", ImuNoise(cfg.imu, cfg.seed))
+            # accel, gyro = ((true + constant bias) + bias walk) + white noise
+            true = b.AddNamedSystem("imu_true", Multiplexer([3, 3]))
             b.Connect(delayed(acc.get_measurement_output_port(), 3, "accel"),
-                      imu.GetInputPort("accel_true"))
+                      true.get_input_port(0))
             b.Connect(delayed(gyr.get_measurement_output_port(), 3, "gyro"),
-                      imu.GetInputPort("gyro_true"))
-            for name in ("accel", "gyro"):
+                      true.get_input_port(1))
+            imu = b.AddNamedSystem("imu", Adder(4, 6))
+            constant = b.AddNamedSystem("imu_bias", ConstantVectorSource(
+                imu_scales(cfg.imu)[1]))
+            b.Connect(true.get_output_port(), imu.get_input_port(0))
+            b.Connect(constant.get_output_port(), imu.get_input_port(1))
+            noise.append(("imu_walk", 6, imu.get_input_port(2),
+                          lambda k, c=cfg.imu, s=cfg.seed: imu_noise_rows(c, s, k)[0]))
+            noise.append(("imu_white", 6, imu.get_input_port(3),
+                          lambda k, c=cfg.imu, s=cfg.seed: imu_noise_rows(c, s, k)[1]))
+            split = b.AddNamedSystem("imu_split", Demultiplexer([3, 3]))
+            b.Connect(imu.get_output_port(), split.get_input_port())
+            for i, name in enumerate(("accel", "gyro")):
                 if name in outputs:
-                    b.ExportOutput(imu.GetOutputPort(name), name)
-        joint_outputs = [o for o in ("joint_q", "joint_v", "joint_tau") if o in outputs]
+                    b.ExportOutput(split.get_output_port(i), name)
         plant_state = None
-        if joint_outputs:
-            joints = b.AddNamedSystem("joint_sensors", JointSensors(model, cfg))
-            plant_state = b.ExportInput(
-                delayed_input(b, self, joints.GetInputPort("plant_state"), layout.size,
-                              "state", step, n_delay), "plant_state")
-            b.ExportInput(delayed_input(b, self, joints.GetInputPort("applied_torques"),
-                                        n_joints, "torque", step, n_delay),
-                          "applied_torques")
-            for name in joint_outputs:
-                b.ExportOutput(joints.GetOutputPort(name), name)
+        enc = cfg.encoders
+        if "joint_q" in outputs or "joint_v" in outputs:
+            # the canonical state [quat, p, q, w, v, qd] -> q, qd (in C++: bit for bit)
+            L = layout
+            if not (L.quat.stop == L.p.start and L.p.stop == L.q.start
+                    and L.q.stop == L.w.start and L.w.stop == L.v.start
+                    and L.v.stop == L.qd.start and L.qd.stop == L.size):
+                raise ValueError("Sensors: the state layout is not [quat, p, q, w, v, qd]")
+            joints = b.AddNamedSystem("joint_state", Demultiplexer(
+                [L.q.start, n_joints, L.qd.start - L.q.stop, n_joints]))
+            plant_state = b.ExportInput(delayed_input(b, self, joints.get_input_port(),
+                                                      layout.size, "state", step, n_delay),
+                                        "plant_state")
+            noisy = enc.position_noise > 0 or enc.velocity_noise > 0
+            for name, i, which in (("joint_q", 1, 0), ("joint_v", 3, 1)):
+                if name not in outputs:
+                    continue
+                signal = joints.get_output_port(i)
+                if noisy:  # true + noise
+                    add = b.AddNamedSystem(f"{name}_noise", Adder(2, n_joints))
+                    b.Connect(signal, add.get_input_port(0))
+                    noise.append((name, n_joints, add.get_input_port(1),
+                                  lambda k, w=which: encoder_noise_rows(
+                                      enc, cfg.seed, k, n_joints)[w]))
+                    signal = add.get_output_port()
+                if name == "joint_q" and enc.counts_per_rev > 0:
+                    counts_in, counts_out = quantizer(b, n_joints, enc.counts_per_rev)
+                    b.Connect(signal, counts_in)
+                    signal = counts_out
+                b.ExportOutput(signal, name)
+        if "joint_tau" in outputs:
+            # (true + bias) + white noise
+            terms = [cfg.torque.bias != 0, cfg.torque.noise > 0]
+            tau = b.AddNamedSystem("joint_tau_noise", Adder(1 + sum(terms), n_joints))
+            b.ExportInput(delayed_input(b, self, tau.get_input_port(0), n_joints, "torque",
+                                        step, n_delay), "applied_torques")
+            if terms[0]:
+                bias = b.AddNamedSystem("torque_bias", ConstantVectorSource(
+                    np.full(n_joints, float(cfg.torque.bias))))
+                b.Connect(bias.get_output_port(), tau.get_input_port(1))
+            if terms[1]:
+                noise.append(("joint_tau", n_joints, tau.get_input_port(1 + terms[0]),
+                              lambda k: torque_noise_rows(cfg.torque, cfg.seed, k,
+                                                          n_joints)))
+            b.ExportOutput(tau.get_output_port(), "joint_tau")
+        if noise:
+            source = b.AddNamedSystem("sensor_noise", SensorNoise(
+                cfg.imu.period, [(name, n, rows) for name, n, _, rows in noise]))
+            split = b.AddNamedSystem("sensor_noise_split", Demultiplexer(source.sizes))
+            b.Connect(source.get_output_port(), split.get_input_port())
+            for i, (_, _, port, _) in enumerate(noise):
+                b.Connect(split.get_output_port(i), port)
         if "mocap_pose" in outputs or "mocap_valid" in outputs:
             mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed))
             # Motion capture has its own latency: it reads the undelayed state.
