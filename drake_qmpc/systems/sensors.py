@@ -12,9 +12,16 @@
 The IMU frame is the base body's frame (at its origin). The onboard sensors are sampled
 when read: a reading at time t is the true signal at t (or at t - ``latency.sensing``, through
 a delay line at the plant's step) plus the noise of sample ``k = floor(t / period)``
-(:mod:`drake_qmpc.core.sensors`); the IMU's bias random walk is discrete state, stepped at
-the IMU's rate. Motion capture is discrete state too: captured at its rate, released
-``mocap.latency_s`` later.
+(:mod:`drake_qmpc.core.sensors`: the IMU's bias random walk too is a pure function of the
+seed and k, so they hold no state). Motion capture is discrete state: captured at its
+rate, released ``mocap.latency_s`` later.
+
+The onboard sensors run at 500 Hz in the closed loop, so their Python is kept to one
+callback per sample: :class:`SensorNoise` looks up the sample's noise row (every term of
+every sensor, drawn a block of samples at a time), and Drake's C++ primitives (``Adder``,
+``Demultiplexer``, ``Gain``) add it to the true signals and count the encoders, in the
+order of operations of :mod:`drake_qmpc.core.sensors`'s ``*_sample`` functions (so the
+outputs are theirs bit for bit).
 """
 
 from __future__ import annotations
@@ -41,10 +48,10 @@ from pydrake.systems.sensors import Accelerometer, Gyroscope
 
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.sensors import (
+    SAMPLES_PER_BLOCK,
     LatencyConfig,
     MocapConfig,
     SensorsConfig,
-    SAMPLES_PER_BLOCK,
     delay_steps,
     encoder_noise_rows,
     imu_noise_rows,
@@ -92,8 +99,7 @@ class SensorNoise(LeafSystem):
         return rows
 
     def _CalcNoise(self, context, output: BasicVector):
-        block, i = divmod(int(math.floor(context.get_time() / self._period + 1e-6)),
-                          SAMPLES_PER_BLOCK)
+        block, i = divmod(_step_of(context.get_time(), self._period), SAMPLES_PER_BLOCK)
         memo_block, rows = self._memo
         if memo_block != block:
             rows = self.block_rows(block)

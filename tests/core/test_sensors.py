@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.sensors import (
+    SAMPLES_PER_BLOCK,
     EncoderConfig,
     ImuConfig,
     LatencyConfig,
@@ -14,11 +15,14 @@ from drake_qmpc.core.sensors import (
     SensorsConfig,
     TorqueSensorConfig,
     delay_steps,
+    encoder_noise_rows,
     encoder_sample,
     imu_bias,
+    imu_noise_rows,
     imu_sample,
     mocap_capture,
     quantize,
+    torque_noise_rows,
     torque_sample,
 )
 
@@ -133,3 +137,65 @@ def test_latency_is_nonnegative_and_rounds_to_steps():
     with pytest.raises(ValueError, match="sensing must be >= 0"):
         LatencyConfig(sensing=-0.001).validate()
     assert delay_steps(0.0, 0.001) == 0 and delay_steps(0.0024, 0.001) == 2
+
+
+# Samples recorded at main ecb4d56 (seed 3, the default sensors, a torque bias of 0.05):
+# k -> accel, gyro, joint_q[4], joint_v[7], joint_tau[10] for the true signals below. A
+# change of the noise (its streams, its order of operations) fails here.
+RECORDED = {
+    0: ([0.09778815301552164, -0.25209587888975515, 9.840562771290134],
+        [0.0031363707607605686, 0.020029658777785266, -0.04094511426383482],
+        -0.2726650850466727, 0.5507551431969189, 4.199013640534168),
+    1: ([0.16389026906479315, -0.26847821241743497, 9.79785845938158],
+        [0.0022023860306980766, 0.024017325981250073, -0.0362236422634241],
+        -0.2726650850466727, 0.5253610772850453, 4.031910589098423),
+    255: ([0.12429648321391991, -0.24742843821558694, 9.868284982376105],
+          [0.011930008223631043, 0.020439129914287684, -0.02655687244416652],
+          -0.2722815898497013, 0.5263727702689431, 4.189923051433231),
+    256: ([0.1496097517400929, -0.2513485130578347, 9.849857844399216],
+          [0.010804341657808024, 0.015785968698636584, -0.0363149710488476],
+          -0.2726650850466727, 0.5845352570970737, 4.011355440457302),
+    1000: ([0.11060625140962958, -0.27959153190105634, 9.854481589326005],
+           [0.006634191636574518, 0.01631005567834098, -0.03698951046052899],
+           -0.2726650850466727, 0.5663317849346188, 4.008994333487826),
+}
+
+
+@pytest.mark.parametrize("k", sorted(RECORDED))
+def test_sensor_samples_match_the_recorded_values(k):
+    cfg = SensorsConfig(seed=3)
+    cfg.torque.bias = 0.05
+    q, v, tau = np.linspace(-1, 1, 12), np.linspace(-2, 2, 12), np.linspace(-5, 5, 12)
+    accel, gyro = imu_sample(np.array([0.1, -0.2, 9.8]), np.array([0.01, 0.02, -0.03]),
+                             cfg.imu, 3, k)
+    qq, vv = encoder_sample(q, v, cfg.encoders, 3, k)
+    tt = torque_sample(tau, cfg.torque, 3, k)
+    a, g, q4, v7, t10 = RECORDED[k]
+    np.testing.assert_allclose(accel, a, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(gyro, g, rtol=0, atol=1e-12)
+    np.testing.assert_allclose([qq[4], vv[7], tt[10]], [q4, v7, t10], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("block", [0, 3])
+def test_noise_rows_of_a_block_are_the_samples_noise(block):
+    """The blocks of noise rows the sensor systems add (in C++) give the samples of
+    imu_sample / encoder_sample / torque_sample bit for bit."""
+    cfg = SensorsConfig(seed=4)
+    cfg.torque.bias = -0.02
+    walk, white = imu_noise_rows(cfg.imu, 4, block)
+    enc_q, enc_v = encoder_noise_rows(cfg.encoders, 4, block, 12)
+    tau_n = torque_noise_rows(cfg.torque, 4, block, 12)
+    constant = np.concatenate([cfg.imu.accel_bias, cfg.imu.gyro_bias])
+    rng = np.random.default_rng(1)
+    for i in (0, 1, 100, SAMPLES_PER_BLOCK - 1):
+        k = block * SAMPLES_PER_BLOCK + i
+        u, q, v, tau = rng.normal(size=6), rng.normal(size=12), rng.normal(size=12), \
+            rng.normal(size=12)
+        accel, gyro = imu_sample(u[:3], u[3:], cfg.imu, 4, k)
+        assert np.array_equal(np.concatenate([accel, gyro]),
+                              ((u + constant) + walk[i]) + white[i])
+        qq, vv = encoder_sample(q, v, cfg.encoders, 4, k)
+        assert np.array_equal(qq, quantize(q + enc_q[i], cfg.encoders.counts_per_rev))
+        assert np.array_equal(vv, v + enc_v[i])
+        assert np.array_equal(torque_sample(tau, cfg.torque, 4, k),
+                              (tau + cfg.torque.bias) + tau_n[i])
