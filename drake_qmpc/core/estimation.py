@@ -13,11 +13,10 @@ import numpy as np
 
 from drake_qmpc.core.kinematic_inertial import KinematicInertialConfig
 from drake_qmpc.core.layout import STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import LegGeometry, foot_positions
+from drake_qmpc.core.leg_kinematics import LegGeometry, feet_in_world
 from drake_qmpc.core.mocap_imu import MocapImuConfig
 from drake_qmpc.core.so3 import (
     exp_so3,
-    quat_to_rotation_floats,
     quat_wxyz_to_rotation,
     rotation_to_quat_wxyz,
 )
@@ -152,12 +151,6 @@ def contact_points_world(x: np.ndarray, geom: LegGeometry,
     """(4, 3) ground contact points of the feet in world: ``p_WB + R_WB p_BF`` (the foot
     sphere's center) minus the foot radius along z, from a plant-layout state x."""
     xs = np.asarray(x, dtype=float).tolist()
-    r = quat_to_rotation_floats(xs[layout.quat])
-    px, py, pz = xs[layout.p]
-    pz -= geom.foot_radius
-    out = []
-    for fx, fy, fz in foot_positions(xs[layout.q], geom):
-        out.append((px + (r[0] * fx + r[1] * fy + r[2] * fz),
-                    py + (r[3] * fx + r[4] * fy + r[5] * fz),
-                    pz + (r[6] * fx + r[7] * fy + r[8] * fz)))
-    return np.array(out)
+    out = np.empty(12)
+    feet_in_world(xs[layout.quat], xs[layout.p], xs[layout.q], geom._fk, geom.foot_radius, out)
+    return out.reshape(4, 3)

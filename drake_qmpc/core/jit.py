@@ -1,20 +1,25 @@
-"""Compiled kernels for the 500 Hz paths: numba's ``njit`` over plain-Python source.
+"""Compiled kernels for the 500 Hz paths: numba over plain-Python source.
 
-A kernel here is ordinary Python on floats, tuples and numpy arrays, written in the subset
+A kernel is ordinary Python on floats, tuples and numpy arrays, written in the subset
 numba compiles (no dataclasses, no exceptions caught by class). :func:`njit` compiles it
 (nopython mode, cached on disk next to the module, so a process after the first loads it
 in milliseconds); the plain function stays reachable as ``kernel.py_func`` (tests run both
-and compare). Without numba, :func:`njit` returns the function itself: the same results,
-some ten times slower, with one warning.
+and compare). The shared formulas a kernel calls (leg kinematics, rotations, the legs'
+gravity torques, the feet in world) are marked :func:`jitable`: called from Python they
+are the plain functions, at Python's speed and with no dispatch; called from a kernel
+they are compiled into it. One source for both.
 
-A kernel may call only other kernels (functions passed through :func:`njit`): the shared
-formulas (leg kinematics, rotations, gravity torques) are compiled from their one source,
-:func:`compiled`.
+Without numba, both decorators return the function itself: the same results, the kernels
+some ten times slower, with one warning.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import logging
+import os
+import pathlib
 
 try:
     import numba
@@ -28,7 +33,8 @@ _warned = False
 
 
 def njit(fn):
-    """``fn`` compiled by numba (cached on disk), or ``fn`` itself without numba."""
+    """``fn`` compiled by numba (cached on disk: :func:`cache_dir`), or ``fn`` itself
+    without numba."""
     if numba is None:
         global _warned
         if not _warned:
@@ -37,15 +43,50 @@ def njit(fn):
                 "numba is not installed: the 500 Hz estimator kernels run as plain Python "
                 "(same results, ~10x slower); pip install numba")
         return fn
-    return numba.njit(cache=True)(fn)
+    path = cache_dir()
+    if path is None:
+        return numba.njit(fn)
+    # numba keys its cache on the kernel's own file, not on the jitable formulas it
+    # inlines from other files: the folder is keyed on every core source instead, so an
+    # edit anywhere under core/ compiles afresh. CACHE_DIR is set only while the kernel
+    # is declared (its cache locator is chosen then).
+    saved = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = path
+    try:
+        return numba.njit(cache=True)(fn)
+    finally:
+        numba.config.CACHE_DIR = saved
 
 
-_COMPILED: dict = {}
+@functools.lru_cache(maxsize=1)
+def cache_dir() -> str | None:
+    """The folder of the compiled kernels: ``$NUMBA_CACHE_DIR`` (or
+    ``$XDG_CACHE_HOME``, ``~/.cache``) ``/drake_qmpc/<hash of drake_qmpc/core's sources>``;
+    None (compile in memory, every process) if it cannot be written."""
+    core = pathlib.Path(__file__).resolve().parent
+    digest = hashlib.sha1()
+    for src in sorted(core.glob("*.py")):
+        digest.update(src.name.encode())
+        digest.update(src.read_bytes())
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"))
+    path = os.path.join(base, "drake_qmpc", f"kernels-{digest.hexdigest()[:16]}")
+    try:
+        os.makedirs(path, exist_ok=True)
+        probe = os.path.join(path, f".probe-{os.getpid()}")
+        with open(probe, "w"):
+            pass
+        os.remove(probe)
+    except OSError:
+        return None
+    return path
 
 
-def compiled(fn):
-    """The kernel of a shared plain-Python formula (one compiled twin per function)."""
-    kernel = _COMPILED.get(fn)
-    if kernel is None:
-        kernel = _COMPILED[fn] = njit(fn)
-    return kernel
+def jitable(fn):
+    """``fn`` (a plain-Python formula) made callable from compiled kernels (numba's
+    ``register_jitable``); from Python it stays ``fn`` itself."""
+    if numba is None:
+        return fn
+    from numba.extending import register_jitable
+
+    return register_jitable(fn)

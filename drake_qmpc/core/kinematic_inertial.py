@@ -52,12 +52,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_qmpc.core.jit import compiled, njit
-from drake_qmpc.core.layout import STATE, VectorLayout
+from drake_qmpc.core.jit import jitable, njit
+from drake_qmpc.core.layout import STATE, VectorLayout, state_block_starts
 from drake_qmpc.core.leg_kinematics import (
     LEG_NAMES,
     LegGeometry,
     _fk_jac,
+    feet_in_world,
     foot_positions_and_jacobians,
 )
 from drake_qmpc.core.model import LegInertia
@@ -253,12 +254,7 @@ class KinematicInertialFilter:
             self._grav = np.array(leg_gravity_constants(self._inertia, geometry))
         else:
             self._grav = np.zeros((4, 19))
-        n_q = layout.q.stop - layout.q.start
-        if n_q != 12 or any(getattr(layout, b).stop - getattr(layout, b).start != n for b, n in (
-                ("quat", 4), ("p", 3), ("w", 3), ("v", 3), ("qd", 12))):
-            raise ValueError(f"layout {layout!r}: expected quat (4), p, w, v (3), q, qd (12)")
-        self._lay = np.array([layout.quat.start, layout.p.start, layout.q.start,
-                              layout.w.start, layout.v.start, layout.qd.start], dtype=np.int64)
+        self._lay = state_block_starts(layout)
 
     # -- initialization -------------------------------------------------------------
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
@@ -337,6 +333,7 @@ def _low_pass_gain(cutoff_hz: float, period: float) -> float:
     return 1.0 if cutoff_hz <= 0 else 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * period)
 
 
+@jitable
 def _vertical_foot_force(J, tau, r) -> float:
     """The vertical (world) ground force on a foot that the joint torques ``tau`` (3)
     hold, ``f = -J^-T tau`` in B, rotated by ``r`` (row-major R_WB) [N]; NaN at a
@@ -364,6 +361,7 @@ def fused_contact_probability(f_z: float, scheduled_stance: bool,
     return _contact_probability(f_z, prior, c.contact_force_threshold, c.contact_force_width)
 
 
+@jitable
 def _contact_probability(f_z: float, prior: float, threshold: float, width: float) -> float:
     """:func:`fused_contact_probability` with the schedule's prior given."""
     if not math.isfinite(f_z):
@@ -391,11 +389,6 @@ _S_CONTACT, _S_TD = FILTER_STATE.contact.start, FILTER_STATE.touchdown.start
 _S_PROB = FILTER_STATE.probability.start
 _EMPTY = np.zeros(0)
 
-_fk_jac_k = compiled(_fk_jac)
-_rotation_k = compiled(quat_to_rotation_floats)
-_leg_gravity_k = compiled(_leg_gravity)
-_vertical_foot_force_k = compiled(_vertical_foot_force)
-_contact_probability_k = compiled(_contact_probability)
 
 
 def _f64(v) -> np.ndarray:
@@ -452,7 +445,7 @@ def _step_kernel(s, accel, gyro, q12, qd12, tau_m, stance, t, prm, fk, grav, sig
     # Attitude: Mahony's filter.
     qw, qx, qy, qz = s[_S_QUAT], s[_S_QUAT + 1], s[_S_QUAT + 2], s[_S_QUAT + 3]
     bx, by, bz = s[_S_BIAS], s[_S_BIAS + 1], s[_S_BIAS + 2]
-    r = _rotation_k((qw, qx, qy, qz))
+    r = quat_to_rotation_floats((qw, qx, qy, qz))
     wx, wy, wz = gyro[0] - bx, gyro[1] - by, gyro[2] - bz
     ox, oy, oz = wx, wy, wz  # bias-corrected rate, for the kinematics
     n = math.sqrt(ax * ax + ay * ay + az * az)
@@ -493,7 +486,7 @@ def _step_kernel(s, accel, gyro, q12, qd12, tau_m, stance, t, prm, fk, grav, sig
                       qw * hz + qx * hy - qy * hx + qz * cs)
     nq = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     qw, qx, qy, qz = qw / nq, qx / nq, qy / nq, qz / nq
-    r = _rotation_k((qw, qx, qy, qz))
+    r = quat_to_rotation_floats((qw, qx, qy, qz))
 
     # Legs: kinematics, ground forces and contacts.
     g_b0 = g_b1 = g_b2 = 0.0
@@ -509,14 +502,14 @@ def _step_kernel(s, accel, gyro, q12, qd12, tau_m, stance, t, prm, fk, grav, sig
     trust = np.zeros(4)
     for i in range(4):
         j = 3 * i
-        p, J = _fk_jac_k(q12[j], q12[j + 1], q12[j + 2], fk[i], True)
+        p, J = _fk_jac(q12[j], q12[j + 1], q12[j + 2], fk[i], True)
         t0, t1, t2 = tau_m[j], tau_m[j + 1], tau_m[j + 2]
         if prm[_GRAV] > 0:
-            tg = _leg_gravity_k(q12[j], q12[j + 1], q12[j + 2], g_b0, g_b1, g_b2, grav[i])
+            tg = _leg_gravity(q12[j], q12[j + 1], q12[j + 2], g_b0, g_b1, g_b2, grav[i])
             t0, t1, t2 = t0 - tg[0], t1 - tg[1], t2 - tg[2]
-        f_z = _vertical_foot_force_k(J, (t0, t1, t2), r)
+        f_z = _vertical_foot_force(J, (t0, t1, t2), r)
         prior = conf if stance[i] > 0.5 else 1.0 - conf
-        p_i = _contact_probability_k(f_z, prior, prm[_FTH], prm[_FW])
+        p_i = _contact_probability(f_z, prior, prm[_FTH], prm[_FW])
         out[_S_PROB + i] = p_i
         if out[_S_CONTACT + i] > 0.5:
             if p_i < prm[_OFF]:
@@ -679,15 +672,8 @@ def _write_estimate(s, q12, fk, rf, lay, est, feet):
             est[i_q + k] = q12[k]
             est[i_qd + k] = s[_S_QD + k]
     if feet.size > 0:
-        r = _rotation_k((s[_S_QUAT], s[_S_QUAT + 1], s[_S_QUAT + 2], s[_S_QUAT + 3]))
-        px, py, pz = s[_S_KF], s[_S_KF + _N_KF], s[_S_KF + 2 * _N_KF] - rf
-        for i in range(4):
-            j = 3 * i
-            p, _ = _fk_jac_k(q12[j], q12[j + 1], q12[j + 2], fk[i], False)
-            fx, fy, fz = p
-            feet[j] = px + (r[0] * fx + r[1] * fy + r[2] * fz)
-            feet[j + 1] = py + (r[3] * fx + r[4] * fy + r[5] * fz)
-            feet[j + 2] = pz + (r[6] * fx + r[7] * fy + r[8] * fz)
+        feet_in_world((s[_S_QUAT], s[_S_QUAT + 1], s[_S_QUAT + 2], s[_S_QUAT + 3]),
+                      (s[_S_KF], s[_S_KF + _N_KF], s[_S_KF + 2 * _N_KF]), q12, fk, rf, feet)
 
 
 _kf_measure = njit(_kf_measure)

@@ -150,3 +150,18 @@ def log_layouts(joints: Sequence[str] = JOINT_NAMES) -> dict[str, VectorLayout]:
 
 #: The layout of every logged signal of the canonical joint names.
 LOG_LAYOUTS: dict[str, VectorLayout] = log_layouts()
+
+
+def state_block_starts(layout: VectorLayout):
+    """The starts of a state layout's blocks quat, p, q, w, v, qd (an int64 array: what
+    the compiled estimator kernels index the estimate by), checking their sizes (4, 3, 12,
+    3, 3, 12: a 12-joint quadruped)."""
+    import numpy as np
+
+    sizes = {"quat": 4, "p": 3, "q": 12, "w": 3, "v": 3, "qd": 12}
+    for block, n in sizes.items():
+        sl = layout.blocks.get(block)
+        if sl is None or sl.stop - sl.start != n:
+            raise ValueError(f"layout {layout!r}: expected the blocks quat (4), p, w, v (3), "
+                             f"q, qd (12)")
+    return np.array([layout.blocks[b].start for b in sizes], dtype=np.int64)

@@ -57,7 +57,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_qmpc.core.so3 import wrap_angle
+from drake_qmpc.core.jit import jitable
+from drake_qmpc.core.so3 import quat_to_rotation_floats, wrap_angle
 
 #: Leg order used everywhere (x forward, y left, z up): front-left, front-right, rear-left,
 #: rear-right.
@@ -279,6 +280,28 @@ def foot_positions_and_jacobians(q12, geom: LegGeometry = DEFAULT_GEOMETRY
     return [p for p, _ in legs], [J for _, J in legs]
 
 
+@jitable
+def feet_in_world(quat, p, q12, fk, foot_radius: float, out) -> None:
+    """The feet's ground contact points in world, ``p_WB + R_WB p_BF - r e_z`` (the foot
+    sphere's center less its radius along z), into ``out`` (12).
+
+    Args:
+        quat: the base's orientation (w, x, y, z); p: its position (x, y, z) [m].
+        q12: the 12 joint angles [rad]; fk: the legs' constants (``geom._fk``, or it as a
+            (4, 13) array); foot_radius: ``geom.foot_radius`` [m].
+    """
+    r = quat_to_rotation_floats(quat)
+    px, py, pz = p
+    pz = pz - foot_radius
+    for i in range(4):
+        j = 3 * i
+        f, _ = _fk_jac(q12[j], q12[j + 1], q12[j + 2], fk[i], False)
+        fx, fy, fz = f
+        out[j] = px + (r[0] * fx + r[1] * fy + r[2] * fz)
+        out[j + 1] = py + (r[3] * fx + r[4] * fy + r[5] * fz)
+        out[j + 2] = pz + (r[6] * fx + r[7] * fy + r[8] * fz)
+
+
 def leg_ik(p_feet, v_feet=None, *, damping: float = DLS_DAMPING,
            geom: LegGeometry = DEFAULT_GEOMETRY) -> tuple[list[float], list[float] | None]:
     """Analytic inverse kinematics of all legs, and the joint velocities that move the
@@ -434,6 +457,7 @@ def _damped_solve(J, v, damping: float) -> tuple[float, float, float]:
 _NO_JACOBIAN = (math.nan,) * 9
 
 
+@jitable
 def _fk_jac(q0: float, q1: float, q2: float, c: tuple, jacobian: bool):
     """Foot center (3 floats) and, if asked, the Jacobian (9 floats, row-major; else
     NaNs) of a leg with the constants ``c`` of :func:`_fk_consts`. Plain floats, no

@@ -1,5 +1,4 @@
-"""Motion capture fused with the IMU (pure Python floats): the paper's experimental
-estimator (Sec. IV-A: "motion capture fused with an IMU", velocities low-pass filtered).
+"""Motion capture fused with the IMU: the paper's experimental estimator (Sec. IV-A: "motion capture fused with an IMU", velocities low-pass filtered).
 
 Every IMU sample (500 Hz):
 
@@ -17,13 +16,23 @@ Every IMU sample (500 Hz):
 
 The velocities then go through the first-order low-pass of the estimator
 (:func:`drake_qmpc.core.estimation.low_pass_gain`).
+
+A tick (the fusion, the estimate, its feet in world) is one compiled kernel
+(:mod:`drake_qmpc.core.jit`) over this module's plain-Python source; the quaternion
+formulas are :mod:`drake_qmpc.core.so3`'s.
 """
 
 
-import math
+import functools
 from dataclasses import dataclass
 
-#: Size of :class:`FusionState` as a flat vector.
+import numpy as np
+
+from drake_qmpc.core.jit import njit
+from drake_qmpc.core.leg_kinematics import feet_in_world
+from drake_qmpc.core.so3 import quat_exp, quat_log, quat_mul, quat_normalized, quat_rotate
+
+#: Size of the fusion's state as a flat vector (:func:`fusion_initial`).
 FUSION_SIZE = 4 + 3 + 3 + 3 + 3 + 7
 
 
@@ -54,57 +63,6 @@ class MocapImuConfig:
             raise ValueError(f"position_std must be > 0, got {self.position_std}")
 
 
-# -- quaternions on floats (w, x, y, z) ----------------------------------------------------
-
-def quat_mul(a, b):
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw)
-
-
-def quat_exp(rx: float, ry: float, rz: float):
-    """The unit quaternion of the rotation vector (rx, ry, rz) [rad]."""
-    th = math.sqrt(rx * rx + ry * ry + rz * rz)
-    if th < 1e-12:
-        return (1.0, 0.5 * rx, 0.5 * ry, 0.5 * rz)
-    s = math.sin(0.5 * th) / th
-    return (math.cos(0.5 * th), s * rx, s * ry, s * rz)
-
-
-def quat_log(q):
-    """The rotation vector [rad] of a unit quaternion (the shorter way round)."""
-    w, x, y, z = q
-    if w < 0:
-        w, x, y, z = -w, -x, -y, -z
-    n = math.sqrt(x * x + y * y + z * z)
-    if n < 1e-12:
-        return (2.0 * x, 2.0 * y, 2.0 * z)
-    s = 2.0 * math.atan2(n, w) / n
-    return (s * x, s * y, s * z)
-
-
-def quat_normalized(q):
-    w, x, y, z = q
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    return (w / n, x / n, y / n, z / n)
-
-
-def rotate(q, v):
-    """R(q) v for a unit quaternion q."""
-    w, x, y, z = q
-    vx, vy, vz = v
-    # t = 2 (q_vec x v); v' = v + w t + q_vec x t
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    return (vx + w * tx + (y * tz - z * ty),
-            vy + w * ty + (z * tx - x * tz),
-            vz + w * tz + (x * ty - y * tx))
-
-
 # -- the filter --------------------------------------------------------------------------
 
 def fusion_initial(p, quat, velocity_var: float = 1e-4, position_var: float = 1e-6) -> list:
@@ -113,6 +71,16 @@ def fusion_initial(p, quat, velocity_var: float = 1e-4, position_var: float = 1e
     q = quat_normalized(tuple(float(c) for c in quat))
     return [*q, 0.0, 0.0, 0.0, *map(float, p), 0.0, 0.0, 0.0,
             position_var, 0.0, velocity_var, *map(float, p), *q]
+
+
+def fusion_params(*, dt: float, gravity_z: float, capture_period: float, latency: float,
+                  cfg: MocapImuConfig) -> np.ndarray:
+    """The kernel's parameter vector (:func:`fusion_step`'s keyword arguments)."""
+    prm = np.zeros(_N_PRM)
+    prm[_DT], prm[_GZ], prm[_TM], prm[_LAT] = dt, gravity_z, capture_period, latency
+    prm[_K_ATT], prm[_K_BIAS] = cfg.attitude_gain, cfg.gyro_bias_gain
+    prm[_QA], prm[_R] = cfg.accel_noise ** 2, cfg.position_std ** 2
+    return prm
 
 
 def fusion_step(s, accel, gyro, mocap_pose, mocap_valid: bool, *, dt: float,
@@ -131,45 +99,130 @@ def fusion_step(s, accel, gyro, mocap_pose, mocap_valid: bool, *, dt: float,
             the motion capture's period [s]; latency: its latency [s] (0: none assumed).
 
     Returns:
-        (the next state, the angular velocity in the base frame with the bias removed).
+        (the next state as an array, the angular velocity in the base frame with the
+        bias removed).
     """
+    prm = fusion_params(dt=dt, gravity_z=gravity_z, capture_period=capture_period,
+                        latency=latency, cfg=cfg)
+    f = _f64
+    out, w_B = _fusion_kernel(f(s), f(accel), f(gyro), f(mocap_pose), bool(mocap_valid), prm)
+    return out, w_B
+
+
+# Indices of the kernel's parameter vector.
+_DT, _GZ, _TM, _LAT, _K_ATT, _K_BIAS, _QA, _R = range(8)
+_N_PRM = 8
+
+
+def _f64(v) -> np.ndarray:
+    return np.asarray(v, dtype=np.float64)
+
+
+def _fusion_kernel(s, accel, gyro, pose, valid, prm):
+    """:func:`fusion_step` on arrays (compiled: :mod:`drake_qmpc.core.jit`)."""
+    dt = prm[_DT]
     q = (s[0], s[1], s[2], s[3])
     bgx, bgy, bgz = s[4], s[5], s[6]
     px, py, pz, vx, vy, vz = s[7], s[8], s[9], s[10], s[11], s[12]
     Ppp, Ppv, Pvv = s[13], s[14], s[15]
-    last = s[16:23]
     wx, wy, wz = gyro[0] - bgx, gyro[1] - bgy, gyro[2] - bgz
     # Predict.
     q = quat_normalized(quat_mul(q, quat_exp(wx * dt, wy * dt, wz * dt)))
-    ax, ay, az = rotate(q, accel)
-    az += gravity_z
+    ax, ay, az = quat_rotate(q, (accel[0], accel[1], accel[2]))
+    az += prm[_GZ]
     h = 0.5 * dt * dt
     px, py, pz = px + vx * dt + ax * h, py + vy * dt + ay * h, pz + vz * dt + az * h
     vx, vy, vz = vx + ax * dt, vy + ay * dt, vz + az * dt
-    qa = cfg.accel_noise * cfg.accel_noise
+    qa = prm[_QA]
     Ppp, Ppv, Pvv = (Ppp + 2.0 * dt * Ppv + dt * dt * Pvv + qa * dt ** 3 / 3.0,
                      Ppv + dt * Pvv + qa * dt * dt / 2.0,
                      Pvv + qa * dt)
-    m = [float(c) for c in mocap_pose]
-    if mocap_valid and m != list(last):
-        last = m
-        qm = quat_normalized((m[3], m[4], m[5], m[6]))
-        mx, my, mz = m[0], m[1], m[2]
+    out = s.copy()
+    new = False
+    if valid:
+        for k in range(7):
+            if pose[k] != s[16 + k]:
+                new = True
+    if new:
+        for k in range(7):
+            out[16 + k] = pose[k]
+        qm = quat_normalized((pose[3], pose[4], pose[5], pose[6]))
+        mx, my, mz = pose[0], pose[1], pose[2]
+        latency = prm[_LAT]
         if latency > 0:
             mx, my, mz = mx + vx * latency, my + vy * latency, mz + vz * latency
             qm = quat_mul(qm, quat_exp(wx * latency, wy * latency, wz * latency))
         # Attitude: complementary correction and the gyro bias's integral.
         ex, ey, ez = quat_log(quat_mul((q[0], -q[1], -q[2], -q[3]), qm))
-        k = cfg.attitude_gain
+        k = prm[_K_ATT]
         q = quat_normalized(quat_mul(q, quat_exp(k * ex, k * ey, k * ez)))
-        kb = cfg.gyro_bias_gain * capture_period
+        kb = prm[_K_BIAS] * prm[_TM]
         bgx, bgy, bgz = bgx - kb * ex, bgy - kb * ey, bgz - kb * ez
         # Position: the KF's update (one covariance for the three axes).
-        S = Ppp + cfg.position_std ** 2
+        S = Ppp + prm[_R]
         kp, kv = Ppp / S, Ppv / S
         ix, iy, iz = mx - px, my - py, mz - pz
         px, py, pz = px + kp * ix, py + kp * iy, pz + kp * iz
         vx, vy, vz = vx + kv * ix, vy + kv * iy, vz + kv * iz
         Ppp, Ppv, Pvv = (1.0 - kp) * Ppp, (1.0 - kp) * Ppv, Pvv - kv * Ppv
-    out = [*q, bgx, bgy, bgz, px, py, pz, vx, vy, vz, Ppp, Ppv, Pvv, *last]
+    out[0], out[1], out[2], out[3] = q
+    out[4], out[5], out[6] = bgx, bgy, bgz
+    out[7], out[8], out[9], out[10], out[11], out[12] = px, py, pz, vx, vy, vz
+    out[13], out[14], out[15] = Ppp, Ppv, Pvv
     return out, (wx, wy, wz)
+
+
+def _estimator_kernel(f, accel, gyro, pose, valid, joint_q, joint_v, prev, prm, alpha, lay,
+                      fk, foot_radius, est, feet):
+    """One tick of the mocap-IMU estimator (``systems.mocap_imu``): the fused state, and
+    into ``est`` the estimate (the layout of starts ``lay``: quat, p, q, w, v, qd; the
+    encoders' joints, the velocities low-passed by ``alpha`` from ``prev``: none if it is
+    empty) and into ``feet`` its contact points in world."""
+    out, w_B = _fusion_kernel(f, accel, gyro, pose, valid, prm)
+    i_quat, i_p, i_q, i_w, i_v, i_qd = lay[0], lay[1], lay[2], lay[3], lay[4], lay[5]
+    q = (out[0], out[1], out[2], out[3])
+    w_W = quat_rotate(q, w_B)
+    for k in range(4):
+        est[i_quat + k] = q[k]
+    for k in range(3):
+        est[i_p + k] = out[7 + k]
+        est[i_w + k] = w_W[k]
+        est[i_v + k] = out[10 + k]
+    for k in range(12):
+        est[i_q + k] = joint_q[k]
+        est[i_qd + k] = joint_v[k]
+    if prev.size > 0:
+        for k in range(i_w, est.size):
+            est[k] = prev[k] + alpha * (est[k] - prev[k])
+    feet_in_world(q, (est[i_p], est[i_p + 1], est[i_p + 2]), est[i_q:i_q + 12], fk,
+                  foot_radius, feet)
+    return out
+
+
+def estimator_step(f, accel, gyro, mocap_pose, mocap_valid: bool, joint_q, joint_v,
+                   previous, prm: np.ndarray, alpha: float, lay: np.ndarray, geom,
+                   estimate: np.ndarray, feet: np.ndarray) -> np.ndarray:
+    """One tick of the estimator (``systems.mocap_imu``): :func:`fusion_step` of the fused
+    state ``f`` (returned), and the estimate into ``estimate`` (the state layout of block
+    starts ``lay``, :func:`~drake_qmpc.core.layout.state_block_starts`): the fused pose,
+    the encoders' joints, the velocities low-passed by ``alpha`` from ``previous`` (the
+    last estimate; None: not filtered), and its feet's contact points in world into
+    ``feet`` (as :func:`~drake_qmpc.core.estimation.contact_points_world`). One call of
+    the compiled kernel."""
+    g = _f64
+    return _estimator_kernel(g(f), g(accel), g(gyro), g(mocap_pose), bool(mocap_valid),
+                             g(joint_q), g(joint_v), _EMPTY if previous is None else g(previous),
+                             prm, float(alpha), lay, _fk_array(geom), geom.foot_radius,
+                             estimate, feet)
+
+
+_EMPTY = np.zeros(0)
+
+
+@functools.lru_cache(maxsize=16)
+def _fk_array(geom) -> np.ndarray:
+    return np.array(geom._fk, dtype=float)
+
+
+_fusion_kernel = njit(_fusion_kernel)
+_estimator_kernel = njit(_estimator_kernel)

@@ -379,7 +379,7 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
         kept by the caller when invalid), whether the capture is valid, the captures left
         in the dropout after this one.
     """
-    from drake_qmpc.core.mocap_imu import quat_exp, quat_mul
+    from drake_qmpc.core.so3 import quat_exp, quat_mul
 
     n = standard_normals(seed, STREAM_MOCAP, k, 7)
     # a standard normal below this quantile has the dropout probability

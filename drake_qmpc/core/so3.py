@@ -11,9 +11,12 @@ import math
 
 import numpy as np
 
+from drake_qmpc.core.jit import jitable
+
 _SMALL = 1e-8
 
 
+@jitable
 def quat_to_rotation_floats(quat_wxyz) -> tuple[float, ...]:
     """Row-major rotation matrix (9 floats) of a (not necessarily unit) quaternion
     [w, x, y, z] of floats; NaN for the zero quaternion. On plain floats: it runs several
@@ -27,6 +30,63 @@ def quat_to_rotation_floats(quat_wxyz) -> tuple[float, ...]:
     return (1.0 - (yy + zz), xy - wz, xz + wy,
             xy + wz, 1.0 - (xx + zz), yz - wx,
             xz - wy, yz + wx, 1.0 - (xx + yy))
+
+
+@jitable
+def quat_mul(a, b):
+    """The product ``a (x) b`` of two quaternions (w, x, y, z) of floats."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw)
+
+
+@jitable
+def quat_exp(rx: float, ry: float, rz: float):
+    """The unit quaternion (w, x, y, z) of the rotation vector (rx, ry, rz) [rad]."""
+    th = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if th < 1e-12:
+        return (1.0, 0.5 * rx, 0.5 * ry, 0.5 * rz)
+    s = math.sin(0.5 * th) / th
+    return (math.cos(0.5 * th), s * rx, s * ry, s * rz)
+
+
+@jitable
+def quat_log(q):
+    """The rotation vector [rad] of a unit quaternion (w, x, y, z) (the shorter way
+    round)."""
+    w, x, y, z = q
+    if w < 0:
+        w, x, y, z = -w, -x, -y, -z
+    n = math.sqrt(x * x + y * y + z * z)
+    if n < 1e-12:
+        return (2.0 * x, 2.0 * y, 2.0 * z)
+    s = 2.0 * math.atan2(n, w) / n
+    return (s * x, s * y, s * z)
+
+
+@jitable
+def quat_normalized(q):
+    """The quaternion (w, x, y, z) scaled to unit norm."""
+    w, x, y, z = q
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    return (w / n, x / n, y / n, z / n)
+
+
+@jitable
+def quat_rotate(q, v):
+    """``R(q) v`` for a unit quaternion q (w, x, y, z) and a 3-vector v, on floats."""
+    w, x, y, z = q
+    vx, vy, vz = v
+    # t = 2 (q_vec x v); v' = v + w t + q_vec x t
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + (y * tz - z * ty),
+            vy + w * ty + (z * tx - x * tz),
+            vz + w * tz + (x * ty - y * tx))
 
 
 def hat(v: np.ndarray) -> np.ndarray:

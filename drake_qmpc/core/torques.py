@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_qmpc.core.jit import jitable
 from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import (
     LegGeometry,
@@ -135,6 +136,7 @@ def leg_gravity_constants(inertia: LegInertia, geom: LegGeometry) -> tuple[tuple
     return tuple(out)
 
 
+@jitable
 def _leg_gravity(q0: float, q1: float, q2: float, gx: float, gy: float, gz: float, c):
     """One leg's gravity torques (3 floats) at the angles (q0, q1, q2), gravity (gx, gy,
     gz) in B, with the constants ``c`` of :func:`leg_gravity_constants` (plain floats:

@@ -14,7 +14,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_qmpc.core.estimation import EstimatorConfig, contact_points_world, low_pass_gain
 from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import LEG_NAMES
-from drake_qmpc.core.mocap_imu import FUSION_SIZE, fusion_initial, fusion_step, rotate
+from drake_qmpc.core.layout import state_block_starts
+from drake_qmpc.core.mocap_imu import (
+    FUSION_SIZE,
+    estimator_step,
+    fusion_initial,
+    fusion_params,
+)
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
 
@@ -64,6 +70,9 @@ class MocapImuEstimator(LeafSystem):
         self._Tm = float(capture_period)
         self._latency = float(latency) if self._fcfg.compensate_latency else 0.0
         self._alpha = low_pass_gain(config.velocity_cutoff_hz, config.period)
+        self._prm = fusion_params(dt=self._dt, gravity_z=self._gz, capture_period=self._Tm,
+                                  latency=self._latency, cfg=self._fcfg)
+        self._lay = state_block_starts(self._layout)
         self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
             ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("mocap_pose", 7),
             ("mocap_valid", 1), ("leg_reference", LEG_REFERENCE.size))}
@@ -86,47 +95,31 @@ class MocapImuEstimator(LeafSystem):
         assert FUSION_SIZE == len(fusion_initial(np.zeros(3), (1, 0, 0, 0)))
 
     def _Initialize(self, context, discrete_state):
-        pose = self._ports["mocap_pose"].Eval(context)
-        f = fusion_initial(pose[:3], pose[3:])
+        P, L = self._ports, self._layout
+        pose = P["mocap_pose"].Eval(context)
+        f = np.array(fusion_initial(pose[:3], pose[3:]))
         discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
-        x = self._estimate(context, f, np.zeros(3), previous=None)
-        self._store(discrete_state, x, np.ones(len(LEG_NAMES)))
-
-    def _Update(self, context, discrete_state):
-        f = context.get_discrete_state(self._fusion).get_value().tolist()
-        P = self._ports
-        f, w_B = fusion_step(
-            f, P["accel"].Eval(context).tolist(), P["gyro"].Eval(context).tolist(),
-            P["mocap_pose"].Eval(context), P["mocap_valid"].Eval(context)[0] > 0.5,
-            dt=self._dt, gravity_z=self._gz, capture_period=self._Tm,
-            latency=self._latency, cfg=self._fcfg)
-        discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
-        prev = context.get_discrete_state(self._est).get_value()
-        x = self._estimate(context, f, w_B, previous=prev)
-        stance = P["leg_reference"].Eval(context)[LEG_REFERENCE.stance]
-        self._store(discrete_state, x, stance)
-
-    def _estimate(self, context, f, w_B, previous) -> np.ndarray:
-        """The estimate: the fused pose, the encoders' joints; velocities filtered."""
-        L = self._layout
-        x = np.empty(L.size)
-        q = (f[0], f[1], f[2], f[3])
-        x[L.quat] = q
-        x[L.p] = f[7:10]
-        x[L.q] = self._ports["joint_q"].Eval(context)
-        x[L.w] = rotate(q, w_B)
-        x[L.v] = f[10:13]
-        x[L.qd] = self._ports["joint_v"].Eval(context)
-        if previous is not None:
-            v = slice(L.w.start, L.size)
-            x[v] = previous[v] + self._alpha * (x[v] - previous[v])
-        return x
-
-    def _store(self, discrete_state, x, stance) -> None:
+        x = np.zeros(L.size)  # at rest
+        x[L.quat], x[L.p] = f[0:4], f[7:10]
+        x[L.q], x[L.qd] = P["joint_q"].Eval(context), P["joint_v"].Eval(context)
         discrete_state.get_mutable_vector(self._est).SetFromVector(x)
         discrete_state.get_mutable_vector(self._feet).SetFromVector(
-            contact_points_world(x, self._geom, self._layout).reshape(-1))
-        discrete_state.get_mutable_vector(self._contact).SetFromVector(stance)
+            contact_points_world(x, self._geom, L).reshape(-1))
+        discrete_state.get_mutable_vector(self._contact).SetFromVector(np.ones(len(LEG_NAMES)))
+
+    def _Update(self, context, discrete_state):
+        P = self._ports
+        est = discrete_state.get_mutable_vector(self._est).get_mutable_value()
+        feet = discrete_state.get_mutable_vector(self._feet).get_mutable_value()
+        f = estimator_step(
+            context.get_discrete_state(self._fusion).get_value(), P["accel"].Eval(context),
+            P["gyro"].Eval(context), P["mocap_pose"].Eval(context),
+            P["mocap_valid"].Eval(context)[0] > 0.5, P["joint_q"].Eval(context),
+            P["joint_v"].Eval(context), context.get_discrete_state(self._est).get_value(),
+            self._prm, self._alpha, self._lay, self._geom, est, feet)
+        discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
+        discrete_state.get_mutable_vector(self._contact).SetFromVector(
+            P["leg_reference"].Eval(context)[LEG_REFERENCE.stance])
 
     def _CalcBody(self, context, output: BasicVector):
         s = self._layout.unpack(context.get_discrete_state(self._est).get_value())

@@ -565,13 +565,16 @@ def test_foothold_centres_sit_at_the_legs_natural_lateral_position():
 
 
 def test_the_compiled_leg_kinematics_equal_the_python_ones():
-    # drake_qmpc.core.jit compiles _fk_jac from its one source for the estimator's kernel.
+    # The estimator's kernels compile _fk_jac (jitable) from its one source.
     import math
 
-    from drake_qmpc.core.jit import compiled
+    from drake_qmpc.core.jit import njit
     from drake_qmpc.core.leg_kinematics import _fk_jac
 
-    fk = compiled(_fk_jac)
+    def fk_py(q0, q1, q2, c, jacobian):
+        return _fk_jac(q0, q1, q2, c, jacobian)
+
+    fk = njit(fk_py)
     rng = np.random.default_rng(0)
     geom = lk.LegGeometry(hip_offsets=((0.01, 0.08, 0.02),) * 4,
                        knee_offsets=((0.02, 0.01, -0.2),) * 4, axis_signs=((1, -1, 1),) * 4)
