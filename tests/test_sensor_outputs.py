@@ -6,10 +6,14 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Integrator, MatrixGain
 
-from drake_qmpc.core.sensors import encoder_sample, imu_sample, torque_sample
+from drake_qmpc.core.sensors import MocapConfig, encoder_sample, imu_sample, torque_sample
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SetInitialState
 from drake_qmpc.scenario import Scenario
+from drake_qmpc.systems.sensors import MotionCapture
 
 PORTS = ("accel", "gyro", "joint_q", "joint_v", "joint_tau")
 
@@ -86,3 +90,52 @@ def test_sensing_latency_starts_from_primed_delay_lines():
     for name in PORTS:
         np.testing.assert_allclose(out[name], expected[name], rtol=0, atol=1e-12)
     assert out["accel"][2] == pytest.approx(9.81, abs=0.3)
+
+
+@pytest.mark.parametrize("rate, latency", [(120.0, 0.005), (120.0, 0.0), (117.0, 0.003),
+                                           (100.0, 0.02)])
+def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency(rate, latency):
+    # A base moving at 1 m/s along x (p_x = t); noise-free captures.
+    sc = Scenario(duration=1.0)
+    sc.estimator.kind = "mocap_imu"
+    model = MakeQuadrupedDiagram(sc).model
+    L = model.state_layout
+    step, cfg = 0.001, MocapConfig(rate_hz=rate, latency_s=latency, position_noise=0.0,
+                                   orientation_noise=0.0, dropout_probability=0.0)
+    b = DiagramBuilder()
+    # p_x(t) = t: an integrator of 1 in the state's x entry.
+    one = b.AddSystem(ConstantVectorSource([1.0]))
+    integ = b.AddSystem(Integrator(1))
+    b.Connect(one.get_output_port(), integ.get_input_port())
+    rest = np.zeros(L.size)
+    rest[L.quat.start], rest[L.p.start + 2] = 1.0, 0.3
+    base = b.AddSystem(ConstantVectorSource(rest))
+    select = np.zeros((L.size, 1))
+    select[L.p.start, 0] = 1.0
+    gain = b.AddSystem(MatrixGain(select))
+    b.Connect(integ.get_output_port(), gain.get_input_port())
+    add = b.AddSystem(Adder(2, L.size))
+    b.Connect(base.get_output_port(), add.get_input_port(0))
+    b.Connect(gain.get_output_port(), add.get_input_port(1))
+    mocap = b.AddSystem(MotionCapture(model, cfg, seed=0, step=step))
+    b.Connect(add.get_output_port(), mocap.GetInputPort("plant_state"))
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    mocap.Prime(mocap.GetMyMutableContextFromRoot(ctx))
+    sim.Initialize()
+    T = 1.0 / rate
+    for i in range(1, 60):
+        t = 0.002 * i  # a 500 Hz reader
+        sim.AdvanceTo(t)
+        got = mocap.GetOutputPort("mocap_pose").Eval(mocap.GetMyContextFromRoot(ctx))
+        # The last capture released before t: capture k at the step at or after k T,
+        # released at the step at or before k T + latency (not before its capture: a
+        # latency under one step releases at the capture's step).
+        released = [k for k in range(40)
+                    if max(math.floor((k * T + cfg.latency_s) / step + 1e-9),
+                           math.ceil(k * T / step - 1e-9)) * step < t - 1e-12]
+        want = math.ceil(released[-1] * T / step - 1e-9) * step if released else 0.0
+        assert got[0] == pytest.approx(want, abs=1e-9), (t, got[0], want)
+        assert got[3] == 1.0 and got[2] == pytest.approx(0.3)
+    assert mocap.GetOutputPort("mocap_valid").Eval(mocap.GetMyContextFromRoot(ctx))[0] == 1.0

@@ -90,3 +90,12 @@ def jitable(fn):
     from numba.extending import register_jitable
 
     return register_jitable(fn)
+
+
+def writable(a):
+    """``a`` as a writable float64 array (a copy if it is read-only, as a Drake Context's
+    values are): one type signature per kernel, so one cache load per process."""
+    import numpy as np
+
+    a = np.asarray(a, dtype=np.float64)
+    return a if a.flags.writeable else a.copy()

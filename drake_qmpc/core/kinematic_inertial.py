@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_qmpc.core.jit import jitable, njit
+from drake_qmpc.core.jit import jitable, njit, writable
 from drake_qmpc.core.layout import STATE, VectorLayout, state_block_starts
 from drake_qmpc.core.leg_kinematics import (
     LEG_NAMES,
@@ -302,24 +302,34 @@ class KinematicInertialFilter:
         given. One call of the compiled kernel (:mod:`drake_qmpc.core.jit`)."""
         f = _f64
         return _step_kernel(
-            f(s), f(accel), f(gyro), f(joint_q), f(joint_v), f(joint_tau), f(stance),
+            writable(s), f(accel), f(gyro), f(joint_q), f(joint_v), f(joint_tau), f(stance),
             float(t), self._prm, self._fk, self._grav, self._signs, self._lay,
             _EMPTY if estimate is None else estimate, _EMPTY if feet is None else feet)
 
     # -- outputs ----------------------------------------------------------------------
+    def warm_up(self) -> None:
+        """Load (or, the first time, compile) the kernel now, not at the first tick: one
+        step on a standing robot's readings."""
+        x0 = np.zeros(self.layout.size)
+        x0[self.layout.quat.start] = 1.0
+        z = np.zeros(12)
+        self.step_arrays(self.initial_state(x0), np.array([0.0, 0.0, GRAVITY]), np.zeros(3),
+                         z, z, z, np.ones(4), 0.0, np.zeros(self.layout.size), np.zeros(12))
+
     def estimate(self, s: np.ndarray, joint_q: np.ndarray) -> np.ndarray:
         """The estimated state (``layout``) of the filter state ``s`` and the encoders'
         joint angles."""
         x = np.empty(self.layout.size)
-        _write_estimate(_f64(s), _f64(joint_q), self._fk, self._prm[_RF], self._lay, x, _EMPTY)
+        _write_estimate(writable(s), _f64(joint_q), self._fk, self._prm[_RF], self._lay, x,
+                        _EMPTY)
         return x
 
     def contact_points(self, s: np.ndarray, joint_q: np.ndarray) -> np.ndarray:
         """(12,) the feet's contact points in world of the estimate (as
         :func:`~drake_qmpc.core.estimation.contact_points_world` of :meth:`estimate`)."""
         feet = np.empty(12)
-        _write_estimate(_f64(s), _f64(joint_q), self._fk, self._prm[_RF], self._lay, _EMPTY,
-                        feet)
+        _write_estimate(writable(s), _f64(joint_q), self._fk, self._prm[_RF], self._lay,
+                        _EMPTY, feet)
         return feet
 
     @staticmethod

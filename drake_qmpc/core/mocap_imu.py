@@ -23,12 +23,11 @@ formulas are :mod:`drake_qmpc.core.so3`'s.
 """
 
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from drake_qmpc.core.jit import njit
+from drake_qmpc.core.jit import njit, writable
 from drake_qmpc.core.leg_kinematics import feet_in_world
 from drake_qmpc.core.so3 import quat_exp, quat_log, quat_mul, quat_normalized, quat_rotate
 
@@ -105,7 +104,7 @@ def fusion_step(s, accel, gyro, mocap_pose, mocap_valid: bool, *, dt: float,
     prm = fusion_params(dt=dt, gravity_z=gravity_z, capture_period=capture_period,
                         latency=latency, cfg=cfg)
     f = _f64
-    out, w_B = _fusion_kernel(f(s), f(accel), f(gyro), f(mocap_pose), bool(mocap_valid), prm)
+    out, w_B = _fusion_kernel(writable(s), f(accel), f(gyro), f(mocap_pose), bool(mocap_valid), prm)
     return out, w_B
 
 
@@ -200,28 +199,25 @@ def _estimator_kernel(f, accel, gyro, pose, valid, joint_q, joint_v, prev, prm, 
 
 
 def estimator_step(f, accel, gyro, mocap_pose, mocap_valid: bool, joint_q, joint_v,
-                   previous, prm: np.ndarray, alpha: float, lay: np.ndarray, geom,
-                   estimate: np.ndarray, feet: np.ndarray) -> np.ndarray:
+                   previous, prm: np.ndarray, alpha: float, lay: np.ndarray,
+                   fk: np.ndarray, foot_radius: float, estimate: np.ndarray,
+                   feet: np.ndarray) -> np.ndarray:
     """One tick of the estimator (``systems.mocap_imu``): :func:`fusion_step` of the fused
     state ``f`` (returned), and the estimate into ``estimate`` (the state layout of block
     starts ``lay``, :func:`~drake_qmpc.core.layout.state_block_starts`): the fused pose,
     the encoders' joints, the velocities low-passed by ``alpha`` from ``previous`` (the
     last estimate; None: not filtered), and its feet's contact points in world into
-    ``feet`` (as :func:`~drake_qmpc.core.estimation.contact_points_world`). One call of
-    the compiled kernel."""
+    ``feet`` (as :func:`~drake_qmpc.core.estimation.contact_points_world`; ``fk``: the
+    legs' constants ``np.array(geom._fk)``, ``foot_radius``: ``geom.foot_radius``). One
+    call of the compiled kernel."""
     g = _f64
-    return _estimator_kernel(g(f), g(accel), g(gyro), g(mocap_pose), bool(mocap_valid),
-                             g(joint_q), g(joint_v), _EMPTY if previous is None else g(previous),
-                             prm, float(alpha), lay, _fk_array(geom), geom.foot_radius,
-                             estimate, feet)
+    return _estimator_kernel(writable(f), g(accel), g(gyro), g(mocap_pose), bool(mocap_valid),
+                             g(joint_q), g(joint_v),
+                             _EMPTY if previous is None else writable(previous),
+                             prm, float(alpha), lay, fk, float(foot_radius), estimate, feet)
 
 
 _EMPTY = np.zeros(0)
-
-
-@functools.lru_cache(maxsize=16)
-def _fk_array(geom) -> np.ndarray:
-    return np.array(geom._fk, dtype=float)
 
 
 _fusion_kernel = njit(_fusion_kernel)

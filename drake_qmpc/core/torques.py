@@ -2,7 +2,6 @@
 500 Hz)."""
 
 import dataclasses
-import functools
 import math
 from dataclasses import dataclass, field
 
@@ -122,10 +121,20 @@ def leg_gravity_torques(q12, g_B, inertia: LegInertia, geom: LegGeometry) -> lis
     return out
 
 
-@functools.lru_cache(maxsize=32)
 def leg_gravity_constants(inertia: LegInertia, geom: LegGeometry) -> tuple[tuple, ...]:
     """Per leg, the constants :func:`_leg_gravity` unpacks (19 floats): the axis signs,
-    the stages' masses, their centers of mass, the hip and knee offsets."""
+    the stages' masses, their centers of mass, the hip and knee offsets. Kept on
+    ``inertia`` for the last ``geom`` (by identity: hashing the two dataclasses at 500 Hz
+    would cost more than the formula)."""
+    cached = inertia.__dict__.get("_gravity_constants")
+    if cached is not None and cached[0] is geom:
+        return cached[1]
+    consts = _gravity_constants(inertia, geom)
+    object.__setattr__(inertia, "_gravity_constants", (geom, consts))
+    return consts
+
+
+def _gravity_constants(inertia: LegInertia, geom: LegGeometry) -> tuple[tuple, ...]:
     out = []
     for i in range(4):
         (_, r0y, r0z), (r1x, r1y, r1z), (r2x, r2y, r2z) = inertia.coms[i]

@@ -66,6 +66,7 @@ class KinematicInertialEstimator(LeafSystem):
         self._filter = KinematicInertialFilter(
             config or KinematicInertialConfig(), model.geometry, period,
             inertia=model.leg_inertia, layout=layout, velocity_cutoff_hz=velocity_cutoff_hz)
+        self._filter.warm_up()  # the compiled kernel, loaded while the diagram is built
         self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
             ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("joint_tau", n),
             ("leg_reference", LEG_REFERENCE.size), ("plant_state", layout.size))}

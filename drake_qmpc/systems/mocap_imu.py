@@ -73,6 +73,12 @@ class MocapImuEstimator(LeafSystem):
         self._prm = fusion_params(dt=self._dt, gravity_z=self._gz, capture_period=self._Tm,
                                   latency=self._latency, cfg=self._fcfg)
         self._lay = state_block_starts(self._layout)
+        self._fk = np.array(self._geom._fk, dtype=float)
+        # Load (the first time: compile) the kernel while the diagram is built.
+        f0, x0 = np.array(fusion_initial(np.zeros(3), (1, 0, 0, 0))), np.zeros(L.size)
+        estimator_step(f0, np.zeros(3), np.zeros(3), f0[16:23], True, np.zeros(n), np.zeros(n),
+                       x0, self._prm, self._alpha, self._lay, self._fk,
+                       self._geom.foot_radius, x0.copy(), np.zeros(12))
         self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
             ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("mocap_pose", 7),
             ("mocap_valid", 1), ("leg_reference", LEG_REFERENCE.size))}
@@ -116,7 +122,7 @@ class MocapImuEstimator(LeafSystem):
             P["gyro"].Eval(context), P["mocap_pose"].Eval(context),
             P["mocap_valid"].Eval(context)[0] > 0.5, P["joint_q"].Eval(context),
             P["joint_v"].Eval(context), context.get_discrete_state(self._est).get_value(),
-            self._prm, self._alpha, self._lay, self._geom, est, feet)
+            self._prm, self._alpha, self._lay, self._fk, self._geom.foot_radius, est, feet)
         discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
         discrete_state.get_mutable_vector(self._contact).SetFromVector(
             P["leg_reference"].Eval(context)[LEG_REFERENCE.stance])

@@ -27,6 +27,7 @@ outputs are theirs bit for bit).
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -133,95 +134,127 @@ def quantizer(b: DiagramBuilder, n: int, counts_per_rev: int):
 
 
 class MotionCapture(LeafSystem):
-    """Motion capture of the base pose: captured every ``1 / rate_hz``, released
-    ``latency_s`` later (a release event at the latency's offset), with noise and
-    dropouts.
+    """Motion capture of the base pose: capture k at ``k / rate_hz``, released
+    ``latency_s`` later, with noise and dropouts.
 
     Input ``plant_state`` (canonical layout); outputs ``mocap_pose`` (7), ``mocap_valid``
-    (1). An invalid capture (a dropout) keeps the last valid pose with ``mocap_valid`` 0.
+    (1), the released sample: state output ports (read at 500 Hz, they cost no Python).
+    An invalid capture (a dropout) keeps the last valid pose with ``mocap_valid`` 0.
 
-    State: the captures waiting for release (``m = floor(latency / period) + 1`` of
-    [pose (7), valid (1)]), the dropout's captures left, the released sample; a flag set
-    by the initialization event.
+    The plant is discrete, so its state between two of its steps is that of the last
+    one: a capture at time c sees what an event at the first step at or after c sees,
+    and a reader ticking after a release at r sees it as after one at the last step at
+    or before r. So the captures and releases run on the plant's step grid (120 Hz
+    captures off it made the simulator stop 240 more times a second, ~10 % of the
+    closed loop), with the same samples at the same readers' ticks (but at exact ties
+    of the grids' floating-point times, and for a latency under one step, whose release
+    waits for its capture's step).
+
+    State: the captures waiting for release (oldest first, of [pose (7), valid (1),
+    k (1)]), their count, an unused slot, the dropout's captures left;
+    the released pose; its validity. :meth:`Prime` (called by :class:`Sensors`' ``Prime``)
+    fills the released sample with the robot's initial pose, so an estimator
+    initializing from motion capture starts at it; the initialization event does the
+    same from the Context it sees.
     """
 
-    def __init__(self, model: QuadrupedModel, cfg: MocapConfig, seed: int):
+    def __init__(self, model: QuadrupedModel, cfg: MocapConfig, seed: int, step: float):
         super().__init__()
         layout = model.state_layout
         self._quat, self._p = layout.quat, layout.p
         self._cfg, self._seed = cfg, int(seed)
-        T = cfg.period
-        self._m = int(math.floor(cfg.latency_s / T + 1e-9)) + 1
-        offset = cfg.latency_s - (self._m - 1) * T
+        self._T, self._lat, self._step = cfg.period, cfg.latency_s, float(step)
+        self._n = int(math.floor(cfg.latency_s / cfg.period + 1e-9)) + 2
         self._state_in = self.DeclareVectorInputPort("plant_state", layout.size)
-        # [queue (8 m, oldest first), dropout_left (1), released (8)]
-        self._s = self.DeclareDiscreteState(8 * self._m + 1 + 8)
-        if offset < 1e-9:
-            self.DeclarePeriodicDiscreteUpdateEvent(T, 0.0, self._CaptureAndRelease)
-        else:
-            self.DeclarePeriodicDiscreteUpdateEvent(T, 0.0, self._Capture)
-            self.DeclarePeriodicDiscreteUpdateEvent(T, offset, self._Release)
+        # A robot standing at the origin until primed.
+        rest = np.array([0.0, 0.0, model.nominal_base_height, 1.0, 0.0, 0.0, 0.0, 1.0])
+        # [queue (9 n), count, (unused), dropout_left]
+        self._s = self.DeclareDiscreteState(np.zeros(9 * self._n + 3))
+        self._pose = self.DeclareDiscreteState(rest[:7])
+        self._valid = self.DeclareDiscreteState(rest[7:])
+        # Every step (the plant's own event times: others would make the simulator stop
+        # between the plant's steps), doing something only when a capture or a release
+        # falls on it.
+        self.DeclarePeriodicDiscreteUpdateEvent(self._step, 0.0, self._Tick)
+        self._cycle, self._phases = self._due_phases()
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        # Until the initialization event has run (every initialization event reads the
-        # Context as it was before them), the outputs are the true pose, valid: so an
-        # estimator initializing from motion capture starts at the robot's pose.
-        self._ready = self.DeclareDiscreteState(1)
-        ticket = {self.discrete_state_ticket(self._s), self.discrete_state_ticket(self._ready),
-                  self.input_port_ticket(self._state_in.get_index())}
-        self.DeclareVectorOutputPort("mocap_pose", 7, lambda c, o: o.SetFromVector(
-            self._released_now(c)[0:7]), prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("mocap_valid", 1, lambda c, o: o.SetFromVector(
-            self._released_now(c)[7:8]), prerequisites_of_calc=ticket)
-
-    def _released_now(self, context) -> np.ndarray:
-        if context.get_discrete_state(self._ready).get_value()[0] < 0.5:
-            return np.concatenate([self._true_pose(context), [1.0]])
-        return context.get_discrete_state(self._s).get_value()[-8:]
+        self.DeclareStateOutputPort("mocap_pose", self._pose)
+        self.DeclareStateOutputPort("mocap_valid", self._valid)
 
     def _true_pose(self, context) -> np.ndarray:
         x = self._state_in.Eval(context)
         return np.concatenate([x[self._p], x[self._quat]])
 
+    def _at_rest(self, context, discrete_state) -> None:
+        """No capture waiting; the released one the true pose now, valid."""
+        discrete_state.get_mutable_vector(self._s).SetFromVector(np.zeros(9 * self._n + 3))
+        discrete_state.get_mutable_vector(self._pose).SetFromVector(self._true_pose(context))
+        discrete_state.get_mutable_vector(self._valid).SetFromVector([1.0])
+
+    def Prime(self, context) -> None:
+        """Fill the state from the true pose in ``context`` (this system's)."""
+        self._at_rest(context, context.get_mutable_discrete_state())
+
     def _Initialize(self, context, discrete_state):
-        sample = np.concatenate([self._true_pose(context), [1.0]])
-        s = np.concatenate([np.tile(sample, self._m), [0.0], sample])
+        self._at_rest(context, discrete_state)
+
+    def _capture_step(self, k: int) -> int:
+        """The plant step of capture k: the first at or after ``k period``."""
+        return math.ceil(k * self._T / self._step - 1e-9)
+
+    def _release_step(self, k: float) -> int:
+        """The plant step of capture k's release: the last at or before
+        ``k period + latency``."""
+        return math.floor((k * self._T + self._lat) / self._step + 1e-9)
+
+    def _due_phases(self):
+        """(cycle, phases): the steps with a capture or a release are those ``n`` with
+        ``n % cycle`` in ``phases`` when ``period / step`` is a fraction p/q of a small q
+        (120 Hz at 1 ms: 25/3, six of every 25 steps); (0, None) otherwise."""
+        ratio = Fraction(self._T / self._step).limit_denominator(64)
+        if abs(float(ratio) * self._step - self._T) > 1e-12 * self._T \
+                or ratio.denominator > 16:
+            return 0, None
+        cycle = ratio.numerator
+        lag = math.floor(self._lat / self._T)  # releases of captures before the first
+        phases = {self._capture_step(j) % cycle for j in range(ratio.denominator)}
+        phases |= {self._release_step(j) % cycle
+                   for j in range(lag, lag + ratio.denominator)}
+        return cycle, frozenset(phases)
+
+    def _Tick(self, context, discrete_state):
+        t = context.get_time()
+        n_t = round(t / self._step)
+        if self._cycle and n_t % self._cycle not in self._phases:
+            return  # most steps: nothing to do (a constant schedule, no state)
+        k = math.floor(t / self._T + 1e-9)  # the last capture time at or before t
+        due_capture = self._capture_step(k) == n_t
+        k_r = max(0, math.ceil(((n_t - 1) * self._step - self._lat) / self._T))
+        due_release = any(self._release_step(j) == n_t for j in (k_r, k_r + 1))
+        if not (due_capture or due_release):
+            return  # most steps: nothing to do
+        n = self._n
+        s = context.get_discrete_state(self._s).get_value().copy()
+        count = int(s[9 * n])
+        if due_capture:
+            x = self._true_pose(context)
+            pose, valid, left = mocap_capture(x[:3], x[3:], self._cfg, self._seed, k,
+                                              int(s[9 * n + 2]))
+            if count == n:  # (cannot happen: n exceeds the captures within a latency)
+                raise RuntimeError("MotionCapture: release queue full")
+            s[9 * count:9 * count + 9] = (*pose, 1.0 if valid else 0.0, k)
+            count += 1
+            s[9 * n + 2] = left
+        while count and self._release_step(s[8]) <= n_t:
+            if s[7] > 0.5:
+                discrete_state.get_mutable_vector(self._pose).SetFromVector(s[0:7])
+                discrete_state.get_mutable_vector(self._valid).SetFromVector([1.0])
+            else:
+                discrete_state.get_mutable_vector(self._valid).SetFromVector([0.0])
+            s[0:9 * (n - 1)] = s[9:9 * n].copy()
+            count -= 1
+        s[9 * n] = count
         discrete_state.get_mutable_vector(self._s).SetFromVector(s)
-        discrete_state.get_mutable_vector(self._ready).SetFromVector([1.0])
-
-    def _captured(self, context, s: np.ndarray) -> np.ndarray:
-        """``s`` with a new capture pushed into the queue."""
-        k = _step_of(context.get_time(), self._cfg.period)
-        x = self._true_pose(context)
-        pose, valid, left = mocap_capture(x[:3], x[3:], self._cfg, self._seed, k,
-                                          int(round(s[8 * self._m])))
-        s = s.copy()
-        s[:8 * (self._m - 1)] = s[8:8 * self._m]
-        s[8 * (self._m - 1):8 * self._m] = np.concatenate([pose, [1.0 if valid else 0.0]])
-        s[8 * self._m] = left
-        return s
-
-    @staticmethod
-    def _released(s: np.ndarray) -> np.ndarray:
-        """``s`` with the oldest capture released (an invalid one keeps the last pose)."""
-        s = s.copy()
-        if s[7] > 0.5:
-            s[-8:] = s[:8]
-        else:
-            s[-1] = 0.0
-        return s
-
-    def _Capture(self, context, discrete_state):
-        s = context.get_discrete_state(self._s).get_value()
-        discrete_state.get_mutable_vector(self._s).SetFromVector(self._captured(context, s))
-
-    def _Release(self, context, discrete_state):
-        s = context.get_discrete_state(self._s).get_value()
-        discrete_state.get_mutable_vector(self._s).SetFromVector(self._released(s))
-
-    def _CaptureAndRelease(self, context, discrete_state):
-        s = context.get_discrete_state(self._s).get_value()
-        discrete_state.get_mutable_vector(self._s).SetFromVector(
-            self._released(self._captured(context, s)))
 
 
 class Sensors(Diagram):
@@ -249,6 +282,7 @@ class Sensors(Diagram):
         n_joints = layout.q.stop - layout.q.start
         n_delay = delay_steps(latency.sensing, step)
         self._delays: list[tuple[object, str]] = []
+        self._mocap = None
         self._g = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
@@ -350,7 +384,9 @@ class Sensors(Diagram):
             for i, (_, _, port, _) in enumerate(noise):
                 b.Connect(split.get_output_port(i), port)
         if "mocap_pose" in outputs or "mocap_valid" in outputs:
-            mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed))
+            mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed,
+                                                            step))
+            self._mocap = mocap
             # Motion capture has its own latency: it reads the undelayed state.
             if plant_state is None:
                 b.ExportInput(mocap.GetInputPort("plant_state"), "plant_state")
@@ -364,7 +400,10 @@ class Sensors(Diagram):
 
     def Prime(self, root_context, diagram=None) -> None:
         """Fill the sensing delay lines with the initial signals (a robot at rest: the
-        accelerometer's reads the gravity's specific force ``-R_WB^T g``)."""
+        accelerometer's reads the gravity's specific force ``-R_WB^T g``) and the motion
+        capture with the initial pose."""
+        if self._mocap is not None:
+            self._mocap.Prime(self._mocap.GetMyMutableContextFromRoot(root_context))
         if not self._delays:
             return
         plant_context = self._plant.GetMyContextFromRoot(root_context)

@@ -116,7 +116,8 @@ def test_the_compiled_estimator_equals_its_python_source_and_contact_points_worl
         q, qd = q0 + 0.05 * rng.standard_normal(12), rng.standard_normal(12)
         est, feet = np.zeros(STATE.size), np.zeros(12)
         s_new = estimator_step(s, accel, gyro, pose, k % 3 != 0, q, qd, prev, prm, 0.5, lay,
-                               DEFAULT_GEOMETRY, est, feet)
+                               np.array(DEFAULT_GEOMETRY._fk), DEFAULT_GEOMETRY.foot_radius,
+                               est, feet)
         f_py = (_fusion_kernel.py_func if jit.COMPILED else _fusion_kernel)
         want, w_B = f_py(s, accel, gyro, pose, k % 3 != 0, prm)
         np.testing.assert_allclose(s_new, want, rtol=1e-12, atol=1e-14)
