@@ -71,8 +71,8 @@ class BenchConfig:
     sim_robots: list[str] = field(default_factory=lambda: ["table1"])
     # The robot of the MPC rows' recorded sequences.
     robot: str = "table1"
-    # State estimators (estimator.kind) of the timed closed loops; several alternate
-    # innermost, so their rows of one scenario run back to back (paired rtf).
+    # State estimators (estimator.kind) of the timed closed loops; several run in turns,
+    # 0.05 s of simulated time each (time_simulations_paired: paired rtf).
     sim_estimators: list[str] = field(default_factory=lambda: ["truth"])
 
 
@@ -239,11 +239,9 @@ def _robot_label(robot: str) -> str:
     return Path(str(robot)).stem
 
 
-def time_simulation(name: str, variant: str, backend: str, duration: float,
-                    robot: str = "table1", estimator: str | None = None) -> dict:
-    """Simulate a scenario file on ``robot`` and time it (building the diagram is not
-    timed); ``estimator`` replaces the scenario's ``estimator.kind``."""
-    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+def _bench_scenario(name: str, variant: str, backend: str, duration: float, robot: str,
+                    estimator: str | None):
+    """The scenario file ``name`` on ``robot`` as ``qmpc bench`` times it."""
     from drake_qmpc.scenario import load_scenario
 
     scenario = load_scenario(name, robot=robot).with_controller(variant)
@@ -255,18 +253,75 @@ def time_simulation(name: str, variant: str, backend: str, duration: float,
     if estimator is not None:
         scenario = dataclasses.replace(scenario, estimator=dataclasses.replace(
             scenario.estimator, kind=estimator))
-    qd = MakeQuadrupedDiagram(scenario)
-    result = SimulateQuadruped(qd)
+    return scenario
+
+
+def _sim_row(name, variant, backend, robot, scenario, result) -> dict:
     solve_ms = result.logs["solve_info"]["x"][1:, 0] * 1e3
     return {
-        "kind": "sim", "scenario": name, "robot": _robot_label(robot), "variant": variant, "backend": backend,
-        "horizon": int(scenario.mpc.horizon), "mpc_period_s": float(scenario.mpc_period),
+        "kind": "sim", "scenario": name, "robot": _robot_label(robot), "variant": variant,
+        "backend": backend, "horizon": int(scenario.mpc.horizon),
+        "mpc_period_s": float(scenario.mpc_period),
         "sim_s": float(result.sim_time_s), "wall_s": float(result.wall_time_s),
         "rtf": float(result.sim_time_s / result.wall_time_s), "fell": bool(result.fell),
         "mpc_median_ms": float(np.median(solve_ms)) if solve_ms.size else math.nan,
         "mpc_fallbacks": int(result.mpc_fallbacks),
         "estimator": scenario.estimator.kind,
     }
+
+
+def time_simulation(name: str, variant: str, backend: str, duration: float,
+                    robot: str = "table1", estimator: str | None = None) -> dict:
+    """Simulate a scenario file on ``robot`` and time it (building the diagram is not
+    timed); ``estimator`` replaces the scenario's ``estimator.kind``."""
+    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+
+    scenario = _bench_scenario(name, variant, backend, duration, robot, estimator)
+    qd = MakeQuadrupedDiagram(scenario)
+    return _sim_row(name, variant, backend, robot, scenario, SimulateQuadruped(qd))
+
+
+#: Simulated seconds each closed loop of a paired set advances before the next's turn.
+PAIRED_CHUNK_S = 0.05
+
+
+def time_simulations_paired(name: str, variant: str, backend: str, duration: float,
+                            robot: str, estimators: Sequence[str]) -> list[dict]:
+    """:func:`time_simulation` of one scenario with each of ``estimators``, in turns: the
+    closed loops advance ``PAIRED_CHUNK_S`` of simulated time each, the first of a turn
+    rotating, so the machine's drift (25 % within an hour here) reaches them alike and
+    their rtf ratios read the estimators' cost. Each row's ``rtf_ratio`` is its rtf over
+    the first estimator's."""
+    from threadpoolctl import threadpool_limits
+
+    from drake_qmpc.diagram import MakeQuadrupedDiagram, PrepareSimulator, ReadResult
+
+    runs = []
+    for estimator in estimators:
+        scenario = _bench_scenario(name, variant, backend, duration, robot, estimator)
+        qd = MakeQuadrupedDiagram(scenario)
+        runs.append([scenario, qd, PrepareSimulator(qd), 0.0])
+    end = runs[0][0].sim_duration() if duration <= 0 else runs[0][0].duration
+    n = max(1, int(math.ceil(end / PAIRED_CHUNK_S - 1e-9)))
+    with threadpool_limits(limits=1):
+        for i in range(1, n + 1):
+            t = min(end, i * PAIRED_CHUNK_S)
+            for j in range(len(runs)):
+                run = runs[(i + j) % len(runs)]
+                simulator = run[2]
+                if simulator.get_context().get_time() < t - 1e-12 and not run[1].monitor.GetFall(
+                        run[1].monitor.GetMyContextFromRoot(simulator.get_context()))[0]:
+                    wall = time.perf_counter()
+                    simulator.AdvanceTo(t)
+                    run[3] += time.perf_counter() - wall
+    rows = []
+    for scenario, qd, simulator, wall in runs:
+        result = ReadResult(qd, simulator.get_context(), wall_time_s=wall)
+        rows.append(_sim_row(name, variant, backend, robot, scenario, result))
+    for row in rows:
+        row["rtf_ratio"] = row["rtf"] / rows[0]["rtf"]
+        row["paired"] = True
+    return rows
 
 
 def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
@@ -375,9 +430,14 @@ def _run_bench(cfg: BenchConfig, emit) -> list[dict]:
         for variant in cfg.variants:
             for backend in cfg.sim_backends:
                 for robot in cfg.sim_robots:
-                    for estimator in cfg.sim_estimators:
+                    if len(cfg.sim_estimators) > 1:
+                        for row in time_simulations_paired(name, variant, backend,
+                                                           cfg.sim_duration, robot,
+                                                           cfg.sim_estimators):
+                            out(row)
+                    else:
                         out(time_simulation(name, variant, backend, cfg.sim_duration, robot,
-                                            estimator))
+                                            cfg.sim_estimators[0]))
     return rows
 
 
@@ -393,6 +453,7 @@ def format_row(row: dict) -> str:
     return (f"{row['scenario']:<22} {row['robot']:<9} {row['variant']:<9} {row['backend']:<10} "
             f"{row['horizon']:>3} {row['sim_s']:>7.2f} {row['wall_s']:>7.2f} "
             f"{row['rtf']:>6.2f} {row['mpc_median_ms']:>8.3f} {row.get('estimator', '-'):<18}"
+            f"{'' if 'rtf_ratio' not in row else format(row['rtf_ratio'], '>8.3f')}"
             f"{'  FELL' if row['fell'] else ''}")
 
 
@@ -400,7 +461,7 @@ MPC_HEADER = (f"{'seq':<6} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} 
               f"{'med ms':>8} {'p99 ms':>8} {'max ms':>8} {'build':>8} {'solve':>8} "
               f"{'err N':>9} {'n':>5}")
 SIM_HEADER = (f"{'scenario':<22} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'sim s':>7} "
-              f"{'wall s':>7} {'rtf':>6} {'mpc ms':>8} {'estimator':<18}")
+              f"{'wall s':>7} {'rtf':>6} {'mpc ms':>8} {'estimator':<18}{'rtf/1st':>8}")
 
 
 def _csv(kind):

@@ -272,7 +272,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
     sensors = None
     if needs:
         sensors = builder.AddNamedSystem("sensors", Sensors(
-            plant, model, scenario.sensors, scenario.latency, step, outputs=needs))
+            plant, model, scenario.sensors, scenario.latency, step, outputs=needs,
+            reader_period=scenario.estimator.period))
         plant_ports = {"body_poses": plant.get_body_poses_output_port(),
                        "body_spatial_velocities": plant.get_body_spatial_velocities_output_port(),
                        "body_spatial_accelerations":
@@ -396,24 +397,11 @@ def ReadResult(qd: QuadrupedDiagram, context: Context, *, wall_time_s: float = 0
                             log_layouts=log_layouts(qd.model.joint_names))
 
 
-def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
-                      fall: FallCriteria | None = None, progress=None,
-                      stop_on_fall: bool = True) -> SimulationResult:
-    """Simulate from the standing state, in a fresh Context, and collect the results.
-
-    The diagram is a description: every simulation gets its own Context, so simulating
-    one diagram twice gives the same results twice.
-
-    Args:
-        qd: the built diagram.
-        duration: simulated time [s]; the scenario's by default.
-        fall: fall criteria (the FallMonitor's defaults if None).
-        progress: optional callable(t_sim) called about every 0.1 s of sim time.
-        stop_on_fall: a fall ends the run early (``fell=True`` either way).
-    """
-    duration = qd.duration if duration is None else float(duration)
-    if not duration > 0:
-        raise ValueError(f"duration must be > 0, got {duration}")
+def PrepareSimulator(qd: QuadrupedDiagram, *, fall: FallCriteria | None = None,
+                     progress=None, stop_on_fall: bool = True) -> Simulator:
+    """A Simulator of ``qd`` in a fresh Context, at the standing state, its fall criteria
+    and simulator options set, initialized (the visualizer recording): what
+    :func:`SimulateQuadruped` advances (and ``qmpc bench``, several in turns)."""
     simulator = Simulator(qd.diagram)
     context = simulator.get_mutable_context()
     SetInitialState(qd, context)
@@ -435,8 +423,34 @@ def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
         qd.visualizer.StartRecording(False)
     from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(limits=1):  # small matrices: a multi-threaded BLAS only contends
+    with threadpool_limits(limits=1):
         simulator.Initialize()
+    return simulator
+
+
+def SimulateQuadruped(qd: QuadrupedDiagram, *, duration: float | None = None,
+                      fall: FallCriteria | None = None, progress=None,
+                      stop_on_fall: bool = True) -> SimulationResult:
+    """Simulate from the standing state, in a fresh Context, and collect the results.
+
+    The diagram is a description: every simulation gets its own Context, so simulating
+    one diagram twice gives the same results twice.
+
+    Args:
+        qd: the built diagram.
+        duration: simulated time [s]; the scenario's by default.
+        fall: fall criteria (the FallMonitor's defaults if None).
+        progress: optional callable(t_sim) called about every 0.1 s of sim time.
+        stop_on_fall: a fall ends the run early (``fell=True`` either way).
+    """
+    duration = qd.duration if duration is None else float(duration)
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0, got {duration}")
+    simulator = PrepareSimulator(qd, fall=fall, progress=progress, stop_on_fall=stop_on_fall)
+    context = simulator.get_mutable_context()
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):  # small matrices: a multi-threaded BLAS only contends
         wall = time.perf_counter()
         simulator.AdvanceTo(duration)
         wall = time.perf_counter() - wall

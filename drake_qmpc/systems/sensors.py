@@ -43,7 +43,9 @@ from pydrake.systems.primitives import (
     Demultiplexer,
     DiscreteTimeDelay,
     Gain,
+    MatrixGain,
     Multiplexer,
+    ZeroOrderHold,
 )
 from pydrake.systems.sensors import Accelerometer, Gyroscope
 
@@ -137,49 +139,63 @@ class MotionCapture(LeafSystem):
     """Motion capture of the base pose: capture k at ``k / rate_hz``, released
     ``latency_s`` later, with noise and dropouts.
 
-    Input ``plant_state`` (canonical layout); outputs ``mocap_pose`` (7), ``mocap_valid``
-    (1), the released sample: state output ports (read at 500 Hz, they cost no Python).
-    An invalid capture (a dropout) keeps the last valid pose with ``mocap_valid`` 0.
+    Inputs ``plant_state`` (canonical layout) and, ticking every two steps,
+    ``previous_pose`` (7: [p, quat] at the last plant step, a C++ ZeroOrderHold of
+    :class:`Sensors`); outputs ``mocap_pose`` (7), ``mocap_valid`` (1), the released
+    sample: state output ports (read at 500 Hz, they cost no Python). An invalid capture
+    (a dropout) keeps the last valid pose with ``mocap_valid`` 0.
 
     The plant is discrete, so its state between two of its steps is that of the last
-    one: a capture at time c sees what an event at the first step at or after c sees,
-    and a reader ticking after a release at r sees it as after one at the last step at
-    or before r. So the captures and releases run on the plant's step grid (120 Hz
-    captures off it made the simulator stop 240 more times a second, ~10 % of the
-    closed loop), with the same samples at the same readers' ticks (but at exact ties
-    of the grids' floating-point times, and for a latency under one step, whose release
-    waits for its capture's step).
+    one: a capture at time c sees the pose an event at the first step at or after c
+    sees, and a reader ticking after a release at r sees it as after one at the last
+    step at or before r. So the captures and releases run on the plant's step grid (120 Hz
+    captures off it made the simulator stop 240 more times a second, ~10 % of the closed
+    loop): every ``tick_steps`` steps (1, or 2 for readers ticking every two steps, as
+    the 500 Hz estimator: then a capture due one step before a tick takes
+    ``previous_pose``, and a release due one step before it happens at the tick before),
+    with the same samples at the readers' ticks as at the exact times (but at exact ties
+    of floating-point times, and for a latency under a tick, whose release waits for its
+    capture's tick). Ticks with nothing due return at once (a constant schedule).
 
     State: the captures waiting for release (oldest first, of [pose (7), valid (1),
-    k (1)]), their count, an unused slot, the dropout's captures left;
-    the released pose; its validity. :meth:`Prime` (called by :class:`Sensors`' ``Prime``)
-    fills the released sample with the robot's initial pose, so an estimator
-    initializing from motion capture starts at it; the initialization event does the
-    same from the Context it sees.
+    k (1)]), their count, an unused slot, the dropout's captures left; the released
+    pose; its validity. :meth:`Prime` (called by :class:`Sensors`' ``Prime``) fills the
+    released sample with the robot's initial pose, so an estimator initializing from
+    motion capture starts at it; the initialization event does the same from the
+    Context it sees.
     """
 
-    def __init__(self, model: QuadrupedModel, cfg: MocapConfig, seed: int, step: float):
+    def __init__(self, model: QuadrupedModel, cfg: MocapConfig, seed: int, step: float,
+                 tick_steps: int = 1):
         super().__init__()
+        if tick_steps not in (1, 2):
+            raise ValueError(f"tick_steps must be 1 or 2, got {tick_steps}")
         layout = model.state_layout
         self._quat, self._p = layout.quat, layout.p
         self._cfg, self._seed = cfg, int(seed)
         self._T, self._lat, self._step = cfg.period, cfg.latency_s, float(step)
-        self._n = int(math.floor(cfg.latency_s / cfg.period + 1e-9)) + 2
+        self._m = int(tick_steps)
+        self._n = int(math.floor((cfg.latency_s + 2 * step) / cfg.period + 1e-9)) + 2
         self._state_in = self.DeclareVectorInputPort("plant_state", layout.size)
+        self._previous_in = (self.DeclareVectorInputPort("previous_pose", 7)
+                             if self._m == 2 else None)
         # A robot standing at the origin until primed.
         rest = np.array([0.0, 0.0, model.nominal_base_height, 1.0, 0.0, 0.0, 0.0, 1.0])
         # [queue (9 n), count, (unused), dropout_left]
         self._s = self.DeclareDiscreteState(np.zeros(9 * self._n + 3))
         self._pose = self.DeclareDiscreteState(rest[:7])
         self._valid = self.DeclareDiscreteState(rest[7:])
-        # Every step (the plant's own event times: others would make the simulator stop
-        # between the plant's steps), doing something only when a capture or a release
-        # falls on it.
-        self.DeclarePeriodicDiscreteUpdateEvent(self._step, 0.0, self._Tick)
+        # At the plant's own step times (others would make the simulator stop between
+        # the plant's steps; 2 step = step + step exactly in floating point).
+        self.DeclarePeriodicDiscreteUpdateEvent(self._m * self._step, 0.0, self._Tick)
         self._cycle, self._phases = self._due_phases()
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclareStateOutputPort("mocap_pose", self._pose)
         self.DeclareStateOutputPort("mocap_valid", self._valid)
+
+    @property
+    def tick_steps(self) -> int:
+        return self._m
 
     def _true_pose(self, context) -> np.ndarray:
         x = self._state_in.Eval(context)
@@ -202,50 +218,58 @@ class MotionCapture(LeafSystem):
         """The plant step of capture k: the first at or after ``k period``."""
         return math.ceil(k * self._T / self._step - 1e-9)
 
-    def _release_step(self, k: float) -> int:
-        """The plant step of capture k's release: the last at or before
-        ``k period + latency``."""
-        return math.floor((k * self._T + self._lat) / self._step + 1e-9)
+    def _release_tick(self, k: float) -> int:
+        """The step of the tick releasing capture k: the last at or before ``k period +
+        latency``, and not before its capture's tick."""
+        m = self._m
+        release = math.floor((k * self._T + self._lat) / self._step + 1e-9) // m * m
+        return max(release, -(-self._capture_step(int(k)) // m) * m)
 
     def _due_phases(self):
-        """(cycle, phases): the steps with a capture or a release are those ``n`` with
-        ``n % cycle`` in ``phases`` when ``period / step`` is a fraction p/q of a small q
-        (120 Hz at 1 ms: 25/3, six of every 25 steps); (0, None) otherwise."""
+        """(cycle, phases): the ticks with a capture or a release are the steps ``n``
+        with ``n % cycle`` in ``phases`` when ``period / step`` is a fraction p/q of a
+        small q (120 Hz at 1 ms: 25/3); (0, None) otherwise (every tick computes)."""
         ratio = Fraction(self._T / self._step).limit_denominator(64)
         if abs(float(ratio) * self._step - self._T) > 1e-12 * self._T \
                 or ratio.denominator > 16:
             return 0, None
-        cycle = ratio.numerator
-        lag = math.floor(self._lat / self._T)  # releases of captures before the first
-        phases = {self._capture_step(j) % cycle for j in range(ratio.denominator)}
-        phases |= {self._release_step(j) % cycle
-                   for j in range(lag, lag + ratio.denominator)}
+        cycle = math.lcm(ratio.numerator, self._m)  # steps; q captures each
+        per_cycle = ratio.denominator * cycle // ratio.numerator
+        lag = math.floor((self._lat + 2 * self._step) / self._T) + 1
+        phases = {-(-self._capture_step(j) // self._m) * self._m % cycle
+                  for j in range(per_cycle)}
+        phases |= {self._release_tick(j) % cycle for j in range(lag, lag + per_cycle)}
         return cycle, frozenset(phases)
 
     def _Tick(self, context, discrete_state):
         t = context.get_time()
+        m = self._m
         n_t = round(t / self._step)
         if self._cycle and n_t % self._cycle not in self._phases:
-            return  # most steps: nothing to do (a constant schedule, no state)
-        k = math.floor(t / self._T + 1e-9)  # the last capture time at or before t
-        due_capture = self._capture_step(k) == n_t
-        k_r = max(0, math.ceil(((n_t - 1) * self._step - self._lat) / self._T))
-        due_release = any(self._release_step(j) == n_t for j in (k_r, k_r + 1))
-        if not (due_capture or due_release):
-            return  # most steps: nothing to do
+            return  # most ticks: nothing due
         n = self._n
         s = context.get_discrete_state(self._s).get_value().copy()
         count = int(s[9 * n])
-        if due_capture:
-            x = self._true_pose(context)
-            pose, valid, left = mocap_capture(x[:3], x[3:], self._cfg, self._seed, k,
-                                              int(s[9 * n + 2]))
-            if count == n:  # (cannot happen: n exceeds the captures within a latency)
-                raise RuntimeError("MotionCapture: release queue full")
-            s[9 * count:9 * count + 9] = (*pose, 1.0 if valid else 0.0, k)
-            count += 1
-            s[9 * n + 2] = left
-        while count and self._release_step(s[8]) <= n_t:
+        # Captures whose step falls in (n_t - m, n_t].
+        k = max(0, math.ceil((n_t - m + 1) * self._step / self._T - 1e-9) - 1)
+        x = None
+        while k * self._T <= t + 1e-9:
+            c = self._capture_step(k)
+            if n_t - m < c <= n_t:
+                if c == n_t:
+                    x = self._true_pose(context) if x is None else x
+                    seen = x
+                else:  # one step before this tick
+                    seen = self._previous_in.Eval(context)
+                pose, valid, left = mocap_capture(seen[:3], seen[3:], self._cfg, self._seed,
+                                                  k, int(s[9 * n + 2]))
+                if count == n:  # (cannot happen: n exceeds the captures within a latency)
+                    raise RuntimeError("MotionCapture: release queue full")
+                s[9 * count:9 * count + 9] = (*pose, 1.0 if valid else 0.0, k)
+                count += 1
+                s[9 * n + 2] = left
+            k += 1
+        while count and self._release_tick(s[8]) <= n_t:
             if s[7] > 0.5:
                 discrete_state.get_mutable_vector(self._pose).SetFromVector(s[0:7])
                 discrete_state.get_mutable_vector(self._valid).SetFromVector([1.0])
@@ -267,11 +291,13 @@ class Sensors(Diagram):
 
     ``latency.sensing`` > 0 puts a delay line (Drake's ``DiscreteTimeDelay``, at the plant's
     step ``step``) on the onboard sensors' true signals; :meth:`Prime` fills it with the
-    initial values.
+    initial values. ``reader_period``: the period of the estimator reading the motion
+    capture (two steps: :class:`MotionCapture` ticks every two steps).
     """
 
     def __init__(self, plant, model: QuadrupedModel, cfg: SensorsConfig,
-                 latency: LatencyConfig, step: float, outputs=SENSOR_PORTS):
+                 latency: LatencyConfig, step: float, outputs=SENSOR_PORTS,
+                 reader_period: float | None = None):
         super().__init__()
         outputs = tuple(outputs)
         unknown = [o for o in outputs if o not in SENSOR_PORTS]
@@ -283,6 +309,7 @@ class Sensors(Diagram):
         n_delay = delay_steps(latency.sensing, step)
         self._delays: list[tuple[object, str]] = []
         self._mocap = None
+        self._previous_pose = None
         self._g = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
@@ -384,14 +411,29 @@ class Sensors(Diagram):
             for i, (_, _, port, _) in enumerate(noise):
                 b.Connect(split.get_output_port(i), port)
         if "mocap_pose" in outputs or "mocap_valid" in outputs:
+            # Ticking with a reader every two steps (the 500 Hz estimator) halves its
+            # Python events; then it reads the pose of the last step from a C++ hold.
+            tick = 2 if reader_period is not None and abs(reader_period - 2 * step) \
+                < 1e-12 * step else 1
             mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed,
-                                                            step))
+                                                            step, tick_steps=tick))
             self._mocap = mocap
             # Motion capture has its own latency: it reads the undelayed state.
             if plant_state is None:
-                b.ExportInput(mocap.GetInputPort("plant_state"), "plant_state")
+                plant_state = b.ExportInput(mocap.GetInputPort("plant_state"), "plant_state")
             else:
                 b.ConnectInput(plant_state, mocap.GetInputPort("plant_state"))
+            if tick == 2:
+                select = np.zeros((7, layout.size))
+                select[0:3, layout.p] = np.eye(3)
+                select[3:7, layout.quat] = np.eye(4)
+                pose = b.AddNamedSystem("mocap_pose_of_state", MatrixGain(select))
+                self._previous_pose = b.AddNamedSystem("mocap_previous_pose",
+                                                       ZeroOrderHold(step, 7))
+                b.ConnectInput(plant_state, pose.get_input_port())
+                b.Connect(pose.get_output_port(), self._previous_pose.get_input_port())
+                b.Connect(self._previous_pose.get_output_port(),
+                          mocap.GetInputPort("previous_pose"))
             for name in ("mocap_pose", "mocap_valid"):
                 if name in outputs:
                     b.ExportOutput(mocap.GetOutputPort(name), name)
@@ -404,6 +446,10 @@ class Sensors(Diagram):
         capture with the initial pose."""
         if self._mocap is not None:
             self._mocap.Prime(self._mocap.GetMyMutableContextFromRoot(root_context))
+        if self._previous_pose is not None:
+            ctx = self._previous_pose.GetMyMutableContextFromRoot(root_context)
+            value = np.asarray(self._previous_pose.get_input_port().Eval(ctx), dtype=float)
+            ctx.SetDiscreteState(value)
         if not self._delays:
             return
         plant_context = self._plant.GetMyContextFromRoot(root_context)
