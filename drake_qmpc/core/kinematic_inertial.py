@@ -27,7 +27,8 @@ Three parts, run in this order every tick (500 Hz):
   foot, its position relative to the base from the leg kinematics (``p - p_F = -R p_BF``),
   for the feet in contact the base velocity that a still foot implies
   (``v = -R (omega x p_BF + J qdot) + r w_shank x e_z``: the foot sphere of radius r
-  rolls, its lowest point still, its center not) and their height on flat ground. A foot's trust
+  rolls, its lowest point still, its center not) and their height on flat ground (dropped
+  beyond ``height_gate`` standard deviations: a foot on a step). A foot's trust
   (0 to 1) is its contact flag, ramped in over ``trust_ramp`` after touchdown: it scales
   the velocity and height measurements' information and moves the foot's process noise
   from the stance value to the swing one (a swinging foot is free). In world the model
@@ -138,6 +139,10 @@ class KinematicInertialConfig:
     # standard deviations from the predicted base velocity loses trust as the square of
     # the ratio [-]; 0: no gate.
     slip_gate: float = 3.0
+    # Height gate: a contact foot's flat-ground height measurement farther than this many
+    # standard deviations from the foot's estimated height is dropped (the foot stands on
+    # a step or a stone, not on the flat ground) [-]; 0: no gate.
+    height_gate: float = 5.0
     # Initial standard deviations of the base velocity [m/s] and of the feet relative to
     # the base [m] (the position and attitude start from the initial state).
     initial_velocity_std: float = 0.1
@@ -159,7 +164,8 @@ class KinematicInertialConfig:
     leg_gravity: bool = True
 
     _NONNEGATIVE = ("attitude_kp", "attitude_ki", "acceleration_cutoff_hz", "accel_gate", "accel_noise",
-                    "position_process_noise", "foot_height_noise", "trust_ramp", "slip_gate")
+                    "position_process_noise", "foot_height_noise", "trust_ramp", "slip_gate",
+                    "height_gate")
     _POSITIVE = ("foot_process_noise", "swing_foot_process_noise", "kinematic_position_noise",
                  "kinematic_velocity_noise", "initial_velocity_std", "initial_foot_std",
                  "contact_force_width")
@@ -242,7 +248,7 @@ class KinematicInertialFilter:
         prm[_FOOTZ] = c.ground_height + geometry.foot_radius
         prm[_RF] = geometry.foot_radius
         prm[_ALPHA] = _low_pass_gain(velocity_cutoff_hz, dt)
-        prm[_RAMP], prm[_SLIP] = c.trust_ramp, c.slip_gate
+        prm[_RAMP], prm[_SLIP], prm[_HGATE] = c.trust_ramp, c.slip_gate, c.height_gate
         prm[_FTH], prm[_FW] = c.contact_force_threshold, c.contact_force_width
         prm[_CONF], prm[_ON], prm[_OFF] = c.schedule_confidence, c.contact_on, c.contact_off
         self._prm = prm
@@ -389,7 +395,7 @@ def _contact_probability(f_z: float, prior: float, threshold: float, width: floa
 
 # Indices of the kernel's parameter vector (KinematicInertialFilter._prm).
 (_DT, _KP, _KI, _ALPHA_A, _GATE, _QP, _QV, _QF, _QSW, _RP, _RV, _RH, _FOOTZ, _RF, _ALPHA,
- _RAMP, _SLIP, _FTH, _FW, _CONF, _ON, _OFF, _GRAV, _GW) = range(24)
+ _RAMP, _SLIP, _FTH, _FW, _CONF, _ON, _OFF, _HGATE, _GRAV, _GW) = range(25)
 _N_PRM = _GW + 3
 # Blocks of FILTER_STATE, as the kernel's constants.
 _S_QUAT, _S_BIAS = FILTER_STATE.quat.start, FILTER_STATE.gyro_bias.start
@@ -627,10 +633,15 @@ def _step_kernel(s, accel, gyro, q12, qd12, tau_m, stance, t, prm, fk, grav, sig
         _kf_measure(Pz, z, 1, 0, i, y, rp)
     y[0] = v_meas[2]
     _kf_measure(Pz, z, 1, 1, 0, y, r_v)
+    hg2 = prm[_HGATE] ** 2
     for i in range(4):
         if rh > 0:
             y[0] = prm[_FOOTZ]
-            _kf_measure(Pz, z, 1, 2, i, y, rh / max(trust[i], _MIN_TRUST))
+            r_h = rh / max(trust[i], _MIN_TRUST)
+            # Height gate: a foot far off the flat ground (a step, a stone) is not on it.
+            if hg2 > 0 and (y[0] - z[0, 2 + i]) ** 2 > hg2 * (Pz[2 + i, 2 + i] + r_h):
+                continue
+            _kf_measure(Pz, z, 1, 2, i, y, r_h)
         else:
             y[0] = foot_z_prior[i]
             _kf_measure(Pz, z, 1, 2, i, y, 1.0)

@@ -44,7 +44,7 @@ def _as_series(name: str, a: np.ndarray, n: int | None, width: int | None) -> np
     return a
 
 
-def _time_mean(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+def time_mean(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Time average of the columns of y (N, m) over t (N,), by the trapezoid rule.
 
     Falls back to the sample mean when the log spans no time (one sample, or equal times).
@@ -97,7 +97,7 @@ def tracking_errors(
     rpy_ref = _as_series("rpy_ref", rpy_ref, n, 3)
     err = np.abs(np.hstack([p - p_ref, wrap_angle(rpy - rpy_ref)]))
     maxima = err.max(axis=0)
-    means = _time_mean(t, err)
+    means = time_mean(t, err)
     return {
         key: {"max": float(maxima[j]), "mean": float(means[j])}
         for j, key in enumerate(TRACKED_COORDINATES)

@@ -17,7 +17,7 @@ import numpy as np
 from drake_qmpc.core.metrics import (
     TRACKED_COORDINATES,
     TRACKING_UNITS,
-    _time_mean,
+    time_mean,
     new_solve_rows,
     resample,
     solve_time_stats,
@@ -102,7 +102,7 @@ def estimation_from_logs(logs: Logs) -> dict:
             truth = resample(t, tt, np.hstack([p, v, np.unwrap(rpy, axis=0)]))
             err = np.abs(est - truth)
             err[:, 6:9] = np.abs(wrap_angle(est[:, 6:9] - truth[:, 6:9]))
-            mean = _time_mean(t, err)
+            mean = time_mean(t, err)
             for i, key in enumerate(ESTIMATED_COORDINATES):
                 errors[key] = {"max": float(err[:, i].max()), "mean": float(mean[i])}
     return {"estimate": "body_state", "truth": "plant_state",
@@ -149,8 +149,8 @@ def velocity_from_logs(logs: Logs, scenario: Scenario) -> dict | None:
 
     window = np.flatnonzero(moving)
     sl = slice(window[0], window[-1] + 1)
-    actual = _time_mean(t[sl], heading(x[sl], rpy[sl, 2]))
-    commanded = _time_mean(t[sl], heading(ref[sl, :3], ref[sl, 3]))
+    actual = time_mean(t[sl], heading(x[sl], rpy[sl, 2]))
+    commanded = time_mean(t[sl], heading(ref[sl, :3], ref[sl, 3]))
     return {"commanded_mean": [float(v) for v in commanded],
             "actual_mean": [float(v) for v in actual],
             "window_s": [float(t[sl][0]), float(t[sl][-1])], "frame": "heading",

@@ -368,3 +368,30 @@ def test_step_writes_the_estimate_and_the_feet_of_the_new_state():
                                    rtol=0, atol=1e-15)
         np.testing.assert_array_equal(est[STATE.q], q)
     assert np.all(np.isfinite(s[FILTER_STATE.cov]))
+
+
+@pytest.mark.parametrize("gate", [5.0, 0.0])
+def test_a_foot_on_a_step_is_left_out_of_the_flat_ground_height(gate):
+    # Standing still, FL's foot on an 8 cm step, the others on the ground: the flat-ground
+    # height measurement of FL is wrong by 8 cm. The height gate drops it; without the
+    # gate it drags the height estimate down.
+    filt = KinematicInertialFilter(KinematicInertialConfig(height_gate=gate),
+                                   LegGeometry(foot_radius=0.0), DT)
+    p0 = np.array([0.0, 0.0, 0.28])
+    p_WF = p0 + np.array(foot_positions(standing_state(p=p0)[STATE.q]))
+    p_WF[0, 2] = 0.08
+    q, _ = leg_ik(p_WF - p0)
+    x0 = standing_state(p=p0)
+    x0[STATE.q] = q
+    s = filt.initial_state(x0)
+    for k in range(1000):  # 2 s
+        m = Measurements(accel=np.array([0.0, 0.0, GRAVITY]), gyro=np.zeros(3),
+                         joint_q=np.array(q), joint_v=np.zeros(12),
+                         joint_tau=stance_torques(q, np.eye(3), 40.0), stance=np.ones(4))
+        s = filt.step(s, m, k * DT)
+    z = filt.estimate(s, q)[STATE.p][2]
+    if gate > 0:
+        assert abs(z - 0.28) < 0.002
+        assert abs(filt.feet_world(s)[0, 2] - 0.08) < 0.002
+    else:
+        assert abs(z - 0.28) > 0.005
