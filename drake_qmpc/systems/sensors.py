@@ -171,7 +171,7 @@ class MotionCapture(LeafSystem):
         if tick_steps not in (1, 2):
             raise ValueError(f"tick_steps must be 1 or 2, got {tick_steps}")
         layout = model.state_layout
-        self._quat, self._p = layout.quat, layout.p
+        self._pose_of_state = np.r_[layout.p, layout.quat]  # [p, quat] of the state
         self._cfg, self._seed = cfg, int(seed)
         self._T, self._lat, self._step = cfg.period, cfg.latency_s, float(step)
         self._m = int(tick_steps)
@@ -198,8 +198,7 @@ class MotionCapture(LeafSystem):
         return self._m
 
     def _true_pose(self, context) -> np.ndarray:
-        x = self._state_in.Eval(context)
-        return np.concatenate([x[self._p], x[self._quat]])
+        return self._state_in.Eval(context)[self._pose_of_state]
 
     def _at_rest(self, context, discrete_state) -> None:
         """No capture waiting; the released one the true pose now, valid."""
@@ -252,13 +251,11 @@ class MotionCapture(LeafSystem):
         count = int(s[9 * n])
         # Captures whose step falls in (n_t - m, n_t].
         k = max(0, math.ceil((n_t - m + 1) * self._step / self._T - 1e-9) - 1)
-        x = None
         while k * self._T <= t + 1e-9:
             c = self._capture_step(k)
             if n_t - m < c <= n_t:
                 if c == n_t:
-                    x = self._true_pose(context) if x is None else x
-                    seen = x
+                    seen = self._true_pose(context)
                 else:  # one step before this tick
                     seen = self._previous_in.Eval(context)
                 pose, valid, left = mocap_capture(seen[:3], seen[3:], self._cfg, self._seed,
