@@ -46,7 +46,8 @@ def test_a_robot_standing_still_is_estimated_still(table1_model, plant_and_conte
     x_est = est.GetOutputPort("estimated_state").Eval(ctx)
     np.testing.assert_allclose(x_est[L.q], x[L.q])
     np.testing.assert_allclose(x_est[L.p][:2], x[L.p][:2], atol=1e-3)
-    # (The tilted feet are not all on flat ground: the height's measurement disagrees.)
-    np.testing.assert_allclose(x_est[L.p][2], x[L.p][2], atol=5e-3)
+    # (The tilted feet are not on flat ground, 28 mm above it to 25 mm below: the height's
+    # measurement disagrees, and its gate drops the farthest foot.)
+    np.testing.assert_allclose(x_est[L.p][2], x[L.p][2], atol=1e-2)
     feet = est.GetOutputPort("foot_positions").Eval(ctx).reshape(4, 3)
     assert np.all(np.isfinite(feet))
