@@ -109,10 +109,11 @@ def _make_truth(model, scenario, plant):
 def _make_mocap_imu(model, scenario, plant):
     from drake_qmpc.systems.mocap_imu import MocapImuEstimator
 
-    mocap = scenario.sensors.mocap
+    mocap, imu = scenario.sensors.mocap, scenario.sensors.imu
     return MocapImuEstimator(model, scenario.estimator,
                              gravity_z=float(plant.gravity_field().gravity_vector()[2]),
-                             capture_period=mocap.period, latency=mocap.latency_s)
+                             capture_period=mocap.period, latency=mocap.latency_s,
+                             imu_rotation=imu.rotation(), imu_position=imu.position)
 
 
 def _make_kinematic_inertial(model, scenario, plant):

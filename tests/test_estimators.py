@@ -8,7 +8,13 @@ import pytest
 
 from drake_qmpc.cli import main
 from drake_qmpc.core.estimation import ESTIMATOR_KINDS
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SetInitialState, SimulateQuadruped
+from drake_qmpc.diagram import (
+    MakeQuadrupedDiagram,
+    PrepareSimulator,
+    ReadResult,
+    SetInitialState,
+    SimulateQuadruped,
+)
 from drake_qmpc.run.metrics import estimation_from_logs
 from drake_qmpc.scenario import Scenario
 
@@ -93,6 +99,7 @@ def test_latency_delays_the_loop_and_the_stand_holds():
     ("estimator:\n  kinematic_inertial:\n    contact_on: 2\n",
      "estimator.kinematic_inertial.contact_on must be in (0, 1)"),
     ("sensors:\n  mocap:\n    latency_s: -1\n", "sensors.mocap.latency_s must be >= 0"),
+    ("sensors:\n  imu:\n    position: [0.1, 0.0]\n", "sensors.imu.position must have 3"),
 ])
 def test_bad_estimator_sensor_latency_values_exit_2(tmp_path, capsys, yaml, expected):
     path = tmp_path / "bad.yaml"
@@ -107,3 +114,31 @@ def test_unknown_estimator_option_exits_2(tmp_path, capsys):
                  "--no-replay"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--estimator" in err and "oracle" in err and not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("kind", ["mocap_imu", "kinematic_inertial"])
+def test_an_imu_off_the_base_origin_and_turned(kind):
+    # As on a real board: 6 cm forward, 2 cm left, 3 cm up, turned a quarter about z and
+    # tilted. Its reading at rest is gravity's in its own frame; the estimators, told
+    # where it is, stand the robot as well as with the IMU on the base axes.
+    sc = _stand(kind)
+    sc.sensors.imu.position = [0.06, 0.02, 0.03]
+    sc.sensors.imu.rpy = [0.05, -0.1, float(np.pi / 2)]
+    qd = MakeQuadrupedDiagram(sc)
+    simulator = PrepareSimulator(qd)
+    simulator.AdvanceTo(1.0)
+    context = simulator.get_context()
+    # Standing still: the reading is gravity's specific force in the IMU's frame.
+    accel = qd.sensors.GetOutputPort("accel").Eval(qd.sensors.GetMyContextFromRoot(context))
+    plant_context = qd.plant.GetMyContextFromRoot(context)
+    R_WB = qd.plant.EvalBodyPoseInWorld(plant_context, qd.plant.GetBodyByName(
+        qd.model.base_body)).rotation().matrix()
+    R_WS = R_WB @ sc.sensors.imu.rotation()
+    # (within the noise and the settling stance's sway; a wrong frame is off by 1-9 m/s^2)
+    np.testing.assert_allclose(accel, R_WS.T @ [0.0, 0.0, 9.81] + sc.sensors.imu.accel_bias,
+                               atol=0.3)
+    res = ReadResult(qd, context)
+    assert not res.fell
+    err = estimation_from_logs(res.logs)["errors"]
+    assert err["roll"]["max"] < 0.03 and err["pitch"]["max"] < 0.03
+    assert max(err[v]["mean"] for v in ("vx", "vy", "vz")) < 0.05

@@ -63,6 +63,7 @@ from drake_qmpc.core.leg_kinematics import (
     foot_positions_and_jacobians,
 )
 from drake_qmpc.core.model import LegInertia
+from drake_qmpc.core.sensors import imu_in_base
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 from drake_qmpc.core.torques import _leg_gravity, leg_gravity_constants
 
@@ -219,11 +220,13 @@ class KinematicInertialFilter:
         layout: the layout of the estimate it outputs (the robot's ``state_layout``).
         velocity_cutoff_hz: cutoff of the first-order low-pass on the output angular and
             joint velocities [Hz] (0: none).
+        imu_rotation, imu_position: the IMU's pose on the base, R_BS (3, 3) and p_BS (3)
+            [m] (None: the base frame; :func:`~drake_qmpc.core.sensors.imu_in_base`).
     """
 
     def __init__(self, config: KinematicInertialConfig, geometry: LegGeometry, period: float,
                  inertia: LegInertia | None = None, layout: VectorLayout = STATE,
-                 velocity_cutoff_hz: float = 60.0):
+                 velocity_cutoff_hz: float = 60.0, imu_rotation=None, imu_position=None):
         config.validate()
         if not period > 0:
             raise ValueError(f"period must be > 0, got {period}")
@@ -251,6 +254,9 @@ class KinematicInertialFilter:
         prm[_RAMP], prm[_SLIP], prm[_HGATE] = c.trust_ramp, c.slip_gate, c.height_gate
         prm[_FTH], prm[_FW] = c.contact_force_threshold, c.contact_force_width
         prm[_CONF], prm[_ON], prm[_OFF] = c.schedule_confidence, c.contact_on, c.contact_off
+        prm[_IMU_R:_IMU_R + 9] = np.eye(3).reshape(-1) if imu_rotation is None else \
+            np.asarray(imu_rotation, dtype=float).reshape(9)
+        prm[_IMU_P:_IMU_P + 3] = 0.0 if imu_position is None else imu_position
         self._prm = prm
         self._fk = np.array(geometry._fk, dtype=float)  # (4, 13), leg_kinematics._fk_jac's
         self._signs = np.array(geometry.axis_signs, dtype=float)
@@ -396,7 +402,9 @@ def _contact_probability(f_z: float, prior: float, threshold: float, width: floa
 # Indices of the kernel's parameter vector (KinematicInertialFilter._prm).
 (_DT, _KP, _KI, _ALPHA_A, _GATE, _QP, _QV, _QF, _QSW, _RP, _RV, _RH, _FOOTZ, _RF, _ALPHA,
  _RAMP, _SLIP, _FTH, _FW, _CONF, _ON, _OFF, _HGATE, _GRAV, _GW) = range(25)
-_N_PRM = _GW + 3
+_IMU_R = _GW + 3  # R_BS, 9 row-major: the IMU's axes in the base frame
+_IMU_P = _IMU_R + 9  # p_BS: the IMU's origin in the base frame [m]
+_N_PRM = _IMU_P + 3
 # Blocks of FILTER_STATE, as the kernel's constants.
 _S_QUAT, _S_BIAS = FILTER_STATE.quat.start, FILTER_STATE.gyro_bias.start
 _S_KF, _S_COV = FILTER_STATE.kf.start, FILTER_STATE.cov.start
@@ -453,7 +461,10 @@ def _step_kernel(s, accel, gyro, q12, qd12, tau_m, stance, t, prm, fk, grav, sig
     contact points in world."""
     out = s.copy()
     dt = prm[_DT]
-    ax, ay, az = accel[0], accel[1], accel[2]
+    (ax, ay, az), gyro = imu_in_base(
+        accel, gyro, (prm[_IMU_R], prm[_IMU_R + 1], prm[_IMU_R + 2], prm[_IMU_R + 3],
+                      prm[_IMU_R + 4], prm[_IMU_R + 5], prm[_IMU_R + 6], prm[_IMU_R + 7],
+                      prm[_IMU_R + 8]), (prm[_IMU_P], prm[_IMU_P + 1], prm[_IMU_P + 2]))
     if not math.isfinite(gyro[0] + gyro[1] + gyro[2] + ax + ay + az):
         _write_estimate(out, q12, fk, prm[_RF], lay, est, feet)
         return out  # a lost IMU sample: hold the estimate

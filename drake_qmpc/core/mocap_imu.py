@@ -29,6 +29,7 @@ import numpy as np
 
 from drake_qmpc.core.jit import njit, writable
 from drake_qmpc.core.leg_kinematics import feet_in_world
+from drake_qmpc.core.sensors import imu_in_base
 from drake_qmpc.core.so3 import quat_exp, quat_log, quat_mul, quat_normalized, quat_rotate
 
 #: Size of the fusion's state as a flat vector (:func:`fusion_initial`).
@@ -73,9 +74,13 @@ def fusion_initial(p, quat, velocity_var: float = 1e-4, position_var: float = 1e
 
 
 def fusion_params(*, dt: float, gravity_z: float, capture_period: float, latency: float,
-                  cfg: MocapImuConfig) -> np.ndarray:
-    """The kernel's parameter vector (:func:`fusion_step`'s keyword arguments)."""
+                  cfg: MocapImuConfig, imu_rotation=None, imu_position=None) -> np.ndarray:
+    """The kernel's parameter vector (:func:`fusion_step`'s keyword arguments; the IMU's
+    pose on the base, R_BS and p_BS, None: the base frame)."""
     prm = np.zeros(_N_PRM)
+    prm[_IMU_R:_IMU_R + 9] = np.eye(3).reshape(-1) if imu_rotation is None else \
+        np.asarray(imu_rotation, dtype=float).reshape(9)
+    prm[_IMU_P:_IMU_P + 3] = 0.0 if imu_position is None else imu_position
     prm[_DT], prm[_GZ], prm[_TM], prm[_LAT] = dt, gravity_z, capture_period, latency
     prm[_K_ATT], prm[_K_BIAS] = cfg.attitude_gain, cfg.gyro_bias_gain
     prm[_QA], prm[_R] = cfg.accel_noise ** 2, cfg.position_std ** 2
@@ -110,7 +115,9 @@ def fusion_step(s, accel, gyro, mocap_pose, mocap_valid: bool, *, dt: float,
 
 # Indices of the kernel's parameter vector.
 _DT, _GZ, _TM, _LAT, _K_ATT, _K_BIAS, _QA, _R = range(8)
-_N_PRM = 8
+_IMU_R = 8  # R_BS, 9 row-major: the IMU's axes in the base frame
+_IMU_P = _IMU_R + 9  # p_BS: its origin in the base frame [m]
+_N_PRM = _IMU_P + 3
 
 
 def _f64(v) -> np.ndarray:
@@ -120,6 +127,10 @@ def _f64(v) -> np.ndarray:
 def _fusion_kernel(s, accel, gyro, pose, valid, prm):
     """:func:`fusion_step` on arrays (compiled: :mod:`drake_qmpc.core.jit`)."""
     dt = prm[_DT]
+    f_B, gyro = imu_in_base(
+        accel, gyro, (prm[_IMU_R], prm[_IMU_R + 1], prm[_IMU_R + 2], prm[_IMU_R + 3],
+                      prm[_IMU_R + 4], prm[_IMU_R + 5], prm[_IMU_R + 6], prm[_IMU_R + 7],
+                      prm[_IMU_R + 8]), (prm[_IMU_P], prm[_IMU_P + 1], prm[_IMU_P + 2]))
     q = (s[0], s[1], s[2], s[3])
     bgx, bgy, bgz = s[4], s[5], s[6]
     px, py, pz, vx, vy, vz = s[7], s[8], s[9], s[10], s[11], s[12]
@@ -127,7 +138,7 @@ def _fusion_kernel(s, accel, gyro, pose, valid, prm):
     wx, wy, wz = gyro[0] - bgx, gyro[1] - bgy, gyro[2] - bgz
     # Predict.
     q = quat_normalized(quat_mul(q, quat_exp(wx * dt, wy * dt, wz * dt)))
-    ax, ay, az = quat_rotate(q, (accel[0], accel[1], accel[2]))
+    ax, ay, az = quat_rotate(q, f_B)
     az += prm[_GZ]
     h = 0.5 * dt * dt
     px, py, pz = px + vx * dt + ax * h, py + vy * dt + ay * h, pz + vz * dt + az * h

@@ -35,6 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_qmpc.core.jit import jitable
+
 #: Standard gravity [m/s^2] (the datasheets' g).
 G0 = 9.80665
 
@@ -126,6 +128,13 @@ class ImuConfig:
     # Constant gyroscope bias in the IMU frame [rad/s] (~0.05 deg/s after a still
     # calibration at start-up).
     gyro_bias: list[float] = field(default_factory=lambda: [0.001, -0.0008, 0.0005])
+    # Where the IMU sits on the base: its origin in the base frame [m] and its axes' roll,
+    # pitch, yaw from the base's [rad] (e.g. Go1's imu_link is 0.0 m, 0.0 m, 0.0 m; a board
+    # mounted turned about z: yaw pi/2). The readings are in the IMU's frame, at its
+    # origin; the estimators rotate them to the base and remove the offset's centripetal
+    # acceleration (imu_in_base).
+    position: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
     _NONNEG = ("accel_noise_density", "accel_bias_random_walk", "gyro_noise_density",
                "gyro_bias_random_walk")
@@ -134,7 +143,13 @@ class ImuConfig:
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
             raise ValueError(f"rate_hz must be > 0, got {self.rate_hz}")
         _check_nonnegative(self, self._NONNEG)
-        _check_triple(self, ("accel_bias", "gyro_bias"))
+        _check_triple(self, ("accel_bias", "gyro_bias", "position", "rpy"))
+
+    def rotation(self) -> np.ndarray:
+        """R_BS (3, 3): the IMU's axes in the base frame."""
+        from drake_qmpc.core.so3 import rpy_to_rotation
+
+        return rpy_to_rotation(np.asarray(self.rpy, dtype=float))
 
     @property
     def period(self) -> float:
@@ -397,3 +412,26 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
         r = cfg.orientation_noise
         quat = quat_mul(quat_exp(r * n[3], r * n[4], r * n[5]), quat)
     return np.concatenate([p, quat]), valid, left
+
+
+@jitable
+def imu_in_base(accel, gyro, R_BS, p_BS):
+    """The IMU's readings (specific force ``accel`` and angular velocity ``gyro``, 3 each,
+    in its frame S at its origin) as the base's at the base origin, in the base frame B:
+    ``w_B = R_BS w_S`` and ``f_B = R_BS f_S - w_B x (w_B x p_BS)`` (a rigid body: the
+    sensor's point accelerates by the offset's centripetal term more than the origin; its
+    angular-acceleration term ``dw/dt x p_BS`` is left out, as a gyro cannot measure it
+    within one sample). ``R_BS``: 9 floats row-major, ``p_BS``: 3. On floats; compiled
+    into the estimators' kernels (:mod:`drake_qmpc.core.jit`)."""
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = R_BS
+    px, py, pz = p_BS
+    wx = r0 * gyro[0] + r1 * gyro[1] + r2 * gyro[2]
+    wy = r3 * gyro[0] + r4 * gyro[1] + r5 * gyro[2]
+    wz = r6 * gyro[0] + r7 * gyro[1] + r8 * gyro[2]
+    fx = r0 * accel[0] + r1 * accel[1] + r2 * accel[2]
+    fy = r3 * accel[0] + r4 * accel[1] + r5 * accel[2]
+    fz = r6 * accel[0] + r7 * accel[1] + r8 * accel[2]
+    # c = w x (w x p)
+    ux, uy, uz = wy * pz - wz * py, wz * px - wx * pz, wx * py - wy * px
+    cx, cy, cz = wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux
+    return (fx - cx, fy - cy, fz - cz), (wx, wy, wz)

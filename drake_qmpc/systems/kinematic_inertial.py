@@ -42,7 +42,8 @@ class KinematicInertialEstimator(LeafSystem):
         - body_state
         - contact_estimate
 
-    Inputs: ``accel`` (3, specific force in the IMU frame, the base's [m/s^2]), ``gyro``
+    Inputs: ``accel`` (3, specific force in the IMU frame [m/s^2]: the IMU at
+    ``imu_rotation``, ``imu_position`` on the base, by default the base frame), ``gyro``
     (3 [rad/s]), ``joint_q``, ``joint_v``, ``joint_tau`` (the encoders' angles and rates
     and the measured torques, canonical joint order); ``leg_reference`` (the
     ReferenceGenerator's, :data:`~drake_qmpc.core.layout.LEG_REFERENCE`): its stance flags
@@ -58,14 +59,16 @@ class KinematicInertialEstimator(LeafSystem):
     """
 
     def __init__(self, model: QuadrupedModel, config: KinematicInertialConfig | None = None,
-                 *, period: float = 0.002, velocity_cutoff_hz: float = 60.0):
+                 *, period: float = 0.002, velocity_cutoff_hz: float = 60.0,
+                 imu_rotation=None, imu_position=None):
         super().__init__()
         layout = model.state_layout
         n = layout.q.stop - layout.q.start
         self._geom, self._layout = model.geometry, layout
         self._filter = KinematicInertialFilter(
             config or KinematicInertialConfig(), model.geometry, period,
-            inertia=model.leg_inertia, layout=layout, velocity_cutoff_hz=velocity_cutoff_hz)
+            inertia=model.leg_inertia, layout=layout, velocity_cutoff_hz=velocity_cutoff_hz,
+            imu_rotation=imu_rotation, imu_position=imu_position)
         self._filter.warm_up()  # the compiled kernel, loaded while the diagram is built
         self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
             ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("joint_tau", n),
@@ -131,8 +134,9 @@ class KinematicInertialEstimator(LeafSystem):
 def make_estimator(model: QuadrupedModel, scenario, plant=None) -> KinematicInertialEstimator:
     """The ``kinematic_inertial`` estimator of a scenario (``estimator.kind``): its
     ``estimator.kinematic_inertial`` settings, at ``estimator.period``, the output
-    velocities low-passed at ``estimator.velocity_cutoff_hz``. ``plant`` is unused (the
-    diagram's factories take it)."""
-    cfg = scenario.estimator
+    velocities low-passed at ``estimator.velocity_cutoff_hz``, the IMU where
+    ``sensors.imu`` puts it. ``plant`` is unused (the diagram's factories take it)."""
+    cfg, imu = scenario.estimator, scenario.sensors.imu
     return KinematicInertialEstimator(model, cfg.kinematic_inertial, period=cfg.period,
-                                      velocity_cutoff_hz=cfg.velocity_cutoff_hz)
+                                      velocity_cutoff_hz=cfg.velocity_cutoff_hz,
+                                      imu_rotation=imu.rotation(), imu_position=imu.position)

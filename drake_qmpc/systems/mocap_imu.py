@@ -55,10 +55,12 @@ class MocapImuEstimator(LeafSystem):
         model: the robot. config: ``estimator`` (its ``mocap_imu`` gains).
         gravity_z: g along world z [m/s^2]; capture_period, latency: the motion capture's
             period and latency [s] (the latency is compensated if the config says so).
+        imu_rotation, imu_position: the IMU's pose on the base, R_BS and p_BS [m] (None:
+            the base frame).
     """
 
     def __init__(self, model: QuadrupedModel, config: EstimatorConfig, *, gravity_z: float,
-                 capture_period: float, latency: float):
+                 capture_period: float, latency: float, imu_rotation=None, imu_position=None):
         super().__init__()
         self._cfg = config
         self._fcfg = config.mocap_imu
@@ -71,7 +73,8 @@ class MocapImuEstimator(LeafSystem):
         self._latency = float(latency) if self._fcfg.compensate_latency else 0.0
         self._alpha = low_pass_gain(config.velocity_cutoff_hz, config.period)
         self._prm = fusion_params(dt=self._dt, gravity_z=self._gz, capture_period=self._Tm,
-                                  latency=self._latency, cfg=self._fcfg)
+                                  latency=self._latency, cfg=self._fcfg,
+                                  imu_rotation=imu_rotation, imu_position=imu_position)
         self._lay = state_block_starts(self._layout)
         self._fk = np.array(self._geom._fk, dtype=float)
         # Load (the first time: compile) the kernel while the diagram is built.

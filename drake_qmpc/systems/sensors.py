@@ -9,7 +9,8 @@
   torques, in the canonical joint order (``model.state_layout``: legs FL, FR, RL, RR),
 - ``mocap_pose`` (7: x, y, z, qw, qx, qy, qz) and ``mocap_valid`` (1: 0 or 1).
 
-The IMU frame is the base body's frame (at its origin). The onboard sensors are sampled
+The IMU frame is ``sensors.imu.position`` and ``rpy`` on the base body (by default the base
+frame at its origin). The onboard sensors are sampled
 when read: a reading at time t is the true signal at t (or at t - ``latency.sensing``, through
 a delay line at the plant's step) plus the noise of sample ``k = floor(t / period)``
 (:mod:`drake_qmpc.core.sensors`: the IMU's bias random walk too is a pure function of the
@@ -30,7 +31,7 @@ import math
 from fractions import Fraction
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import (
     BasicVector,
     Diagram,
@@ -307,6 +308,7 @@ class Sensors(Diagram):
         self._delays: list[tuple[object, str]] = []
         self._mocap = None
         self._previous_pose = None
+        self._R_BS = cfg.imu.rotation()
         self._g = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
@@ -324,9 +326,10 @@ class Sensors(Diagram):
             return d.get_output_port()
 
         if "accel" in outputs or "gyro" in outputs:
-            acc = b.AddNamedSystem("accelerometer", Accelerometer(
-                self._base, RigidTransform(), self._g))
-            gyr = b.AddNamedSystem("gyroscope", Gyroscope(self._base, RigidTransform()))
+            X_BS = RigidTransform(RotationMatrix(cfg.imu.rotation()),
+                                  np.asarray(cfg.imu.position, dtype=float))
+            acc = b.AddNamedSystem("accelerometer", Accelerometer(self._base, X_BS, self._g))
+            gyr = b.AddNamedSystem("gyroscope", Gyroscope(self._base, X_BS))
             poses = b.ExportInput(acc.get_body_poses_input_port(), "body_poses")
             velocities = b.ExportInput(acc.get_body_velocities_input_port(),
                                        "body_spatial_velocities")
@@ -454,7 +457,7 @@ class Sensors(Diagram):
         for delay, kind in self._delays:
             ctx = delay.GetMyMutableContextFromRoot(root_context)
             if kind == "accel":
-                value = -R_WB.T @ self._g
+                value = -(R_WB @ self._R_BS).T @ self._g  # the IMU's frame, at rest
             elif kind == "gyro":
                 value = np.zeros(3)
             else:

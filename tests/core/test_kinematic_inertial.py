@@ -395,3 +395,43 @@ def test_a_foot_on_a_step_is_left_out_of_the_flat_ground_height(gate):
         assert abs(filt.feet_world(s)[0, 2] - 0.08) < 0.002
     else:
         assert abs(z - 0.28) > 0.005
+
+
+def test_a_turned_imu_gives_the_same_attitude_as_one_on_the_base_axes():
+    # The IMU turned a quarter about z and tilted: its readings are those of the base
+    # rotated into its frame; the filter told its pose estimates the same attitude.
+    R_BS = rpy_to_rotation(np.array([0.0, 0.1, np.pi / 2]))
+    rpy = np.array([0.12, -0.08, 0.3])
+    R = rpy_to_rotation(rpy)
+    x0 = standing_state()
+    f_B, w_B = R.T @ [0.0, 0.0, GRAVITY], np.array([0.004, -0.003, 0.0])
+    out = {}
+    for label, R_imu, accel, gyro in (("base", None, f_B, w_B),
+                                      ("turned", R_BS, R_BS.T @ f_B, R_BS.T @ w_B)):
+        filt = KinematicInertialFilter(
+            KinematicInertialConfig(leg_gravity=False, attitude_kp=1.0, attitude_ki=0.2),
+            DEFAULT_GEOMETRY, DT, imu_rotation=R_imu)
+        s = filt.initial_state(x0)
+        m = Measurements(accel=accel, gyro=gyro, joint_q=x0[STATE.q], joint_v=np.zeros(12),
+                         joint_tau=stance_torques(x0[STATE.q], R, 30.0), stance=np.ones(4))
+        for k in range(5000):  # 10 s
+            s = filt.step(s, m, k * DT)
+        out[label] = s
+    np.testing.assert_allclose(rpy_of(out["turned"]), rpy_of(out["base"]), atol=1e-9)
+    assert np.all(np.abs(rpy_of(out["base"])[:2] - rpy[:2]) < 0.02)
+
+
+def test_imu_in_base_removes_the_offsets_centripetal_acceleration():
+    from drake_qmpc.core.sensors import imu_in_base
+
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        R_BS = rpy_to_rotation(rng.uniform(-np.pi, np.pi, 3))
+        p = rng.uniform(-0.2, 0.2, 3)
+        w, f_origin = rng.uniform(-3, 3, 3), rng.uniform(-20, 20, 3)
+        # A rigid body without angular acceleration: the IMU's point moves by w x (w x p)
+        # more than the origin.
+        f_S = R_BS.T @ (f_origin + np.cross(w, np.cross(w, p)))
+        f, g = imu_in_base(f_S, R_BS.T @ w, tuple(R_BS.reshape(-1)), tuple(p))
+        np.testing.assert_allclose(g, w, atol=1e-12)
+        np.testing.assert_allclose(f, f_origin, atol=1e-12)
