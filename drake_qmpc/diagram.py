@@ -109,11 +109,12 @@ def _make_truth(model, scenario, plant):
 def _make_mocap_imu(model, scenario, plant):
     from drake_qmpc.systems.mocap_imu import MocapImuEstimator
 
-    mocap, imu = scenario.sensors.mocap, scenario.sensors.imu
+    mocap = scenario.sensors.mocap
+    R_BS, p_BS = scenario.sensors.imu.pose_in_base(model)
     return MocapImuEstimator(model, scenario.estimator,
                              gravity_z=float(plant.gravity_field().gravity_vector()[2]),
                              capture_period=mocap.period, latency=mocap.latency_s,
-                             imu_rotation=imu.rotation(), imu_position=imu.position)
+                             imu_rotation=R_BS, imu_position=p_BS)
 
 
 def _make_kinematic_inertial(model, scenario, plant):

@@ -6,6 +6,8 @@ name: anymal_b
 description: "ANYbotics ANYmal B (30.5 kg; 40 N m drives; knees X-shaped)."
 urdf: example-robot-data:robots/anymal_b_simple_description/robots/anymal.urdf
 base_body: base
+# The URDF's IMU link: the simulated IMU sits there.
+imu_frame: imu_link
 legs:
   FL: {joints: [LF_HAA, LF_HFE, LF_KFE], foot_frame: LF_FOOT, foot_offset: [0, 0, 0.02325],
        knee: backward}

@@ -6,6 +6,8 @@ name: anymal_c
 description: "ANYbotics ANYmal C (52 kg; 80 N m drives; knees X-shaped)."
 urdf: example-robot-data:robots/anymal_c_simple_description/urdf/anymal.urdf
 base_body: base
+# The URDF's IMU link: the simulated IMU sits there.
+imu_frame: imu_link
 legs:
   FL: {joints: [LF_HAA, LF_HFE, LF_KFE], foot_frame: LF_FOOT, foot_offset: [0, 0, 0.0225],
        knee: backward}

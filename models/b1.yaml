@@ -7,6 +7,8 @@ description: "Unitree B1 (55.7 kg; 0.35 m thigh and calf; heavy legs)."
 urdf: example-robot-data:robots/b1_description/urdf/b1.urdf
 # The URDF's root link ("trunk" is welded to it at the identity).
 base_body: base
+# The URDF's IMU link: the simulated IMU sits there.
+imu_frame: imu_link
 legs:
   FL: {joints: [FL_hip_joint, FL_thigh_joint, FL_calf_joint], foot_frame: FL_foot}
   FR: {joints: [FR_hip_joint, FR_thigh_joint, FR_calf_joint], foot_frame: FR_foot}

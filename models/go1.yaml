@@ -6,6 +6,8 @@ description: "Unitree Go1 (13.1 kg; 0.213 m thigh and calf; heavy legs)."
 urdf: example-robot-data:robots/go1_description/urdf/go1.urdf
 # The URDF's root link ("trunk" is welded to it at the identity).
 base_body: base
+# The URDF's IMU link: the simulated IMU sits there.
+imu_frame: imu_link
 legs:
   FL: {joints: [FL_hip_joint, FL_thigh_joint, FL_calf_joint], foot_frame: FL_foot}
   FR: {joints: [FR_hip_joint, FR_thigh_joint, FR_calf_joint], foot_frame: FR_foot}

@@ -133,7 +133,7 @@ def test_an_imu_off_the_base_origin_and_turned(kind):
     plant_context = qd.plant.GetMyContextFromRoot(context)
     R_WB = qd.plant.EvalBodyPoseInWorld(plant_context, qd.plant.GetBodyByName(
         qd.model.base_body)).rotation().matrix()
-    R_WS = R_WB @ sc.sensors.imu.rotation()
+    R_WS = R_WB @ sc.sensors.imu.pose_in_base(qd.model)[0]
     # (within the noise and the settling stance's sway; a wrong frame is off by 1-9 m/s^2)
     np.testing.assert_allclose(accel, R_WS.T @ [0.0, 0.0, 9.81] + sc.sensors.imu.accel_bias,
                                atol=0.3)

@@ -146,6 +146,10 @@ class QuadrupedModel:
     # The legs' mass distribution (the joint torques' gravity compensation), or None when
     # unknown (a model built by hand).
     leg_inertia: LegInertia | None = None
+    # The robot's IMU frame (the robot YAML's imu_frame) in the base frame: R_BI (9,
+    # row-major) and p_BI [m]; the base frame by default.
+    imu_rotation_B: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    imu_position_B: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if tuple(leg.name for leg in self.legs) != LEG_NAMES:

@@ -128,11 +128,11 @@ class ImuConfig:
     # Constant gyroscope bias in the IMU frame [rad/s] (~0.05 deg/s after a still
     # calibration at start-up).
     gyro_bias: list[float] = field(default_factory=lambda: [0.001, -0.0008, 0.0005])
-    # Where the IMU sits on the base: its origin in the base frame [m] and its axes' roll,
-    # pitch, yaw from the base's [rad] (e.g. Go1's imu_link is 0.0 m, 0.0 m, 0.0 m; a board
-    # mounted turned about z: yaw pi/2). The readings are in the IMU's frame, at its
-    # origin; the estimators rotate them to the base and remove the offset's centripetal
-    # acceleration (imu_in_base).
+    # Where the IMU sits: its origin [m] and its axes' roll, pitch, yaw [rad] in the robot's
+    # IMU frame (its robot YAML's imu_frame, e.g. Go1's imu_link, 6.7 cm right of the
+    # base's origin; the base frame if it names none): zero puts it there. The readings
+    # are in the IMU's frame, at its origin; the estimators rotate them to the base and
+    # remove the offset's centripetal acceleration (imu_in_base).
     position: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
@@ -146,10 +146,20 @@ class ImuConfig:
         _check_triple(self, ("accel_bias", "gyro_bias", "position", "rpy"))
 
     def rotation(self) -> np.ndarray:
-        """R_BS (3, 3): the IMU's axes in the base frame."""
+        """R_IS (3, 3): the IMU's axes in the frame it is placed in."""
         from drake_qmpc.core.so3 import rpy_to_rotation
 
         return rpy_to_rotation(np.asarray(self.rpy, dtype=float))
+
+    def pose_in_base(self, model=None) -> tuple[np.ndarray, np.ndarray]:
+        """(R_BS (3, 3), p_BS (3,)): the IMU in the base frame, ``position`` and ``rpy``
+        taken in the robot's IMU frame (``model.imu_rotation_B``, ``imu_position_B``: its
+        robot YAML's ``imu_frame``; the base frame without a model)."""
+        R_IS, p_IS = self.rotation(), np.asarray(self.position, dtype=float)
+        if model is None:
+            return R_IS, p_IS
+        R_BI = np.asarray(model.imu_rotation_B, dtype=float).reshape(3, 3)
+        return R_BI @ R_IS, np.asarray(model.imu_position_B, dtype=float) + R_BI @ p_IS
 
     @property
     def period(self) -> float:

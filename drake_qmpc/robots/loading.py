@@ -412,8 +412,19 @@ def QuadrupedModelFromPlant(plant: MultibodyPlant, spec: RobotSpec,
     welded = [b.index() for b in plant.GetBodiesWeldedTo(base)
               if b.model_instance() == model_instance]
     M_base = plant.CalcSpatialInertia(context, base.body_frame(), welded)
+    imu = {}
+    if spec.imu_frame:
+        if not plant.HasFrameNamed(spec.imu_frame, model_instance):
+            raise ConfigError(f"{where}: imu_frame: no frame {spec.imu_frame!r} in the URDF")
+        frame = plant.GetFrameByName(spec.imu_frame, model_instance)
+        if frame.body().index() not in [b.index() for b in plant.GetBodiesWeldedTo(base)]:
+            raise ConfigError(f"{where}: imu_frame: {spec.imu_frame!r} is not fixed on the "
+                              f"base body {spec.base_body!r}")
+        X_BI = frame.CalcPose(context, base.body_frame())
+        imu = {"imu_rotation_B": tuple(float(a) for a in X_BI.rotation().matrix().reshape(-1)),
+               "imu_position_B": tuple(float(a) for a in X_BI.translation())}
     return QuadrupedModel(
-        **partial, nominal_base_height=height, mass=mass,
+        **partial, **imu, nominal_base_height=height, mass=mass,
         com_B=tuple(float(a) for a in M.get_com()),
         composite_inertia=_Rows(M.Shift(M.get_com()).CalcRotationalInertia()),
         base_inertia=_Rows(M_base.Shift(M_base.get_com()).CalcRotationalInertia()))

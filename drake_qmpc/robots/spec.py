@@ -15,6 +15,7 @@ speeds and attitude amplitudes, base height), as a partial scenario::
       ...
     foot_radius: 0.02
     stance: {hip_to_foot: 0.25}
+    imu_frame: imu_link                 # where the IMU is (the sensor estimators)
     defaults:
       mpc: {f_max: 150.0, inertia_source: composite}
       references:                       # per trajectory; "all" applies to every one
@@ -127,6 +128,10 @@ class RobotSpec:
     # monitor's body contact), used with `replace_collision`.
     base_box: list[float] = field(default_factory=lambda: [0.3, 0.15, 0.1])
     base_box_center: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # The URDF's frame (or body) of the IMU, fixed on the base (e.g. Unitree's "imu_link");
+    # empty: the base frame. The simulated IMU sits there (a scenario's sensors.imu
+    # position and rpy are relative to it), and the estimators read it there.
+    imu_frame: str = ""
 
     # Not in the YAML: where it was read from, and its `defaults` (a partial scenario).
     source: Path | None = None

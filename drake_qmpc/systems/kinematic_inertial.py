@@ -136,7 +136,8 @@ def make_estimator(model: QuadrupedModel, scenario, plant=None) -> KinematicIner
     ``estimator.kinematic_inertial`` settings, at ``estimator.period``, the output
     velocities low-passed at ``estimator.velocity_cutoff_hz``, the IMU where
     ``sensors.imu`` puts it. ``plant`` is unused (the diagram's factories take it)."""
-    cfg, imu = scenario.estimator, scenario.sensors.imu
+    cfg = scenario.estimator
+    R_BS, p_BS = scenario.sensors.imu.pose_in_base(model)
     return KinematicInertialEstimator(model, cfg.kinematic_inertial, period=cfg.period,
                                       velocity_cutoff_hz=cfg.velocity_cutoff_hz,
-                                      imu_rotation=imu.rotation(), imu_position=imu.position)
+                                      imu_rotation=R_BS, imu_position=p_BS)

@@ -9,8 +9,8 @@
   torques, in the canonical joint order (``model.state_layout``: legs FL, FR, RL, RR),
 - ``mocap_pose`` (7: x, y, z, qw, qx, qy, qz) and ``mocap_valid`` (1: 0 or 1).
 
-The IMU frame is ``sensors.imu.position`` and ``rpy`` on the base body (by default the base
-frame at its origin). The onboard sensors are sampled
+The IMU frame is ``sensors.imu.position`` and ``rpy`` in the robot's IMU frame (its robot
+YAML's ``imu_frame``; by default the base frame at its origin). The onboard sensors are sampled
 when read: a reading at time t is the true signal at t (or at t - ``latency.sensing``, through
 a delay line at the plant's step) plus the noise of sample ``k = floor(t / period)``
 (:mod:`drake_qmpc.core.sensors`: the IMU's bias random walk too is a pure function of the
@@ -308,7 +308,7 @@ class Sensors(Diagram):
         self._delays: list[tuple[object, str]] = []
         self._mocap = None
         self._previous_pose = None
-        self._R_BS = cfg.imu.rotation()
+        self._R_BS = cfg.imu.pose_in_base(model)[0]
         self._g = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
@@ -326,8 +326,8 @@ class Sensors(Diagram):
             return d.get_output_port()
 
         if "accel" in outputs or "gyro" in outputs:
-            X_BS = RigidTransform(RotationMatrix(cfg.imu.rotation()),
-                                  np.asarray(cfg.imu.position, dtype=float))
+            R_BS, p_BS = cfg.imu.pose_in_base(model)
+            X_BS = RigidTransform(RotationMatrix(R_BS), p_BS)
             acc = b.AddNamedSystem("accelerometer", Accelerometer(self._base, X_BS, self._g))
             gyr = b.AddNamedSystem("gyroscope", Gyroscope(self._base, X_BS))
             poses = b.ExportInput(acc.get_body_poses_input_port(), "body_poses")

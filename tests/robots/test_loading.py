@@ -121,3 +121,26 @@ def test_stands_one_second(built, controller):
     # own weight, see the README).
     q = result.logs["plant_state"]["x"][-1, L.q]
     np.testing.assert_allclose(q, qd.model.q_nominal, atol=0.2)
+
+
+def test_the_imu_sits_at_the_urdfs_imu_link(built):
+    # A robot YAML's imu_frame: the model carries that frame's pose in the base frame,
+    # read from the plant (here against the frame's own pose in world, standing).
+    robot, (plant, _, _, model) = built
+    spec = load_robot_spec(robot)
+    R_BI = np.array(model.imu_rotation_B).reshape(3, 3)
+    p_BI = np.array(model.imu_position_B)
+    if not spec.imu_frame:
+        np.testing.assert_array_equal(R_BI, np.eye(3))
+        np.testing.assert_array_equal(p_BI, 0.0)
+        return
+    context = plant.CreateDefaultContext()
+    SetStandingState(plant, context, model)
+    X_WB = plant.GetBodyByName(model.base_body).body_frame().CalcPoseInWorld(context)
+    X_WI = plant.GetFrameByName(spec.imu_frame).CalcPoseInWorld(context)
+    np.testing.assert_allclose(X_WB.rotation().matrix() @ R_BI, X_WI.rotation().matrix(),
+                               atol=1e-12)
+    np.testing.assert_allclose(X_WB.translation() + X_WB.rotation().matrix() @ p_BI,
+                               X_WI.translation(), atol=1e-12)
+    if robot == "go1":  # go1.urdf: imu_joint, xyz="-0.01592 -0.06659 -0.00617"
+        np.testing.assert_allclose(p_BI, [-0.01592, -0.06659, -0.00617], atol=1e-9)

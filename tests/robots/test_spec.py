@@ -65,3 +65,12 @@ def test_bad_robot_yaml_names_the_field(tmp_path, edit, message):
     path.write_text(text)
     with pytest.raises(ConfigError, match=message):
         load_robot_spec(path)
+
+
+def test_a_missing_imu_frame_names_the_field(tmp_path):
+    from drake_qmpc.diagram import MakeQuadrupedDiagram
+    from drake_qmpc.scenario import Scenario
+
+    path = _robot_yaml(tmp_path, "imu_frame: no_such_link\n")
+    with pytest.raises(ConfigError, match="imu_frame: no frame 'no_such_link'"):
+        MakeQuadrupedDiagram(Scenario(robot=str(path), duration=1.0))
