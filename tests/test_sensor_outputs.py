@@ -146,7 +146,7 @@ def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency
     for i in range(1, 60):
         t = 0.002 * i  # a 500 Hz reader
         sim.AdvanceTo(t)
-        got = mocap.GetOutputPort("mocap_pose").Eval(mocap.GetMyContextFromRoot(ctx))
+        got = mocap.GetOutputPort("sample").Eval(mocap.GetMyContextFromRoot(ctx))[0:7]
         # The last capture released before t: capture k at the step at or after k T,
         # released at the step at or before k T + latency (not before its capture's
         # tick: a latency under one tick releases at the capture's tick).
@@ -157,4 +157,4 @@ def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency
         want = math.ceil(released[-1] * T / step - 1e-9) * step if released else 0.0
         assert got[0] == pytest.approx(want, abs=1e-9), (t, got[0], want)
         assert got[3] == 1.0 and got[2] == pytest.approx(0.3)
-    assert mocap.GetOutputPort("mocap_valid").Eval(mocap.GetMyContextFromRoot(ctx))[0] == 1.0
+    assert mocap.GetOutputPort("sample").Eval(mocap.GetMyContextFromRoot(ctx))[7] == 1.0

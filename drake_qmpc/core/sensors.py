@@ -406,7 +406,7 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
     """
     from drake_qmpc.core.so3 import quat_exp, quat_mul
 
-    n = standard_normals(seed, STREAM_MOCAP, k, 7)
+    n = standard_normals(seed, STREAM_MOCAP, k, 7).tolist()  # floats: 7 numbers
     # a standard normal below this quantile has the dropout probability
     start = n[6] < _normal_quantile(cfg.dropout_probability)
     if dropout_left > 0:
@@ -416,12 +416,13 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
         valid, left = False, length - 1
     else:
         valid, left = True, 0
-    p = np.asarray(p_true, dtype=float) + cfg.position_noise * n[:3]
+    px, py, pz = (float(c) for c in p_true)
+    sp = cfg.position_noise
     quat = tuple(float(c) for c in quat_true)
     if cfg.orientation_noise > 0:  # a rotation in world: q_noise (x) q
         r = cfg.orientation_noise
         quat = quat_mul(quat_exp(r * n[3], r * n[4], r * n[5]), quat)
-    return np.concatenate([p, quat]), valid, left
+    return np.array([px + sp * n[0], py + sp * n[1], pz + sp * n[2], *quat]), valid, left
 
 
 @jitable

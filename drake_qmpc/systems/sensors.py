@@ -142,8 +142,9 @@ class MotionCapture(LeafSystem):
 
     Inputs ``plant_state`` (canonical layout) and, ticking every two steps,
     ``previous_pose`` (7: [p, quat] at the last plant step, a C++ ZeroOrderHold of
-    :class:`Sensors`); outputs ``mocap_pose`` (7), ``mocap_valid`` (1), the released
-    sample: state output ports (read at 500 Hz, they cost no Python). An invalid capture
+    :class:`Sensors`); output ``sample``, its state, whose first 8 entries are the released
+    pose (7) and its validity (1): a state output port (read at 500 Hz, it costs no Python;
+    :class:`Sensors` splits them off as ``mocap_pose`` and ``mocap_valid`` in C++). An invalid capture
     (a dropout) keeps the last valid pose with ``mocap_valid`` 0.
 
     The plant is discrete, so its state between two of its steps is that of the last
@@ -158,9 +159,9 @@ class MotionCapture(LeafSystem):
     of floating-point times, and for a latency under a tick, whose release waits for its
     capture's tick). Ticks with nothing due return at once (a constant schedule).
 
-    State: the captures waiting for release (oldest first, of [pose (7), valid (1),
-    k (1)]), their count, an unused slot, the dropout's captures left; the released
-    pose; its validity. :meth:`Prime` (called by :class:`Sensors`' ``Prime``) fills the
+    State, one group: the released pose; its validity; the captures waiting for release
+    (oldest first, of [pose (7), valid (1), k (1)]), their count, an unused slot, the
+    dropout's captures left. :meth:`Prime` (called by :class:`Sensors`' ``Prime``) fills the
     released sample with the robot's initial pose, so an estimator initializing from
     motion capture starts at it; the initialization event does the same from the
     Context it sees.
@@ -182,17 +183,18 @@ class MotionCapture(LeafSystem):
                              if self._m == 2 else None)
         # A robot standing at the origin until primed.
         rest = np.array([0.0, 0.0, model.nominal_base_height, 1.0, 0.0, 0.0, 0.0, 1.0])
-        # [queue (9 n), count, (unused), dropout_left]
-        self._s = self.DeclareDiscreteState(np.zeros(9 * self._n + 3))
-        self._pose = self.DeclareDiscreteState(rest[:7])
-        self._valid = self.DeclareDiscreteState(rest[7:])
+        # One group (a tick reads and writes it once): [released pose (7), its validity
+        # (1), the queue (9 n), its count, (unused), the dropout's captures left].
+        self._Q = 8
+        self._size = 8 + 9 * self._n + 3
+        self._s = self.DeclareDiscreteState(np.concatenate([rest, np.zeros(self._size - 8)]))
         # At the plant's own step times (others would make the simulator stop between
         # the plant's steps; 2 step = step + step exactly in floating point).
         self.DeclarePeriodicDiscreteUpdateEvent(self._m * self._step, 0.0, self._Tick)
         self._cycle, self._phases = self._due_phases()
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        self.DeclareStateOutputPort("mocap_pose", self._pose)
-        self.DeclareStateOutputPort("mocap_valid", self._valid)
+        # The whole state: Sensors splits the released pose and validity off (C++).
+        self.DeclareStateOutputPort("sample", self._s)
 
     @property
     def tick_steps(self) -> int:
@@ -203,9 +205,9 @@ class MotionCapture(LeafSystem):
 
     def _at_rest(self, context, discrete_state) -> None:
         """No capture waiting; the released one the true pose now, valid."""
-        discrete_state.get_mutable_vector(self._s).SetFromVector(np.zeros(9 * self._n + 3))
-        discrete_state.get_mutable_vector(self._pose).SetFromVector(self._true_pose(context))
-        discrete_state.get_mutable_vector(self._valid).SetFromVector([1.0])
+        s = np.zeros(self._size)
+        s[0:7], s[7] = self._true_pose(context), 1.0
+        discrete_state.get_mutable_vector(self._s).SetFromVector(s)
 
     def Prime(self, context) -> None:
         """Fill the state from the true pose in ``context`` (this system's)."""
@@ -247,9 +249,9 @@ class MotionCapture(LeafSystem):
         n_t = round(t / self._step)
         if self._cycle and n_t % self._cycle not in self._phases:
             return  # most ticks: nothing due
-        n = self._n
-        s = context.get_discrete_state(self._s).get_value().copy()
-        count = int(s[9 * n])
+        n, Q = self._n, self._Q
+        s = context.get_discrete_state(self._s).get_value().tolist()
+        count = int(s[Q + 9 * n])
         # Captures whose step falls in (n_t - m, n_t].
         k = max(0, math.ceil((n_t - m + 1) * self._step / self._T - 1e-9) - 1)
         while k * self._T <= t + 1e-9:
@@ -260,22 +262,22 @@ class MotionCapture(LeafSystem):
                 else:  # one step before this tick
                     seen = self._previous_in.Eval(context)
                 pose, valid, left = mocap_capture(seen[:3], seen[3:], self._cfg, self._seed,
-                                                  k, int(s[9 * n + 2]))
+                                                  k, int(s[Q + 9 * n + 2]))
                 if count == n:  # (cannot happen: n exceeds the captures within a latency)
                     raise RuntimeError("MotionCapture: release queue full")
-                s[9 * count:9 * count + 9] = (*pose, 1.0 if valid else 0.0, k)
+                j = Q + 9 * count
+                s[j:j + 9] = [*pose.tolist(), 1.0 if valid else 0.0, float(k)]
                 count += 1
-                s[9 * n + 2] = left
+                s[Q + 9 * n + 2] = left
             k += 1
-        while count and self._release_tick(s[8]) <= n_t:
-            if s[7] > 0.5:
-                discrete_state.get_mutable_vector(self._pose).SetFromVector(s[0:7])
-                discrete_state.get_mutable_vector(self._valid).SetFromVector([1.0])
+        while count and self._release_tick(s[Q + 8]) <= n_t:
+            if s[Q + 7] > 0.5:
+                s[0:8] = s[Q:Q + 8]
             else:
-                discrete_state.get_mutable_vector(self._valid).SetFromVector([0.0])
-            s[0:9 * (n - 1)] = s[9:9 * n].copy()
+                s[7] = 0.0
+            s[Q:Q + 9 * (n - 1)] = s[Q + 9:Q + 9 * n]
             count -= 1
-        s[9 * n] = count
+        s[Q + 9 * n] = count
         discrete_state.get_mutable_vector(self._s).SetFromVector(s)
 
 
@@ -434,9 +436,12 @@ class Sensors(Diagram):
                 b.Connect(pose.get_output_port(), self._previous_pose.get_input_port())
                 b.Connect(self._previous_pose.get_output_port(),
                           mocap.GetInputPort("previous_pose"))
-            for name in ("mocap_pose", "mocap_valid"):
+            split = b.AddNamedSystem("mocap_split", Demultiplexer(
+                [7, 1, mocap.GetOutputPort("sample").size() - 8]))
+            b.Connect(mocap.GetOutputPort("sample"), split.get_input_port())
+            for i, name in enumerate(("mocap_pose", "mocap_valid")):
                 if name in outputs:
-                    b.ExportOutput(mocap.GetOutputPort(name), name)
+                    b.ExportOutput(split.get_output_port(i), name)
         b.BuildInto(self)
         self.set_name("sensors")
 
