@@ -302,7 +302,7 @@ def time_simulations_paired(name: str, variant: str, backend: str, duration: flo
         qd = MakeQuadrupedDiagram(scenario)
         runs.append([scenario, qd, PrepareSimulator(qd), 0.0])
     end = runs[0][0].sim_duration() if duration <= 0 else runs[0][0].duration
-    n = max(1, int(math.ceil(end / PAIRED_CHUNK_S - 1e-9)))
+    n = max(1, math.ceil(end / PAIRED_CHUNK_S - 1e-9))
     with threadpool_limits(limits=1):
         for i in range(1, n + 1):
             t = min(end, i * PAIRED_CHUNK_S)

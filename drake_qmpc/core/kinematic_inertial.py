@@ -90,7 +90,6 @@ FILTER_STATE = VectorLayout("kinematic_inertial_state", [
 ])
 
 _N_KF = 6  # per axis: p, v, four feet
-_N_Y = 9  # per axis: four relative foot positions, one velocity, four foot heights (z)
 _MIN_TRUST = 1e-6  # information floor of an untrusted measurement (a 1e6 larger variance)
 
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
 from drake_qmpc.core.leg_kinematics import LEG_NAMES
 
 _XYZ = ("x", "y", "z")
@@ -156,8 +158,6 @@ def state_block_starts(layout: VectorLayout):
     """The starts of a state layout's blocks quat, p, q, w, v, qd (an int64 array: what
     the compiled estimator kernels index the estimate by), checking their sizes (4, 3, 12,
     3, 3, 12: a 12-joint quadruped)."""
-    import numpy as np
-
     sizes = {"quat": 4, "p": 3, "q": 12, "w": 3, "v": 3, "qd": 12}
     for block, n in sizes.items():
         sl = layout.blocks.get(block)
