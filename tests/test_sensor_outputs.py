@@ -83,9 +83,11 @@ def test_sensing_latency_starts_from_primed_delay_lines():
     base = qd.plant.GetBodyByName(qd.model.base_body)
     R = qd.plant.EvalBodyPoseInWorld(plant_context, base).rotation().matrix()
     g = qd.plant.gravity_field().gravity_vector()
-    delayed = {kind: s.GetSubsystemByName(f"sensing_delay_{kind}").get_output_port().Eval(
-        s.GetSubsystemByName(f"sensing_delay_{kind}").GetMyContextFromRoot(context))
-        for kind in ("accel", "gyro", "state", "torque")}
+    delay = s.GetSubsystemByName("sensing_delay")
+    bus = delay.get_output_port().Eval(delay.GetMyContextFromRoot(context))
+    L = qd.model.state_layout
+    delayed = dict(zip(("accel", "gyro", "state", "torque"),
+                       np.split(bus, np.cumsum([3, 3, L.size]))))
     np.testing.assert_allclose(delayed["accel"], -R.T @ g, atol=1e-12)
     np.testing.assert_array_equal(delayed["gyro"], np.zeros(3))
     x = qd.model.plant_to_state() @ qd.plant.GetPositionsAndVelocities(plant_context)
@@ -127,20 +129,16 @@ def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency
     b.Connect(gain.get_output_port(), add.get_input_port(1))
     mocap = b.AddSystem(MotionCapture(model, cfg, seed=0, step=step, tick_steps=tick))
     b.Connect(add.get_output_port(), mocap.GetInputPort("plant_state"))
-    if tick == 2:  # the pose at the last step, as Sensors wires it
-        pose_of = np.zeros((7, L.size))
-        pose_of[0:3, L.p], pose_of[3:7, L.quat] = np.eye(3), np.eye(4)
-        pose = b.AddSystem(MatrixGain(pose_of))
-        hold = b.AddSystem(ZeroOrderHold(step, 7))
-        b.Connect(add.get_output_port(), pose.get_input_port())
-        b.Connect(pose.get_output_port(), hold.get_input_port())
-        b.Connect(hold.get_output_port(), mocap.GetInputPort("previous_pose"))
+    if tick == 2:  # the state at the last step, as Sensors wires it
+        hold = b.AddSystem(ZeroOrderHold(step, L.size))
+        b.Connect(add.get_output_port(), hold.get_input_port())
+        b.Connect(hold.get_output_port(), mocap.GetInputPort("previous_state"))
     diagram = b.Build()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     mocap.Prime(mocap.GetMyMutableContextFromRoot(ctx))
     if tick == 2:
-        hold.GetMyMutableContextFromRoot(ctx).SetDiscreteState([0, 0, 0.3, 1, 0, 0, 0.0])
+        hold.GetMyMutableContextFromRoot(ctx).SetDiscreteState(rest)
     sim.Initialize()
     T = 1.0 / rate
     for i in range(1, 60):
@@ -158,3 +156,30 @@ def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency
         assert got[0] == pytest.approx(want, abs=1e-9), (t, got[0], want)
         assert got[3] == 1.0 and got[2] == pytest.approx(0.3)
     assert mocap.GetOutputPort("sample").Eval(mocap.GetMyContextFromRoot(ctx))[7] == 1.0
+
+
+def test_encoder_count_in_cpp_is_the_noise_models_quantize_bit_for_bit_at_near_ties():
+    # Angles whose count u / lsb falls within a few ulps of a half count: where a fused
+    # multiply-add (one rounding instead of two) or another order would round the other way.
+    from pydrake.systems.framework import DiagramBuilder as Builder
+
+    from drake_qmpc.core.sensors import quantize
+    from drake_qmpc.systems.sensors import quantizer
+
+    counts, size, start, n = 65536, 20, 4, 12
+    lsb = 2.0 * math.pi / counts
+    b = Builder()
+    u_in, y_out = quantizer(b, size, counts, start, n)
+    b.ExportInput(u_in, "u")
+    b.ExportOutput(y_out, "y")
+    diagram = b.Build()
+    context = diagram.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        half = (rng.integers(-40000, 40000, size) + 0.5) * lsb
+        u = half + rng.integers(-3, 4, size) * np.spacing(half)
+        diagram.get_input_port().FixValue(context, u)
+        y = diagram.get_output_port().Eval(context)
+        np.testing.assert_array_equal(y[start:start + n], quantize(u[start:start + n], counts))
+        np.testing.assert_array_equal(y[:start], u[:start])  # the other entries pass
+        np.testing.assert_array_equal(y[start + n:], u[start + n:])

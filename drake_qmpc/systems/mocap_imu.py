@@ -12,9 +12,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.estimation import EstimatorConfig, contact_points_world, low_pass_gain
-from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE
+from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE, state_block_starts
 from drake_qmpc.core.leg_kinematics import LEG_NAMES
-from drake_qmpc.core.layout import state_block_starts
 from drake_qmpc.core.mocap_imu import (
     FUSION_SIZE,
     estimator_step,
@@ -92,7 +91,6 @@ class MocapImuEstimator(LeafSystem):
         self._est = self.DeclareDiscreteState(x0)
         self._feet = self.DeclareDiscreteState(
             contact_points_world(x0, self._geom, L).reshape(-1))
-        self._contact = self.DeclareDiscreteState(np.ones(len(LEG_NAMES)))
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._Update)
         self.DeclareStateOutputPort("estimated_state", self._est)
@@ -100,7 +98,10 @@ class MocapImuEstimator(LeafSystem):
         self.DeclareVectorOutputPort(
             "body_state", BODY_STATE.size, self._CalcBody,
             prerequisites_of_calc={self.discrete_state_ticket(self._est)})
-        self.DeclareStateOutputPort("contact_estimate", self._contact)
+        # the schedule's stance now: a function of the input, computed when read (logged)
+        self.DeclareVectorOutputPort(
+            "contact_estimate", len(LEG_NAMES), self._CalcContact,
+            prerequisites_of_calc={self._ports["leg_reference"].ticket()})
         assert FUSION_SIZE == len(fusion_initial(np.zeros(3), (1, 0, 0, 0)))
 
     def _Initialize(self, context, discrete_state):
@@ -114,7 +115,6 @@ class MocapImuEstimator(LeafSystem):
         discrete_state.get_mutable_vector(self._est).SetFromVector(x)
         discrete_state.get_mutable_vector(self._feet).SetFromVector(
             contact_points_world(x, self._geom, L).reshape(-1))
-        discrete_state.get_mutable_vector(self._contact).SetFromVector(np.ones(len(LEG_NAMES)))
 
     def _Update(self, context, discrete_state):
         P = self._ports
@@ -127,8 +127,9 @@ class MocapImuEstimator(LeafSystem):
             P["joint_v"].Eval(context), context.get_discrete_state(self._est).get_value(),
             self._prm, self._alpha, self._lay, self._fk, self._geom.foot_radius, est, feet)
         discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
-        discrete_state.get_mutable_vector(self._contact).SetFromVector(
-            P["leg_reference"].Eval(context)[LEG_REFERENCE.stance])
+
+    def _CalcContact(self, context, output: BasicVector):
+        output.SetFromVector(self._ports["leg_reference"].Eval(context)[LEG_REFERENCE.stance])
 
     def _CalcBody(self, context, output: BasicVector):
         s = self._layout.unpack(context.get_discrete_state(self._est).get_value())

@@ -19,10 +19,13 @@ rate, released ``mocap.latency_s`` later.
 
 The onboard sensors run at 500 Hz in the closed loop, so their Python is kept to one
 callback per sample: :class:`SensorNoise` looks up the sample's noise row (every term of
-every sensor, drawn a block of samples at a time), and Drake's C++ primitives (``Adder``,
-``Demultiplexer``, ``Gain``) add it to the true signals and count the encoders, in the
-order of operations of :mod:`drake_qmpc.core.sensors`'s ``*_sample`` functions (so the
-outputs are theirs bit for bit).
+every sensor, drawn a block of samples at a time), and Drake's C++ primitives add it to
+the true signals and count the encoders, in the order of operations of
+:mod:`drake_qmpc.core.sensors`'s ``*_sample`` functions (so the outputs are theirs bit for
+bit). The true signals travel as one bus, [accel, gyro | plant state | torques], through
+one delay line, one noise adder, one encoder count and one split: Drake spends about 2 us
+on every system at every plant step (cache invalidation, event scheduling), which was a
+third of what the sensor-based estimators cost the closed loop (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -40,11 +43,11 @@ from pydrake.systems.framework import (
 )
 from pydrake.systems.primitives import (
     Adder,
+    AffineSystem,
     ConstantVectorSource,
     Demultiplexer,
     DiscreteTimeDelay,
     Gain,
-    MatrixGain,
     Multiplexer,
     ZeroOrderHold,
 )
@@ -70,7 +73,7 @@ SENSOR_PORTS = ("accel", "gyro", "joint_q", "joint_v", "joint_tau", "mocap_pose"
 
 
 def _step_of(t: float, period: float) -> int:
-    return int(math.floor(t / period + 1e-6))
+    return math.floor(t / period + 1e-6)
 
 
 class SensorNoise(LeafSystem):
@@ -116,24 +119,40 @@ class SensorNoise(LeafSystem):
 _RINT = 1.5 * 2.0**52
 
 
-def quantizer(b: DiagramBuilder, n: int, counts_per_rev: int):
-    """The encoders' count in C++ (no Python per sample): the (input, output) ports of
+def quantizer(b: DiagramBuilder, size: int, counts_per_rev: int, start: int, n: int):
+    """The encoders' count in C++ (no Python per sample), on entries ``start:start + n``
+    of a signal of ``size`` (the others pass): the (input, output) ports of
     ``((u / lsb + _RINT) - _RINT) lsb``, bit for bit
     :func:`drake_qmpc.core.sensors.quantize` (``np.rint(u * (1 / lsb)) * lsb``, for
-    angles below 2^51 counts)."""
+    angles below 2^51 counts; Drake's ``AffineSystem`` rounds its product and its sum
+    each, as ``tests/test_sensor_outputs.py`` checks on near-ties)."""
     lsb = 2.0 * math.pi / counts_per_rev
-    to_counts = b.AddNamedSystem("encoder_counts", Gain(1.0 / lsb, n))
-    port = to_counts.get_output_port()
-    for sign in (1.0, -1.0):
-        add = b.AddNamedSystem(f"encoder_round{'_back' if sign < 0 else ''}", Adder(2, n))
-        shift = b.AddNamedSystem(f"encoder_round_shift{'_back' if sign < 0 else ''}",
-                                 ConstantVectorSource(np.full(n, sign * _RINT)))
-        b.Connect(port, add.get_input_port(0))
-        b.Connect(shift.get_output_port(), add.get_input_port(1))
-        port = add.get_output_port()
-    to_angle = b.AddNamedSystem("encoder_angles", Gain(lsb, n))
-    b.Connect(port, to_angle.get_input_port())
+    scale, shift = np.ones(size), np.zeros(size)
+    scale[start:start + n], shift[start:start + n] = 1.0 / lsb, _RINT
+
+    def affine(name, D, y0):  # y = D u + y0, no state
+        return b.AddNamedSystem(name, AffineSystem(
+            np.zeros((0, 0)), np.zeros((0, size)), np.zeros(0), np.zeros((size, 0)), D, y0))
+
+    to_counts = affine("encoder_counts", np.diag(scale), shift)  # u / lsb + _RINT
+    back = affine("encoder_round", np.eye(size), -shift)  # - _RINT
+    scale[start:start + n] = lsb
+    to_angle = b.AddNamedSystem("encoder_angles", Gain(scale))
+    b.Connect(to_counts.get_output_port(), back.get_input_port())
+    b.Connect(back.get_output_port(), to_angle.get_input_port())
     return to_counts.get_input_port(), to_angle.get_output_port()
+
+
+def bus_rows(size: int, pieces):
+    """``rows(block)``: the (SAMPLES_PER_BLOCK, size) noise of a bus, ``pieces`` (start,
+    rows_of(block)) laid at their starts, zeros elsewhere."""
+    def rows(block: int) -> np.ndarray:
+        out = np.zeros((SAMPLES_PER_BLOCK, size))
+        for start, rows_of in pieces:
+            r = rows_of(block)
+            out[:, start:start + r.shape[1]] = r
+        return out
+    return rows
 
 
 class MotionCapture(LeafSystem):
@@ -141,7 +160,7 @@ class MotionCapture(LeafSystem):
     ``latency_s`` later, with noise and dropouts.
 
     Inputs ``plant_state`` (canonical layout) and, ticking every two steps,
-    ``previous_pose`` (7: [p, quat] at the last plant step, a C++ ZeroOrderHold of
+    ``previous_state`` (the plant state at the last plant step, a C++ ZeroOrderHold of
     :class:`Sensors`); output ``sample``, its state, whose first 8 entries are the released
     pose (7) and its validity (1): a state output port (read at 500 Hz, it costs no Python;
     :class:`Sensors` splits them off as ``mocap_pose`` and ``mocap_valid`` in C++). An invalid capture
@@ -154,7 +173,7 @@ class MotionCapture(LeafSystem):
     captures off it made the simulator stop 240 more times a second, ~10 % of the closed
     loop): every ``tick_steps`` steps (1, or 2 for readers ticking every two steps, as
     the 500 Hz estimator: then a capture due one step before a tick takes
-    ``previous_pose``, and a release due one step before it happens at the tick before),
+    ``previous_state``, and a release due one step before it happens at the tick before),
     with the same samples at the readers' ticks as at the exact times (but at exact ties
     of floating-point times, and for a latency under a tick, whose release waits for its
     capture's tick). Ticks with nothing due return at once (a constant schedule).
@@ -177,9 +196,9 @@ class MotionCapture(LeafSystem):
         self._cfg, self._seed = cfg, int(seed)
         self._T, self._lat, self._step = cfg.period, cfg.latency_s, float(step)
         self._m = int(tick_steps)
-        self._n = int(math.floor((cfg.latency_s + 2 * step) / cfg.period + 1e-9)) + 2
+        self._n = math.floor((cfg.latency_s + 2 * step) / cfg.period + 1e-9) + 2
         self._state_in = self.DeclareVectorInputPort("plant_state", layout.size)
-        self._previous_in = (self.DeclareVectorInputPort("previous_pose", 7)
+        self._previous_in = (self.DeclareVectorInputPort("previous_state", layout.size)
                              if self._m == 2 else None)
         # A robot standing at the origin until primed.
         rest = np.array([0.0, 0.0, model.nominal_base_height, 1.0, 0.0, 0.0, 0.0, 1.0])
@@ -260,7 +279,7 @@ class MotionCapture(LeafSystem):
                 if c == n_t:
                     seen = self._true_pose(context)
                 else:  # one step before this tick
-                    seen = self._previous_in.Eval(context)
+                    seen = self._previous_in.Eval(context)[self._pose_of_state]
                 pose, valid, left = mocap_capture(seen[:3], seen[3:], self._cfg, self._seed,
                                                   k, int(s[Q + 9 * n + 2]))
                 if count == n:  # (cannot happen: n exceeds the captures within a latency)
@@ -307,111 +326,113 @@ class Sensors(Diagram):
         layout = model.state_layout
         n_joints = layout.q.stop - layout.q.start
         n_delay = delay_steps(latency.sensing, step)
-        self._delays: list[tuple[object, str]] = []
+        self._delay = None
         self._mocap = None
-        self._previous_pose = None
+        self._previous_state = None
         self._R_BS = cfg.imu.pose_in_base(model)[0]
         self._g = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
-        self._n_delay = n_delay
-        # the noise terms: (name, size, the adder's input, rows(block)), one SensorNoise
-        noise = []
-
-        def delayed(port, size, kind):
-            if n_delay == 0:
-                return port
-            d = b.AddNamedSystem(f"sensing_delay_{kind}",
-                                 DiscreteTimeDelay(step, n_delay, size))
-            b.Connect(port, d.get_input_port())
-            self._delays.append((d, kind))
-            return d.get_output_port()
-
-        if "accel" in outputs or "gyro" in outputs:
-            R_BS, p_BS = cfg.imu.pose_in_base(model)
-            X_BS = RigidTransform(RotationMatrix(R_BS), p_BS)
-            acc = b.AddNamedSystem("accelerometer", Accelerometer(self._base, X_BS, self._g))
-            gyr = b.AddNamedSystem("gyroscope", Gyroscope(self._base, X_BS))
-            poses = b.ExportInput(acc.get_body_poses_input_port(), "body_poses")
-            velocities = b.ExportInput(acc.get_body_velocities_input_port(),
-                                       "body_spatial_velocities")
-            b.ExportInput(acc.get_body_accelerations_input_port(),
-                          "body_spatial_accelerations")
-            b.ConnectInput(poses, gyr.get_body_poses_input_port())
-            b.ConnectInput(velocities, gyr.get_body_velocities_input_port())
-            # accel, gyro = ((true + constant bias) + bias walk) + white noise
-            true = b.AddNamedSystem("imu_true", Multiplexer([3, 3]))
-            b.Connect(delayed(acc.get_measurement_output_port(), 3, "accel"),
-                      true.get_input_port(0))
-            b.Connect(delayed(gyr.get_measurement_output_port(), 3, "gyro"),
-                      true.get_input_port(1))
-            imu = b.AddNamedSystem("imu", Adder(4, 6))
-            constant = b.AddNamedSystem("imu_bias", ConstantVectorSource(
-                imu_scales(cfg.imu)[1]))
-            b.Connect(true.get_output_port(), imu.get_input_port(0))
-            b.Connect(constant.get_output_port(), imu.get_input_port(1))
-            noise.append(("imu_walk", 6, imu.get_input_port(2),
-                          lambda k, c=cfg.imu, s=cfg.seed: imu_noise_rows(c, s, k)[0]))
-            noise.append(("imu_white", 6, imu.get_input_port(3),
-                          lambda k, c=cfg.imu, s=cfg.seed: imu_noise_rows(c, s, k)[1]))
-            split = b.AddNamedSystem("imu_split", Demultiplexer([3, 3]))
-            b.Connect(imu.get_output_port(), split.get_input_port())
-            for i, name in enumerate(("accel", "gyro")):
-                if name in outputs:
-                    b.ExportOutput(split.get_output_port(i), name)
-        plant_state = None
-        enc = cfg.encoders
-        if "joint_q" in outputs or "joint_v" in outputs:
-            # the canonical state [quat, p, q, w, v, qd] -> q, qd (in C++: bit for bit)
+        imu = "accel" in outputs or "gyro" in outputs
+        joints = "joint_q" in outputs or "joint_v" in outputs
+        torque = "joint_tau" in outputs
+        # The onboard sensors as one bus of true signals, [accel, gyro | state | torques]
+        # (the parts the outputs need): one noise adder, one encoder count and one split
+        # for all of them, since Drake spends a little on every system at every step.
+        parts = []  # (name, size)
+        if imu:
+            parts += [("accel", 3), ("gyro", 3)]
+        if joints:
             L = layout
             if not (L.quat.stop == L.p.start and L.p.stop == L.q.start
                     and L.q.stop == L.w.start and L.w.stop == L.v.start
                     and L.v.stop == L.qd.start and L.qd.stop == L.size):
                 raise ValueError("Sensors: the state layout is not [quat, p, q, w, v, qd]")
-            joints = b.AddNamedSystem("joint_state", Demultiplexer(
-                [L.q.start, n_joints, L.qd.start - L.q.stop, n_joints]))
-            plant_state = b.ExportInput(delayed_input(b, self, joints.get_input_port(),
-                                                      layout.size, "state", step, n_delay),
-                                        "plant_state")
-            noisy = enc.position_noise > 0 or enc.velocity_noise > 0
-            for name, i, which in (("joint_q", 1, 0), ("joint_v", 3, 1)):
-                if name not in outputs:
-                    continue
-                signal = joints.get_output_port(i)
-                if noisy:  # true + noise
-                    add = b.AddNamedSystem(f"{name}_noise", Adder(2, n_joints))
-                    b.Connect(signal, add.get_input_port(0))
-                    noise.append((name, n_joints, add.get_input_port(1),
-                                  lambda k, w=which: encoder_noise_rows(
-                                      enc, cfg.seed, k, n_joints)[w]))
-                    signal = add.get_output_port()
-                if name == "joint_q" and enc.counts_per_rev > 0:
-                    counts_in, counts_out = quantizer(b, n_joints, enc.counts_per_rev)
-                    b.Connect(signal, counts_in)
-                    signal = counts_out
-                b.ExportOutput(signal, name)
-        if "joint_tau" in outputs:
-            # (true + bias) + white noise
-            terms = [cfg.torque.bias != 0, cfg.torque.noise > 0]
-            tau = b.AddNamedSystem("joint_tau_noise", Adder(1 + sum(terms), n_joints))
-            b.ExportInput(delayed_input(b, self, tau.get_input_port(0), n_joints, "torque",
-                                        step, n_delay), "applied_torques")
-            if terms[0]:
-                bias = b.AddNamedSystem("torque_bias", ConstantVectorSource(
-                    np.full(n_joints, float(cfg.torque.bias))))
-                b.Connect(bias.get_output_port(), tau.get_input_port(1))
-            if terms[1]:
-                noise.append(("joint_tau", n_joints, tau.get_input_port(1 + terms[0]),
-                              lambda k: torque_noise_rows(cfg.torque, cfg.seed, k,
-                                                          n_joints)))
-            b.ExportOutput(tau.get_output_port(), "joint_tau")
-        if noise:
+            parts.append(("state", layout.size))
+        if torque:
+            parts.append(("torque", n_joints))
+        plant_state = None
+        if parts:
+            starts = np.cumsum([0] + [n for _, n in parts]).tolist()
+            at = {name: starts[i] for i, (name, _) in enumerate(parts)}
+            self._bus_parts, size = [(name, at[name], n) for name, n in parts], starts[-1]
+            true = b.AddNamedSystem("sensors_true", Multiplexer([n for _, n in parts]))
+            ports = dict(zip([name for name, _ in parts],
+                             (true.get_input_port(i) for i in range(len(parts)))))
+            if imu:
+                R_BS, p_BS = cfg.imu.pose_in_base(model)
+                X_BS = RigidTransform(RotationMatrix(R_BS), p_BS)
+                acc = b.AddNamedSystem("accelerometer",
+                                       Accelerometer(self._base, X_BS, self._g))
+                gyr = b.AddNamedSystem("gyroscope", Gyroscope(self._base, X_BS))
+                poses = b.ExportInput(acc.get_body_poses_input_port(), "body_poses")
+                velocities = b.ExportInput(acc.get_body_velocities_input_port(),
+                                           "body_spatial_velocities")
+                b.ExportInput(acc.get_body_accelerations_input_port(),
+                              "body_spatial_accelerations")
+                b.ConnectInput(poses, gyr.get_body_poses_input_port())
+                b.ConnectInput(velocities, gyr.get_body_velocities_input_port())
+                b.Connect(acc.get_measurement_output_port(), ports["accel"])
+                b.Connect(gyr.get_measurement_output_port(), ports["gyro"])
+            if joints:
+                plant_state = b.ExportInput(ports["state"], "plant_state")
+            if torque:
+                b.ExportInput(ports["torque"], "applied_torques")
+            signal = true.get_output_port()
+            if n_delay:  # the true signals, latency.sensing ago
+                self._delay = b.AddNamedSystem("sensing_delay",
+                                               DiscreteTimeDelay(step, n_delay, size))
+                b.Connect(signal, self._delay.get_input_port())
+                signal = self._delay.get_output_port()
+            # ((true + constant bias) + bias walk) + white noise, the order of
+            # core.sensors' *_sample functions (a term a sensor lacks is 0 there)
+            bias, walk, white = [], [], []
+            if imu:
+                bias.append((at["accel"], imu_scales(cfg.imu)[1]))
+                walk.append((at["accel"], lambda k: imu_noise_rows(cfg.imu, cfg.seed, k)[0]))
+                white.append((at["accel"], lambda k: imu_noise_rows(cfg.imu, cfg.seed, k)[1]))
+            enc = cfg.encoders
+            if joints:
+                for block, which in ((layout.q, 0), (layout.qd, 1)):
+                    white.append((at["state"] + block.start, lambda k, w=which:
+                                  encoder_noise_rows(enc, cfg.seed, k, n_joints)[w]))
+            if torque:
+                bias.append((at["torque"], np.full(n_joints, float(cfg.torque.bias))))
+                white.append((at["torque"], lambda k: torque_noise_rows(
+                    cfg.torque, cfg.seed, k, n_joints)))
+            constant = np.zeros(size)
+            for i, value in bias:
+                constant[i:i + len(value)] = value
+            noisy = b.AddNamedSystem("sensors_noisy", Adder(4, size))
+            b.Connect(signal, noisy.get_input_port(0))
+            b.Connect(b.AddNamedSystem("sensors_bias", ConstantVectorSource(
+                constant)).get_output_port(), noisy.get_input_port(1))
             source = b.AddNamedSystem("sensor_noise", SensorNoise(
-                cfg.imu.period, [(name, n, rows) for name, n, _, rows in noise]))
-            split = b.AddNamedSystem("sensor_noise_split", Demultiplexer(source.sizes))
+                cfg.imu.period, [("walk", size, bus_rows(size, walk)),
+                                 ("white", size, bus_rows(size, white))]))
+            split = b.AddNamedSystem("sensor_noise_split", Demultiplexer([size, size]))
             b.Connect(source.get_output_port(), split.get_input_port())
-            for i, (_, _, port, _) in enumerate(noise):
-                b.Connect(split.get_output_port(i), port)
+            b.Connect(split.get_output_port(0), noisy.get_input_port(2))
+            b.Connect(split.get_output_port(1), noisy.get_input_port(3))
+            signal = noisy.get_output_port()
+            if joints and enc.counts_per_rev > 0:
+                counts_in, signal = quantizer(b, size, enc.counts_per_rev,
+                                              at["state"] + layout.q.start, n_joints)
+                b.Connect(noisy.get_output_port(), counts_in)
+            # the outputs: the bus's segments
+            segments = []  # (output name or None, size)
+            for name, start, n in self._bus_parts:
+                if name == "state":
+                    segments += [(None, layout.q.start), ("joint_q", n_joints),
+                                 (None, layout.qd.start - layout.q.stop),
+                                 ("joint_v", n_joints)]
+                else:
+                    segments.append(({"torque": "joint_tau"}.get(name, name), n))
+            out = b.AddNamedSystem("sensors_split", Demultiplexer([n for _, n in segments]))
+            b.Connect(signal, out.get_input_port())
+            for i, (name, _) in enumerate(segments):
+                if name in outputs:
+                    b.ExportOutput(out.get_output_port(i), name)
         if "mocap_pose" in outputs or "mocap_valid" in outputs:
             # Ticking with a reader every two steps (the 500 Hz estimator) halves its
             # Python events; then it reads the pose of the last step from a C++ hold.
@@ -426,16 +447,11 @@ class Sensors(Diagram):
             else:
                 b.ConnectInput(plant_state, mocap.GetInputPort("plant_state"))
             if tick == 2:
-                select = np.zeros((7, layout.size))
-                select[0:3, layout.p] = np.eye(3)
-                select[3:7, layout.quat] = np.eye(4)
-                pose = b.AddNamedSystem("mocap_pose_of_state", MatrixGain(select))
-                self._previous_pose = b.AddNamedSystem("mocap_previous_pose",
-                                                       ZeroOrderHold(step, 7))
-                b.ConnectInput(plant_state, pose.get_input_port())
-                b.Connect(pose.get_output_port(), self._previous_pose.get_input_port())
-                b.Connect(self._previous_pose.get_output_port(),
-                          mocap.GetInputPort("previous_pose"))
+                self._previous_state = b.AddNamedSystem("mocap_previous_state",
+                                                       ZeroOrderHold(step, layout.size))
+                b.ConnectInput(plant_state, self._previous_state.get_input_port())
+                b.Connect(self._previous_state.get_output_port(),
+                          mocap.GetInputPort("previous_state"))
             split = b.AddNamedSystem("mocap_split", Demultiplexer(
                 [7, 1, mocap.GetOutputPort("sample").size() - 8]))
             b.Connect(mocap.GetOutputPort("sample"), split.get_input_port())
@@ -446,41 +462,32 @@ class Sensors(Diagram):
         self.set_name("sensors")
 
     def Prime(self, root_context, diagram=None) -> None:
-        """Fill the sensing delay lines with the initial signals (a robot at rest: the
-        accelerometer's reads the gravity's specific force ``-R_WB^T g``) and the motion
-        capture with the initial pose."""
+        """Fill the sensing delay line with the initial signals (a robot at rest: the
+        accelerometer reads the gravity's specific force ``-R_WB^T g``, the gyroscope 0)
+        and the motion capture with the initial pose."""
         if self._mocap is not None:
             self._mocap.Prime(self._mocap.GetMyMutableContextFromRoot(root_context))
-        if self._previous_pose is not None:
-            ctx = self._previous_pose.GetMyMutableContextFromRoot(root_context)
-            value = np.asarray(self._previous_pose.get_input_port().Eval(ctx), dtype=float)
+        if self._previous_state is not None:
+            ctx = self._previous_state.GetMyMutableContextFromRoot(root_context)
+            value = np.asarray(self._previous_state.get_input_port().Eval(ctx), dtype=float)
             ctx.SetDiscreteState(value)
-        if not self._delays:
+        if self._delay is None:
             return
-        plant_context = self._plant.GetMyContextFromRoot(root_context)
-        R_WB = self._plant.EvalBodyPoseInWorld(plant_context, self._base).rotation().matrix()
-        for delay, kind in self._delays:
-            ctx = delay.GetMyMutableContextFromRoot(root_context)
-            if kind == "accel":
-                value = -(R_WB @ self._R_BS).T @ self._g  # the IMU's frame, at rest
-            elif kind == "gyro":
-                value = np.zeros(3)
-            else:
-                value = np.asarray(delay.get_input_port().Eval(ctx), dtype=float)
-            # (a DiscreteTimeDelay of n steps holds n + 1 samples)
-            ctx.SetDiscreteState(np.tile(value, ctx.get_discrete_state_vector().size()
-                                         // value.size))
-
-
-def delayed_input(b: DiagramBuilder, owner: Sensors, port, size: int, kind: str,
-                  step: float, n_delay: int):
-    """The input port to export for ``port``: itself, or a delay line's input feeding it."""
-    if n_delay == 0:
-        return port
-    d = b.AddNamedSystem(f"sensing_delay_{kind}", DiscreteTimeDelay(step, n_delay, size))
-    b.Connect(d.get_output_port(), port)
-    owner._delays.append((d, kind))
-    return d.get_input_port()
+        own = self.GetMyContextFromRoot(root_context)
+        value = np.zeros(self._delay.get_input_port().size())
+        for name, start, n in self._bus_parts:
+            if name == "accel":  # the IMU's frame, at rest
+                plant_context = self._plant.GetMyContextFromRoot(root_context)
+                R_WB = self._plant.EvalBodyPoseInWorld(
+                    plant_context, self._base).rotation().matrix()
+                value[start:start + n] = -(R_WB @ self._R_BS).T @ self._g
+            elif name != "gyro":
+                port = {"state": "plant_state", "torque": "applied_torques"}[name]
+                value[start:start + n] = self.GetInputPort(port).Eval(own)
+        ctx = self._delay.GetMyMutableContextFromRoot(root_context)
+        # (a DiscreteTimeDelay of n steps holds n + 1 samples)
+        ctx.SetDiscreteState(np.tile(value, ctx.get_discrete_state_vector().size()
+                                     // value.size))
 
 
 def sensor_inputs_of(system) -> list[str]:
