@@ -39,6 +39,7 @@ from pydrake.systems.framework import (
     BasicVector,
     Diagram,
     DiagramBuilder,
+    EventStatus,
     LeafSystem,
 )
 from pydrake.systems.primitives import (
@@ -267,7 +268,7 @@ class MotionCapture(LeafSystem):
         m = self._m
         n_t = round(t / self._step)
         if self._cycle and n_t % self._cycle not in self._phases:
-            return  # most ticks: nothing due
+            return EventStatus.DidNothing()  # most ticks: nothing due (no state change)
         n, Q = self._n, self._Q
         s = context.get_discrete_state(self._s).get_value().tolist()
         count = int(s[Q + 9 * n])
