@@ -35,7 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_qmpc.core.jit import jitable
+from drake_qmpc.core.jit import jitable, njit
+from drake_qmpc.core.so3 import quat_exp, quat_mul
 
 #: Standard gravity [m/s^2] (the datasheets' g).
 G0 = 9.80665
@@ -404,25 +405,88 @@ def mocap_capture(p_true, quat_true, cfg: MocapConfig, seed: int, k: int,
         kept by the caller when invalid), whether the capture is valid, the captures left
         in the dropout after this one.
     """
-    from drake_qmpc.core.so3 import quat_exp, quat_mul
+    n = standard_normals(seed, STREAM_MOCAP, k, 7)
+    out = np.zeros(7)
+    valid, left = mocap_noisy_capture(np.asarray(p_true, dtype=float),
+                                      np.asarray(quat_true, dtype=float), n,
+                                      *mocap_constants(cfg), int(dropout_left), out, 0)
+    return out, valid, left
 
-    n = standard_normals(seed, STREAM_MOCAP, k, 7).tolist()  # floats: 7 numbers
-    # a standard normal below this quantile has the dropout probability
-    start = n[6] < _normal_quantile(cfg.dropout_probability)
+
+def mocap_constants(cfg: MocapConfig) -> tuple[float, float, float, int]:
+    """(position noise, orientation noise, dropout threshold, dropout length):
+    :func:`mocap_noisy_capture`'s constants of ``cfg`` (the threshold: a standard normal
+    below it has the dropout probability; the length in captures)."""
+    return (float(cfg.position_noise), float(cfg.orientation_noise),
+            _normal_quantile(cfg.dropout_probability),
+            max(1, int(round(cfg.dropout_duration_s * cfg.rate_hz))))
+
+
+@jitable
+def mocap_noisy_capture(p, quat, n, position_noise, orientation_noise, threshold,
+                        length, dropout_left, out, at):
+    """The capture of true pose ``p`` (3), ``quat`` (w, x, y, z) with the standard
+    normals ``n`` (7: position, orientation, dropout) into ``out[at:at + 7]``; returns
+    (valid, the dropout's captures left after it). The position gets white noise, the
+    orientation a rotation in world ``q_noise (x) q``; a dropout starts with a normal
+    below ``threshold`` and lasts ``length`` captures."""
     if dropout_left > 0:
         valid, left = False, dropout_left - 1
-    elif start:
-        length = max(1, int(round(cfg.dropout_duration_s * cfg.rate_hz)))
+    elif n[6] < threshold:
         valid, left = False, length - 1
     else:
         valid, left = True, 0
-    px, py, pz = (float(c) for c in p_true)
-    sp = cfg.position_noise
-    quat = tuple(float(c) for c in quat_true)
-    if cfg.orientation_noise > 0:  # a rotation in world: q_noise (x) q
-        r = cfg.orientation_noise
-        quat = quat_mul(quat_exp(r * n[3], r * n[4], r * n[5]), quat)
-    return np.array([px + sp * n[0], py + sp * n[1], pz + sp * n[2], *quat]), valid, left
+    for i in range(3):
+        out[at + i] = p[i] + position_noise * n[i]
+    qw, qx, qy, qz = quat[0], quat[1], quat[2], quat[3]
+    if orientation_noise > 0:
+        r = orientation_noise
+        qw, qx, qy, qz = quat_mul(quat_exp(r * n[3], r * n[4], r * n[5]), (qw, qx, qy, qz))
+    out[at + 3], out[at + 4], out[at + 5], out[at + 6] = qw, qx, qy, qz
+    return valid, left
+
+
+def _mocap_tick_kernel(s, t, n_t, m, step, period, latency, n, now, previous, k0, normals,
+                       position_noise, orientation_noise, threshold, length):
+    """One tick of :class:`~drake_qmpc.systems.sensors.MotionCapture` on its state ``s``
+    (in place; its layout there): the captures k0, k0 + 1, ... due in the steps
+    ``(n_t - m, n_t]`` (the pose ``now`` at step n_t, ``previous`` at the step before;
+    ``normals[i]``: capture k0 + i's), queued; then the captures due for release at
+    ``n_t``, released (an invalid one keeps the last pose, validity 0)."""
+    Q = 8
+    count = int(s[Q + 9 * n])
+    k = k0
+    while k * period <= t + 1e-9:
+        c = math.ceil(k * period / step - 1e-9)
+        if n_t - m < c <= n_t:
+            seen = now if c == n_t else previous
+            if count == n:  # (cannot happen: n exceeds the captures within a latency)
+                raise RuntimeError("MotionCapture: release queue full")
+            j = Q + 9 * count
+            valid, left = mocap_noisy_capture(seen[0:3], seen[3:7], normals[k - k0],
+                                              position_noise, orientation_noise, threshold,
+                                              length, int(s[Q + 9 * n + 2]), s, j)
+            s[j + 7] = 1.0 if valid else 0.0
+            s[j + 8] = float(k)
+            count += 1
+            s[Q + 9 * n + 2] = left
+        k += 1
+    while count > 0:
+        kq = s[Q + 8]  # the oldest capture's: released at the last tick at or before
+        # k period + latency, not before its capture's tick
+        release = math.floor((kq * period + latency) / step + 1e-9) // m * m
+        captured = -(-math.ceil(int(kq) * period / step - 1e-9) // m) * m
+        if max(release, captured) > n_t:
+            break
+        if s[Q + 7] > 0.5:
+            for i in range(8):
+                s[i] = s[Q + i]
+        else:
+            s[7] = 0.0
+        for i in range(Q, Q + 9 * (n - 1)):
+            s[i] = s[i + 9]
+        count -= 1
+    s[Q + 9 * n] = count
 
 
 @jitable
@@ -446,3 +510,6 @@ def imu_in_base(accel, gyro, R_BS, p_BS):
     ux, uy, uz = wy * pz - wz * py, wz * px - wx * pz, wx * py - wy * px
     cx, cy, cz = wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux
     return (fx - cx, fy - cy, fz - cz), (wx, wy, wz)
+
+
+mocap_tick_kernel = njit(_mocap_tick_kernel)

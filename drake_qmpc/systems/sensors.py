@@ -57,6 +57,7 @@ from pydrake.systems.sensors import Accelerometer, Gyroscope
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.sensors import (
     SAMPLES_PER_BLOCK,
+    STREAM_MOCAP,
     LatencyConfig,
     MocapConfig,
     SensorsConfig,
@@ -64,7 +65,9 @@ from drake_qmpc.core.sensors import (
     encoder_noise_rows,
     imu_noise_rows,
     imu_scales,
-    mocap_capture,
+    mocap_constants,
+    mocap_tick_kernel,
+    standard_normals,
     torque_noise_rows,
 )
 
@@ -212,6 +215,14 @@ class MotionCapture(LeafSystem):
         # the plant's steps; 2 step = step + step exactly in floating point).
         self.DeclarePeriodicDiscreteUpdateEvent(self._m * self._step, 0.0, self._Tick)
         self._cycle, self._phases = self._due_phases()
+        self._constants = mocap_constants(cfg)
+        # the standard normals of the captures of a tick (at most 2 + 2 steps / period)
+        self._normals = np.zeros((int(2 * self._m * step / cfg.period) + 2, 7))
+        self._no_pose = np.zeros(7)  # (a pose no capture of the tick takes)
+        # Load (the first time: compile) the tick's kernel while the diagram is built.
+        mocap_tick_kernel(np.zeros(self._size), 0.0, 0, self._m, self._step, self._T,
+                          self._lat, self._n, np.zeros(7), np.zeros(7), 0, self._normals,
+                          *self._constants)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         # The whole state: Sensors splits the released pose and validity off (C++).
         self.DeclareStateOutputPort("sample", self._s)
@@ -269,36 +280,23 @@ class MotionCapture(LeafSystem):
         n_t = round(t / self._step)
         if self._cycle and n_t % self._cycle not in self._phases:
             return EventStatus.DidNothing()  # most ticks: nothing due (no state change)
-        n, Q = self._n, self._Q
-        s = context.get_discrete_state(self._s).get_value().tolist()
-        count = int(s[Q + 9 * n])
-        # Captures whose step falls in (n_t - m, n_t].
-        k = max(0, math.ceil((n_t - m + 1) * self._step / self._T - 1e-9) - 1)
-        while k * self._T <= t + 1e-9:
+        # Captures whose step falls in (n_t - m, n_t]: of k0, k0 + 1, ... while k T <= t.
+        T = self._T
+        k0 = max(0, math.ceil((n_t - m + 1) * self._step / T - 1e-9) - 1)
+        normals, now, previous = self._normals, self._no_pose, self._no_pose
+        k = k0
+        while k * T <= t + 1e-9:
             c = self._capture_step(k)
             if n_t - m < c <= n_t:
+                normals[k - k0] = standard_normals(self._seed, STREAM_MOCAP, k, 7)
                 if c == n_t:
-                    seen = self._true_pose(context)
-                else:  # one step before this tick
-                    seen = self._previous_in.Eval(context)[self._pose_of_state]
-                pose, valid, left = mocap_capture(seen[:3], seen[3:], self._cfg, self._seed,
-                                                  k, int(s[Q + 9 * n + 2]))
-                if count == n:  # (cannot happen: n exceeds the captures within a latency)
-                    raise RuntimeError("MotionCapture: release queue full")
-                j = Q + 9 * count
-                s[j:j + 9] = [*pose.tolist(), 1.0 if valid else 0.0, float(k)]
-                count += 1
-                s[Q + 9 * n + 2] = left
+                    now = self._state_in.Eval(context)[self._pose_of_state]
+                else:
+                    previous = self._previous_in.Eval(context)[self._pose_of_state]
             k += 1
-        while count and self._release_tick(s[Q + 8]) <= n_t:
-            if s[Q + 7] > 0.5:
-                s[0:8] = s[Q:Q + 8]
-            else:
-                s[7] = 0.0
-            s[Q:Q + 9 * (n - 1)] = s[Q + 9:Q + 9 * n]
-            count -= 1
-        s[Q + 9 * n] = count
-        discrete_state.get_mutable_vector(self._s).SetFromVector(s)
+        mocap_tick_kernel(discrete_state.get_mutable_vector(self._s).get_mutable_value(), t,
+                          n_t, m, self._step, T, self._lat, self._n, now, previous, k0,
+                          normals, *self._constants)
 
 
 class Sensors(Diagram):
