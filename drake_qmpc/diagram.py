@@ -274,8 +274,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
     sensors = None
     if needs:
         sensors = builder.AddNamedSystem("sensors", Sensors(
-            plant, model, scenario.sensors, scenario.latency, step, outputs=needs,
-            reader_period=scenario.estimator.period))
+            plant, model, scenario.sensors, scenario.latency, step, outputs=needs))
         plant_ports = {"body_poses": plant.get_body_poses_output_port(),
                        "body_spatial_velocities": plant.get_body_spatial_velocities_output_port(),
                        "body_spatial_accelerations":

@@ -13,9 +13,9 @@ from pydrake.systems.primitives import (
     ConstantVectorSource,
     Integrator,
     MatrixGain,
-    ZeroOrderHold,
 )
 
+from drake_qmpc.core.layout import onboard_layout
 from drake_qmpc.core.sensors import MocapConfig, encoder_sample, imu_sample, torque_sample
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SetInitialState
 from drake_qmpc.scenario import Scenario
@@ -48,8 +48,11 @@ def _expected(qd, context, truth):
 
 
 def _outputs(qd, context):
+    """The estimator's ``onboard`` port, split by its layout."""
     sensors = qd.sensors.GetMyContextFromRoot(context)
-    return {name: qd.sensors.GetOutputPort(name).Eval(sensors) for name in PORTS}
+    onboard = qd.sensors.GetOutputPort("onboard").Eval(sensors)
+    B = onboard_layout(qd.model.state_layout.columns[qd.model.state_layout.q])
+    return {name: onboard[B.blocks[name]] for name in PORTS}
 
 
 def test_sensor_outputs_are_the_noise_models_samples_of_the_true_signals():
@@ -100,11 +103,10 @@ def test_sensing_latency_starts_from_primed_delay_lines():
     assert out["accel"][2] == pytest.approx(9.81, abs=0.3)
 
 
-@pytest.mark.parametrize("tick", [1, 2])
 @pytest.mark.parametrize("rate, latency", [(120.0, 0.005), (120.0, 0.0), (117.0, 0.003),
                                            (100.0, 0.02)])
 def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency(
-        rate, latency, tick):
+        rate, latency):
     # A base moving at 1 m/s along x (p_x = t); noise-free captures.
     sc = Scenario(duration=1.0)
     sc.estimator.kind = "mocap_imu"
@@ -127,18 +129,12 @@ def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency
     add = b.AddSystem(Adder(2, L.size))
     b.Connect(base.get_output_port(), add.get_input_port(0))
     b.Connect(gain.get_output_port(), add.get_input_port(1))
-    mocap = b.AddSystem(MotionCapture(model, cfg, seed=0, step=step, tick_steps=tick))
+    mocap = b.AddSystem(MotionCapture(model, cfg, seed=0, step=step))
     b.Connect(add.get_output_port(), mocap.GetInputPort("plant_state"))
-    if tick == 2:  # the state at the last step, as Sensors wires it
-        hold = b.AddSystem(ZeroOrderHold(step, L.size))
-        b.Connect(add.get_output_port(), hold.get_input_port())
-        b.Connect(hold.get_output_port(), mocap.GetInputPort("previous_state"))
     diagram = b.Build()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     mocap.Prime(mocap.GetMyMutableContextFromRoot(ctx))
-    if tick == 2:
-        hold.GetMyMutableContextFromRoot(ctx).SetDiscreteState(rest)
     sim.Initialize()
     T = 1.0 / rate
     for i in range(1, 60):
@@ -146,12 +142,11 @@ def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency
         sim.AdvanceTo(t)
         got = mocap.GetOutputPort("sample").Eval(mocap.GetMyContextFromRoot(ctx))[0:7]
         # The last capture released before t: capture k at the step at or after k T,
-        # released at the step at or before k T + latency (not before its capture's
-        # tick: a latency under one tick releases at the capture's tick).
+        # released at the step at or before k T + latency (not before its capture's:
+        # a latency under one step releases at the capture's step).
         released = [k for k in range(40)
                     if max(math.floor((k * T + cfg.latency_s) / step + 1e-9),
-                           tick * math.ceil(math.ceil(k * T / step - 1e-9) / tick))
-                    * step < t - 1e-12]
+                           math.ceil(k * T / step - 1e-9)) * step < t - 1e-12]
         want = math.ceil(released[-1] * T / step - 1e-9) * step if released else 0.0
         assert got[0] == pytest.approx(want, abs=1e-9), (t, got[0], want)
         assert got[3] == 1.0 and got[2] == pytest.approx(0.3)

@@ -446,24 +446,23 @@ def mocap_noisy_capture(p, quat, n, position_noise, orientation_noise, threshold
     return valid, left
 
 
-def _mocap_tick_kernel(s, t, n_t, m, step, period, latency, n, now, previous, k0, normals,
+def _mocap_tick_kernel(s, t, n_t, step, period, latency, n, now, k0, normals,
                        position_noise, orientation_noise, threshold, length):
-    """One tick of :class:`~drake_qmpc.systems.sensors.MotionCapture` on its state ``s``
-    (in place; its layout there): the captures k0, k0 + 1, ... due in the steps
-    ``(n_t - m, n_t]`` (the pose ``now`` at step n_t, ``previous`` at the step before;
-    ``normals[i]``: capture k0 + i's), queued; then the captures due for release at
-    ``n_t``, released (an invalid one keeps the last pose, validity 0)."""
+    """One step of :class:`~drake_qmpc.systems.sensors.MotionCapture` on its state ``s``
+    (in place; its layout there): the captures of k0, k0 + 1, ... due at step ``n_t`` (the
+    first at or after k period; ``now``: the true pose [p, quat]; ``normals[i]``: capture
+    k0 + i's standard normals), queued; then the captures due for release at ``n_t`` (the
+    last step at or before k period + latency, not before the capture's), released (an
+    invalid one keeps the last pose, validity 0)."""
     Q = 8
     count = int(s[Q + 9 * n])
     k = k0
     while k * period <= t + 1e-9:
-        c = math.ceil(k * period / step - 1e-9)
-        if n_t - m < c <= n_t:
-            seen = now if c == n_t else previous
+        if math.ceil(k * period / step - 1e-9) == n_t:
             if count == n:  # (cannot happen: n exceeds the captures within a latency)
                 raise RuntimeError("MotionCapture: release queue full")
             j = Q + 9 * count
-            valid, left = mocap_noisy_capture(seen[0:3], seen[3:7], normals[k - k0],
+            valid, left = mocap_noisy_capture(now[0:3], now[3:7], normals[k - k0],
                                               position_noise, orientation_noise, threshold,
                                               length, int(s[Q + 9 * n + 2]), s, j)
             s[j + 7] = 1.0 if valid else 0.0
@@ -472,11 +471,10 @@ def _mocap_tick_kernel(s, t, n_t, m, step, period, latency, n, now, previous, k0
             s[Q + 9 * n + 2] = left
         k += 1
     while count > 0:
-        kq = s[Q + 8]  # the oldest capture's: released at the last tick at or before
-        # k period + latency, not before its capture's tick
-        release = math.floor((kq * period + latency) / step + 1e-9) // m * m
-        captured = -(-math.ceil(int(kq) * period / step - 1e-9) // m) * m
-        if max(release, captured) > n_t:
+        kq = s[Q + 8]  # the oldest capture
+        release = max(math.floor((kq * period + latency) / step + 1e-9),
+                      math.ceil(int(kq) * period / step - 1e-9))
+        if release > n_t:
             break
         if s[Q + 7] > 0.5:
             for i in range(8):

@@ -7,7 +7,10 @@
 - ``gyro`` (3): angular velocity in the IMU frame [rad/s] (Drake's ``Gyroscope``),
 - ``joint_q``, ``joint_v``, ``joint_tau`` (12 each): encoder angles, joint rates, measured
   torques, in the canonical joint order (``model.state_layout``: legs FL, FR, RL, RR),
-- ``mocap_pose`` (7: x, y, z, qw, qx, qy, qz) and ``mocap_valid`` (1: 0 or 1).
+- ``mocap_pose`` (7: x, y, z, qw, qx, qy, qz) and ``mocap_valid`` (1: 0 or 1),
+- ``onboard``: accel, gyro, joint_q, joint_v and joint_tau as one vector
+  (:func:`drake_qmpc.core.layout.onboard_layout`): what the estimators read, one port
+  read a tick instead of five.
 
 The IMU frame is ``sensors.imu.position`` and ``rpy`` in the robot's IMU frame (its robot
 YAML's ``imu_frame``; by default the base frame at its origin). The onboard sensors are sampled
@@ -49,11 +52,12 @@ from pydrake.systems.primitives import (
     Demultiplexer,
     DiscreteTimeDelay,
     Gain,
+    MatrixGain,
     Multiplexer,
-    ZeroOrderHold,
 )
 from pydrake.systems.sensors import Accelerometer, Gyroscope
 
+from drake_qmpc.core.layout import onboard_layout
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.sensors import (
     SAMPLES_PER_BLOCK,
@@ -72,7 +76,7 @@ from drake_qmpc.core.sensors import (
 )
 
 #: The Sensors diagram's output ports.
-SENSOR_PORTS = ("accel", "gyro", "joint_q", "joint_v", "joint_tau", "mocap_pose",
+SENSOR_PORTS = ("onboard", "accel", "gyro", "joint_q", "joint_v", "joint_tau", "mocap_pose",
                 "mocap_valid")
 
 
@@ -163,24 +167,22 @@ class MotionCapture(LeafSystem):
     """Motion capture of the base pose: capture k at ``k / rate_hz``, released
     ``latency_s`` later, with noise and dropouts.
 
-    Inputs ``plant_state`` (canonical layout) and, ticking every two steps,
-    ``previous_state`` (the plant state at the last plant step, a C++ ZeroOrderHold of
-    :class:`Sensors`); output ``sample``, its state, whose first 8 entries are the released
-    pose (7) and its validity (1): a state output port (read at 500 Hz, it costs no Python;
-    :class:`Sensors` splits them off as ``mocap_pose`` and ``mocap_valid`` in C++). An invalid capture
-    (a dropout) keeps the last valid pose with ``mocap_valid`` 0.
+    Input ``plant_state`` (canonical layout); output ``sample``, its state, whose first 8
+    entries are the released pose (7) and its validity (1): a state output port (read at
+    500 Hz, it costs no Python; :class:`Sensors` splits them off as ``mocap_pose`` and
+    ``mocap_valid`` in C++). An invalid capture (a dropout) keeps the last valid pose with
+    ``mocap_valid`` 0.
 
     The plant is discrete, so its state between two of its steps is that of the last
     one: a capture at time c sees the pose an event at the first step at or after c
     sees, and a reader ticking after a release at r sees it as after one at the last
     step at or before r. So the captures and releases run on the plant's step grid (120 Hz
     captures off it made the simulator stop 240 more times a second, ~10 % of the closed
-    loop): every ``tick_steps`` steps (1, or 2 for readers ticking every two steps, as
-    the 500 Hz estimator: then a capture due one step before a tick takes
-    ``previous_state``, and a release due one step before it happens at the tick before),
-    with the same samples at the readers' ticks as at the exact times (but at exact ties
-    of floating-point times, and for a latency under a tick, whose release waits for its
-    capture's tick). Ticks with nothing due return at once (a constant schedule).
+    loop): a tick at every step, the same samples at the readers' ticks as at the exact
+    times (but at exact ties of floating-point times). A tick with nothing due returns
+    at once, telling Drake it did nothing (a constant schedule; Drake then leaves the state
+    and what depends on it alone); a due one is one compiled kernel
+    (:func:`drake_qmpc.core.sensors.mocap_tick_kernel`).
 
     State, one group: the released pose; its validity; the captures waiting for release
     (oldest first, of [pose (7), valid (1), k (1)]), their count, an unused slot, the
@@ -190,46 +192,34 @@ class MotionCapture(LeafSystem):
     Context it sees.
     """
 
-    def __init__(self, model: QuadrupedModel, cfg: MocapConfig, seed: int, step: float,
-                 tick_steps: int = 1):
+    def __init__(self, model: QuadrupedModel, cfg: MocapConfig, seed: int, step: float):
         super().__init__()
-        if tick_steps not in (1, 2):
-            raise ValueError(f"tick_steps must be 1 or 2, got {tick_steps}")
         layout = model.state_layout
         self._pose_of_state = np.r_[layout.p, layout.quat]  # [p, quat] of the state
         self._cfg, self._seed = cfg, int(seed)
         self._T, self._lat, self._step = cfg.period, cfg.latency_s, float(step)
-        self._m = int(tick_steps)
         self._n = math.floor((cfg.latency_s + 2 * step) / cfg.period + 1e-9) + 2
         self._state_in = self.DeclareVectorInputPort("plant_state", layout.size)
-        self._previous_in = (self.DeclareVectorInputPort("previous_state", layout.size)
-                             if self._m == 2 else None)
         # A robot standing at the origin until primed.
         rest = np.array([0.0, 0.0, model.nominal_base_height, 1.0, 0.0, 0.0, 0.0, 1.0])
         # One group (a tick reads and writes it once): [released pose (7), its validity
         # (1), the queue (9 n), its count, (unused), the dropout's captures left].
-        self._Q = 8
         self._size = 8 + 9 * self._n + 3
         self._s = self.DeclareDiscreteState(np.concatenate([rest, np.zeros(self._size - 8)]))
         # At the plant's own step times (others would make the simulator stop between
-        # the plant's steps; 2 step = step + step exactly in floating point).
-        self.DeclarePeriodicDiscreteUpdateEvent(self._m * self._step, 0.0, self._Tick)
+        # the plant's steps).
+        self.DeclarePeriodicDiscreteUpdateEvent(self._step, 0.0, self._Tick)
         self._cycle, self._phases = self._due_phases()
         self._constants = mocap_constants(cfg)
-        # the standard normals of the captures of a tick (at most 2 + 2 steps / period)
-        self._normals = np.zeros((int(2 * self._m * step / cfg.period) + 2, 7))
-        self._no_pose = np.zeros(7)  # (a pose no capture of the tick takes)
+        # the standard normals of the captures of a tick (at most 2 + step / period)
+        self._normals = np.zeros((int(step / cfg.period) + 2, 7))
+        self._no_pose = np.zeros(7)  # (the pose of a tick without a capture: unused)
         # Load (the first time: compile) the tick's kernel while the diagram is built.
-        mocap_tick_kernel(np.zeros(self._size), 0.0, 0, self._m, self._step, self._T,
-                          self._lat, self._n, np.zeros(7), np.zeros(7), 0, self._normals,
-                          *self._constants)
+        mocap_tick_kernel(np.zeros(self._size), 0.0, 0, self._step, self._T, self._lat,
+                          self._n, np.zeros(7), 0, self._normals, *self._constants)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         # The whole state: Sensors splits the released pose and validity off (C++).
         self.DeclareStateOutputPort("sample", self._s)
-
-    @property
-    def tick_steps(self) -> int:
-        return self._m
 
     def _true_pose(self, context) -> np.ndarray:
         return self._state_in.Eval(context)[self._pose_of_state]
@@ -251,52 +241,47 @@ class MotionCapture(LeafSystem):
         """The plant step of capture k: the first at or after ``k period``."""
         return math.ceil(k * self._T / self._step - 1e-9)
 
-    def _release_tick(self, k: float) -> int:
-        """The step of the tick releasing capture k: the last at or before ``k period +
-        latency``, and not before its capture's tick."""
-        m = self._m
-        release = math.floor((k * self._T + self._lat) / self._step + 1e-9) // m * m
-        return max(release, -(-self._capture_step(int(k)) // m) * m)
+    def _release_step(self, k: int) -> int:
+        """The plant step releasing capture k: the last at or before ``k period +
+        latency``, and not before its capture's."""
+        release = math.floor((k * self._T + self._lat) / self._step + 1e-9)
+        return max(release, self._capture_step(k))
 
     def _due_phases(self):
-        """(cycle, phases): the ticks with a capture or a release are the steps ``n``
+        """(cycle, phases): the steps with a capture or a release are the steps ``n``
         with ``n % cycle`` in ``phases`` when ``period / step`` is a fraction p/q of a
         small q (120 Hz at 1 ms: 25/3); (0, None) otherwise (every tick computes)."""
         ratio = Fraction(self._T / self._step).limit_denominator(64)
         if abs(float(ratio) * self._step - self._T) > 1e-12 * self._T \
                 or ratio.denominator > 16:
             return 0, None
-        cycle = math.lcm(ratio.numerator, self._m)  # steps; q captures each
-        per_cycle = ratio.denominator * cycle // ratio.numerator
+        cycle = ratio.numerator  # steps; q captures each
+        per_cycle = ratio.denominator
         lag = math.floor((self._lat + 2 * self._step) / self._T) + 1
-        phases = {-(-self._capture_step(j) // self._m) * self._m % cycle
-                  for j in range(per_cycle)}
-        phases |= {self._release_tick(j) % cycle for j in range(lag, lag + per_cycle)}
+        phases = {self._capture_step(j) % cycle for j in range(per_cycle)}
+        phases |= {self._release_step(j) % cycle for j in range(lag, lag + per_cycle)}
         return cycle, frozenset(phases)
 
     def _Tick(self, context, discrete_state):
         t = context.get_time()
-        m = self._m
         n_t = round(t / self._step)
         if self._cycle and n_t % self._cycle not in self._phases:
             return EventStatus.DidNothing()  # most ticks: nothing due (no state change)
-        # Captures whose step falls in (n_t - m, n_t]: of k0, k0 + 1, ... while k T <= t.
+        # The captures of this step: of k0, k0 + 1, ... while k T <= t.
         T = self._T
-        k0 = max(0, math.ceil((n_t - m + 1) * self._step / T - 1e-9) - 1)
-        normals, now, previous = self._normals, self._no_pose, self._no_pose
+        k0 = max(0, math.ceil(n_t * self._step / T - 1e-9) - 1)
+        normals, now = self._normals, None
         k = k0
         while k * T <= t + 1e-9:
-            c = self._capture_step(k)
-            if n_t - m < c <= n_t:
+            if self._capture_step(k) == n_t:
                 normals[k - k0] = standard_normals(self._seed, STREAM_MOCAP, k, 7)
-                if c == n_t:
-                    now = self._state_in.Eval(context)[self._pose_of_state]
-                else:
-                    previous = self._previous_in.Eval(context)[self._pose_of_state]
+                now = self._true_pose(context)
             k += 1
         mocap_tick_kernel(discrete_state.get_mutable_vector(self._s).get_mutable_value(), t,
-                          n_t, m, self._step, T, self._lat, self._n, now, previous, k0,
-                          normals, *self._constants)
+                          n_t, self._step, T, self._lat, self._n,
+                          self._no_pose if now is None else now, k0, normals,
+                          *self._constants)
+        return None
 
 
 class Sensors(Diagram):
@@ -309,13 +294,11 @@ class Sensors(Diagram):
 
     ``latency.sensing`` > 0 puts a delay line (Drake's ``DiscreteTimeDelay``, at the plant's
     step ``step``) on the onboard sensors' true signals; :meth:`Prime` fills it with the
-    initial values. ``reader_period``: the period of the estimator reading the motion
-    capture (two steps: :class:`MotionCapture` ticks every two steps).
+    initial values.
     """
 
     def __init__(self, plant, model: QuadrupedModel, cfg: SensorsConfig,
-                 latency: LatencyConfig, step: float, outputs=SENSOR_PORTS,
-                 reader_period: float | None = None):
+                 latency: LatencyConfig, step: float, outputs=SENSOR_PORTS):
         super().__init__()
         outputs = tuple(outputs)
         unknown = [o for o in outputs if o not in SENSOR_PORTS]
@@ -327,14 +310,14 @@ class Sensors(Diagram):
         n_delay = delay_steps(latency.sensing, step)
         self._delay = None
         self._mocap = None
-        self._previous_state = None
         self._R_BS = cfg.imu.pose_in_base(model)[0]
         self._g = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
-        imu = "accel" in outputs or "gyro" in outputs
-        joints = "joint_q" in outputs or "joint_v" in outputs
-        torque = "joint_tau" in outputs
+        onboard = "onboard" in outputs
+        imu = onboard or "accel" in outputs or "gyro" in outputs
+        joints = onboard or "joint_q" in outputs or "joint_v" in outputs
+        torque = onboard or "joint_tau" in outputs
         # The onboard sensors as one bus of true signals, [accel, gyro | state | torques]
         # (the parts the outputs need): one noise adder, one encoder count and one split
         # for all of them, since Drake spends a little on every system at every step.
@@ -418,7 +401,19 @@ class Sensors(Diagram):
                 counts_in, signal = quantizer(b, size, enc.counts_per_rev,
                                               at["state"] + layout.q.start, n_joints)
                 b.Connect(noisy.get_output_port(), counts_in)
-            # the outputs: the bus's segments
+            if onboard:  # the readings, in their layout (the true base state left out)
+                lay = onboard_layout(layout.columns[layout.q])
+                select = np.zeros((lay.size, size))
+                for block, start in (("accel", at["accel"]), ("gyro", at["gyro"]),
+                                     ("joint_q", at["state"] + layout.q.start),
+                                     ("joint_v", at["state"] + layout.qd.start),
+                                     ("joint_tau", at["torque"])):
+                    sl = lay.blocks[block]
+                    select[sl, start:start + sl.stop - sl.start] = np.eye(sl.stop - sl.start)
+                readings = b.AddNamedSystem("sensors_onboard", MatrixGain(select))
+                b.Connect(signal, readings.get_input_port())
+                b.ExportOutput(readings.get_output_port(), "onboard")
+            # the named outputs: the bus's segments
             segments = []  # (output name or None, size)
             for name, start, n in self._bus_parts:
                 if name == "state":
@@ -427,30 +422,21 @@ class Sensors(Diagram):
                                  ("joint_v", n_joints)]
                 else:
                     segments.append(({"torque": "joint_tau"}.get(name, name), n))
-            out = b.AddNamedSystem("sensors_split", Demultiplexer([n for _, n in segments]))
-            b.Connect(signal, out.get_input_port())
-            for i, (name, _) in enumerate(segments):
-                if name in outputs:
-                    b.ExportOutput(out.get_output_port(i), name)
+            if any(name in outputs for name, _ in segments if name is not None):
+                out = b.AddNamedSystem("sensors_split",
+                                       Demultiplexer([n for _, n in segments]))
+                b.Connect(signal, out.get_input_port())
+                for i, (name, _) in enumerate(segments):
+                    if name in outputs:
+                        b.ExportOutput(out.get_output_port(i), name)
         if "mocap_pose" in outputs or "mocap_valid" in outputs:
-            # Ticking with a reader every two steps (the 500 Hz estimator) halves its
-            # Python events; then it reads the pose of the last step from a C++ hold.
-            tick = 2 if reader_period is not None and abs(reader_period - 2 * step) \
-                < 1e-12 * step else 1
-            mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed,
-                                                            step, tick_steps=tick))
+            mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed, step))
             self._mocap = mocap
             # Motion capture has its own latency: it reads the undelayed state.
             if plant_state is None:
                 plant_state = b.ExportInput(mocap.GetInputPort("plant_state"), "plant_state")
             else:
                 b.ConnectInput(plant_state, mocap.GetInputPort("plant_state"))
-            if tick == 2:
-                self._previous_state = b.AddNamedSystem("mocap_previous_state",
-                                                       ZeroOrderHold(step, layout.size))
-                b.ConnectInput(plant_state, self._previous_state.get_input_port())
-                b.Connect(self._previous_state.get_output_port(),
-                          mocap.GetInputPort("previous_state"))
             split = b.AddNamedSystem("mocap_split", Demultiplexer(
                 [7, 1, mocap.GetOutputPort("sample").size() - 8]))
             b.Connect(mocap.GetOutputPort("sample"), split.get_input_port())
@@ -466,10 +452,6 @@ class Sensors(Diagram):
         and the motion capture with the initial pose."""
         if self._mocap is not None:
             self._mocap.Prime(self._mocap.GetMyMutableContextFromRoot(root_context))
-        if self._previous_state is not None:
-            ctx = self._previous_state.GetMyMutableContextFromRoot(root_context)
-            value = np.asarray(self._previous_state.get_input_port().Eval(ctx), dtype=float)
-            ctx.SetDiscreteState(value)
         if self._delay is None:
             return
         own = self.GetMyContextFromRoot(root_context)

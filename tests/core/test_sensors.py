@@ -120,7 +120,7 @@ def test_mocap_noise_and_dropouts():
 
 
 def test_motion_capture_tick_kernel_compiled_is_its_python_source():
-    # 120 Hz captures at a 2 ms tick with 1 ms steps, 5 ms latency, frequent dropouts: the
+    # 120 Hz captures at 1 ms steps, 5 ms latency, frequent dropouts: the
     # compiled kernel and its plain-Python source give the same states bit for bit.
     from drake_qmpc.core.jit import COMPILED
     from drake_qmpc.core.sensors import (
@@ -131,8 +131,7 @@ def test_motion_capture_tick_kernel_compiled_is_its_python_source():
     )
 
     cfg = MocapConfig(dropout_probability=0.05, dropout_duration_s=0.02)
-    step, m, T, lat, n = 0.001, 2, cfg.period, cfg.latency_s, 4
-    rng = np.random.default_rng(1)
+    step, T, lat, n = 0.001, cfg.period, cfg.latency_s, 4
     states = []
     for kernel in (mocap_tick_kernel, getattr(mocap_tick_kernel, "py_func", None)):
         if kernel is None:
@@ -140,13 +139,12 @@ def test_motion_capture_tick_kernel_compiled_is_its_python_source():
         s = np.zeros(8 + 9 * n + 3)
         rng = np.random.default_rng(1)
         history = []
-        for n_t in range(0, 2000, m):
+        for n_t in range(2000):
             t = n_t * step
-            k0 = max(0, math.ceil((n_t - m + 1) * step / T - 1e-9) - 1)
+            k0 = max(0, math.ceil(n_t * step / T - 1e-9) - 1)
             normals = np.array([standard_normals(0, STREAM_MOCAP, k, 7)
                                 for k in range(k0, k0 + 3)])
-            now, previous = rng.normal(size=7), rng.normal(size=7)
-            kernel(s, t, n_t, m, step, T, lat, n, now, previous, k0, normals,
+            kernel(s, t, n_t, step, T, lat, n, rng.normal(size=7), k0, normals,
                    *mocap_constants(cfg))
             history.append(s.copy())
         states.append(np.array(history))
