@@ -8,7 +8,6 @@ import pytest
 
 from drake_qmpc.cli import main
 from drake_qmpc.core.estimation import ESTIMATOR_KINDS
-from drake_qmpc.core.layout import onboard_layout
 from drake_qmpc.diagram import (
     MakeQuadrupedDiagram,
     PrepareSimulator,
@@ -35,9 +34,8 @@ def test_imu_at_rest_reads_gravity_and_the_encoders_the_joints():
     SetInitialState(qd, context)
     sensors = qd.sensors.GetMyContextFromRoot(context)
     imu = qd.scenario.sensors.imu
-    B = onboard_layout(qd.model.state_layout.columns[qd.model.state_layout.q])
-    onboard = qd.sensors.GetOutputPort("onboard").Eval(sensors)
-    accel, gyro = onboard[B.accel], onboard[B.gyro]
+    accel = qd.sensors.GetOutputPort("accel").Eval(sensors)
+    gyro = qd.sensors.GetOutputPort("gyro").Eval(sensors)
     sa = imu.accel_noise_density * np.sqrt(imu.rate_hz)
     sg = imu.gyro_noise_density * np.sqrt(imu.rate_hz)
     # the specific force R_WB^T (a_WB - g) (at t = 0 the torques are still zero, so not
@@ -52,7 +50,7 @@ def test_imu_at_rest_reads_gravity_and_the_encoders_the_joints():
     np.testing.assert_allclose(gyro, imu.gyro_bias, atol=5 * sg)
     x = qd.plant.GetPositionsAndVelocities(qd.plant.GetMyContextFromRoot(context))
     q_true = (qd.model.plant_to_state() @ x)[qd.model.state_layout.q]
-    q = onboard[B.joint_q]
+    q = qd.sensors.GetOutputPort("joint_q").Eval(sensors)
     assert np.max(np.abs(q - q_true)) < 1e-3
     pose = qd.sensors.GetOutputPort("mocap_pose").Eval(sensors)
     np.testing.assert_allclose(pose[:3], (qd.model.plant_to_state() @ x)[
@@ -131,9 +129,7 @@ def test_an_imu_off_the_base_origin_and_turned(kind):
     simulator.AdvanceTo(1.0)
     context = simulator.get_context()
     # Standing still: the reading is gravity's specific force in the IMU's frame.
-    B = onboard_layout(qd.model.state_layout.columns[qd.model.state_layout.q])
-    accel = qd.sensors.GetOutputPort("onboard").Eval(
-        qd.sensors.GetMyContextFromRoot(context))[B.accel]
+    accel = qd.sensors.GetOutputPort("accel").Eval(qd.sensors.GetMyContextFromRoot(context))
     plant_context = qd.plant.GetMyContextFromRoot(context)
     R_WB = qd.plant.EvalBodyPoseInWorld(plant_context, qd.plant.GetBodyByName(
         qd.model.base_body)).rotation().matrix()

@@ -15,7 +15,6 @@ from pydrake.systems.primitives import (
     MatrixGain,
 )
 
-from drake_qmpc.core.layout import onboard_layout
 from drake_qmpc.core.sensors import MocapConfig, encoder_sample, imu_sample, torque_sample
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SetInitialState
 from drake_qmpc.scenario import Scenario
@@ -48,11 +47,8 @@ def _expected(qd, context, truth):
 
 
 def _outputs(qd, context):
-    """The estimator's ``onboard`` port, split by its layout."""
     sensors = qd.sensors.GetMyContextFromRoot(context)
-    onboard = qd.sensors.GetOutputPort("onboard").Eval(sensors)
-    B = onboard_layout(qd.model.state_layout.columns[qd.model.state_layout.q])
-    return {name: onboard[B.blocks[name]] for name in PORTS}
+    return {name: qd.sensors.GetOutputPort(name).Eval(sensors) for name in PORTS}
 
 
 def test_sensor_outputs_are_the_noise_models_samples_of_the_true_signals():

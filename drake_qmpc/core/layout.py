@@ -70,21 +70,6 @@ def plant_state_layout(joints: Sequence[str]) -> VectorLayout:
         ("qd", tuple(f"{j}_dot" for j in joints))])
 
 
-def onboard_layout(joints: Sequence[str]) -> VectorLayout:
-    """The onboard sensors' readings as one vector (the Sensors diagram's ``onboard``
-    output, read by the sensor-based estimators): ``accel`` (specific force in the IMU
-    frame [m/s^2]), ``gyro`` (angular velocity in the IMU frame [rad/s]), ``joint_q``
-    (encoder angles), ``joint_v`` (joint rates), ``joint_tau`` (measured torques), the
-    joints in canonical order. No true signal rides along: what an estimator reads from
-    here a robot's own sensors could give it."""
-    return VectorLayout("onboard", [
-        ("accel", ("accel_x", "accel_y", "accel_z")),
-        ("gyro", ("gyro_x", "gyro_y", "gyro_z")),
-        ("joint_q", tuple(f"{j}_measured" for j in joints)),
-        ("joint_v", tuple(f"{j}_dot_measured" for j in joints)),
-        ("joint_tau", tuple(f"{j}_tau_measured" for j in joints))])
-
-
 def per_foot(name: str, prefix: str, legs: Sequence[str] = LEG_NAMES) -> VectorLayout:
     """(3 n_legs,) vectors of one 3-vector per foot, leg by leg (``prefix_FL_x``, ...)."""
     return VectorLayout(name, [(leg, tuple(f"{prefix}_{leg}_{a}" for a in _XYZ))

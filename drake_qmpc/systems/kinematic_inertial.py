@@ -17,7 +17,7 @@ from drake_qmpc.core.kinematic_inertial import (
     KinematicInertialConfig,
     KinematicInertialFilter,
 )
-from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE, onboard_layout
+from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
 
@@ -29,7 +29,11 @@ class KinematicInertialEstimator(LeafSystem):
 
         name: KinematicInertialEstimator
         input_ports:
-        - onboard
+        - accel
+        - gyro
+        - joint_q
+        - joint_v
+        - joint_tau
         - leg_reference
         - plant_state
         output_ports:
@@ -38,11 +42,10 @@ class KinematicInertialEstimator(LeafSystem):
         - body_state
         - contact_estimate
 
-    Inputs: ``onboard`` (:func:`~drake_qmpc.core.layout.onboard_layout`: ``accel``, the
-    specific force in the IMU frame [m/s^2], the IMU at ``imu_rotation``,
-    ``imu_position`` on the base, by default the base frame; ``gyro`` [rad/s];
-    ``joint_q``, ``joint_v``, ``joint_tau``, the encoders' angles and rates and the
-    measured torques, canonical joint order); ``leg_reference`` (the
+    Inputs: ``accel`` (3, specific force in the IMU frame [m/s^2]: the IMU at
+    ``imu_rotation``, ``imu_position`` on the base, by default the base frame), ``gyro``
+    (3 [rad/s]), ``joint_q``, ``joint_v``, ``joint_tau`` (the encoders' angles and rates
+    and the measured torques, canonical joint order); ``leg_reference`` (the
     ReferenceGenerator's, :data:`~drake_qmpc.core.layout.LEG_REFERENCE`): its stance flags
     are the gait schedule, the contact detector's prior; ``plant_state`` (the true state,
     the state layout), read once, at initialization and never after: the initial pose
@@ -60,16 +63,16 @@ class KinematicInertialEstimator(LeafSystem):
                  imu_rotation=None, imu_position=None):
         super().__init__()
         layout = model.state_layout
+        n = layout.q.stop - layout.q.start
         self._geom, self._layout = model.geometry, layout
         self._filter = KinematicInertialFilter(
             config or KinematicInertialConfig(), model.geometry, period,
             inertia=model.leg_inertia, layout=layout, velocity_cutoff_hz=velocity_cutoff_hz,
             imu_rotation=imu_rotation, imu_position=imu_position)
         self._filter.warm_up()  # the compiled kernel, loaded while the diagram is built
-        self._onboard = onboard_layout(layout.columns[layout.q])
         self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
-            ("onboard", self._onboard.size), ("leg_reference", LEG_REFERENCE.size),
-            ("plant_state", layout.size))}
+            ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("joint_tau", n),
+            ("leg_reference", LEG_REFERENCE.size), ("plant_state", layout.size))}
         self._stance = LEG_REFERENCE.stance
         x_default = np.zeros(layout.size)
         x_default[layout.quat.start] = 1.0
@@ -103,10 +106,10 @@ class KinematicInertialEstimator(LeafSystem):
         p = self._ports
         est = discrete_state.get_mutable_vector(self._state_index).get_mutable_value()
         feet = discrete_state.get_mutable_vector(self._feet_index).get_mutable_value()
-        o, B = p["onboard"].Eval(context), self._onboard
         s = self._filter.step_arrays(
-            context.get_discrete_state(self._filter_index).get_value(), o[B.accel],
-            o[B.gyro], o[B.joint_q], o[B.joint_v], o[B.joint_tau],
+            context.get_discrete_state(self._filter_index).get_value(),
+            p["accel"].Eval(context), p["gyro"].Eval(context), p["joint_q"].Eval(context),
+            p["joint_v"].Eval(context), p["joint_tau"].Eval(context),
             p["leg_reference"].Eval(context)[self._stance], context.get_time(), est, feet)
         discrete_state.get_mutable_vector(self._filter_index).SetFromVector(s)
 

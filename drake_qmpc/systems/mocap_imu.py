@@ -12,12 +12,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.estimation import EstimatorConfig, contact_points_world, low_pass_gain
-from drake_qmpc.core.layout import (
-    BODY_STATE,
-    LEG_REFERENCE,
-    onboard_layout,
-    state_block_starts,
-)
+from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE, state_block_starts
 from drake_qmpc.core.leg_kinematics import LEG_NAMES
 from drake_qmpc.core.mocap_imu import (
     FUSION_SIZE,
@@ -36,7 +31,10 @@ class MocapImuEstimator(LeafSystem):
 
         name: MocapImuEstimator
         input_ports:
-        - onboard
+        - accel
+        - gyro
+        - joint_q
+        - joint_v
         - mocap_pose
         - mocap_valid
         - leg_reference
@@ -83,10 +81,9 @@ class MocapImuEstimator(LeafSystem):
         estimator_step(f0, np.zeros(3), np.zeros(3), f0[16:23], True, np.zeros(n), np.zeros(n),
                        x0, self._prm, self._alpha, self._lay, self._fk,
                        self._geom.foot_radius, x0.copy(), np.zeros(12))
-        self._onboard = onboard_layout(L.columns[L.q])
         self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
-            ("onboard", self._onboard.size), ("mocap_pose", 7), ("mocap_valid", 1),
-            ("leg_reference", LEG_REFERENCE.size))}
+            ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("mocap_pose", 7),
+            ("mocap_valid", 1), ("leg_reference", LEG_REFERENCE.size))}
         x0 = np.zeros(L.size)
         x0[L.quat.start] = 1.0
         self._fusion = self.DeclareDiscreteState(np.array(fusion_initial(np.zeros(3),
@@ -114,8 +111,7 @@ class MocapImuEstimator(LeafSystem):
         discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
         x = np.zeros(L.size)  # at rest
         x[L.quat], x[L.p] = f[0:4], f[7:10]
-        o = P["onboard"].Eval(context)
-        x[L.q], x[L.qd] = o[self._onboard.joint_q], o[self._onboard.joint_v]
+        x[L.q], x[L.qd] = P["joint_q"].Eval(context), P["joint_v"].Eval(context)
         discrete_state.get_mutable_vector(self._est).SetFromVector(x)
         discrete_state.get_mutable_vector(self._feet).SetFromVector(
             contact_points_world(x, self._geom, L).reshape(-1))
@@ -124,11 +120,11 @@ class MocapImuEstimator(LeafSystem):
         P = self._ports
         est = discrete_state.get_mutable_vector(self._est).get_mutable_value()
         feet = discrete_state.get_mutable_vector(self._feet).get_mutable_value()
-        o, B = P["onboard"].Eval(context), self._onboard
         f = estimator_step(
-            context.get_discrete_state(self._fusion).get_value(), o[B.accel], o[B.gyro],
-            P["mocap_pose"].Eval(context), P["mocap_valid"].Eval(context)[0] > 0.5,
-            o[B.joint_q], o[B.joint_v], context.get_discrete_state(self._est).get_value(),
+            context.get_discrete_state(self._fusion).get_value(), P["accel"].Eval(context),
+            P["gyro"].Eval(context), P["mocap_pose"].Eval(context),
+            P["mocap_valid"].Eval(context)[0] > 0.5, P["joint_q"].Eval(context),
+            P["joint_v"].Eval(context), context.get_discrete_state(self._est).get_value(),
             self._prm, self._alpha, self._lay, self._fk, self._geom.foot_radius, est, feet)
         discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
 

@@ -7,10 +7,7 @@
 - ``gyro`` (3): angular velocity in the IMU frame [rad/s] (Drake's ``Gyroscope``),
 - ``joint_q``, ``joint_v``, ``joint_tau`` (12 each): encoder angles, joint rates, measured
   torques, in the canonical joint order (``model.state_layout``: legs FL, FR, RL, RR),
-- ``mocap_pose`` (7: x, y, z, qw, qx, qy, qz) and ``mocap_valid`` (1: 0 or 1),
-- ``onboard``: accel, gyro, joint_q, joint_v and joint_tau as one vector
-  (:func:`drake_qmpc.core.layout.onboard_layout`): what the estimators read, one port
-  read a tick instead of five.
+- ``mocap_pose`` (7: x, y, z, qw, qx, qy, qz) and ``mocap_valid`` (1: 0 or 1).
 
 The IMU frame is ``sensors.imu.position`` and ``rpy`` in the robot's IMU frame (its robot
 YAML's ``imu_frame``; by default the base frame at its origin). The onboard sensors are sampled
@@ -52,12 +49,10 @@ from pydrake.systems.primitives import (
     Demultiplexer,
     DiscreteTimeDelay,
     Gain,
-    MatrixGain,
     Multiplexer,
 )
 from pydrake.systems.sensors import Accelerometer, Gyroscope
 
-from drake_qmpc.core.layout import onboard_layout
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.sensors import (
     SAMPLES_PER_BLOCK,
@@ -76,7 +71,7 @@ from drake_qmpc.core.sensors import (
 )
 
 #: The Sensors diagram's output ports.
-SENSOR_PORTS = ("onboard", "accel", "gyro", "joint_q", "joint_v", "joint_tau", "mocap_pose",
+SENSOR_PORTS = ("accel", "gyro", "joint_q", "joint_v", "joint_tau", "mocap_pose",
                 "mocap_valid")
 
 
@@ -314,10 +309,9 @@ class Sensors(Diagram):
         self._g = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
-        onboard = "onboard" in outputs
-        imu = onboard or "accel" in outputs or "gyro" in outputs
-        joints = onboard or "joint_q" in outputs or "joint_v" in outputs
-        torque = onboard or "joint_tau" in outputs
+        imu = "accel" in outputs or "gyro" in outputs
+        joints = "joint_q" in outputs or "joint_v" in outputs
+        torque = "joint_tau" in outputs
         # The onboard sensors as one bus of true signals, [accel, gyro | state | torques]
         # (the parts the outputs need): one noise adder, one encoder count and one split
         # for all of them, since Drake spends a little on every system at every step.
@@ -401,19 +395,7 @@ class Sensors(Diagram):
                 counts_in, signal = quantizer(b, size, enc.counts_per_rev,
                                               at["state"] + layout.q.start, n_joints)
                 b.Connect(noisy.get_output_port(), counts_in)
-            if onboard:  # the readings, in their layout (the true base state left out)
-                lay = onboard_layout(layout.columns[layout.q])
-                select = np.zeros((lay.size, size))
-                for block, start in (("accel", at["accel"]), ("gyro", at["gyro"]),
-                                     ("joint_q", at["state"] + layout.q.start),
-                                     ("joint_v", at["state"] + layout.qd.start),
-                                     ("joint_tau", at["torque"])):
-                    sl = lay.blocks[block]
-                    select[sl, start:start + sl.stop - sl.start] = np.eye(sl.stop - sl.start)
-                readings = b.AddNamedSystem("sensors_onboard", MatrixGain(select))
-                b.Connect(signal, readings.get_input_port())
-                b.ExportOutput(readings.get_output_port(), "onboard")
-            # the named outputs: the bus's segments
+            # the outputs: the bus's segments
             segments = []  # (output name or None, size)
             for name, start, n in self._bus_parts:
                 if name == "state":
@@ -422,13 +404,11 @@ class Sensors(Diagram):
                                  ("joint_v", n_joints)]
                 else:
                     segments.append(({"torque": "joint_tau"}.get(name, name), n))
-            if any(name in outputs for name, _ in segments if name is not None):
-                out = b.AddNamedSystem("sensors_split",
-                                       Demultiplexer([n for _, n in segments]))
-                b.Connect(signal, out.get_input_port())
-                for i, (name, _) in enumerate(segments):
-                    if name in outputs:
-                        b.ExportOutput(out.get_output_port(i), name)
+            out = b.AddNamedSystem("sensors_split", Demultiplexer([n for _, n in segments]))
+            b.Connect(signal, out.get_input_port())
+            for i, (name, _) in enumerate(segments):
+                if name in outputs:
+                    b.ExportOutput(out.get_output_port(i), name)
         if "mocap_pose" in outputs or "mocap_valid" in outputs:
             mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed, step))
             self._mocap = mocap

@@ -3,7 +3,7 @@
 import numpy as np
 
 from drake_qmpc.core.kinematic_inertial import GRAVITY
-from drake_qmpc.core.layout import LEG_REFERENCE, onboard_layout
+from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import foot_positions_and_jacobians
 from drake_qmpc.core.so3 import rpy_to_rotation
 from drake_qmpc.systems.kinematic_inertial import KinematicInertialEstimator
@@ -19,12 +19,9 @@ def fix_standing_inputs(est, ctx, x, R_WB, f_z=30.0):
                           for Ji in J])
     leg_ref = np.zeros(LEG_REFERENCE.size)
     leg_ref[LEG_REFERENCE.stance] = 1.0
-    B = onboard_layout(L.columns[L.q])
-    onboard = np.zeros(B.size)
-    onboard[B.accel], onboard[B.joint_q], onboard[B.joint_tau] = \
-        R_WB.T @ [0.0, 0.0, GRAVITY], q, tau
-    for name, value in (("onboard", onboard), ("leg_reference", leg_ref),
-                        ("plant_state", x)):
+    for name, value in (("accel", R_WB.T @ [0.0, 0.0, GRAVITY]), ("gyro", np.zeros(3)),
+                        ("joint_q", q), ("joint_v", np.zeros(12)), ("joint_tau", tau),
+                        ("leg_reference", leg_ref), ("plant_state", x)):
         est.GetInputPort(name).FixValue(ctx, value)
 
 
