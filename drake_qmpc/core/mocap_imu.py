@@ -183,9 +183,9 @@ def _fusion_kernel(s, accel, gyro, pose, valid, prm):
 
 
 def _estimator_kernel(f, accel, gyro, pose, valid, joint_q, joint_v, prev, prm, alpha, lay,
-                      fk, foot_radius, est, feet):
-    """One tick of the mocap-IMU estimator (``systems.mocap_imu``): the fused state, and
-    into ``est`` the estimate (the layout of starts ``lay``: quat, p, q, w, v, qd; the
+                      fk, foot_radius, est, feet, f_next):
+    """One tick of the mocap-IMU estimator (``systems.mocap_imu``): the fused state into
+    ``f_next`` (returned; it may be ``f``), and into ``est`` the estimate (the layout of starts ``lay``: quat, p, q, w, v, qd; the
     encoders' joints, the velocities low-passed by ``alpha`` from ``prev``: none if it is
     empty) and into ``feet`` its contact points in world."""
     out, w_B = _fusion_kernel(f, accel, gyro, pose, valid, prm)
@@ -206,15 +206,18 @@ def _estimator_kernel(f, accel, gyro, pose, valid, joint_q, joint_v, prev, prm, 
             est[k] = prev[k] + alpha * (est[k] - prev[k])
     feet_in_world(q, (est[i_p], est[i_p + 1], est[i_p + 2]), est[i_q:i_q + 12], fk,
                   foot_radius, feet)
-    return out
+    for k in range(out.size):  # (f_next may be f: out is complete)
+        f_next[k] = out[k]
+    return f_next
 
 
 def estimator_step(f, accel, gyro, mocap_pose, mocap_valid: bool, joint_q, joint_v,
                    previous, prm: np.ndarray, alpha: float, lay: np.ndarray,
                    fk: np.ndarray, foot_radius: float, estimate: np.ndarray,
-                   feet: np.ndarray) -> np.ndarray:
+                   feet: np.ndarray, fused: np.ndarray | None = None) -> np.ndarray:
     """One tick of the estimator (``systems.mocap_imu``): :func:`fusion_step` of the fused
-    state ``f`` (returned), and the estimate into ``estimate`` (the state layout of block
+    state ``f`` (returned, in ``fused`` if given: a discrete update's buffer, which may
+    hold ``f`` itself), and the estimate into ``estimate`` (the state layout of block
     starts ``lay``, :func:`~drake_qmpc.core.layout.state_block_starts`): the fused pose,
     the encoders' joints, the velocities low-passed by ``alpha`` from ``previous`` (the
     last estimate; None: not filtered), and its feet's contact points in world into
@@ -222,10 +225,12 @@ def estimator_step(f, accel, gyro, mocap_pose, mocap_valid: bool, joint_q, joint
     legs' constants ``np.array(geom._fk)``, ``foot_radius``: ``geom.foot_radius``). One
     call of the compiled kernel."""
     g = _f64
-    return _estimator_kernel(writable(f), g(accel), g(gyro), g(mocap_pose), bool(mocap_valid),
+    f = writable(f)
+    return _estimator_kernel(f, g(accel), g(gyro), g(mocap_pose), bool(mocap_valid),
                              g(joint_q), g(joint_v),
                              _EMPTY if previous is None else writable(previous),
-                             prm, float(alpha), lay, fk, float(foot_radius), estimate, feet)
+                             prm, float(alpha), lay, fk, float(foot_radius), estimate, feet,
+                             np.empty_like(f) if fused is None else fused)
 
 
 _EMPTY = np.zeros(0)

@@ -120,13 +120,15 @@ class MocapImuEstimator(LeafSystem):
         P = self._ports
         est = discrete_state.get_mutable_vector(self._est).get_mutable_value()
         feet = discrete_state.get_mutable_vector(self._feet).get_mutable_value()
-        f = estimator_step(
-            context.get_discrete_state(self._fusion).get_value(), P["accel"].Eval(context),
+        # (the fused state's buffer holds the current one; the kernel writes the next)
+        fused = discrete_state.get_mutable_vector(self._fusion).get_mutable_value()
+        estimator_step(
+            fused, P["accel"].Eval(context),
             P["gyro"].Eval(context), P["mocap_pose"].Eval(context),
             P["mocap_valid"].Eval(context)[0] > 0.5, P["joint_q"].Eval(context),
             P["joint_v"].Eval(context), context.get_discrete_state(self._est).get_value(),
-            self._prm, self._alpha, self._lay, self._fk, self._geom.foot_radius, est, feet)
-        discrete_state.get_mutable_vector(self._fusion).SetFromVector(f)
+            self._prm, self._alpha, self._lay, self._fk, self._geom.foot_radius, est, feet,
+            fused)
 
     def _CalcContact(self, context, output: BasicVector):
         output.SetFromVector(self._ports["leg_reference"].Eval(context)[LEG_REFERENCE.stance])

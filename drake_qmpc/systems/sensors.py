@@ -75,6 +75,10 @@ SENSOR_PORTS = ("accel", "gyro", "joint_q", "joint_v", "joint_tau", "mocap_pose"
                 "mocap_valid")
 
 
+#: A tick's report that it left the state alone (Drake then skips the update).
+_DID_NOTHING = EventStatus.DidNothing()
+
+
 def _step_of(t: float, period: float) -> int:
     return math.floor(t / period + 1e-6)
 
@@ -261,7 +265,7 @@ class MotionCapture(LeafSystem):
         t = context.get_time()
         n_t = round(t / self._step)
         if self._cycle and n_t % self._cycle not in self._phases:
-            return EventStatus.DidNothing()  # most ticks: nothing due (no state change)
+            return _DID_NOTHING  # most ticks: nothing due (no state change)
         # The captures of this step: of k0, k0 + 1, ... while k T <= t.
         T = self._T
         k0 = max(0, math.ceil(n_t * self._step / T - 1e-9) - 1)
