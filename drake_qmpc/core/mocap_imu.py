@@ -185,9 +185,10 @@ def _fusion_kernel(s, accel, gyro, pose, valid, prm):
 def _estimator_kernel(f, accel, gyro, pose, valid, joint_q, joint_v, prev, prm, alpha, lay,
                       fk, foot_radius, est, feet, f_next):
     """One tick of the mocap-IMU estimator (``systems.mocap_imu``): the fused state into
-    ``f_next`` (returned; it may be ``f``), and into ``est`` the estimate (the layout of starts ``lay``: quat, p, q, w, v, qd; the
-    encoders' joints, the velocities low-passed by ``alpha`` from ``prev``: none if it is
-    empty) and into ``feet`` its contact points in world."""
+    ``f_next`` (returned; it may be ``f``), and into ``est`` the estimate (the layout of
+    starts ``lay``: quat, p, q, w, v, qd; the encoders' joints, the velocities low-passed
+    by ``alpha`` from ``prev``: none if it is empty) and into ``feet`` its contact points
+    in world."""
     out, w_B = _fusion_kernel(f, accel, gyro, pose, valid, prm)
     i_quat, i_p, i_q, i_w, i_v, i_qd = lay[0], lay[1], lay[2], lay[3], lay[4], lay[5]
     q = (out[0], out[1], out[2], out[3])

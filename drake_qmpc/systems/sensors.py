@@ -195,7 +195,7 @@ class MotionCapture(LeafSystem):
         super().__init__()
         layout = model.state_layout
         self._pose_of_state = np.r_[layout.p, layout.quat]  # [p, quat] of the state
-        self._cfg, self._seed = cfg, int(seed)
+        self._seed = int(seed)
         self._T, self._lat, self._step = cfg.period, cfg.latency_s, float(step)
         self._n = math.floor((cfg.latency_s + 2 * step) / cfg.period + 1e-9) + 2
         self._state_in = self.DeclareVectorInputPort("plant_state", layout.size)
