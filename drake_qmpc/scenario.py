@@ -15,16 +15,17 @@ the YAML tag names the trajectory's parameter class::
 
 
 import dataclasses
-import types
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pydrake.systems.analysis import SimulatorConfig
+from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load, yaml_load_typed
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from drake_qmpc.core.centroidal import VARIANTS
 from drake_qmpc.core.command import CommandTimelineParams
+from drake_qmpc.core.disturbances import Faults, Push
 from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
@@ -37,10 +38,10 @@ from drake_qmpc.core.trajectories import (
     StandParams,
     make_reference,
 )
-from drake_qmpc.disturbances import Faults, Payload, Push, Terrain
 from drake_qmpc.errors import ConfigError
-from drake_qmpc.robots.environment import PlantConfig
-from drake_qmpc.robots.spec import DEFAULT_ROBOT
+from drake_qmpc.robots.environment import Payload, PlantConfig, Terrain
+from drake_qmpc.robots.spec import DEFAULT_ROBOT, RobotSpec, load_robot_spec
+from drake_qmpc.yaml_schema import check_yaml, merged, read_mapping_file, read_yaml_mapping
 
 #: The MPC variants a scenario runs with (drake_qmpc.core.centroidal.VARIANTS).
 CONTROLLERS = VARIANTS
@@ -85,7 +86,7 @@ class Scenario:
     # Use the plant's total mass in the MPC instead of mpc.mass (legs are light, not zero);
     # an unknown payload is never counted.
     mpc_mass_from_plant: bool = True
-    # Disturbances (see drake_qmpc.disturbances): external pushes on the base, a payload
+    # Disturbances (see drake_qmpc.core.disturbances and drake_qmpc.robots.environment): external pushes on the base, a payload
     # the controller does not know about, the terrain, estimator noise, injected faults.
     pushes: list[Push] = field(default_factory=list)
     payload: Payload = field(default_factory=Payload)
@@ -182,8 +183,6 @@ class _SimulatorChecks:
     config: SimulatorConfig
 
     def validate(self) -> None:
-        from pydrake.systems.analysis import GetIntegrationSchemes
-
         c = self.config
         if c.integration_scheme not in GetIntegrationSchemes():
             raise ValueError(f"integration_scheme must be one of {GetIntegrationSchemes()}, "
@@ -199,205 +198,61 @@ class _SimulatorChecks:
 
 
 # ---------------------------------------------------------------------------------------
-# Checking parsed YAML against the schema's type hints.
-
-_NONE = type(None)
+# A robot's defaults: the scenario values that scale with the robot (robots.spec.RobotSpec).
 
 
-def _fields_of(schema: type) -> dict[str, object] | None:
-    """Field name -> type of a dataclass, or of a bound Drake config struct (its
-    ``__fields__``, as Drake's YAML loader reads it); None for other types."""
-    if dataclasses.is_dataclass(schema):
-        return {f.name: f.type for f in dataclasses.fields(schema)}
-    fields = getattr(schema, "__fields__", None)
-    if fields is not None and isinstance(schema, type):
-        return {f.name: f.type for f in fields}
-    return None
+def _reference_classes() -> dict[str, type]:
+    """Trajectory name -> parameter class, for every member of ReferenceParams."""
+    return {cls.name: cls for cls in typing.get_args(ReferenceParams)}
 
 
-def _show(value) -> str:
-    """A YAML value as the user wrote it, short."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, dict):
-        tag = value.get("_tag")
-        return f"a mapping tagged {tag}" if tag else "a mapping"
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _describe(schema, plural: bool = False) -> str:
-    """How a type reads in an error message: 'an integer', 'a list of numbers', ..."""
-    names = {bool: ("true or false", "booleans"), int: ("an integer", "integers"),
-             float: ("a number", "numbers"), str: ("a string", "strings")}
-    if schema in names:
-        return names[schema][plural]
-    origin, args = typing.get_origin(schema), typing.get_args(schema)
-    if origin in (list, typing.List):  # noqa: UP006
-        return "lists" if plural else f"a list of {_describe(args[0], plural=True)}"
-    if origin in (dict, typing.Dict):  # noqa: UP006
-        return "mappings" if plural else f"a mapping of names to {_describe(args[1], True)}"
-    if origin in (typing.Union, types.UnionType):
-        options = [a for a in args if a is not _NONE]
-        text = " or ".join(_describe(a, plural) for a in options)
-        return text + (" or null" if _NONE in args else "")
-    if _fields_of(schema) is not None:
-        return "mappings" if plural else f"a mapping (the fields of {schema.__name__})"
-    return getattr(schema, "__name__", str(schema))
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
-
-
-def _check_primitive(value, schema) -> bool:
-    """Whether Drake's loader accepts ``value`` for a field of type ``schema`` (the rules of
-    ``pydrake.common.yaml``: int -> float, an integral float -> int, a numeric string
-    -> a number, 'true'/'false' -> bool; nothing else converts)."""
-    kind = type(value)
-    if kind is schema:
-        return True
-    if schema is float and kind is int:
-        return True
-    if schema is int and kind is float:
-        return value.is_integer()
-    if schema in (float, int) and kind is str:
-        try:
-            schema(value)
-        except ValueError:
-            return False
-        return True
-    if schema is bool and kind is str:
-        return value in ("true", "false")
-    return False
-
-
-def check_yaml(value, schema, path: str = "") -> str | None:
-    """The first place where parsed YAML does not fit a schema, or None if it fits.
-
-    Args:
-        value: the parsed YAML (``pydrake.common.yaml.yaml_load``: tags as ``_tag`` keys).
-        schema: the type it is loaded into (a dataclass, a bound Drake config struct,
-            ``list[T]``, ``dict[str, T]``, ``T | None``, a tagged union, a primitive).
-        path: where ``value`` sits, e.g. ``mpc.qp`` (empty at the top level).
-
-    Returns:
-        A message ``PATH: what was expected, got what`` (or ``PATH: unknown key (known:
-        ...)``), or None.
-    """
-    where = path or "the file"
-    if schema in (bool, int, float, str):
-        if _check_primitive(value, schema):
-            return None
-        return f"{where}: expected {_describe(schema)}, got {_show(value)}"
-    origin, args = typing.get_origin(schema), typing.get_args(schema)
-    if origin in (typing.Union, types.UnionType):
-        if value is None and _NONE in args:
-            return None
-        options = [a for a in args if a is not _NONE]
-        if len(options) == 1:
-            return check_yaml(value, options[0], path)
-        return _check_tagged(value, options, path)
-    if origin in (list, typing.List):  # noqa: UP006
-        if not isinstance(value, list):
-            return f"{where}: expected {_describe(schema)}, got {_show(value)}"
-        for i, item in enumerate(value):
-            problem = check_yaml(item, args[0], f"{path}[{i}]")
-            if problem:
-                return problem
-        return None
-    if origin in (dict, typing.Dict):  # noqa: UP006
-        if not isinstance(value, dict) or "_tag" in value:
-            return f"{where}: expected {_describe(schema)}, got {_show(value)}"
-        for key, item in value.items():
-            problem = check_yaml(item, args[1], _join(path, str(key)))
-            if problem:
-                return problem
-        return None
-    fields = _fields_of(schema)
-    if fields is None:
-        return None  # a type Drake's loader handles on its own (Path, ndarray)
-    if not isinstance(value, dict):
-        return f"{where}: expected {_describe(schema)}, got {_show(value)}"
-    if "_tag" in value:
-        return f"{where}: unexpected tag {value['_tag']} (this field is always a " \
-               f"{schema.__name__}; write it without a tag)"
-    for key, item in value.items():
-        if key not in fields:
-            return f"{_join(path, str(key))}: unknown key (known: {', '.join(fields)})"
-        problem = check_yaml(item, fields[key], _join(path, key))
-        if problem:
-            return problem
-    return None
-
-
-def _check_tagged(value, options: list, path: str) -> str | None:
-    """A tagged union of classes: the tag names the class; no tag means the first."""
-    where = path or "the file"
-    tags = ", ".join(f"!{getattr(o, '__name__', o)}" for o in options)
-    if not isinstance(value, dict):
-        if any(_check_primitive(value, o) for o in options if o in (bool, int, float, str)):
-            return None
-        return f"{where}: expected a mapping tagged with one of {tags}, got {_show(value)}"
-    if "_tag" not in value:
-        return check_yaml(value, options[0], path)
-    tag = value["_tag"].lstrip("!")
-    for option in options:
-        if getattr(option, "__name__", None) == tag:
-            return check_yaml({k: v for k, v in value.items() if k != "_tag"}, option, path)
-    return f"{where}: unknown tag !{tag} (known: {tags})"
-
-
-def _yaml_syntax_message(err) -> str:
-    """One line for a PyYAML error: the problem and where."""
-    mark = getattr(err, "problem_mark", None)
-    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-    if mark is not None:
-        return f"invalid YAML at line {mark.line + 1}, column {mark.column + 1}: {problem}"
-    return f"invalid YAML: {problem}"
-
-
-def read_yaml_mapping(name_or_path: str | Path, known: dict[str, Path], what: str
-                      ) -> tuple[Path, dict]:
-    """The YAML mapping of a named file (a key of ``known``) or of a path.
-
-    Args:
-        name_or_path: a name (no suffix) or a file path.
-        known: name -> file of the named ones.
-        what: "scenario" or "robot", for the messages.
+def check_robot_defaults(spec: RobotSpec) -> None:
+    """Checks a robot's ``defaults``: a partial scenario, with ``references`` (per
+    trajectory; ``all`` for every one) in place of ``reference``.
 
     Raises:
-        ConfigError: unknown name (listing the known ones), missing or unreadable file,
-            invalid YAML (with line and column), or a document that is not a mapping.
+        ConfigError: naming the robot file and ``defaults.<field>``.
     """
-    text = str(name_or_path)
-    path = Path(name_or_path)
-    if not path.suffix:
-        if text not in known:
-            raise ConfigError(f"unknown {what} {text!r}; known: {', '.join(known) or '(none)'}")
-        path = known[text]
-    return path, _read_mapping_file(path, f"{what} file", what)
+    path, defaults = spec.source or "the robot", spec.defaults or {}
+    if "reference" in defaults:
+        raise ConfigError(f"{path}: defaults.reference: a robot sets reference parameters "
+                          "per trajectory, under defaults.references (e.g. "
+                          "references: {all: {base_height: 0.3}})")
+    for key in ("robot", "name", "description"):
+        if key in defaults:
+            raise ConfigError(f"{path}: defaults.{key}: not a robot default")
+    rest = {k: v for k, v in defaults.items() if k != "references"}
+    problem = check_yaml(rest, Scenario, "defaults")
+    if problem:
+        raise ConfigError(f"{path}: {problem}")
+    refs = defaults.get("references", {}) or {}
+    problem = check_yaml(refs, dict[str, dict[str, float]], "defaults.references")
+    if problem:
+        raise ConfigError(f"{path}: {problem}")
+    classes = _reference_classes()
+    for traj, values in refs.items():
+        if traj != "all" and traj not in classes:
+            raise ConfigError(f"{path}: defaults.references.{traj}: unknown trajectory "
+                              f"(known: all, {', '.join(classes)})")
+        fields = set.intersection(*(
+            {f.name for f in dataclasses.fields(c)} for c in classes.values())) \
+            if traj == "all" else {f.name for f in dataclasses.fields(classes[traj])}
+        for key in values:
+            if key not in fields:
+                raise ConfigError(f"{path}: defaults.references.{traj}.{key}: unknown key "
+                                  f"(known: {', '.join(sorted(fields))})")
 
 
-def _read_mapping_file(path: Path, file_kind: str, fields_of: str) -> dict:
-    """The YAML mapping in ``path`` (messages: "<file_kind> not found", "expected a
-    mapping of <fields_of> fields")."""
-    import yaml
-    from pydrake.common.yaml import yaml_load
-
-    if not path.is_file():
-        raise ConfigError(f"{file_kind} not found: {path}")
-    try:
-        raw = yaml_load(filename=str(path))
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: {_yaml_syntax_message(err)}") from None
-    except OSError as err:
-        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of {fields_of} fields, got {_show(raw)}")
-    return raw
+def robot_defaults_of(spec: RobotSpec, reference_class: type) -> dict:
+    """The robot's ``defaults`` as parsed YAML of a scenario whose reference is a
+    ``reference_class``: the partial scenario, its ``reference`` the values of
+    ``references.all`` and ``references.<trajectory>`` (tagged with the class)."""
+    defaults = dict(spec.defaults or {})
+    refs = defaults.pop("references", {}) or {}
+    values = {**(refs.get("all") or {}), **(refs.get(reference_class.name) or {})}
+    if values:
+        defaults["reference"] = {"_tag": f"!{reference_class.__name__}", **values}
+    return defaults
 
 
 def scenarios_dir() -> Path:
@@ -434,16 +289,12 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None,
             bad value; for an overlay, a missing or unreadable file or a bad key in it
             (named by the overlay's file and the key's path).
     """
-    from pydrake.common.yaml import yaml_dump, yaml_load_typed
-
-    from drake_qmpc.robots.spec import load_robot_spec, scenario_overlay
-
     path, raw = read_yaml_mapping(name_or_path, list_scenarios(), "scenario")
     problem = check_yaml(raw, Scenario)
     if problem:
         raise ConfigError(f"{path}: {problem}")
     for over in overlays:
-        raw = _merged(raw, read_overlay(over))
+        raw = merged(raw, read_overlay(over))
     if robot is not None:
         raw["robot"] = str(robot)
     robot_name = raw.get("robot", DEFAULT_ROBOT)
@@ -453,10 +304,11 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None,
         if candidate.is_file() and robot is None:
             robot_name = raw["robot"] = str(candidate.resolve())
     spec = load_robot_spec(robot_name)
-    overlay = scenario_overlay(spec, _reference_class(raw.get("reference")))
-    merged = _merged(overlay, raw)
+    check_robot_defaults(spec)
+    overlay = robot_defaults_of(spec, _reference_class(raw.get("reference")))
+    values = merged(overlay, raw)
     try:
-        scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(merged),
+        scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(values),
                                    defaults=Scenario())
     except Exception as err:  # anything check_yaml lets through
         raise ConfigError(f"{path}: {type(err).__name__}: {err}") from err
@@ -494,7 +346,7 @@ def read_overlay(overlay: str | Path | Mapping) -> dict:
 
 def _read_overlay_file(path: Path) -> tuple[Path, dict]:
     """The mapping of an overlay file (a path, never a name, whatever its suffix)."""
-    return path, _read_mapping_file(path, "weights file", "scenario")
+    return path, read_mapping_file(path, "weights file", "scenario")
 
 
 def overlay_scenario(scenario: "Scenario", overlays: Sequence[str | Path | Mapping]
@@ -505,13 +357,11 @@ def overlay_scenario(scenario: "Scenario", overlays: Sequence[str | Path | Mappi
     Raises:
         ConfigError: as :func:`read_overlay`, or a bad value after the merge.
     """
-    from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load, yaml_load_typed
-
     if not overlays:
         return scenario
     raw = yaml_load(data=yaml_dump_typed(scenario))
     for over in overlays:
-        raw = _merged(raw, read_overlay(over))
+        raw = merged(raw, read_overlay(over))
     try:
         out = yaml_load_typed(schema=Scenario, data=yaml_dump(raw), defaults=Scenario())
     except Exception as err:  # anything check_yaml lets through
@@ -530,18 +380,3 @@ def _reference_class(raw_reference) -> type:
             if cls.__name__ == tag:
                 return cls
     return options[0]
-
-
-def _merged(under: dict, over: dict) -> dict:
-    """Parsed YAML ``over`` laid over ``under``: mappings merge key by key (a tagged
-    mapping replaces one of another tag), anything else is replaced, as Drake's loader
-    merges a file into defaults."""
-    out = dict(under)
-    for key, value in over.items():
-        old = out.get(key)
-        if isinstance(value, dict) and isinstance(old, dict) \
-                and value.get("_tag", old.get("_tag")) == old.get("_tag"):
-            out[key] = _merged(old, value)
-        else:
-            out[key] = value
-    return out

@@ -134,8 +134,9 @@ def run_id(spec: dict) -> str:
 
 def scenario_for(spec: dict):
     """The disturbed scenario of a run spec."""
+    from drake_qmpc.core.disturbances import Push
     from drake_qmpc.core.estimation import SensorNoise
-    from drake_qmpc.disturbances import Payload, Push, Terrain
+    from drake_qmpc.robots.environment import Payload, Terrain
     from drake_qmpc.scenario import load_scenario
 
     robot = spec.get("robot", "table1")
@@ -334,9 +335,9 @@ GRID_COLUMNS = (
 
 
 def _field_types(obj) -> dict[str, object]:
-    from drake_qmpc.scenario import _fields_of
+    from drake_qmpc.yaml_schema import fields_of
 
-    return _fields_of(type(obj)) or {}
+    return fields_of(type(obj)) or {}
 
 
 def set_field(obj, path: str, value, *, where: str = "grid"):
@@ -349,7 +350,7 @@ def set_field(obj, path: str, value, *, where: str = "grid"):
     """
     from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
-    from drake_qmpc.scenario import _fields_of, check_yaml
+    from drake_qmpc.yaml_schema import check_yaml, fields_of
 
     def go(node, schema, parts, done):
         key, rest = parts[0], parts[1:]
@@ -382,7 +383,7 @@ def set_field(obj, path: str, value, *, where: str = "grid"):
         if problem:
             raise ConfigError(f"{where}: {problem}")
         old = getattr(node, key)
-        if _fields_of(type(old)) is not None and isinstance(value, dict):
+        if fields_of(type(old)) is not None and isinstance(value, dict):
             new = yaml_load_typed(schema=type(old), data=yaml_dump(value), defaults=old)
         elif fields[key] is float and isinstance(value, int):
             new = float(value)

@@ -176,8 +176,8 @@ def perturbed(sc, seed: int, duration: float):
     """The scenario under perturbation ``seed``: estimator noise (NOISE, seeded) and a
     PUSH_IMPULSE push of 0.1 s, horizontal, its direction and start (in [1 s, T - 1 s])
     drawn from the seed."""
+    from drake_qmpc.core.disturbances import Push
     from drake_qmpc.core.estimation import SensorNoise
-    from drake_qmpc.disturbances import Push
 
     rng = np.random.default_rng(1000 + seed)
     angle = rng.uniform(0.0, 2.0 * np.pi)

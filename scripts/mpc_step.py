@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from drake_qmpc.centroidal import prediction_matrices, unpack_states
+from drake_qmpc.core.centroidal import prediction_matrices, unpack_states
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LEG_NAMES,

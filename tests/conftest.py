@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+from tests.table1 import AddTable1
+
 MASS = 12.4
 INERTIA = np.diag([0.067, 0.272, 0.324])
 FEET = np.array(
@@ -13,9 +15,7 @@ FEET = np.array(
 @pytest.fixture(scope="session")
 def table1_model():
     """The QuadrupedModel of the paper's robot, read from its plant."""
-    from drake_qmpc.robot import Table1Model
-
-    return Table1Model()
+    return AddTable1().model
 
 
 @pytest.fixture

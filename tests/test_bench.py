@@ -82,7 +82,9 @@ def test_table_output_and_bad_options(capsys, monkeypatch):
     def missing(name):
         raise importlib.metadata.PackageNotFoundError(name)
 
-    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    from drake_qmpc.robots import spec
+
+    monkeypatch.setattr(spec, "distribution", missing)
     assert bench.main(["--sequences", "", "--sim-robots", "table1,go1"]) == 2
     err = capsys.readouterr()
     lines = err.err.strip().splitlines()

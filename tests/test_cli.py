@@ -246,10 +246,12 @@ def test_robot_yaml_naming_a_missing_joint_exits_2_naming_it(tmp_path, capsys):
 def test_real_robot_without_the_extra_says_how_to_install_it(tmp_path, capsys, monkeypatch):
     import importlib.metadata
 
+    from drake_qmpc.robots import spec
+
     def missing(name):
         raise importlib.metadata.PackageNotFoundError(name)
 
-    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    monkeypatch.setattr(spec, "distribution", missing)
     out = tmp_path / "out"
     assert main(["run", "stand", "--robot", "go1", "--out", str(out)]) == 2
     assert "pip install -e '.[robots]'" in _one_error_line(capsys)

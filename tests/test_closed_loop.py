@@ -5,6 +5,7 @@ import pytest
 
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.layout import SOLVE_INFO, STATE
+from drake_qmpc.core.leg_kinematics import NOMINAL_BASE_HEIGHT
 from drake_qmpc.core.so3 import (
     quat_wxyz_to_rotation,
     rotation_to_rpy,
@@ -12,7 +13,6 @@ from drake_qmpc.core.so3 import (
 )
 from drake_qmpc.core.trajectories import StandParams, TrotStraightParams
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import Scenario
 
 

@@ -12,9 +12,9 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from threadpoolctl import threadpool_limits
 
+from drake_qmpc.core.disturbances import Faults, TimeWindow
 from drake_qmpc.core.estimation import SensorNoise
 from drake_qmpc.diagram import MakeQuadrupedDiagram, ReadResult, SetInitialState, SimulateQuadruped
-from drake_qmpc.disturbances import Faults, TimeWindow
 from drake_qmpc.scenario import load_scenario
 
 

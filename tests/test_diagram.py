@@ -3,7 +3,6 @@
 from pathlib import Path
 
 import numpy as np
-
 import pytest
 
 from drake_qmpc.graphviz import (
@@ -80,7 +79,7 @@ def test_body_contact_monitor_sees_the_body_on_the_ground_not_the_feet():
     from pydrake.math import RigidTransform
 
     from drake_qmpc.diagram import MakeQuadrupedDiagram
-    from drake_qmpc.robot import SetStandingState
+    from drake_qmpc.robots.loading import SetStandingState
     from drake_qmpc.scenario import load_scenario
 
     qd = MakeQuadrupedDiagram(load_scenario("stand"))
@@ -88,7 +87,7 @@ def test_body_contact_monitor_sees_the_body_on_the_ground_not_the_feet():
     plant_context = qd.plant.GetMyMutableContextFromRoot(context)
     monitor = qd.diagram.GetSubsystemByName("monitor")
     port = monitor.GetOutputPort("body_contact")
-    SetStandingState(qd.plant, plant_context)  # the feet press into the ground
+    SetStandingState(qd.plant, plant_context, qd.model)  # the feet press into the ground
     assert port.Eval(monitor.GetMyContextFromRoot(context))[0] == 0.0
     base = qd.plant.GetBodyByName("base")
     qd.plant.SetFreeBodyPose(plant_context, base, RigidTransform([0.0, 0.0, 0.04]))  # belly down

@@ -3,20 +3,13 @@
 import numpy as np
 import pytest
 
+from drake_qmpc.core.disturbances import Faults, Push, TimeWindow
 from drake_qmpc.core.estimation import SensorNoise, contact_points_world
-from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY
+from drake_qmpc.core.friction import effective_to_ground_friction
+from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, NOMINAL_BASE_HEIGHT
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-from drake_qmpc.disturbances import (
-    Faults,
-    FrictionPatch,
-    Payload,
-    Push,
-    Terrain,
-    TimeWindow,
-    effective_to_ground_friction,
-)
 from drake_qmpc.errors import ConfigError
-from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
+from drake_qmpc.robots.environment import FrictionPatch, Payload, Terrain
 from drake_qmpc.scenario import Scenario
 
 

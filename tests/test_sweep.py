@@ -66,7 +66,9 @@ def test_a_real_robot_without_the_extra_is_a_config_error(monkeypatch):
     def missing(name):
         raise importlib.metadata.PackageNotFoundError(name)
 
-    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    from drake_qmpc.robots import spec
+
+    monkeypatch.setattr(spec, "distribution", missing)
     with pytest.raises(ConfigError, match=r"sweep\.robot: .*pip install -e '\.\[robots\]'"):
         make_specs(SweepConfig(robot="go1"))
 

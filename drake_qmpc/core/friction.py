@@ -1,8 +1,11 @@
-"""The friction-pyramid and normal-force constraint (5) of the paper."""
+"""The friction-pyramid and normal-force constraint (5) of the paper, and how Drake's contact
+friction combines (the ground friction that gives a foot-ground coefficient)."""
 
 from __future__ import annotations
 
 import numpy as np
+
+from drake_qmpc.errors import ConfigError
 
 
 def tangent_basis(normal) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -72,3 +75,14 @@ def friction_violation(forces, contact, mu: float, normal=(0.0, 0.0, 1.0),
     swing_viol = np.max(np.abs(forces), axis=-1)
     viol = np.where(contact, stance_viol, swing_viol)
     return float(max(0.0, np.max(viol))) if viol.size else 0.0
+
+
+def effective_to_ground_friction(mu_effective: float, mu_foot: float) -> float:
+    """Ground friction that gives ``mu_effective`` against a foot of ``mu_foot``.
+
+    Drake combines two geometries' friction as ``2 mu1 mu2 / (mu1 + mu2)``.
+    """
+    if not 0 < mu_effective < 2 * mu_foot:
+        raise ConfigError(f"friction {mu_effective} is not reachable with feet of mu "
+                          f"{mu_foot} (must be below {2 * mu_foot})")
+    return mu_effective * mu_foot / (2 * mu_foot - mu_effective)

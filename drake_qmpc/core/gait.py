@@ -36,7 +36,6 @@ import numpy as np
 from drake_qmpc.core.grid import GridWindow
 
 
-
 @dataclass(frozen=True)
 class GaitSpec:
     """One row of :data:`GAIT_TABLE`: a named gait as data."""

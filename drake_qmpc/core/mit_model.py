@@ -48,6 +48,7 @@ import math
 from functools import lru_cache
 
 import numpy as np
+from scipy.linalg import expm
 
 #: Indices of MIT's state x = [rpy, p, omega, v, g] (here g is a 3-vector).
 RPY, POS, OMEGA, VEL, GRAV = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12),
@@ -134,7 +135,6 @@ def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.
             break
         E += term
     else:  # pragma: no cover (not nilpotent: not MIT's model)
-        from scipy.linalg import expm
         E = expm(M)
     return E[:n, :n], E[:n, n:]
 

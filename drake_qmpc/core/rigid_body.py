@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_qmpc.core.so3 import exp_so3
+from drake_qmpc.core.so3 import exp_so3, log_so3
 
 
 def srb_derivatives(mass, inertia_body, state, forces, feet, gravity=(0.0, 0.0, -9.81)):
@@ -49,8 +49,6 @@ def srb_rollout(mass, inertia_body, p0, v0, R0, w0, forces, feet, dt, substeps=2
         dict of arrays for k = 1..K: ``p`` (K,3), ``v`` (K,3), ``R`` (K,3,3),
         ``w`` (K,3), and ``dtheta`` (K,3) = log(R_k R_0^T).
     """
-    from drake_qmpc.core.so3 import log_so3
-
     forces = np.asarray(forces, dtype=float)
     K = forces.shape[0]
     h = dt / substeps

@@ -32,11 +32,12 @@ whatever else ran before.
 import functools
 import math
 from dataclasses import dataclass, field
+from statistics import NormalDist
 
 import numpy as np
 
 from drake_qmpc.core.jit import jitable, njit
-from drake_qmpc.core.so3 import quat_exp, quat_mul
+from drake_qmpc.core.so3 import quat_exp, quat_mul, rpy_to_rotation
 
 #: Standard gravity [m/s^2] (the datasheets' g).
 G0 = 9.80665
@@ -148,8 +149,6 @@ class ImuConfig:
 
     def rotation(self) -> np.ndarray:
         """R_IS (3, 3): the IMU's axes in the frame it is placed in."""
-        from drake_qmpc.core.so3 import rpy_to_rotation
-
         return rpy_to_rotation(np.asarray(self.rpy, dtype=float))
 
     def pose_in_base(self, model=None) -> tuple[np.ndarray, np.ndarray]:
@@ -387,8 +386,6 @@ def _normal_quantile(p: float) -> float:
     """The standard normal's quantile of probability p (-inf for 0)."""
     if p <= 0:
         return -math.inf
-    from statistics import NormalDist
-
     return NormalDist().inv_cdf(p)
 
 

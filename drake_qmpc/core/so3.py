@@ -1,6 +1,7 @@
 """SO(3) helpers: hat/vee, exponential and logarithm maps, roll-pitch-yaw.
 
-Pure numpy. The exponential coordinates are those of the paper's Eqs. (13)-(17):
+Numpy (and Drake's ``RotationMatrix`` for the matrix-to-quaternion conversion). The
+exponential coordinates are those of the paper's Eqs. (13)-(17):
 ``R_k = exp(hat(theta)) R_{k-1}``. Roll-pitch-yaw follow Drake's ``RollPitchYaw``
 convention, ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydrake.math import RotationMatrix
 
 from drake_qmpc.core.jit import jitable
 
@@ -277,7 +279,5 @@ def quat_wxyz_to_rotation(q) -> np.ndarray:
 
 def rotation_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
     """Unit quaternion [w, x, y, z] with w >= 0 of a rotation matrix."""
-    from pydrake.math import RotationMatrix
-
     q = RotationMatrix(np.asarray(R, dtype=float)).ToQuaternion().wxyz()
     return q if q[0] >= 0 else -q

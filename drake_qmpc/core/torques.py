@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_qmpc.core.centroidal import VARIANTS
 from drake_qmpc.core.jit import jitable
 from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import (
@@ -83,8 +84,6 @@ class TorqueGains(TorqueParams):
 
     def validate(self) -> None:
         super().validate()
-        from drake_qmpc.core.centroidal import VARIANTS
-
         validate_overlays(self, TorqueParams, VARIANTS)
 
     def resolved(self, variant: str) -> "TorqueGains":

@@ -1,5 +1,7 @@
-"""The world the robot stands in: the MultibodyPlant's options, the ground and terrain,
-and a payload the controller does not know about."""
+"""The world the robot stands in: the MultibodyPlant's options (:class:`PlantConfig`), the
+ground and its terrain (:class:`Terrain`: friction, friction patches, a step) and a payload
+the controller does not know about (:class:`Payload`), each configuration beside the function
+that builds it into the plant (:func:`AddGround`, :func:`AddPayload`)."""
 
 import logging
 from dataclasses import dataclass, field
@@ -10,6 +12,8 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import CoulombFriction, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import SpatialInertia
 
+from drake_qmpc.core.friction import effective_to_ground_friction
+
 __all__ = [
     "CONTACT_MODELS",
     "DISCRETE_CONTACT_APPROXIMATIONS",
@@ -17,7 +21,10 @@ __all__ = [
     "AddGround",
     "AddPayload",
     "ContactProperties",
+    "FrictionPatch",
+    "Payload",
     "PlantConfig",
+    "Terrain",
 ]
 
 _GROUND_VISUAL_SIZE = (20.0, 20.0, 0.02)  # Thin box drawn under z = 0 [m].
@@ -108,6 +115,74 @@ logging.getLogger("drake").addFilter(_DropDeformableHalfSpaceWarning())
 FOOT_FRICTION = 0.5
 
 
+@dataclass
+class Payload:
+    """Extra mass on the base that the controller does not model (0 kg = none)."""
+
+    # Mass [kg].
+    mass: float = 0.0
+    # Position of the payload's center in the base frame [m].
+    offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.05])
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
+        if not self.mass >= 0:
+            raise ValueError(f"mass must be >= 0, got {self.mass}")
+        if len(self.offset) != 3 or not np.all(np.isfinite(self.offset)):
+            raise ValueError(f"offset must be 3 finite numbers, got {self.offset}")
+
+
+@dataclass
+class FrictionPatch:
+    """A rectangle of the ground with another friction coefficient (1 mm raised box)."""
+
+    # Center (x, y) [m] and size (x, y) [m] of the patch.
+    center: list[float] = field(default_factory=lambda: [1.0, 0.0])
+    size: list[float] = field(default_factory=lambda: [1.0, 1.0])
+    # Effective foot-ground friction coefficient on the patch.
+    friction: float = 0.2
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
+        if not self.friction > 0:
+            raise ValueError(f"friction must be > 0, got {self.friction}")
+        if len(self.center) != 2 or not np.all(np.isfinite(self.center)):
+            raise ValueError(f"center must be 2 finite numbers (x, y), got {self.center}")
+        if len(self.size) != 2 or not min(self.size) > 0:
+            raise ValueError(f"size must be 2 positive numbers (x, y), got {self.size}")
+
+
+@dataclass
+class Terrain:
+    """The ground under the robot."""
+
+    # Effective foot-ground friction coefficient (Table I: 0.5).
+    friction: float = 0.5
+    patches: list[FrictionPatch] = field(default_factory=list)
+    # Height of a step up [m], in [0, 0.15] (no step down): the ground is raised by this
+    # much from x = step_x [m] on, everywhere beyond; 0 = flat ground.
+    step_height: float = 0.0
+    step_x: float = 1.0
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first field out of range."""
+        for path, mu in [("friction", self.friction)] + [
+                (f"patches[{i}].friction", p.friction) for i, p in enumerate(self.patches)]:
+            if not 0 < mu < 2 * FOOT_FRICTION:
+                raise ValueError(f"{path} must be in (0, {2 * FOOT_FRICTION}) (reachable "
+                                 f"against the feet's {FOOT_FRICTION}), got {mu}")
+        for i, patch in enumerate(self.patches):
+            try:
+                patch.validate()
+            except ValueError as err:
+                raise ValueError(f"patches[{i}].{err}") from err
+        if not 0 <= self.step_height <= 0.15:
+            raise ValueError(f"step_height must be in [0, 0.15] m, got {self.step_height}")
+        if not np.isfinite(self.step_x):
+            raise ValueError(f"step_x must be finite, got {self.step_x}")
+
+
+
 def ContactProperties() -> ProximityProperties:
     """The contact material of the robot's feet and body, as the paper's robot's URDF gives
     them (friction FOOT_FRICTION, point stiffness 1e6 N/m, Hunt-Crossley dissipation 5 s/m,
@@ -132,7 +207,7 @@ def _GroundProperties(config: PlantConfig, mu: float) -> ProximityProperties:
     return props
 
 
-def AddPayload(plant: MultibodyPlant, payload, base_body) -> None:
+def AddPayload(plant: MultibodyPlant, payload: Payload, base_body) -> None:
     """A 10 cm cube of the payload's mass welded to ``base_body`` at its offset, in a
     model instance of its own (``payload``), so that the robot's mass leaves it out."""
     model_instance = plant.AddModelInstance("payload")
@@ -145,13 +220,12 @@ def AddPayload(plant: MultibodyPlant, payload, base_body) -> None:
                                  np.array([0.8, 0.5, 0.1, 1.0]))
 
 
-def AddGround(plant: MultibodyPlant, config: PlantConfig, terrain=None) -> None:
+def AddGround(plant: MultibodyPlant, config: PlantConfig, terrain: Terrain | None = None
+              ) -> None:
     """Registers a half-space ground (collision) and a thin box (visual) at z = 0, and
     the terrain's friction patches (1 mm raised boxes) and step (a box from step_x on)."""
     mu = config.ground_friction
     if terrain is not None:
-        from drake_qmpc.disturbances import effective_to_ground_friction
-
         mu = effective_to_ground_friction(terrain.friction, FOOT_FRICTION)
     props = _GroundProperties(config, mu)
     world = plant.world_body()

@@ -39,13 +39,21 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
-from pydrake.multibody.tree import FixedOffsetFrame, ModelInstanceIndex
+from pydrake.multibody.tree import FixedOffsetFrame, JointActuatorIndex, ModelInstanceIndex
 from pydrake.systems.framework import Context, DiagramBuilder
 
-from drake_qmpc.core.leg_kinematics import LEG_NAMES, LegGeometry, foot_positions
+from drake_qmpc.core.leg_kinematics import (
+    KNEE_BACKWARD,
+    KNEE_FORWARD,
+    LEG_NAMES,
+    LegGeometry,
+    nominal_joint_positions,
+)
 from drake_qmpc.core.model import LegInertia, LegModel, QuadrupedModel
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.environment import AddGround, AddPayload, ContactProperties, PlantConfig
+from drake_qmpc.robots.kinematics import LegGeometryFromPlant
+from drake_qmpc.robots.meshes import DrakeReadableUrdf
 from drake_qmpc.robots.spec import (
     DEFAULT_ROBOT,
     RobotSpec,
@@ -93,9 +101,9 @@ def AddQuadruped(
         builder: receives the plant and scene graph.
         spec: a robot YAML's spec, or a robot name or YAML path.
         plant_config: plant options; ``PlantConfig()`` if None.
-        payload: a :class:`drake_qmpc.disturbances.Payload` welded to the base (not part
+        payload: a :class:`drake_qmpc.robots.environment.Payload` welded to the base (not part
             of the model's mass), or None.
-        terrain: a :class:`drake_qmpc.disturbances.Terrain`, or None for flat ground.
+        terrain: a :class:`drake_qmpc.robots.environment.Terrain`, or None for flat ground.
 
     Raises:
         ConfigError: the robot is unknown, its URDF is missing, or the YAML names a joint,
@@ -173,18 +181,11 @@ class _HarmlessParserWarnings(logging.Filter):
 def _ReadableUrdf(urdf: Path, packages: dict, *, drop_collisions: bool) -> Path:
     """The URDF, or a copy Drake reads: meshes converted (the meshes module) or dropped,
     collisions dropped if asked."""
-    try:
-        from drake_qmpc.robots.meshes import DrakeReadableUrdf
-    except ImportError:
-        DrakeReadableUrdf = None
     text = urdf.read_text()
     if not drop_collisions and "<mesh" not in text:
         return urdf
-    if DrakeReadableUrdf is not None:
-        readable = Path(DrakeReadableUrdf(urdf, package_paths=packages,
-                                          drop_collisions=drop_collisions))
-    else:
-        readable = _StrippedUrdf(urdf, packages, drop_collisions)
+    readable = Path(DrakeReadableUrdf(urdf, package_paths=packages,
+                                      drop_collisions=drop_collisions))
     return _UniqueMaterials(readable)
 
 
@@ -217,54 +218,6 @@ def _UniqueMaterials(urdf: Path) -> Path:
     return target
 
 
-def _StrippedUrdf(urdf: Path, packages: dict, drop_collisions: bool) -> Path:
-    """A copy of the URDF (next to a temporary folder) without the meshes Drake cannot
-    read and, if asked, without collision geometry; one warning line if meshes went."""
-    import hashlib
-    import tempfile
-
-    root = ET.fromstring(urdf.read_bytes())
-    dropped = 0
-    for parent in root.iter():
-        for element in list(parent):
-            if element.tag == "collision" and drop_collisions:
-                parent.remove(element)
-                continue
-            if element.tag not in ("visual", "collision"):
-                continue
-            mesh = element.find("geometry/mesh")
-            if mesh is None:
-                continue
-            name = mesh.get("filename", "")
-            path = _ResolveUri(name, urdf.parent, packages)
-            if path is None or path.suffix.lower() not in _READABLE_MESHES:
-                parent.remove(element)
-                dropped += 1
-            else:
-                mesh.set("filename", str(path))
-    if dropped:
-        _log.warning("%s: dropped %d meshes Drake cannot read (drawn without them)",
-                     urdf.name, dropped)
-    out = ET.tostring(root, encoding="utf-8", xml_declaration=True)
-    folder = Path(tempfile.gettempdir()) / "drake_qmpc_urdf"
-    folder.mkdir(exist_ok=True)
-    target = folder / f"{urdf.stem}-{hashlib.sha256(out).hexdigest()[:16]}.urdf"
-    if not target.is_file():
-        tmp = target.with_suffix(f".{np.random.randint(1 << 30)}.tmp")
-        tmp.write_bytes(out)
-        tmp.replace(target)
-    return target
-
-
-def _ResolveUri(name: str, folder: Path, packages: dict) -> Path | None:
-    if name.startswith("package://"):
-        package, _, rest = name[len("package://"):].partition("/")
-        return packages[package] / rest if package in packages else None
-    if name.startswith("file://"):
-        return Path(name[len("file://"):])
-    return (folder / name).resolve()
-
-
 def _UrdfEffortLimits(urdf: Path) -> dict[str, float]:
     """Joint name -> the effort of its URDF ``<limit>`` (where given)."""
     out = {}
@@ -291,8 +244,6 @@ def _LegJoint(plant, spec: RobotSpec, leg: str, k: int, model_instance, where, u
 
 def _AddActuators(plant, spec: RobotSpec, model_instance, efforts: dict, where: str,
                   urdf_name: str) -> None:
-    from pydrake.multibody.tree import JointActuatorIndex
-
     existing = {}
     for i in range(plant.num_actuators()):  # (GetJointActuatorIndices needs a finalized plant)
         actuator = plant.get_joint_actuator(JointActuatorIndex(i))
@@ -492,53 +443,18 @@ def _Rows(inertia) -> tuple[tuple[float, float, float], ...]:
 def _LegGeometry(plant, context, spec: RobotSpec, legs: list[LegModel], where: str
                  ) -> LegGeometry:
     """The legs' kinematics read from the plant."""
+    knees = {"backward": KNEE_BACKWARD, "forward": KNEE_FORWARD}
     try:
-        from drake_qmpc.robots.kinematics import LegGeometryFromPlant
-    except ImportError:
-        LegGeometryFromPlant = None
-    if LegGeometryFromPlant is not None:
-        from drake_qmpc.core.leg_kinematics import KNEE_BACKWARD, KNEE_FORWARD
-
-        knees = {"backward": KNEE_BACKWARD, "forward": KNEE_FORWARD}
-        try:
-            return LegGeometryFromPlant(
-                plant, context, base_body=spec.base_body,
-                legs={leg.name: (*leg.joints, leg.foot_frame) for leg in legs},
-                foot_radius=spec.foot_radius,
-                knee_directions={leg: knees[spec.legs[leg].knee] for leg in LEG_NAMES})
-        except ValueError as err:
-            raise ConfigError(f"{where}: legs: {err}") from None
-    # Without the general leg kinematics: the paper's leg, if the plant has its numbers.
-    geometry = LegGeometry(foot_radius=float(spec.foot_radius))
-    if not _GeometryMatchesPlant(plant, context, spec, legs, geometry):
-        raise ConfigError(f"{where}: legs: this robot's legs differ from the paper's robot's "
-                          "and the general leg kinematics (drake_qmpc.robots.kinematics) is "
-                          "not available")
-    return geometry
-
-
-def _GeometryMatchesPlant(plant, context, spec, legs, geometry) -> bool:
-    """Whether ``geometry``'s forward kinematics matches the plant's at a few poses."""
-    context = context.Clone()
-    base = plant.GetBodyByName(spec.base_body)
-    rng = np.random.default_rng(0)
-    for _ in range(3):
-        q = rng.uniform(-0.5, 0.5, 12) + np.tile([0.0, 0.8, -1.5], 4)
-        for leg, angles in zip(legs, q.reshape(4, 3)):
-            for name, a in zip(leg.joints, angles):
-                plant.GetJointByName(name).set_angle(context, float(a))
-        X_WB = plant.EvalBodyPoseInWorld(context, base)
-        p_B = [X_WB.inverse().multiply(
-            plant.GetFrameByName(leg.foot_frame).CalcPoseInWorld(context).translation())
-            for leg in legs]
-        if not np.allclose(np.array(p_B), np.array(foot_positions(q, geometry)), atol=1e-9):
-            return False
-    return True
+        return LegGeometryFromPlant(
+            plant, context, base_body=spec.base_body,
+            legs={leg.name: (*leg.joints, leg.foot_frame) for leg in legs},
+            foot_radius=spec.foot_radius,
+            knee_directions={leg: knees[spec.legs[leg].knee] for leg in LEG_NAMES})
+    except ValueError as err:
+        raise ConfigError(f"{where}: legs: {err}") from None
 
 
 def _NominalJointAngles(spec: RobotSpec, geometry: LegGeometry) -> np.ndarray:
-    from drake_qmpc.core.leg_kinematics import nominal_joint_positions
-
     if spec.stance.hip_to_foot > 0:
         return nominal_joint_positions(geometry, spec.stance.hip_to_foot)
     return np.concatenate([spec.stance.joint_angles[leg] for leg in LEG_NAMES])

@@ -30,12 +30,14 @@ in ``$DRAKE_QMPC_CACHE_DIR/meshes``, else ``$XDG_CACHE_HOME/drake_qmpc/meshes``,
 from __future__ import annotations
 
 import hashlib
+import io
 import logging
 import os
 import re
 import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 from urllib.parse import unquote, urlparse
 
@@ -108,8 +110,6 @@ def example_robot_data_package_paths() -> dict[str, Path]:
     Raises:
         ConfigError: the distribution is not installed (``pip install -e '.[robots]'``).
     """
-    from importlib.metadata import PackageNotFoundError, distribution
-
     try:
         dist = distribution("example-robot-data")
     except PackageNotFoundError:
@@ -440,8 +440,6 @@ def DrakeReadableUrdf(
 
 def _namespaces(text: bytes) -> list[tuple[str, str]]:
     """The (prefix, uri) of each ``xmlns:prefix`` declaration, so a rewrite keeps ``drake:``."""
-    import io
-
     found = []
     for _, (prefix, uri) in ET.iterparse(io.BytesIO(text), events=("start-ns",)):
         if prefix:

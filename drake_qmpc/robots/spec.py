@@ -23,7 +23,9 @@ speeds and attitude amplitudes, base height), as a partial scenario::
         trot_straight: {cruise_speed: 0.4}
 
 A scenario is loaded as code defaults -> its robot's ``defaults`` -> the scenario file
-(:func:`drake_qmpc.scenario.load_scenario`), so a value the scenario file gives wins.
+(:func:`drake_qmpc.scenario.load_scenario`), so a value the scenario file gives wins. This
+module reads ``defaults`` as a mapping; :func:`drake_qmpc.scenario.check_robot_defaults`
+checks it against the scenario's schema.
 
 ``urdf`` is a path relative to the YAML's folder, or ``example-robot-data:<path>``: a file
 of the installed ``example-robot-data`` distribution (PyPI; ``pip install -e '.[robots]'``),
@@ -34,10 +36,14 @@ found through the installed package, never downloaded.
 import dataclasses
 import os
 from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
+
+from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from drake_qmpc.core.leg_kinematics import LEG_NAMES
 from drake_qmpc.errors import ConfigError
+from drake_qmpc.yaml_schema import check_yaml, read_yaml_mapping
 
 __all__ = [
     "DEFAULT_ROBOT",
@@ -213,8 +219,6 @@ def example_robot_data_root() -> Path:
     Raises:
         ConfigError: it is not installed (``pip install -e '.[robots]'``).
     """
-    from importlib.metadata import PackageNotFoundError, distribution
-
     try:
         dist = distribution("example-robot-data")
     except PackageNotFoundError:
@@ -246,14 +250,6 @@ def resolve_urdf(spec: RobotSpec) -> Path:
 # ---------------------------------------------------------------------------------------
 # Loading.
 
-#: Trajectory names accepted under ``defaults.references`` ("all" applies to each).
-def _reference_classes() -> dict[str, type]:
-    import typing
-
-    from drake_qmpc.core.trajectories import ReferenceParams
-
-    return {cls.name: cls for cls in typing.get_args(ReferenceParams)}
-
 
 def load_robot_spec(name_or_path: str | os.PathLike) -> RobotSpec:
     """Load a robot YAML by name (a file in ``models/``) or path.
@@ -262,10 +258,6 @@ def load_robot_spec(name_or_path: str | os.PathLike) -> RobotSpec:
         ConfigError: unknown robot (listing the known ones), unreadable file, unknown or
             mistyped key (named with its path), bad value.
     """
-    from pydrake.common.yaml import yaml_dump, yaml_load_typed
-
-    from drake_qmpc.scenario import Scenario, check_yaml, read_yaml_mapping
-
     path, raw = read_yaml_mapping(name_or_path, list_robots(), "robot")
     defaults = raw.pop("defaults", None) or {}
     for hidden in ("source",):
@@ -276,7 +268,6 @@ def load_robot_spec(name_or_path: str | os.PathLike) -> RobotSpec:
         raise ConfigError(f"{path}: {problem}")
     if not isinstance(defaults, dict):
         raise ConfigError(f"{path}: defaults: expected a mapping of scenario fields")
-    _check_defaults(path, defaults, Scenario, check_yaml)
     try:
         spec = yaml_load_typed(schema=RobotSpec, data=yaml_dump(raw), defaults=RobotSpec())
     except Exception as err:  # anything check_yaml lets through
@@ -287,47 +278,3 @@ def load_robot_spec(name_or_path: str | os.PathLike) -> RobotSpec:
     except ValueError as err:
         raise ConfigError(f"{path}: {err}") from None
     return spec
-
-
-def _check_defaults(path: Path, defaults: dict, scenario_type, check_yaml) -> None:
-    """``defaults`` is a partial scenario, with ``references`` (per trajectory) in place of
-    ``reference``; errors name ``defaults.<field>``."""
-    if "reference" in defaults:
-        raise ConfigError(f"{path}: defaults.reference: a robot sets reference parameters "
-                          "per trajectory, under defaults.references (e.g. "
-                          "references: {all: {base_height: 0.3}})")
-    for key in ("robot", "name", "description"):
-        if key in defaults:
-            raise ConfigError(f"{path}: defaults.{key}: not a robot default")
-    rest = {k: v for k, v in defaults.items() if k != "references"}
-    problem = check_yaml(rest, scenario_type, "defaults")
-    if problem:
-        raise ConfigError(f"{path}: {problem}")
-    refs = defaults.get("references", {}) or {}
-    problem = check_yaml(refs, dict[str, dict[str, float]], "defaults.references")
-    if problem:
-        raise ConfigError(f"{path}: {problem}")
-    classes = _reference_classes()
-    for traj, values in refs.items():
-        if traj != "all" and traj not in classes:
-            raise ConfigError(f"{path}: defaults.references.{traj}: unknown trajectory "
-                              f"(known: all, {', '.join(classes)})")
-        fields = set.intersection(*(
-            {f.name for f in dataclasses.fields(c)} for c in classes.values())) \
-            if traj == "all" else {f.name for f in dataclasses.fields(classes[traj])}
-        for key in values:
-            if key not in fields:
-                raise ConfigError(f"{path}: defaults.references.{traj}.{key}: unknown key "
-                                  f"(known: {', '.join(sorted(fields))})")
-
-
-def scenario_overlay(spec: RobotSpec, reference_class: type) -> dict:
-    """The robot's ``defaults`` as parsed YAML of a scenario whose reference is a
-    ``reference_class``: the partial scenario, its ``reference`` the values of
-    ``references.all`` and ``references.<trajectory>`` (tagged with the class)."""
-    defaults = dict(spec.defaults or {})
-    refs = defaults.pop("references", {}) or {}
-    values = {**(refs.get("all") or {}), **(refs.get(reference_class.name) or {})}
-    if values:
-        defaults["reference"] = {"_tag": f"!{reference_class.__name__}", **values}
-    return defaults

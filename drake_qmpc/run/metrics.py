@@ -17,10 +17,10 @@ import numpy as np
 from drake_qmpc.core.metrics import (
     TRACKED_COORDINATES,
     TRACKING_UNITS,
-    time_mean,
     new_solve_rows,
     resample,
     solve_time_stats,
+    time_mean,
     tracking_errors,
 )
 from drake_qmpc.core.so3 import wrap_angle

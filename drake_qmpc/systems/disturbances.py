@@ -1,5 +1,5 @@
 """The Drake systems that apply the scenario's disturbances and faults
-(:mod:`drake_qmpc.disturbances` holds their configuration)."""
+(:mod:`drake_qmpc.core.disturbances` holds their configuration)."""
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -7,8 +7,8 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from drake_qmpc.core.disturbances import push_wrench
 from drake_qmpc.core.layout import WRENCH
-from drake_qmpc.disturbances import push_wrench
 
 
 class PushApplier(LeafSystem):

@@ -3,8 +3,12 @@
 import numpy as np
 import pytest
 
-from drake_qmpc.centroidal import prediction_matrices, unpack_states
-from drake_qmpc.core.centroidal import coupling_matrices, yaw_only_rotation
+from drake_qmpc.core.centroidal import (
+    coupling_matrices,
+    prediction_matrices,
+    unpack_states,
+    yaw_only_rotation,
+)
 from drake_qmpc.core.rigid_body import srb_rollout
 from drake_qmpc.core.so3 import exp_so3, hat, rpy_to_rotation
 

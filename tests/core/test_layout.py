@@ -11,6 +11,7 @@ from drake_qmpc.core.layout import (
     VectorLayout,
     plant_state_layout,
 )
+from tests.table1 import AddTable1
 
 
 @pytest.mark.parametrize("layout", sorted(set(LOG_LAYOUTS.values()), key=lambda L: L.name))
@@ -37,11 +38,7 @@ def test_the_quadruped_layouts():
 
 
 def test_the_plant_has_the_state_layout():
-    from pydrake.systems.framework import DiagramBuilder
-
-    from drake_qmpc.robot import AddQuadruped
-
-    plant, _, _ = AddQuadruped(DiagramBuilder())
+    plant = AddTable1().plant
     names = plant.GetStateNames(add_model_instance_prefix=False)
     assert len(names) == STATE.size
     # Drake names joint coordinates "<joint>_q" / "<joint>_w" or "_v" per dof.

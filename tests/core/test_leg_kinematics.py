@@ -12,8 +12,9 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_qmpc import robot
 from drake_qmpc.core import leg_kinematics as lk
+from drake_qmpc.core.layout import JOINT_NAMES
+from tests.table1 import CALF_BODIES, P_CF_C, AddTable1
 
 GEOM = lk.DEFAULT_GEOMETRY
 LO, HI = np.array(GEOM.q_lower[0]), np.array(GEOM.q_upper[0])  # the legs share them
@@ -22,7 +23,7 @@ LO, HI = np.array(GEOM.q_lower[0]), np.array(GEOM.q_upper[0])  # the legs share 
 @pytest.fixture(scope="module")
 def drake_plant():
     builder = DiagramBuilder()
-    plant, _, _ = robot.AddQuadruped(builder)
+    plant = AddTable1(builder).plant
     diagram = builder.Build()
     context = plant.GetMyMutableContextFromRoot(diagram.CreateDefaultContext())
     return plant, context
@@ -36,7 +37,7 @@ def _random_q_legs(rng: np.random.Generator, n: int) -> np.ndarray:
 def _set_state(plant, context, q12, X_WB):
     plant.SetFreeBodyPose(context, plant.GetBodyByName("base"), X_WB)
     q = plant.GetPositions(context)
-    q[robot.joint_position_indices(plant)] = q12
+    q[np.arange(7, 19)] = q12  # table1's joints in leg order (tests/robots/test_table1.py)
     plant.SetPositions(context, q)
 
 
@@ -127,24 +128,24 @@ def test_nominal_stance_closed_form():
 
 def test_geometry_defaults_equal_urdf(drake_plant):
     plant, _ = drake_plant
-    for k, name in enumerate(robot.JOINT_NAMES):
+    for k, name in enumerate(JOINT_NAMES):
         joint = plant.GetJointByName(name)
         assert joint.position_lower_limits()[0] == pytest.approx(LO[k % 3])
         assert joint.position_upper_limits()[0] == pytest.approx(HI[k % 3])
-    assert robot.FOOT_RADIUS == GEOM.foot_radius
+    assert AddTable1().model.foot_radius == GEOM.foot_radius
 
 
 def test_foot_sphere_radius_in_scene_graph():
     builder = DiagramBuilder()
-    plant, scene_graph, _ = robot.AddQuadruped(builder)
+    plant, scene_graph, _, _ = AddTable1(builder)
     inspector = scene_graph.model_inspector()
-    for body_name in robot.FOOT_BODY_NAMES:
+    for body_name in CALF_BODIES:
         (gid,) = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body_name))
         shape = inspector.GetShape(gid)
         assert isinstance(shape, Sphere)
         assert shape.radius() == pytest.approx(GEOM.foot_radius)
         X_CG = inspector.GetPoseInFrame(gid)
-        np.testing.assert_allclose(X_CG.translation(), robot.P_CF_C, atol=1e-15)
+        np.testing.assert_allclose(X_CG.translation(), P_CF_C, atol=1e-15)
         assert inspector.GetProperties(gid, Role.kProximity) is not None
 
 
@@ -154,7 +155,9 @@ def test_fk_matches_drake_at_random_configurations(drake_plant):
     for q12 in _random_q_legs(rng, 40):
         X_WB = RigidTransform(RollPitchYaw(rng.uniform(-0.5, 0.5, 3)), rng.uniform(-1, 1, 3))
         _set_state(plant, context, q12, X_WB)
-        p_WF_drake = robot.CalcFootPositionsInWorld(plant, context)
+        p_WF_drake = np.stack([plant.CalcPointsPositions(
+            context, plant.GetFrameByName(n), P_CF_C, plant.world_frame())[:, 0]
+            for n in CALF_BODIES])
         p_BF_drake = np.stack([X_WB.inverse().multiply(p) for p in p_WF_drake])
         np.testing.assert_allclose(fk(q12), p_BF_drake, atol=1e-12)
         # Also through CalcPointsPositions, expressed directly in the base frame; and the
@@ -162,9 +165,9 @@ def test_fk_matches_drake_at_random_configurations(drake_plant):
         positions, _ = fk_jac(q12)
         np.testing.assert_array_equal(positions, fk(q12))
         base_frame = plant.GetFrameByName("base")
-        for i, body_name in enumerate(robot.FOOT_BODY_NAMES):
+        for i, body_name in enumerate(CALF_BODIES):
             p = plant.CalcPointsPositions(
-                context, plant.GetFrameByName(body_name), robot.P_CF_C, base_frame
+                context, plant.GetFrameByName(body_name), P_CF_C, base_frame
             )
             np.testing.assert_allclose(positions[i], p[:, 0], atol=1e-12)
 
@@ -173,17 +176,17 @@ def test_jacobian_matches_drake(drake_plant):
     plant, context = drake_plant
     rng = np.random.default_rng(2)
     base_frame = plant.GetFrameByName("base")
-    v_idx = robot.joint_velocity_indices(plant)
+    v_idx = np.arange(6, 18)  # table1's joint rates in leg order
     for q12 in _random_q_legs(rng, 20):
         X_WB = RigidTransform(RollPitchYaw(rng.uniform(-0.5, 0.5, 3)), rng.uniform(-1, 1, 3))
         _set_state(plant, context, q12, X_WB)
         _, jacobians = fk_jac(q12)
-        for i, body_name in enumerate(robot.FOOT_BODY_NAMES):
+        for i, body_name in enumerate(CALF_BODIES):
             J_full = plant.CalcJacobianTranslationalVelocity(
                 context,
                 JacobianWrtVariable.kV,
                 plant.GetFrameByName(body_name),
-                robot.P_CF_C,
+                P_CF_C,
                 base_frame,
                 base_frame,
             )

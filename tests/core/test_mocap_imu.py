@@ -22,8 +22,8 @@ from drake_qmpc.core.so3 import (
     quat_mul,
     quat_rotate,
     quat_wxyz_to_rotation,
-    rpy_to_rotation,
     rotation_to_quat_wxyz,
+    rpy_to_rotation,
 )
 
 DT, TM, G = 0.002, 1.0 / 120.0, -9.81

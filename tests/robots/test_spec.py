@@ -5,7 +5,7 @@ import pytest
 
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.spec import list_robots, load_robot_spec
-from drake_qmpc.scenario import Scenario, load_scenario
+from drake_qmpc.scenario import Scenario, check_robot_defaults, load_scenario
 
 
 def test_table1_is_known_and_its_defaults_are_the_code_defaults():
@@ -64,7 +64,9 @@ def test_bad_robot_yaml_names_the_field(tmp_path, edit, message):
     text = text[:text.index("\ndefaults:") + 1] + edit if edit.startswith("defaults") else text + edit
     path.write_text(text)
     with pytest.raises(ConfigError, match=message):
-        load_robot_spec(path)
+        # The robot file's own fields are checked as it loads, its defaults (a partial
+        # scenario) by the scenario's schema.
+        check_robot_defaults(load_robot_spec(path))
 
 
 def test_a_missing_imu_frame_names_the_field(tmp_path):

@@ -8,6 +8,7 @@ import pytest
 
 from drake_qmpc.run.replay import FOLLOW_PATH, RecordReplay, ReplayTrack, track_offsets
 from drake_qmpc.scenario import Scenario
+from tests.table1 import AddTable1
 
 
 def _commands(page: str) -> list[bytes]:
@@ -18,19 +19,17 @@ def _commands(page: str) -> list[bytes]:
 
 def _logs(x0: float) -> dict:
     """A robot standing level at (x0 + 0.5 t, 0, 0.3) over 0.5 s, its feet pushed 30 N up."""
-    from drake_qmpc.robot import NominalJointPositions
-
     t = np.arange(0.0, 0.5 + 1e-9, 0.01)
     x = np.zeros((t.size, 37))
     x[:, 0] = 1.0
     x[:, 4] = x0 + 0.5 * t
     x[:, 6] = 0.3
-    x[:, 7:19] = NominalJointPositions()
+    x[:, 7:19] = np.array(AddTable1().model.q_nominal)
     ref = np.zeros((t.size, 12))
     ref[:, 0] = 0.5 * t
     ref[:, 2] = 0.3
     legs = np.zeros((t.size, 52))
-    legs[:, 0:12] = NominalJointPositions()
+    legs[:, 0:12] = np.array(AddTable1().model.q_nominal)
     f = np.zeros((t.size, 12))
     f[:, 2::3] = 30.0
     return {"plant_state": {"t": t, "x": x}, "body_reference": {"t": t, "x": ref},

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
-from drake_qmpc.robot import FOOT_RADIUS, CalcFootPositionsInWorld
+from drake_qmpc.robots.loading import CalcFootPositionsInWorld
 from drake_qmpc.systems.estimator import StateEstimator
 from tests.systems.conftest import standing_state
 
@@ -25,7 +25,7 @@ def test_outputs_match_plant(table1_model, plant_and_context):
     # Contact points against Drake's forward kinematics of the plant.
     ctx_p = pctx.Clone()
     plant.SetPositionsAndVelocities(ctx_p, x)
-    expected = CalcFootPositionsInWorld(plant, ctx_p) - [0, 0, FOOT_RADIUS]
+    expected = CalcFootPositionsInWorld(plant, ctx_p, table1_model) - [0, 0, table1_model.foot_radius]
     np.testing.assert_allclose(est.GetOutputPort("foot_positions").Eval(ctx).reshape(4, 3),
                                expected, atol=1e-10)
     body = est.GetOutputPort("body_state").Eval(ctx)

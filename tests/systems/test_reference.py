@@ -7,6 +7,7 @@ from drake_qmpc.core.trajectories import stand, trot_straight
 from drake_qmpc.systems.estimator import StateEstimator
 from drake_qmpc.systems.reference import ReferenceGenerator
 from tests.systems.conftest import standing_state
+from tests.table1 import AddTable1
 
 # The leg reference's blocks (drake_qmpc.core.layout.LEG_REFERENCE).
 LEG_REFERENCE_SIZE = LEG_REFERENCE.size
@@ -15,9 +16,7 @@ P_FOOT_REF, V_FOOT_REF = LEG_REFERENCE.p_foot, LEG_REFERENCE.v_foot
 
 
 def contexts(plant, pctx, system, x, t=0.0):
-    from drake_qmpc.robot import Table1Model
-
-    est = StateEstimator(Table1Model())
+    est = StateEstimator(AddTable1().model)
     ectx = est.CreateDefaultContext()
     est.GetInputPort("plant_state").FixValue(ectx, x)
     ectx.SetDiscreteState(est.EvalUniquePeriodicDiscreteUpdate(ectx))

@@ -4,9 +4,9 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.torques import TorqueGains
-from drake_qmpc.robot import P_CF_C, GetFootBodies, joint_velocity_indices
 from drake_qmpc.systems.torque import TorqueController
 from tests.systems.conftest import standing_state
+from tests.table1 import CALF_BODIES, P_CF_C
 
 # The leg reference's blocks (drake_qmpc.core.layout.LEG_REFERENCE).
 LEG_REFERENCE_SIZE = LEG_REFERENCE.size
@@ -41,11 +41,11 @@ def test_stance_torque_is_pd_minus_jacobian_transpose_force(table1_model, plant_
 
     ctx = pctx.Clone()
     plant.SetPositionsAndVelocities(ctx, x)
-    vidx = joint_velocity_indices(plant)
+    vidx = table1_model.v_indices
     expected = np.tile(gains.kp_stance, 4) * (leg_ref[Q_REF] - q) + \
         np.tile(gains.kd_stance, 4) * (leg_ref[QD_REF] - v[6:])
     J_all = np.zeros((12, 12))
-    for i, body in enumerate(GetFootBodies(plant)):
+    for i, body in enumerate(plant.GetBodyByName(n) for n in CALF_BODIES):
         J = plant.CalcJacobianTranslationalVelocity(
             ctx, JacobianWrtVariable.kV, body.body_frame(), P_CF_C, plant.world_frame(),
             plant.world_frame())
@@ -120,10 +120,10 @@ def test_swing_torque_is_pd_plus_foot_impedance(table1_model, plant_and_context)
     ctx = pctx.Clone()
     plant.SetPositionsAndVelocities(ctx, x)
     base = plant.GetBodyByName("base").body_frame()
-    vidx = joint_velocity_indices(plant)
+    vidx = table1_model.v_indices
     expected = np.tile(gains.kp_swing, 4) * (leg_ref[Q_REF] - q) + \
         np.tile(gains.kd_swing, 4) * (leg_ref[QD_REF] - v[6:])
-    for i, body in enumerate(GetFootBodies(plant)):
+    for i, body in enumerate(plant.GetBodyByName(n) for n in CALF_BODIES):
         legs = slice(3 * i, 3 * i + 3)
         p_BF = plant.CalcPointsPositions(ctx, body.body_frame(), P_CF_C, base)[:, 0]
         J = plant.CalcJacobianTranslationalVelocity(
