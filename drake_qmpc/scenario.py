@@ -7,7 +7,7 @@ the field's full path, e.g. ``mpc.horizon: expected an integer, got 'ten'``. Eac
 component's ``validate()`` then checks ranges; :meth:`Scenario.validate` prefixes its
 messages with the section (``mpc.horizon must be a positive integer, got 0``).
 
-The body reference is a tagged union (:data:`~drake_qmpc.core.trajectories.ReferenceParams`):
+The body reference is a tagged union (:data:`~drake_qmpc.core.experiments.ReferenceParams`):
 the YAML tag names the trajectory's parameter class::
 
     reference: !TrotStraightParams {cruise_speed: 0.4}
@@ -23,20 +23,16 @@ from pathlib import Path
 
 from pydrake.systems.analysis import SimulatorConfig
 
+from drake_qmpc.core.body_reference import BodyReference
 from drake_qmpc.core.centroidal import VARIANTS
 from drake_qmpc.core.command import CommandTimelineParams
 from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
+from drake_qmpc.core.experiments import ReferenceParams, StandParams, make_reference
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.mpc_qp import MpcConfig
 from drake_qmpc.core.sensors import LatencyConfig, SensorsConfig
 from drake_qmpc.core.torques import TorqueGains
-from drake_qmpc.core.trajectories import (
-    BodyReference,
-    ReferenceParams,
-    StandParams,
-    make_reference,
-)
 from drake_qmpc.disturbances import Faults, Payload, Push, Terrain
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.environment import PlantConfig
@@ -61,7 +57,7 @@ class Scenario:
     duration: float = 0.0
     # The offline body reference (Sec. IV-A: generated offline): one parameter dataclass
     # per trajectory, chosen by its YAML tag, e.g. `!TrotStraightParams {cruise_speed: 0.4}`
-    # (see drake_qmpc.core.trajectories).
+    # (see drake_qmpc.core.experiments).
     reference: ReferenceParams = field(default_factory=StandParams)
     gait: GaitConfig = field(default_factory=lambda: GaitConfig(name="stand"))
     foothold: FootholdConfig = field(default_factory=FootholdConfig)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_qmpc.core.trajectories import StandAttitudeParams
+from drake_qmpc.core.experiments import StandAttitudeParams
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.run.metrics import tracking_from_logs

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from drake_qmpc.core.experiments import StandParams, TrotStraightParams
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.layout import SOLVE_INFO, STATE
 from drake_qmpc.core.so3 import (
@@ -10,7 +11,6 @@ from drake_qmpc.core.so3 import (
     rotation_to_rpy,
     rpy_to_rotation,  # noqa: F401
 )
-from drake_qmpc.core.trajectories import StandParams, TrotStraightParams
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.robot import NOMINAL_BASE_HEIGHT
 from drake_qmpc.scenario import Scenario

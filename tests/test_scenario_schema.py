@@ -7,7 +7,7 @@ import pytest
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from drake_qmpc.cli import main
-from drake_qmpc.core.trajectories import StandParams, TrotStraightParams
+from drake_qmpc.core.experiments import StandParams, TrotStraightParams
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.scenario import Scenario, check_yaml, list_scenarios, load_scenario
 

@@ -215,7 +215,7 @@ def ramp(s, target, elapsed, accel) -> np.ndarray:
     return s + np.clip(np.asarray(target, dtype=float) - s, -a, a)
 
 
-#: Columns of a reference row, as drake_qmpc.core.trajectories.GridSampler.COLUMNS:
+#: Columns of a reference row, as drake_qmpc.core.body_reference.GridSampler.COLUMNS:
 #: p (3), v (3), rpy (3), rpy_dot (3), w (3), R (9).
 ROW_SIZE = 24
 

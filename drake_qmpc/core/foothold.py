@@ -48,7 +48,7 @@ import numpy as np
 
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.leg_kinematics import foothold_centers_base
-from drake_qmpc.core.trajectories import quintic_smoothstep
+from drake_qmpc.core.profiles import quintic_smoothstep
 
 DEFAULT_P_BH = foothold_centers_base()
 """(4, 3) foothold centres in the base frame B [m] of the default leg geometry (the URDF's:

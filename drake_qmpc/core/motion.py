@@ -21,13 +21,13 @@ import math
 
 import numpy as np
 
+from drake_qmpc.core.body_reference import BodyReference, GridSampler
 from drake_qmpc.core.foothold import FootholdConfig, horizon_footholds
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.layout import STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import LegGeometry, foothold_centers_base
 from drake_qmpc.core.leg_reference import LegReferencePlanner
 from drake_qmpc.core.mpc_qp import MpcCommand, MpcReference
-from drake_qmpc.core.trajectories import BodyReference, GridSampler
 
 #: Columns of a body reference row (:attr:`GridSampler.COLUMNS`).
 _P, _V, _RPY, _W, _R = (GridSampler.COLUMNS[k] for k in

@@ -250,7 +250,7 @@ def resolve_urdf(spec: RobotSpec) -> Path:
 def _reference_classes() -> dict[str, type]:
     import typing
 
-    from drake_qmpc.core.trajectories import ReferenceParams
+    from drake_qmpc.core.experiments import ReferenceParams
 
     return {cls.name: cls for cls in typing.get_args(ReferenceParams)}
 

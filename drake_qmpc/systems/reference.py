@@ -18,6 +18,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from drake_qmpc.core.body_reference import BodyReference, GridSampler
 from drake_qmpc.core.command import (
     FILTER_SIZE,
     CommandMode,
@@ -40,7 +41,6 @@ from drake_qmpc.core.layout import BODY_STATE, COMMAND, FOOT_POSITIONS, LEG_REFE
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.motion import MotionGenerator
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation
-from drake_qmpc.core.trajectories import BodyReference, GridSampler
 
 _LOG = logging.getLogger("drake_qmpc")
 _C = GridSampler.COLUMNS

@@ -1,9 +1,9 @@
 import numpy as np
 
+from drake_qmpc.core.experiments import stand, trot_straight
 from drake_qmpc.core.gait import Gait, GaitConfig
 from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import foot_positions
-from drake_qmpc.core.trajectories import stand, trot_straight
 from drake_qmpc.systems.estimator import StateEstimator
 from drake_qmpc.systems.reference import ReferenceGenerator
 from tests.systems.conftest import standing_state

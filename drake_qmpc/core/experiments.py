@@ -1,13 +1,8 @@
-"""Offline body reference trajectories for the experiments of Section IV of the paper.
+"""The paper's experiments (Section IV) as offline body references: parameters and builders.
 
-The paper generates the CoM and attitude references offline "so that results of repetitive
-trials on the same locomotion can be compared" (Sec. IV-A). Here every reference is sampled
-once, deterministically, on a uniform time grid (1 ms by default) and stored as arrays; the
-controller then reads it with cheap vectorized linear interpolation (:meth:`BodyReference.eval_many`
-is called at 500 Hz for the 10 points of the MPC horizon).
-
-Trajectories (each built from a dataclass of parameters, see :func:`make_reference` and the
-tagged union :data:`ReferenceParams` a scenario holds):
+Each trajectory is built from a dataclass of parameters (see :func:`make_reference` and the
+tagged union :data:`ReferenceParams` a scenario holds) into a
+:class:`~drake_qmpc.core.body_reference.BodyReference`, sampled once on a uniform grid:
 
 - ``stand``: constant pose at ``(0, 0, h0)``, zero attitude; also the reference of trotting
   in place (the gait makes the robot trot).
@@ -18,11 +13,8 @@ tagged union :data:`ReferenceParams` a scenario holds):
 - ``trot_circle_attitude`` (Sec. IV-D): trot a circle of radius 1 m while following a
   periodic mixed roll and pitch oscillation.
 
-Conventions: positions and velocities are of the CoM C in the world frame W [m, m/s];
-attitude is Drake's roll-pitch-yaw, ``R_WB = Rz(yaw) Ry(pitch) Rx(roll)``; yaw is stored and
-returned *unwrapped* (continuous: a full counterclockwise lap ends at yaw = 2 pi), so wrap it
-with :func:`drake_qmpc.core.so3.wrap_angle` before comparing with a measured, wrapped yaw.
-The angular velocity ``w_WB_W`` is computed exactly from the interpolated angles and rates.
+The conventions (frames, roll-pitch-yaw, the unwrapped yaw) are those of
+:mod:`drake_qmpc.core.body_reference`.
 """
 
 from collections.abc import Callable
@@ -31,218 +23,23 @@ from typing import Any, ClassVar, TypeVar, get_args
 
 import numpy as np
 
+from drake_qmpc.core.body_reference import BodyReference
 from drake_qmpc.core.command import CommandTimelineParams
-from drake_qmpc.core.grid import GridWindow
-from drake_qmpc.core.so3 import rpy_rates_to_angular_velocity, rpy_to_rotation
+from drake_qmpc.core.profiles import envelope, smootherstep, trapezoid, trapezoid_duration
 
 __all__ = [
     "REFERENCE_BUILDERS",
-    "BodyReference",
-    "BodySample",
-    "GridSampler",
     "ReferenceParams",
     "StandAttitudeParams",
     "StandParams",
     "TrotCircleAttitudeParams",
     "TrotStraightParams",
     "make_reference",
-    "quintic_smoothstep",
     "stand",
     "stand_attitude",
     "trot_circle_attitude",
     "trot_straight",
 ]
-
-
-# --------------------------------------------------------------------------------------
-# Samples and the stored reference
-# --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class BodySample:
-    """The body reference at one time (arrays of shape (3,)) or at K times (shape (K, 3)).
-
-    Attributes:
-        t: () or (K,) sample times [s].
-        p_WC: (3,) or (K, 3) CoM position in the world frame [m].
-        v_WC: (3,) or (K, 3) CoM velocity in the world frame [m/s].
-        rpy: (3,) or (K, 3) roll, pitch, yaw [rad]; yaw is unwrapped (continuous).
-        rpy_dot: (3,) or (K, 3) time derivatives of roll, pitch, yaw [rad/s].
-        w_WB_W: (3,) or (K, 3) angular velocity of the body in the world, expressed in the
-            world frame [rad/s].
-        R_WB: (3, 3) or (K, 3, 3) body orientation, ``Rz(yaw) Ry(pitch) Rx(roll)``.
-    """
-
-    t: np.ndarray
-    p_WC: np.ndarray
-    v_WC: np.ndarray
-    rpy: np.ndarray
-    rpy_dot: np.ndarray
-    w_WB_W: np.ndarray
-    R_WB: np.ndarray
-
-
-class BodyReference:
-    """A body reference stored on a uniform time grid, read by linear interpolation.
-
-    Before ``t = 0`` the reference holds the first pose, after :attr:`duration` the final
-    pose, both with zero velocity. Yaw is unwrapped at construction, so it is continuous
-    even if the given samples were wrapped to [-pi, pi).
-
-    Args:
-        times: (N,) uniformly spaced sample times starting at 0 [s], N >= 2.
-        p_WC: (N, 3) CoM positions in the world frame [m].
-        v_WC: (N, 3) CoM velocities in the world frame [m/s].
-        rpy: (N, 3) roll, pitch, yaw [rad].
-        rpy_dot: (N, 3) their time derivatives [rad/s].
-        name: label of the scenario, for logs and plots.
-
-    Raises:
-        ValueError: if the shapes disagree or the grid is not uniform and starting at 0.
-    """
-
-    def __init__(
-        self,
-        times: np.ndarray,
-        p_WC: np.ndarray,
-        v_WC: np.ndarray,
-        rpy: np.ndarray,
-        rpy_dot: np.ndarray,
-        *,
-        name: str = "",
-    ) -> None:
-        times = np.asarray(times, dtype=float)
-        if times.ndim != 1 or times.size < 2:
-            raise ValueError(f"times must be a 1-D array of >= 2 samples, got shape {times.shape}")
-        h = (times[-1] - times[0]) / (times.size - 1)
-        if times[0] != 0.0 or h <= 0.0 or not np.allclose(np.diff(times), h, rtol=1e-9, atol=1e-12):
-            raise ValueError("times must be uniformly spaced, increasing, and start at 0")
-        arrays = {"p_WC": p_WC, "v_WC": v_WC, "rpy": rpy, "rpy_dot": rpy_dot}
-        for key, value in arrays.items():
-            value = np.asarray(value, dtype=float)
-            if value.shape != (times.size, 3):
-                raise ValueError(f"{key} must have shape ({times.size}, 3), got {value.shape}")
-            arrays[key] = value
-        rpy_c = arrays["rpy"].copy()
-        rpy_c[:, 2] = np.unwrap(rpy_c[:, 2])
-        self._h = float(h)
-        self._n = times.size
-        self._times = times.copy()
-        # One (N, 12) table [p, v, rpy, rpy_dot] so interpolation is a single gather.
-        self._table = np.hstack([arrays["p_WC"], arrays["v_WC"], rpy_c, arrays["rpy_dot"]])
-        self._times.setflags(write=False)
-        self._table.setflags(write=False)
-        self.name = name
-
-    @property
-    def duration(self) -> float:
-        """Time of the last sample [s]; the final pose is held afterwards."""
-        return float(self._times[-1])
-
-    @property
-    def sample_period(self) -> float:
-        """Spacing of the stored grid [s]."""
-        return self._h
-
-    @property
-    def times(self) -> np.ndarray:
-        """(N,) read-only grid times [s]."""
-        return self._times
-
-    def eval_many(self, times: np.ndarray) -> BodySample:
-        """The reference at K times, by linear interpolation on the grid.
-
-        Args:
-            times: (K,) query times [s], in any order; outside [0, duration] the first or
-                final pose is held with zero velocity.
-
-        Returns:
-            A :class:`BodySample` with (K,) times, (K, 3) vectors and (K, 3, 3) rotations.
-        """
-        t = np.atleast_1d(np.asarray(times, dtype=float))
-        u = t / self._h
-        i = np.clip(np.floor(u).astype(np.intp), 0, self._n - 2)
-        a = np.clip(u - i, 0.0, 1.0)[:, None]
-        y = self._table[i] * (1.0 - a) + self._table[i + 1] * a
-        outside = (t < 0.0) | (t > self._times[-1])
-        if np.any(outside):
-            y[outside, 3:6] = 0.0
-            y[outside, 9:12] = 0.0
-        rpy, rpy_dot = y[:, 6:9], y[:, 9:12]
-        return BodySample(
-            t=t,
-            p_WC=y[:, 0:3],
-            v_WC=y[:, 3:6],
-            rpy=rpy,
-            rpy_dot=rpy_dot,
-            w_WB_W=rpy_rates_to_angular_velocity(rpy, rpy_dot),
-            R_WB=rpy_to_rotation(rpy),
-        )
-
-    def eval(self, t: float) -> BodySample:
-        """The reference at one time ``t`` [s]: a :class:`BodySample` of (3,) vectors."""
-        s = self.eval_many(np.array([float(t)]))
-        return BodySample(
-            t=s.t[0],
-            p_WC=s.p_WC[0],
-            v_WC=s.v_WC[0],
-            rpy=s.rpy[0],
-            rpy_dot=s.rpy_dot[0],
-            w_WB_W=s.w_WB_W[0],
-            R_WB=s.R_WB[0],
-        )
-
-    def __repr__(self) -> str:
-        return (
-            f"BodyReference(name={self.name!r}, duration={self.duration:.3f} s, "
-            f"sample_period={self._h * 1e3:.3f} ms)"
-        )
-
-
-class GridSampler:
-    """A :class:`BodyReference` read on the time grid ``j * period`` through a
-    :class:`~drake_qmpc.core.grid.GridWindow` (one ``eval_many`` per window of grid points;
-    a time off the grid is evaluated directly).
-
-    Args:
-        reference: the reference.
-        period: grid spacing [s], > 0.
-        window: grid points sampled at once (at least what one read spans).
-    """
-
-    #: Columns of a row: p_WC, v_WC, rpy, rpy_dot, w_WB_W (3 each), R_WB (9, row-major).
-    COLUMNS: ClassVar[dict[str, slice]] = {
-        "p_WC": slice(0, 3), "v_WC": slice(3, 6), "rpy": slice(6, 9), "rpy_dot": slice(9, 12),
-        "w_WB_W": slice(12, 15), "R_WB": slice(15, 24)}
-
-    def __init__(self, reference: BodyReference, period: float, window: int = 500) -> None:
-        self._ref = reference
-        self._grid = GridWindow(lambda times: self._rows_of(reference.eval_many(times)),
-                                period, window)
-
-    @property
-    def windows_sampled(self) -> int:
-        return self._grid.windows_evaluated
-
-    @staticmethod
-    def _rows_of(s: BodySample) -> np.ndarray:
-        return np.hstack([s.p_WC, s.v_WC, s.rpy, s.rpy_dot, s.w_WB_W,
-                          s.R_WB.reshape(-1, 9)])
-
-    def row(self, t: float) -> np.ndarray:
-        """(24,) read-only row (see :attr:`COLUMNS`) of the reference at time t."""
-        row = self._grid.row(t)
-        if row is None:
-            return self._rows_of(self._ref.eval_many(np.array([float(t)])))[0]
-        return row
-
-    def rows(self, times: np.ndarray) -> np.ndarray:
-        """(n, 24) rows of the reference at the times ``times`` (n,); a read-only view
-        when they are evenly spaced on the grid."""
-        times = np.asarray(times, dtype=float)
-        rows = self._grid.rows(times)
-        return self._rows_of(self._ref.eval_many(times)) if rows is None else rows
 
 
 # --------------------------------------------------------------------------------------
@@ -415,7 +212,7 @@ closed loop; :func:`make_reference` does not build it)."""
 
 
 # --------------------------------------------------------------------------------------
-# Profiles
+# Sampling
 # --------------------------------------------------------------------------------------
 
 
@@ -423,90 +220,6 @@ def _grid(duration: float, sample_period: float) -> np.ndarray:
     """Uniform grid on [0, duration] with spacing <= sample_period [s]."""
     n = int(np.ceil(duration / sample_period - 1e-9)) + 1
     return np.linspace(0.0, duration, max(n, 2))
-
-
-def quintic_smoothstep(x):
-    """The quintic smoothstep ``S(x) = 10x^3 - 15x^4 + 6x^5`` and its derivative ``S'(x)``.
-
-    S rises from S(0) = 0 to S(1) = 1 with zero first and second derivatives at both
-    ends, so a signal shaped by it is C2 where it starts and ends (the reference ramps
-    here, the swing feet of :func:`drake_qmpc.core.foothold.swing_trajectory`).
-
-    Args:
-        x: a float or an array, in [0, 1] (not clipped); a float stays on floats (the
-            500 Hz swing path).
-
-    Returns:
-        S(x) and S'(x), floats or arrays like ``x``.
-    """
-    x2 = x * x
-    return x2 * x * (10.0 - 15.0 * x + 6.0 * x2), 30.0 * x2 * (1.0 - x) ** 2
-
-
-def _smootherstep(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`quintic_smoothstep` on x clipped to [0, 1], and its integral.
-
-    Returns:
-        S, dS/dx, and the integral of S from 0 to x.
-    """
-    x = np.clip(x, 0.0, 1.0)
-    s, ds = quintic_smoothstep(x)
-    return s, ds, x**4 * (2.5 + x * (-3.0 + x))
-
-
-def _envelope(tau: np.ndarray, length: float, ramp: float) -> tuple[np.ndarray, np.ndarray]:
-    """Smooth window on [0, length]: quintic rise over ``ramp``, 1, quintic fall over ``ramp``.
-
-    Args:
-        tau: (N,) local time [s]; the window is 0 outside [0, length].
-        length: window length [s], >= 2 ramp.
-        ramp: ramp length [s].
-
-    Returns:
-        e (N,) [-] and de/dtau (N,) [1/s].
-    """
-    s_in, ds_in, _ = _smootherstep(tau / ramp)
-    s_out, ds_out, _ = _smootherstep((length - tau) / ramp)
-    return s_in * s_out, (ds_in * s_out - s_in * ds_out) / ramp
-
-
-def _trapezoid_duration(distance: float, v_max: float, a_max: float) -> float:
-    """Duration [s] of a rest-to-rest trapezoidal (or triangular) profile over ``distance``."""
-    if distance >= v_max**2 / a_max:
-        return distance / v_max + v_max / a_max
-    return 2.0 * np.sqrt(distance / a_max)
-
-
-def _trapezoid(
-    tau: np.ndarray, distance: float, v_max: float, a_max: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Rest-to-rest trapezoidal velocity profile, triangular if v_max cannot be reached.
-
-    Args:
-        tau: (N,) local time [s]; clipped to [0, duration].
-        distance: travel >= 0 [m or rad].
-        v_max: peak rate [m/s or rad/s].
-        a_max: acceleration and deceleration [m/s^2 or rad/s^2].
-
-    Returns:
-        s (N,) travel and s_dot (N,) rate, with s(duration) = distance and rate 0 at both ends.
-    """
-    v_peak = min(v_max, np.sqrt(distance * a_max))
-    t_acc = v_peak / a_max
-    total = _trapezoid_duration(distance, v_max, a_max)
-    t_dec = total - t_acc
-    tau = np.clip(tau, 0.0, total)
-    s = np.where(
-        tau < t_acc,
-        0.5 * a_max * tau**2,
-        np.where(
-            tau < t_dec,
-            0.5 * a_max * t_acc**2 + v_peak * (tau - t_acc),
-            distance - 0.5 * a_max * (total - tau) ** 2,
-        ),
-    )
-    s_dot = np.minimum.reduce([a_max * tau, np.full_like(tau, v_peak), a_max * (total - tau)])
-    return s, s_dot
 
 
 def _standing_arrays(n: int, base_height: float) -> tuple[np.ndarray, ...]:
@@ -570,8 +283,8 @@ def trot_straight(params: TrotStraightParams | None = None, /, **overrides: Any)
         **overrides: fields of :class:`TrotStraightParams` to replace.
     """
     prm = _resolve(TrotStraightParams, params, overrides)
-    t_walk = _trapezoid_duration(prm.distance, prm.cruise_speed, prm.acceleration)
-    t_turn = _trapezoid_duration(np.pi, prm.yaw_rate, prm.yaw_acceleration)
+    t_walk = trapezoid_duration(prm.distance, prm.cruise_speed, prm.acceleration)
+    t_turn = trapezoid_duration(np.pi, prm.yaw_rate, prm.yaw_acceleration)
     legs = [("walk", 1.0), ("turn", -1.0), ("walk", 1.0), ("turn", 1.0)]
     duration = prm.settle_time + 2.0 * (t_walk + t_turn) + 3.0 * prm.pause_time + prm.hold_time
     t = _grid(duration, prm.sample_period)
@@ -586,7 +299,7 @@ def trot_straight(params: TrotStraightParams | None = None, /, **overrides: Any)
         tau = t - t0
         after = tau >= 0.0
         if kind == "walk":
-            s, s_dot = _trapezoid(tau[after], prm.distance, prm.cruise_speed, prm.acceleration)
+            s, s_dot = trapezoid(tau[after], prm.distance, prm.cruise_speed, prm.acceleration)
             heading = np.array([np.cos(yaw0), np.sin(yaw0), 0.0])
             p[after] = p0 + s[:, None] * heading
             v[after] = s_dot[:, None] * heading
@@ -595,7 +308,7 @@ def trot_straight(params: TrotStraightParams | None = None, /, **overrides: Any)
             p0 = p0 + prm.distance * heading
             t0 += t_walk + prm.pause_time
         else:
-            s, s_dot = _trapezoid(tau[after], np.pi, prm.yaw_rate, prm.yaw_acceleration)
+            s, s_dot = trapezoid(tau[after], np.pi, prm.yaw_rate, prm.yaw_acceleration)
             p[after] = p0
             v[after] = 0.0
             rpy[after, 2] = yaw0 + sign * s
@@ -643,7 +356,7 @@ def stand_attitude(params: StandAttitudeParams | None = None, /, **overrides: An
     t0 = prm.settle_time
     for a, phase in oscillations:
         tau = t - t0
-        e, e_dot = _envelope(tau, length, prm.ramp_time)
+        e, e_dot = envelope(tau, length, prm.ramp_time)
         arg = omega * tau[:, None] + phase
         rpy += a * e[:, None] * np.sin(arg)
         rpy_dot += a * (e_dot[:, None] * np.sin(arg) + e[:, None] * omega * np.cos(arg))
@@ -682,8 +395,8 @@ def trot_circle_attitude(
     p, v, rpy, rpy_dot = _standing_arrays(t.size, prm.base_height)
 
     tau = t - prm.settle_time
-    s_in, _, i_in = _smootherstep(tau / r_v)
-    s_out, _, i_out = _smootherstep((length - tau) / r_v)
+    s_in, _, i_in = smootherstep(tau / r_v)
+    s_out, _, i_out = smootherstep((length - tau) / r_v)
     # Arc length: integral of speed * S_in * S_out, in closed form; the ramps do not overlap.
     s = prm.speed * (r_v * i_in + np.clip(tau, r_v, length - r_v) - r_v + r_v * (0.5 - i_out))
     s = np.where(tau <= 0.0, 0.0, s)
@@ -697,7 +410,7 @@ def trot_circle_attitude(
     rpy_dot[:, 2] = s_dot / prm.radius
 
     omega = 2.0 * np.pi / prm.period
-    e, e_dot = _envelope(tau, length, prm.attitude_ramp_time)
+    e, e_dot = envelope(tau, length, prm.attitude_ramp_time)
     for axis, amp, phase in (
         (0, prm.roll_amplitude, prm.roll_phase),
         (1, prm.pitch_amplitude, prm.pitch_phase),
