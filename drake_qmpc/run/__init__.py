@@ -6,7 +6,8 @@
   and its one-screen summary;
 - :mod:`~drake_qmpc.run.artifacts`: the staged, atomically committed output folder and the
   file writers;
-- :mod:`~drake_qmpc.run.plots`: the PNG plots in the style of the paper's figures.
+- :mod:`~drake_qmpc.run.plots`: the PNG plots in the style of the paper's figures, by figure
+  family, and the estimate against the truth.
 """
 
 from drake_qmpc.run.artifacts import OutputDirError, StagedDir, default_out_dir

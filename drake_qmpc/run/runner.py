@@ -48,10 +48,11 @@ from drake_qmpc.run.artifacts import (
     write_replay,
     write_scenario,
 )
-from drake_qmpc.run.estimation_plots import ESTIMATION_PLOT, plot_estimation
 from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
-from drake_qmpc.run.plots import ForceBounds, write_plots
+from drake_qmpc.run.plots import write_plots
+from drake_qmpc.run.plots.estimation import ESTIMATION_PLOT, plot_estimation
+from drake_qmpc.run.plots.forces import ForceBounds
 from drake_qmpc.run.replay import RecordReplay, replay_tracks
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario, overlay_scenario
 

@@ -3,8 +3,8 @@
 Nine panels: base position x, y, z [m], linear velocity vx, vy, vz [m/s] and roll, pitch,
 yaw [rad], the truth (the plant's state) solid, the estimate (``body_state``) dashed; the
 same signals whose errors ``metrics.json`` reports as ``estimation_error``
-(:func:`drake_qmpc.run.metrics.estimation_from_logs`). A separate module from
-:mod:`drake_qmpc.run.plots` (the paper's figures); the same Agg-only Matplotlib use.
+(:func:`drake_qmpc.run.metrics.estimation_from_logs`). One run at a time, beside the
+figures of :func:`drake_qmpc.run.plots.write_plots`; the same Agg-only Matplotlib use.
 """
 
 from __future__ import annotations
