@@ -30,8 +30,20 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import (
+    Cylinder,
+    Meshcat,
+    MeshcatParams,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Rgba,
+    Sphere,
+)
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.systems.framework import DiagramBuilder
 
 from drake_qmpc.core.leg_kinematics import LEG_NAMES
+from drake_qmpc.robots.loading import AddQuadruped
 from drake_qmpc.run.logs import Logs, select_columns
 
 __all__ = ["FOLLOW_PATH", "RecordReplay", "ReplayTrack", "track_offsets"]
@@ -81,11 +93,6 @@ class _RobotScene:
 
     def __init__(self, meshcat, scenario, prefix: str, *, opacity: float = 1.0,
                  show_world: bool = True):
-        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
-        from pydrake.systems.framework import DiagramBuilder
-
-        from drake_qmpc.robots.loading import AddQuadruped
-
         builder = DiagramBuilder()
         added = AddQuadruped(builder, scenario.robot, scenario.plant,
                              payload=scenario.payload, terrain=scenario.terrain)
@@ -134,8 +141,6 @@ def _nearest(t_log: np.ndarray, t: np.ndarray) -> np.ndarray:
 def _reference_states(logs: Logs, layout) -> tuple[np.ndarray, np.ndarray] | None:
     """t (N,) and canonical states (N, n) of the ghost: the body reference's pose, the
     legs at the reference joint angles; None without the logs."""
-    from pydrake.math import RollPitchYaw
-
     if "body_reference" not in logs or "leg_reference" not in logs:
         return None
     t, pose = select_columns(logs, "body_reference", ["x", "y", "z", "roll", "pitch", "yaw"])
@@ -155,9 +160,6 @@ def _reference_states(logs: Logs, layout) -> tuple[np.ndarray, np.ndarray] | Non
 
 def _force_arrows(meshcat, path: str, rgba, radius: float) -> None:
     """An arrow of unit length along its z axis, scaled by the recording."""
-    from pydrake.geometry import Cylinder, Rgba, Sphere
-    from pydrake.math import RigidTransform
-
     meshcat.SetObject(f"{path}/shaft", Cylinder(radius, 1.0), Rgba(*rgba))
     meshcat.SetTransform(f"{path}/shaft", RigidTransform([0.0, 0.0, 0.5]))
     meshcat.SetObject(f"{path}/tip", Sphere(1.6 * radius), Rgba(*rgba))
@@ -166,8 +168,6 @@ def _force_arrows(meshcat, path: str, rgba, radius: float) -> None:
 
 def _set_arrow(meshcat, path: str, p: np.ndarray, f: np.ndarray, length_per_newton: float,
                t: float) -> None:
-    from pydrake.math import RigidTransform, RotationMatrix
-
     norm = float(np.linalg.norm(f))
     shown = norm > 1.0
     if shown:
@@ -257,6 +257,122 @@ def _page_additions(labels: Sequence[str], *, follow: bool, forces: bool, ghost:
     return legend + script
 
 
+@dataclass
+class _TrackScene:
+    """One track as drawn: its robot, its logged state, its ghost and its force logs."""
+
+    label: str
+    name: str  # its Meshcat path name
+    robot: _RobotScene
+    t: np.ndarray  # (N,) times of the logged true state [s]
+    x: np.ndarray  # (N, n) the logged true (canonical) states
+    ref: tuple[np.ndarray, np.ndarray] | None  # the ghost's (t, states), see _reference_states
+    ghost: _RobotScene | None
+    #: "measured" / "planned" -> (t (M,), forces (M, 4, 3) [N]), where logged.
+    forces: dict[str, tuple[np.ndarray, np.ndarray]]
+
+
+def _check_tracks(tracks: Sequence[ReplayTrack], fps: float) -> None:
+    if not tracks:
+        raise ValueError("RecordReplay needs at least one track")
+    if not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be > 0, got {fps}")
+    for tr in tracks:
+        if "plant_state" not in tr.logs or np.asarray(tr.logs["plant_state"]["t"]).size == 0:
+            raise ValueError(f"track {tr.label!r} has no logged plant_state")
+
+
+def _force_logs(logs: Logs) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The measured (``foot_forces``) and planned (``contact_forces``) forces, where logged."""
+    found = {}
+    for kind, name in (("measured", "foot_forces"), ("planned", "contact_forces")):
+        if name in logs and np.asarray(logs[name]["t"]).size:
+            tf = np.asarray(logs[name]["t"], dtype=float)
+            found[kind] = (tf, np.asarray(logs[name]["x"], dtype=float).reshape(
+                tf.size, len(LEG_NAMES), 3))
+    return found
+
+
+def _add_track(meshcat, tr: ReplayTrack, *, first: bool, ghost: bool) -> _TrackScene:
+    """Load the track's robot (and the world, for the first) and its ghost into the scene."""
+    prefix = _path_name(tr.label)
+    robot = _RobotScene(meshcat, tr.scenario, prefix, show_world=first)
+    t = np.asarray(tr.logs["plant_state"]["t"], dtype=float)
+    x = np.asarray(tr.logs["plant_state"]["x"], dtype=float)
+    ref = _reference_states(tr.logs, robot.model.state_layout) if ghost else None
+    ghost_scene = (_RobotScene(meshcat, tr.scenario, f"{prefix}_reference",
+                               opacity=_GHOST_OPACITY, show_world=False)
+                   if ref is not None else None)
+    return _TrackScene(label=tr.label, name=prefix, robot=robot, t=t, x=x, ref=ref,
+                       ghost=ghost_scene, forces=_force_logs(tr.logs))
+
+
+def _place_track(meshcat, scene: _TrackScene, i: int, offset: float, model0, *,
+                 forces: bool) -> None:
+    """Shift the ``i``-th robot and its ghost ``offset`` [m] sideways, trace the reference
+    path on the ground, add its marker and (``forces``) its force arrows."""
+    X = RigidTransform([0.0, offset, 0.0])
+    meshcat.SetTransform(scene.robot.path, X)
+    if scene.ghost is not None:
+        meshcat.SetTransform(scene.ghost.path, X)
+        p_ref = scene.ref[1][:, model0.state_layout.p].copy()
+        p_ref[:, 1] += offset
+        p_ref[:, 2] = 0.005
+        meshcat.SetLine(f"/reference_path/{scene.name}", p_ref.T, 2.0,
+                        Rgba(0.85, 0.1, 0.1, 0.9))
+    meshcat.SetObject(f"/markers/{scene.name}", Sphere(0.12 * model0.nominal_base_height),
+                      Rgba(*_MARKER_RGBA[i % len(_MARKER_RGBA)]))
+    if forces:
+        for leg in LEG_NAMES:
+            _force_arrows(meshcat, f"/forces/{scene.name}/measured/{leg}",
+                          (0.84, 0.15, 0.16, 0.45), 0.012)
+            _force_arrows(meshcat, f"/forces/{scene.name}/planned/{leg}",
+                          (0.1, 0.7, 0.1, 1.0), 0.005)
+
+
+def _aim_camera(meshcat, scenes: Sequence[_TrackScene], model0, spacing: float) -> None:
+    """Camera: from the front left and above the start, seeing all the robots."""
+    p0 = np.mean([s.x[0, model0.state_layout.p] for s in scenes], axis=0)
+    center = np.array([p0[0], p0[1], 0.6 * model0.nominal_base_height])
+    reach = max(0.9, 3.0 * model0.nominal_base_height) + 0.5 * spacing * (len(scenes) - 1)
+    meshcat.SetCameraPose(center + reach * np.array([0.9, -1.3, 0.7]), center)
+
+
+def _record_track(meshcat, scene: _TrackScene, times: np.ndarray, offset: float, model0, *,
+                  forces: bool) -> None:
+    """The track's frames at ``times`` [s]: the robot, its marker, its ghost, its arrows."""
+    marker_z = 1.6 * model0.nominal_base_height
+    weight = model0.mass * 9.81
+    length_per_newton = 2.0 * model0.nominal_base_height / weight  # m g / 2 -> one height
+    idx = _nearest(scene.t, times)
+    ref_idx = _nearest(scene.ref[0], times) if scene.ref is not None else None
+    f_idx = {kind: _nearest(tf, times) for kind, (tf, _) in scene.forces.items()}
+    for k, t in enumerate(times):
+        x = scene.x[idx[k]]
+        scene.robot.draw(x, float(t))
+        p = x[model0.state_layout.p]
+        meshcat.SetTransform(f"/markers/{scene.name}", RigidTransform(
+            [p[0], p[1] + offset, p[2] + marker_z - model0.nominal_base_height]),
+            float(t))
+        if scene.ghost is not None:
+            scene.ghost.draw(scene.ref[1][ref_idx[k]], float(t))
+        if forces:
+            feet = scene.robot.foot_points() + np.array([0.0, offset, 0.0])
+            for kind, (_, f) in scene.forces.items():
+                for j, leg in enumerate(LEG_NAMES):
+                    _set_arrow(meshcat, f"/forces/{scene.name}/{kind}/{leg}", feet[j],
+                               f[f_idx[kind][k], j], length_per_newton, float(t))
+
+
+def _record_follow_marker(meshcat, scenes: Sequence[_TrackScene], times: np.ndarray,
+                          layout) -> None:
+    """The follow marker: the robots' mean horizontal position, at the ground."""
+    for t in times:
+        ps = [s.x[_nearest(s.t, np.array([t]))[0], layout.p] for s in scenes]
+        c = np.mean(ps, axis=0)
+        meshcat.SetTransform(FOLLOW_PATH, RigidTransform([c[0], c[1], 0.0]), float(t))
+
+
 def RecordReplay(
     tracks: Sequence[ReplayTrack],
     *,
@@ -285,107 +401,31 @@ def RecordReplay(
     Raises:
         ValueError: no track, a track without a logged true state, or a bad ``fps``.
     """
-    from pydrake.geometry import Meshcat, MeshcatParams, Rgba, Sphere
-    from pydrake.math import RigidTransform
-
-    if not tracks:
-        raise ValueError("RecordReplay needs at least one track")
-    if not (np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be > 0, got {fps}")
-    for tr in tracks:
-        if "plant_state" not in tr.logs or np.asarray(tr.logs["plant_state"]["t"]).size == 0:
-            raise ValueError(f"track {tr.label!r} has no logged plant_state")
+    _check_tracks(tracks, fps)
     if meshcat is None:
         with _quiet_drake_info():
             meshcat = Meshcat(MeshcatParams(host="localhost"))
-    robots, ghosts, states, refs = [], [], [], []
-    for i, tr in enumerate(tracks):
-        prefix = _path_name(tr.label)
-        robots.append(_RobotScene(meshcat, tr.scenario, prefix, show_world=i == 0))
-        t = np.asarray(tr.logs["plant_state"]["t"], dtype=float)
-        states.append((t, np.asarray(tr.logs["plant_state"]["x"], dtype=float)))
-        ref = _reference_states(tr.logs, robots[-1].model.state_layout) if ghost else None
-        refs.append(ref)
-        ghosts.append(_RobotScene(meshcat, tr.scenario, f"{prefix}_reference",
-                                  opacity=_GHOST_OPACITY,
-                                  show_world=False) if ref is not None else None)
-    model0 = robots[0].model
+    scenes = [_add_track(meshcat, tr, first=i == 0, ghost=ghost) for i, tr in enumerate(tracks)]
+    model0 = scenes[0].robot.model
     if spacing is None:
         spacing = max(0.8, 3.5 * model0.nominal_base_height)
     offsets = track_offsets(len(tracks), spacing)
-    marker_z = 1.6 * model0.nominal_base_height
-    for i, tr in enumerate(tracks):
-        X = RigidTransform([0.0, offsets[i], 0.0])
-        meshcat.SetTransform(robots[i].path, X)
-        if ghosts[i] is not None:
-            meshcat.SetTransform(ghosts[i].path, X)
-            p_ref = refs[i][1][:, model0.state_layout.p].copy()
-            p_ref[:, 1] += offsets[i]
-            p_ref[:, 2] = 0.005
-            meshcat.SetLine(f"/reference_path/{_path_name(tr.label)}", p_ref.T, 2.0,
-                            Rgba(0.85, 0.1, 0.1, 0.9))
-        meshcat.SetObject(f"/markers/{_path_name(tr.label)}",
-                          Sphere(0.12 * model0.nominal_base_height),
-                          Rgba(*_MARKER_RGBA[i % len(_MARKER_RGBA)]))
-        if forces:
-            for leg in LEG_NAMES:
-                _force_arrows(meshcat, f"/forces/{_path_name(tr.label)}/measured/{leg}",
-                              (0.84, 0.15, 0.16, 0.45), 0.012)
-                _force_arrows(meshcat, f"/forces/{_path_name(tr.label)}/planned/{leg}",
-                              (0.1, 0.7, 0.1, 1.0), 0.005)
+    for i, scene in enumerate(scenes):
+        _place_track(meshcat, scene, i, offsets[i], model0, forces=forces)
     meshcat.SetObject(FOLLOW_PATH, Sphere(1e-3), Rgba(0.0, 0.0, 0.0, 0.0))
+    _aim_camera(meshcat, scenes, model0, spacing)
 
-    # Camera: from the front left and above the start, seeing all the robots.
-    p0 = np.mean([x[0, model0.state_layout.p] for _, x in states], axis=0)
-    center = np.array([p0[0], p0[1], 0.6 * model0.nominal_base_height])
-    reach = max(0.9, 3.0 * model0.nominal_base_height) + 0.5 * spacing * (len(tracks) - 1)
-    meshcat.SetCameraPose(center + reach * np.array([0.9, -1.3, 0.7]), center)
-
-    t_end = max(float(t[-1]) for t, _ in states)
+    t_end = max(float(s.t[-1]) for s in scenes)
     times = np.arange(0.0, t_end + 0.5 / fps, 1.0 / fps)
-    weight = model0.mass * 9.81
-    length_per_newton = 2.0 * model0.nominal_base_height / weight  # m g / 2 -> one height
     meshcat.StartRecording(fps, False)
-    force_logs = []
-    for tr in tracks:
-        logs_f = {}
-        for kind, name in (("measured", "foot_forces"), ("planned", "contact_forces")):
-            if name in tr.logs and np.asarray(tr.logs[name]["t"]).size:
-                tf = np.asarray(tr.logs[name]["t"], dtype=float)
-                logs_f[kind] = (tf, np.asarray(tr.logs[name]["x"], dtype=float).reshape(
-                    tf.size, len(LEG_NAMES), 3))
-        force_logs.append(logs_f)
-    for i, tr in enumerate(tracks):
-        t_log, x_log = states[i]
-        idx = _nearest(t_log, times)
-        ref_idx = _nearest(refs[i][0], times) if refs[i] is not None else None
-        f_idx = {kind: _nearest(tf, times) for kind, (tf, _) in force_logs[i].items()}
-        name = _path_name(tr.label)
-        for k, t in enumerate(times):
-            x = x_log[idx[k]]
-            robots[i].draw(x, float(t))
-            p = x[model0.state_layout.p]
-            meshcat.SetTransform(f"/markers/{name}", RigidTransform(
-                [p[0], p[1] + offsets[i], p[2] + marker_z - model0.nominal_base_height]),
-                float(t))
-            if ghosts[i] is not None:
-                ghosts[i].draw(refs[i][1][ref_idx[k]], float(t))
-            if forces:
-                feet = robots[i].foot_points() + np.array([0.0, offsets[i], 0.0])
-                for kind, (_, f) in force_logs[i].items():
-                    for j, leg in enumerate(LEG_NAMES):
-                        _set_arrow(meshcat, f"/forces/{name}/{kind}/{leg}", feet[j],
-                                   f[f_idx[kind][k], j], length_per_newton, float(t))
-    # The follow marker: the robots' mean horizontal position, at the ground.
-    for k, t in enumerate(times):
-        ps = [x[_nearest(tl, np.array([t]))[0], model0.state_layout.p]
-              for tl, x in states]
-        c = np.mean(ps, axis=0)
-        meshcat.SetTransform(FOLLOW_PATH, RigidTransform([c[0], c[1], 0.0]), float(t))
+    for scene, offset in zip(scenes, offsets):
+        _record_track(meshcat, scene, times, offset, model0, forces=forces)
+    _record_follow_marker(meshcat, scenes, times, model0.state_layout)
     meshcat.StopRecording()
     meshcat.PublishRecording()
     page = meshcat.StaticHtml()
-    extra = _page_additions([tr.label for tr in tracks], follow=follow, forces=forces,
+    ghosts = [s.ghost for s in scenes]
+    extra = _page_additions([s.label for s in scenes], follow=follow, forces=forces,
                             ghost=any(g is not None for g in ghosts),
                             translucent={g.path: _GHOST_OPACITY for g in ghosts if g})
     return page.replace("</body>", extra + "\n</body>", 1) if "</body>" in page \
