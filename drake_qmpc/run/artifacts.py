@@ -28,6 +28,8 @@ import time
 from pathlib import Path
 from typing import Self
 
+from pydrake.common.yaml import yaml_dump_typed
+
 from drake_qmpc.errors import QmpcError
 from drake_qmpc.scenario import Scenario
 
@@ -291,8 +293,6 @@ def write_json(path: Path, content: dict) -> None:
 
 def write_scenario(path: Path, scenario: Scenario) -> None:
     """Write the scenario as run (``scenario.yaml``), loadable by ``load_scenario``."""
-    from pydrake.common.yaml import yaml_dump_typed
-
     Path(path).write_text(yaml_dump_typed(scenario))
 
 

@@ -31,8 +31,24 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.systems.analysis import Simulator
+from threadpoolctl import threadpool_limits
 
+from drake_qmpc.core.fall import FallCriteria
+from drake_qmpc.core.gait import GAIT_NAMES
+from drake_qmpc.core.layout import COMMAND
+from drake_qmpc.diagram import MakeCommandMode, MakeQuadrupedDiagram, ReadResult, SetInitialState
 from drake_qmpc.errors import ConfigError
+from drake_qmpc.run.artifacts import StagedDir, check_latest, default_out_dir, update_latest
+from drake_qmpc.run.metrics import run_metrics
+from drake_qmpc.run.replay import RecordReplay, replay_tracks
+from drake_qmpc.run.runner import (
+    ControllerRun,
+    _write_controller,
+    controllers_of,
+    prepare_scenario,
+)
 
 __all__ = ["BUTTONS", "SLIDERS", "STEP_S", "Drive", "LiveDriver"]
 
@@ -95,13 +111,6 @@ class LiveDriver:
     """
 
     def __init__(self, scenario, *, meshcat, gait: str = "trot", follow: bool = True):
-        from pydrake.systems.analysis import Simulator
-
-        from drake_qmpc.core.fall import FallCriteria
-        from drake_qmpc.core.gait import GAIT_NAMES
-        from drake_qmpc.core.layout import COMMAND
-        from drake_qmpc.diagram import MakeCommandMode, MakeQuadrupedDiagram, SetInitialState
-
         if gait not in GAIT_NAMES:
             raise ConfigError(f"--gait: unknown gait {gait!r}; choose one of "
                               f"{', '.join(GAIT_NAMES)}")
@@ -250,8 +259,6 @@ class LiveDriver:
         Args:
             realtime: target ratio of simulated to wall-clock time (0: as fast as possible).
         """
-        from threadpoolctl import threadpool_limits
-
         self.simulator.set_target_realtime_rate(float(realtime))
         with threadpool_limits(limits=1):  # small matrices: a multi-threaded BLAS contends
             status = self.step(0.0)
@@ -266,8 +273,6 @@ class LiveDriver:
     def result(self):
         """The run's :class:`~drake_qmpc.diagram.SimulationResult` so far, with the
         commands the loop fixed as the log ``command`` (each held from its time on)."""
-        from drake_qmpc.diagram import ReadResult
-
         result = ReadResult(self.qd, self.context)
         if self._history:
             result.logs["command"] = {"t": np.array([t for t, _ in self._history]),
@@ -277,6 +282,72 @@ class LiveDriver:
     def close(self) -> None:
         """Remove the controls from the page."""
         self.meshcat.DeleteAddedControls()
+
+
+def _check_drive_options(*, gait: str, controller: str, duration: float | None,
+                         realtime: float) -> None:
+    if gait not in GAIT_NAMES:
+        raise ConfigError(f"--gait: unknown gait {gait!r}; choose one of {', '.join(GAIT_NAMES)}")
+    if len(controllers_of(controller)) != 1:
+        raise ConfigError(f"--controller: drive one controller at a time, got {controller!r}")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise ConfigError(f"--duration must be a positive number of seconds, got {duration}")
+    if not (math.isfinite(realtime) and realtime >= 0):
+        raise ConfigError(f"--realtime must be >= 0, got {realtime}")
+
+
+def _drive_scenario(robot: str | None, controller: str):
+    """The standing scenario of ``robot`` with ``controller``, named ``drive[-<robot>]``."""
+    sc = prepare_scenario("stand", robot=robot)
+    sc = dataclasses.replace(sc, name=f"drive-{Path(str(robot)).stem}" if robot else "drive")
+    return sc.with_controller(controller)
+
+
+def _open_stage(name: str, controller: str, out: str | Path | None,
+                overwrite: bool) -> StagedDir:
+    """The run's staged output folder, entered: an unwritable or taken folder is refused
+    before driving."""
+    fresh = out is None
+    out_dir = default_out_dir(name, controller) if fresh else Path(out)
+    stage = StagedDir(out_dir, overwrite=overwrite, unique=fresh,
+                      option="output folder" if fresh else "--out")
+    stage.__enter__()
+    if fresh:
+        check_latest(out_dir.parent)
+    return stage
+
+
+def _status_printer(print_fn: Callable[[str], None]) -> Callable[[DriveStatus], None]:
+    """A step callback that prints the time, gait, velocity and real-time rate every 2 s
+    of wall-clock time."""
+    last = [time.monotonic(), 0.0]
+
+    def report(status: DriveStatus) -> None:
+        now = time.monotonic()
+        if now - last[0] >= 2.0:
+            rate = (status.t - last[1]) / (now - last[0])
+            last[0], last[1] = now, status.t
+            v = status.v_heading
+            print_fn(f"t {status.t:6.1f} s  {status.gait:<12} v_x {v[0]:+.2f} "
+                     f"v_y {v[1]:+.2f} m/s  yaw rate {v[2]:+.2f} rad/s  "
+                     f"(x{rate:.2f} real time)")
+
+    return report
+
+
+def _record(driver: LiveDriver, sc, controller: str, stage: StagedDir, *,
+            update_link: bool, print_fn: Callable[[str], None]) -> Path:
+    """Write the driven run's folder (metrics, logs, plots, ``replay.html``) and commit it."""
+    result = driver.result()
+    run = ControllerRun(controller=controller, scenario=sc, result=result,
+                        metrics=run_metrics(result, scenario=sc, controller=controller))
+    run.replay_html = RecordReplay(replay_tracks({controller: run}))
+    _write_controller(stage.path, run)
+    committed = stage.commit()
+    if update_link:
+        update_latest(committed)
+    print_fn(f"wrote {committed}/ (replay.html)")
+    return committed
 
 
 def Drive(
@@ -297,80 +368,31 @@ def Drive(
     Returns:
         The run's folder with ``record``, else None.
     """
-    from pydrake.geometry import Meshcat, MeshcatParams
-
-    from drake_qmpc.core.gait import GAIT_NAMES
-    from drake_qmpc.run.artifacts import StagedDir, check_latest, default_out_dir, update_latest
-    from drake_qmpc.run.metrics import run_metrics
-    from drake_qmpc.run.runner import (
-        ControllerRun,
-        _write_controller,
-        controllers_of,
-        prepare_scenario,
-    )
-
-    if gait not in GAIT_NAMES:
-        raise ConfigError(f"--gait: unknown gait {gait!r}; choose one of {', '.join(GAIT_NAMES)}")
-    if len(controllers_of(controller)) != 1:
-        raise ConfigError(f"--controller: drive one controller at a time, got {controller!r}")
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise ConfigError(f"--duration must be a positive number of seconds, got {duration}")
-    if not (math.isfinite(realtime) and realtime >= 0):
-        raise ConfigError(f"--realtime must be >= 0, got {realtime}")
-    sc = prepare_scenario("stand", robot=robot)
-    sc = dataclasses.replace(sc, name=f"drive-{Path(str(robot)).stem}" if robot else "drive")
-    sc = sc.with_controller(controller)
+    _check_drive_options(gait=gait, controller=controller, duration=duration,
+                         realtime=realtime)
+    sc = _drive_scenario(robot, controller)
     params = MeshcatParams(host="localhost")
     if port is not None:
         params.port = int(port)
     meshcat = Meshcat(params)
-    stage_ctx = None
-    if record:
-        fresh = out is None
-        out_dir = default_out_dir(sc.name, controller) if fresh else Path(out)
-        stage_ctx = StagedDir(out_dir, overwrite=overwrite, unique=fresh,
-                              option="output folder" if fresh else "--out")
-        stage_ctx.__enter__()  # refuse an unwritable or taken folder before driving
-        if fresh:
-            check_latest(out_dir.parent)
+    stage = _open_stage(sc.name, controller, out, overwrite) if record else None
     try:
         driver = LiveDriver(sc, meshcat=meshcat, gait=gait)
         print_fn(f"qmpc drive: open {meshcat.web_url()} (sliders and buttons under "
                  "'Open Controls'; keys W/S A/D Q/E, 1-8 gaits, Space zero, C camera, "
                  "Esc stop)")
-        last = [time.monotonic(), 0.0]
-
-        def report(status: DriveStatus) -> None:
-            now = time.monotonic()
-            if now - last[0] >= 2.0:
-                rate = (status.t - last[1]) / (now - last[0])
-                last[0], last[1] = now, status.t
-                v = status.v_heading
-                print_fn(f"t {status.t:6.1f} s  {status.gait:<12} v_x {v[0]:+.2f} "
-                         f"v_y {v[1]:+.2f} m/s  yaw rate {v[2]:+.2f} rad/s  "
-                         f"(x{rate:.2f} real time)")
-
         try:
-            status = driver.run(duration=duration, realtime=realtime, on_step=report)
+            status = driver.run(duration=duration, realtime=realtime,
+                                on_step=_status_printer(print_fn))
         except KeyboardInterrupt:
             status = None
         if status is not None and status.fell:
             print_fn(f"qmpc drive: the robot fell at t = {status.t:.2f} s")
         driver.close()
-        if stage_ctx is None:
+        if stage is None:
             return None
-        result = driver.result()
-        run = ControllerRun(controller=controller, scenario=sc, result=result,
-                            metrics=run_metrics(result, scenario=sc, controller=controller))
-        from drake_qmpc.run.replay import RecordReplay, replay_tracks
-
-        run.replay_html = RecordReplay(replay_tracks({controller: run}))
-        _write_controller(stage_ctx.path, run)
-        committed = stage_ctx.commit()
-        if out is None:
-            update_latest(committed)
-        print_fn(f"wrote {committed}/ (replay.html)")
-        return committed
+        return _record(driver, sc, controller, stage, update_link=out is None,
+                       print_fn=print_fn)
     finally:
-        if stage_ctx is not None:
-            stage_ctx.__exit__(None, None, None)
+        if stage is not None:
+            stage.__exit__(None, None, None)

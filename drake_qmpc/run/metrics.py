@@ -14,13 +14,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_qmpc.core.command import timeline_at
+from drake_qmpc.core.gait import gait_index
 from drake_qmpc.core.metrics import (
     TRACKED_COORDINATES,
     TRACKING_UNITS,
-    time_mean,
     new_solve_rows,
     resample,
     solve_time_stats,
+    time_mean,
     tracking_errors,
 )
 from drake_qmpc.core.so3 import wrap_angle
@@ -125,9 +127,6 @@ def velocity_from_logs(logs: Logs, scenario: Scenario) -> dict | None:
     """
     if not scenario.has_command or "plant_state" not in logs:
         return None
-    from drake_qmpc.core.command import timeline_at
-    from drake_qmpc.core.gait import gait_index
-
     t, x = select_columns(logs, "plant_state", ["vx", "vy", "wz"])
     _, _, rpy = body_pose(logs, "plant_state")
     if t.size < 2:

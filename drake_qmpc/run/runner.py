@@ -37,8 +37,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.systems.framework import DiagramBuilder
 
+from drake_qmpc.core.command import timeline_at
+from drake_qmpc.core.estimation import ESTIMATOR_KINDS
+from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.errors import ConfigError
+from drake_qmpc.robots.loading import AddQuadruped
 from drake_qmpc.run.artifacts import (
     StagedDir,
     check_latest,
@@ -152,8 +157,6 @@ def prepare_scenario(
         raise ConfigError(f"--duration must be a positive number of seconds, got {duration}")
     if seed is not None and (int(seed) != seed or seed < 0):
         raise ConfigError(f"--seed must be a nonnegative integer, got {seed}")
-    from drake_qmpc.core.estimation import ESTIMATOR_KINDS
-
     if estimator is not None and estimator not in ESTIMATOR_KINDS:
         raise ConfigError(f"--estimator: unknown estimator {estimator!r}; choose one of "
                           f"{', '.join(ESTIMATOR_KINDS)}")
@@ -185,10 +188,6 @@ def prepare_scenario(
     sc.validate()
     if not sc.has_command:
         sc.make_reference()  # fail now, not after the output folder exists
-    from pydrake.systems.framework import DiagramBuilder
-
-    from drake_qmpc.robots.loading import AddQuadruped
-
     # The robot loads (its files are installed; the YAML's joints and frames are in them).
     AddQuadruped(DiagramBuilder(), sc.robot, sc.plant)
     return sc
@@ -244,8 +243,6 @@ def _simulate(
     scenario: Scenario, controller: str, *, replay: bool, progress: ProgressFactory | None,
     forces: bool = False,
 ) -> ControllerRun:
-    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-
     qd = MakeQuadrupedDiagram(scenario)
     reporter = progress(controller, qd.duration) if progress is not None else nullcontext(None)
     with reporter as update:
@@ -255,8 +252,6 @@ def _simulate(
     if scenario.has_command:
         # The command as the timeline asks it (the plots draw it beside the reference, the
         # command after its limits), at the true state's sample times.
-        from drake_qmpc.core.command import timeline_at
-
         t = np.asarray(result.logs["plant_state"]["t"], dtype=float)
         result.logs["command"] = {
             "t": t, "x": np.array([timeline_at(scenario.reference, ti)[0] for ti in t])
