@@ -1,10 +1,11 @@
 """The block diagram of the closed loop (the paper's Fig. 2, as built) in Graphviz form.
 
-The committed ``diagrams/quadruped_diagram.dot`` is Drake's rendering, kept for the reader (and
-the SVG). What tests compare is its *structure* (:class:`DiagramStructure`: the systems, their
-named ports, the connections), not the text, which differs between Drake releases: Drake 1.58's
-``MultibodyPlant`` has ports (``surface_speeds``, ``surface_displacements``) that 1.51's has not,
-and shifts the indices that the edges are written with.
+The committed ``docs/architecture/quadruped_diagram.dot`` is Drake's rendering, kept for the
+reader (and the SVG). What tests compare is its *structure* (:class:`DiagramStructure`: the
+systems, their named ports, the connections), not the text, which differs between Drake
+releases: Drake 1.58's ``MultibodyPlant`` has ports (``surface_speeds``,
+``surface_displacements``) that 1.51's has not, and shifts the indices that the edges are
+written with.
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+#: Where the block drawings are committed, relative to the repository's root (the scenario
+#: files have ``diagrams/`` to themselves).
+DRAWINGS_DIR = Path("docs") / "architecture"
 DOT_FILE = "quadruped_diagram.dot"
 SVG_FILE = "quadruped_diagram.svg"
 

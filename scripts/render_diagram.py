@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerate diagrams/quadruped_diagram.{dot,svg} from the current code.
+"""Regenerate docs/architecture/quadruped_diagram.{dot,svg} from the current code.
 
 Run after changing the diagram's systems, ports or wiring: tests/test_diagram.py checks that
 the committed .dot has the diagram's structure (systems, named ports, connections; the text
@@ -8,8 +8,8 @@ itself differs between Drake releases). Needs Graphviz's `dot` for the SVG (Debi
 
 from pathlib import Path
 
-from drake_qmpc.graphviz import WriteDiagramFiles
+from drake_qmpc.graphviz import DRAWINGS_DIR, WriteDiagramFiles
 
 if __name__ == "__main__":
-    dot, svg = WriteDiagramFiles(Path(__file__).resolve().parent.parent / "diagrams")
+    dot, svg = WriteDiagramFiles(Path(__file__).resolve().parent.parent / DRAWINGS_DIR)
     print(f"wrote {dot}" + (f" and {svg}" if svg else " (install graphviz for the SVG)"))

@@ -8,6 +8,7 @@ import pytest
 
 from drake_qmpc.graphviz import (
     DOT_FILE,
+    DRAWINGS_DIR,
     DefaultDiagram,
     DiagramGraphviz,
     diagram_structure,
@@ -15,7 +16,7 @@ from drake_qmpc.graphviz import (
 )
 
 ROOT = Path(__file__).resolve().parent.parent
-COMMITTED = ROOT / "diagrams" / DOT_FILE
+COMMITTED = ROOT / DRAWINGS_DIR / DOT_FILE
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +33,7 @@ def test_committed_block_diagram_is_current(diagram):
     drake = live.drake_systems()
     diff = committed.without_unconnected_ports(drake).differences(
         live.without_unconnected_ports(drake))
-    assert not diff, ("diagrams/quadruped_diagram.dot (first) is stale against the diagram "
+    assert not diff, (f"{DRAWINGS_DIR / DOT_FILE} (first) is stale against the diagram "
                       "(second): run scripts/render_diagram.py\n" + "\n".join(diff))
 
 
