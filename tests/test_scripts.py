@@ -3,7 +3,8 @@
 Each script is run as a user runs it (``python scripts/NAME.py --duration D --out DIR``, in
 a subprocess), so a new script is tested as soon as it exists: it must accept
 ``--duration`` and ``--out DIR``. ``render_diagram.py`` rewrites committed files and is
-tested by tests/test_diagram.py instead. Script-specific checks are in ``CHECKS``.
+tested by tests/test_diagram.py instead; ``results_tables.py`` takes a table's name and has
+its own test here. Script-specific checks are in ``CHECKS``.
 """
 
 import json
@@ -17,9 +18,10 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.layout import LOG_LAYOUTS
+from drake_qmpc.scenario import CONTROLLERS
 
 SCRIPTS_DIR = Path(__file__).resolve().parent.parent / "scripts"
-NOT_EXAMPLES = {"render_diagram.py"}
+NOT_EXAMPLES = {"render_diagram.py", "results_tables.py"}
 SCRIPTS = sorted(p.name for p in SCRIPTS_DIR.glob("*.py") if p.name not in NOT_EXAMPLES)
 DURATION = {"mpc_step.py": "0.5"}  # the horizon's length there; simulated time elsewhere
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
@@ -120,3 +122,35 @@ def test_bad_input_is_one_clear_line():
     assert proc.stderr.strip() == "error: mpc.horizon must be a positive integer, got 0"
     proc = run_script("simulate_scenario.py", "no_such_scenario")
     assert proc.returncode == 2 and "unknown scenario 'no_such_scenario'" in proc.stderr
+
+
+def test_results_tables_reruns_a_table_and_prints_it_as_markdown(tmp_path):
+    proc = run_script("results_tables.py", "comparison", "--duration", "0.3",
+                      "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    header = ["scenario", "variant", "x [m]", "y [m]", "roll [rad]", "pitch [rad]",
+              "yaw [rad]", "tuning objective (shared set's)"]
+    assert lines[0] == "| " + " | ".join(header) + " |"
+    assert lines[1] == "|" + "---|" * len(header)
+    rows = [line.strip("| ").split(" | ") for line in lines[2:]]
+    assert all(len(r) == len(header) for r in rows), rows
+    # One row per experiment and controller, in the table's order.
+    assert [(r[0], r[1]) for r in rows] == [
+        (s, c) for s in ("stand_attitude", "trot_circle_attitude") for c in CONTROLLERS]
+    for r in rows:
+        numbers = [float(n) for n in NUMBER.findall(" ".join(r[2:]))]
+        assert len(numbers) == 12 and all(np.isfinite(numbers)), r
+    # The table and every run's metrics are kept under --out.
+    assert (tmp_path / "comparison" / "comparison.md").read_text() == proc.stdout
+    runs = sorted((tmp_path / "comparison").glob("*/*/metrics.json"))
+    assert len(runs) == len(rows)
+    assert json.loads(runs[0].read_text())["sim_time_s"] == pytest.approx(0.3)
+
+
+def test_results_tables_names_the_command_of_a_study_table_and_rejects_bad_input():
+    proc = run_script("results_tables.py", "robustness")
+    assert proc.returncode == 0 and "qmpc sweep" in proc.stdout
+    proc = run_script("results_tables.py", "comparison", "--duration", "0")
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "error: --duration must be a positive number of seconds, got 0.0"
