@@ -268,13 +268,13 @@ def gait_cells(run: Run) -> list[str]:
 
 
 def latency(runner: Runner) -> str:
-    """docs/results.md: sensing and actuation delays on the circle (truth estimator)."""
+    """docs/results.md: sensing and actuation delays on the circle (shared weights)."""
     base = load_scenario("trot_circle_attitude")
     cells: dict[str, dict[str, str]] = {}
     for name, sensing, actuation in LATENCIES:
         sc = dataclasses.replace(base, latency=LatencyConfig(sensing=sensing,
                                                               actuation=actuation))
-        for run in runner(sc, "both", tag="-" + name.replace(" ", "_")):
+        for run in runner(sc, "both", weights=SHARED_WEIGHTS, tag="-" + name.replace(" ", "_")):
             roll = run.metrics["tracking"]["errors"]["roll"]["max"]
             fall = f", F {run.metrics['fall_time_s']:.1f} s" if run.metrics["fell"] else ""
             cells.setdefault(name, {})[run.controller] = f"{roll:.3f}{fall}"
