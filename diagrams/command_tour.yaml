@@ -1,4 +1,4 @@
-# Issue 13: a tour of the gaits driven by a velocity command timeline. Each gait request
+# A tour of the gaits driven by a velocity command timeline. Each gait request
 # takes effect at the current gait's next phase-consistent instant (the MPC sees it
 # coming over its horizon); the commands ramp under the acceleration limits.
 name: command_tour
@@ -14,7 +14,8 @@ reference: !CommandTimelineParams
     - {t: 12.0, gait: bound, v_x: 0.6, ramp: 0.5}
     - {t: 15.0, gait: trot, ramp: 0.5}
     - {t: 16.5, gait: stand}
-# Dynamic gaits: height weighted over attitude (as in MIT's weights); README "Gaits".
+# Dynamic gaits: height weighted over attitude (as in MIT's weights);
+# docs/scenarios.md, "Weights for dynamic gaits".
 # mu: the MPC's friction pyramid is aligned with the world axes; 0.5 / sqrt(2) inscribes it
 # in the ground's cone (mu 0.5), so that a bound heading diagonally does not slip.
 mpc:

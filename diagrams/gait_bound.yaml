@@ -1,4 +1,4 @@
-# Issue 13 acceptance: bound at 0.8 m/s.
+# Acceptance: bound at 0.8 m/s.
 # Stand 0.5 s, switch to the gait at its next phase-consistent instant, ramp the command
 # up over 1 s from t = 1 s, then hold it for 5 s.
 name: gait_bound
@@ -9,7 +9,8 @@ reference: !CommandTimelineParams
     - {t: 0.0, gait: stand}
     - {t: 0.5, gait: bound}
     - {t: 1.0, v_x: 0.8, v_y: 0.0, yaw_rate: 0.0, ramp: 1.0}
-# Dynamic gaits: height weighted over attitude (as in MIT's weights); README "Gaits".
+# Dynamic gaits: height weighted over attitude (as in MIT's weights);
+# docs/scenarios.md, "Weights for dynamic gaits".
 # mu: the MPC's friction pyramid is aligned with the world axes; 0.5 / sqrt(2) inscribes it
 # in the ground's cone (mu 0.5), so that a bound heading diagonally does not slip.
 mpc:

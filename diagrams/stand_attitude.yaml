@@ -10,7 +10,8 @@ mpc:
   dt: 0.05
   # Per-variant weights over the shared ones above (Scenario.with_controller): each
   # variant's own set from `qmpc tune` with one budget for all three (6 trials
-  # x 2 seeded perturbations, on docs/tuning/stand_attitude_short.yaml (14 s); README, Tuning study).
+  # x 2 seeded perturbations, on docs/tuning/stand_attitude_short.yaml (14 s);
+  # docs/studies.md, The tuning study).
   variants:
     proposed:  # objective 0.159 (shared weights: 0.290)
       w_p: [7156, 7156, 82.64]

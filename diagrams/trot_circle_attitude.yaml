@@ -11,7 +11,8 @@ mpc:
   dt: 0.05
   # Per-variant weights over the shared ones above (Scenario.with_controller): each
   # variant's own set from `qmpc tune` with one budget for all three (3 trials
-  # x 2 seeded perturbations, on its first 10 s; README, Tuning study).
+  # x 2 seeded perturbations, on its first 10 s;
+  # docs/studies.md, The tuning study).
   variants:
     proposed:  # objective 0.123 (shared weights: 0.123)
       w_p: [40, 40, 100]
