@@ -18,6 +18,7 @@ import dataclasses
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from importlib.resources import files
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load, yaml_load_typed
@@ -252,8 +253,9 @@ def robot_defaults_of(spec: RobotSpec, reference_class: type) -> dict:
 
 
 def scenarios_dir() -> Path:
-    """The repository's ``diagrams/`` folder holding the scenario files."""
-    return Path(__file__).resolve().parent.parent / "diagrams"
+    """The folder of the shipped scenario files: the package data ``drake_qmpc.scenarios``
+    (the repository's ``diagrams/`` in an editable install, a copy in a wheel)."""
+    return Path(str(files("drake_qmpc.scenarios")))
 
 
 def list_scenarios() -> dict[str, Path]:

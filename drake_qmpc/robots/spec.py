@@ -37,6 +37,7 @@ import dataclasses
 import os
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, distribution
+from importlib.resources import files
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump, yaml_load_typed
@@ -198,13 +199,13 @@ class RobotSpec:
 def models_dir() -> Path:
     """The folder of the robot YAMLs (and the paper's robot's URDF).
 
-    ``$DRAKE_QMPC_MODELS_DIR`` if set, else ``<repo>/models`` next to the package (the
-    editable install; a wheel does not ship ``models/``).
+    ``$DRAKE_QMPC_MODELS_DIR`` if set, else the package data ``drake_qmpc.models`` (the
+    repository's ``models/`` in an editable install, a copy in a wheel).
     """
     env = os.environ.get("DRAKE_QMPC_MODELS_DIR")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parent.parent.parent / "models"
+    return Path(str(files("drake_qmpc.models")))
 
 
 def list_robots() -> dict[str, Path]:
