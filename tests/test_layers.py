@@ -75,3 +75,11 @@ def test_a_circle_and_an_upward_arrow_are_seen(tmp_path, structure):
     assert s.circles() == [["core.a", "systems.b"]]
     assert s.upward() == [("core.a", "systems.b")]
     assert s.local_imports == [("systems.b", 2)]
+
+
+def test_the_drawing_and_its_figures(tmp_path, capsys, structure):
+    assert sys.modules["structure"].main(["--out", str(tmp_path / "structure")]) == 0
+    out = capsys.readouterr().out
+    assert "circles: 0" in out and "upward_arrows: 0" in out
+    dot = (tmp_path / "structure.dot").read_text()
+    assert dot.startswith("digraph") and '"systems.mpc" -> "core.' in dot
