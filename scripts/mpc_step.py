@@ -27,13 +27,14 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from drake_qmpc.core.centroidal import prediction_matrices, unpack_states
+from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
     LEG_NAMES,
     NOMINAL_BASE_HEIGHT,
     nominal_foot_positions_base,
 )
-from drake_qmpc.core.mpc_qp import GRAVITY, CentroidalMpcSolver, MpcConfig, MpcReference
+from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference
 from drake_qmpc.core.rigid_body import srb_rollout
 from drake_qmpc.core.so3 import rpy_to_rotation
 
@@ -89,7 +90,7 @@ def _main(args) -> int:
     p0 = np.array([0.0, 0.0, NOMINAL_BASE_HEIGHT])  # CoM at the base origin [m]
     feet = standing_feet(p0)
     schedule = np.ones((4, K), dtype=bool)  # all four feet in stance over the horizon
-    weight = -config.mass * GRAVITY[2]
+    weight = -config.mass * GRAVITY_W[2]
 
     # 1. Standing level at rest.
     mpc = CentroidalMpcSolver(config)

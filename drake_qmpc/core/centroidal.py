@@ -32,6 +32,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg.lapack import dtrtrs
 
+from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.mit_model import response_blocks, rpy_of_one
 from drake_qmpc.core.so3 import hat, rot_z
 
@@ -122,7 +123,7 @@ def prediction_matrices(
     dt: float,
     horizon: int,
     variant: str = "proposed",
-    gravity=(0.0, 0.0, -9.81),
+    gravity=GRAVITY_W,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Condensed linear prediction ``X = A f + b`` over the MPC horizon.
 

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.leg_kinematics import foothold_centers_base
 from drake_qmpc.core.profiles import quintic_smoothstep
@@ -70,7 +71,7 @@ class FootholdConfig:
     # Height of the flat ground, where footholds are placed [m].
     ground_height: float = 0.0
     # Magnitude of gravity in the centripetal term h / (2 g) [m/s^2].
-    gravity: float = 9.81
+    gravity: float = GRAVITY
 
     def validate(self) -> None:
         """Raise ValueError naming the first field out of range."""

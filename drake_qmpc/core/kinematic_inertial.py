@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.jit import jitable, njit, writable
 from drake_qmpc.core.layout import STATE, VectorLayout, state_block_starts
 from drake_qmpc.core.leg_kinematics import (
@@ -66,9 +67,6 @@ from drake_qmpc.core.model import LegInertia
 from drake_qmpc.core.sensors import imu_in_base
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 from drake_qmpc.core.torques import _leg_gravity, leg_gravity_constants
-
-#: Standard gravity [m/s^2] (the accelerometer's "1 g").
-GRAVITY = 9.81
 
 #: The filter's state vector (kept in the Context): the attitude quaternion R_WB (wxyz),
 #: the gyro bias in B [rad/s], the three per-axis KF states [p, v, p_F1..4] (x, y, z),

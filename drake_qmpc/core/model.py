@@ -26,6 +26,7 @@ from functools import cached_property
 
 import numpy as np
 
+from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.layout import VectorLayout, plant_state_layout
 from drake_qmpc.core.leg_kinematics import LEG_NAMES, LegGeometry
 from drake_qmpc.core.mpc_qp import INERTIA_SOURCES
@@ -73,7 +74,7 @@ class LegInertia:
     # [m], (4, 3, 3): coms[leg][stage] = (x, y, z). A massless stage's is (0, 0, 0).
     coms: tuple[_Rows3, ...]
     # The gravity field in the world frame [m/s^2] (the plant's).
-    gravity_W: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    gravity_W: tuple[float, float, float] = GRAVITY_W
 
     def __post_init__(self) -> None:
         m = np.asarray(self.masses, dtype=float)

@@ -37,13 +37,12 @@ from drake_qmpc.core.centroidal import (
     prediction_factors,
     prediction_matrices,
 )
+from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.friction import friction_pyramid, friction_violation, tangent_basis
 from drake_qmpc.core.mit_model import rpy_of
 from drake_qmpc.core.overlays import apply_overlay, overlay_class, validate_overlays
 from drake_qmpc.core.qp_backends import QpData, QpOptions, check_backend, make_backend
 from drake_qmpc.core.so3 import log_so3
-
-GRAVITY = (0.0, 0.0, -9.81)
 
 #: The values of ``MpcConfig.inertia_source`` (drake_qmpc.core.model.INERTIA_SOURCES).
 INERTIA_SOURCES = ("table", "composite", "base")
@@ -327,7 +326,7 @@ def mit_rpy_reference(R_ref: np.ndarray, R0: np.ndarray) -> np.ndarray:
 
 
 def static_forces(schedule, mass: float, f_min: float, f_max: float,
-                  gravity=GRAVITY) -> np.ndarray:
+                  gravity=GRAVITY_W) -> np.ndarray:
     """Weight spread evenly over the stance feet at every step, (K, n_feet, 3) [N]."""
     schedule = np.asarray(schedule, dtype=bool)
     n_feet, K = schedule.shape
@@ -364,7 +363,7 @@ class CentroidalMpcSolver:
         ValueError: a bad configuration field, or a backend that is not installed.
     """
 
-    def __init__(self, config: MpcConfig, *, gravity=GRAVITY, normal=(0.0, 0.0, 1.0)):
+    def __init__(self, config: MpcConfig, *, gravity=GRAVITY_W, normal=(0.0, 0.0, 1.0)):
         config.validate()
         self.config = config
         self.gravity = np.asarray(gravity, dtype=float)

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.so3 import exp_so3, log_so3
 
 
-def srb_derivatives(mass, inertia_body, state, forces, feet, gravity=(0.0, 0.0, -9.81)):
+def srb_derivatives(mass, inertia_body, state, forces, feet, gravity=GRAVITY_W):
     """Time derivatives of (p, v, R, w) under contact forces at fixed points.
 
     Args:
@@ -36,7 +37,7 @@ def srb_derivatives(mass, inertia_body, state, forces, feet, gravity=(0.0, 0.0, 
 
 
 def srb_rollout(mass, inertia_body, p0, v0, R0, w0, forces, feet, dt, substeps=200,
-                gravity=(0.0, 0.0, -9.81)):
+                gravity=GRAVITY_W):
     """RK4 rollout of the single rigid body with forces held constant over each step.
 
     Args:

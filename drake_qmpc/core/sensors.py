@@ -39,8 +39,10 @@ import numpy as np
 from drake_qmpc.core.jit import jitable, njit
 from drake_qmpc.core.so3 import quat_exp, quat_mul, rpy_to_rotation
 
-#: Standard gravity [m/s^2] (the datasheets' g).
-G0 = 9.80665
+#: Standard gravity g_n [m/s^2]: the unit ``g`` of the IMU datasheets' accelerometer
+#: figures (ug/sqrt(Hz), mg), not the simulated world's gravity
+#: (:data:`drake_qmpc.core.constants.GRAVITY`).
+STANDARD_GRAVITY = 9.80665
 
 #: Random streams of the sensors (the second entry of a sample's seed).
 STREAM_IMU, STREAM_ENCODER, STREAM_TORQUE, STREAM_MOCAP, STREAM_IMU_BIAS = 1, 2, 3, 4, 5
@@ -117,7 +119,7 @@ class ImuConfig:
     # Sample rate [Hz] (the estimator's 500 Hz).
     rate_hz: float = 500.0
     # Accelerometer noise density [(m/s^2)/sqrt(Hz)] (BMI088: 175 ug/sqrt(Hz)).
-    accel_noise_density: float = 175e-6 * G0
+    accel_noise_density: float = 175e-6 * STANDARD_GRAVITY
     # Accelerometer bias random walk [(m/s^3)/sqrt(Hz)].
     accel_bias_random_walk: float = 2e-4
     # Constant accelerometer bias in the IMU frame [m/s^2] (~2-3 mg left after a

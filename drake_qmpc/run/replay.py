@@ -42,6 +42,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.leg_kinematics import LEG_NAMES
 from drake_qmpc.robots.loading import AddQuadruped
 from drake_qmpc.run.logs import Logs, select_columns
@@ -342,7 +343,7 @@ def _record_track(meshcat, scene: _TrackScene, times: np.ndarray, offset: float,
                   forces: bool) -> None:
     """The track's frames at ``times`` [s]: the robot, its marker, its ghost, its arrows."""
     marker_z = 1.6 * model0.nominal_base_height
-    weight = model0.mass * 9.81
+    weight = model0.mass * GRAVITY
     length_per_newton = 2.0 * model0.nominal_base_height / weight  # m g / 2 -> one height
     idx = _nearest(scene.t, times)
     ref_idx = _nearest(scene.ref[0], times) if scene.ref is not None else None

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.kinematic_inertial import (
     FILTER_STATE,
-    GRAVITY,
     KinematicInertialConfig,
     KinematicInertialFilter,
     Measurements,

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from drake_qmpc.core.kinematic_inertial import GRAVITY
+from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.leg_kinematics import foot_positions_and_jacobians
 from drake_qmpc.core.so3 import rpy_to_rotation
