@@ -146,12 +146,12 @@ class Scenario:
 
     def with_controller(self, controller: str) -> "Scenario":
         """The scenario as ``controller`` (an MPC variant) runs it: ``mpc.variant`` set and
-        the variant's overlays ``mpc.variants.<v>`` and ``torque.variants.<v>`` applied over
-        the shared ``mpc`` and ``torque``, with no overlays left (so its YAML dump records
+        the variant's settings ``mpc.variants.<v>`` and ``torque.variants.<v>`` applied over
+        the shared ``mpc`` and ``torque``, with no variants left (so its YAML dump records
         the values used).
 
         Raises:
-            ConfigError: an unknown controller; a bad value in its overlays (named by its
+            ConfigError: an unknown controller; a bad value in its settings (named by its
                 path, e.g. ``mpc.variants.mit.w_p``).
         """
         if controller not in CONTROLLERS:
@@ -303,8 +303,8 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None,
             robot_name = raw["robot"] = str(candidate.resolve())
     spec = load_robot_spec(robot_name)
     check_robot_defaults(spec)
-    overlay = robot_defaults_of(spec, _reference_class(raw.get("reference")))
-    values = merged(overlay, raw)
+    defaults = robot_defaults_of(spec, _reference_class(raw.get("reference")))
+    values = merged(defaults, raw)
     try:
         scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(values),
                                    defaults=Scenario())

@@ -39,7 +39,7 @@ def test_with_controller_lays_the_variant_over_the_shared_sections(tmp_path):
     assert convex.torque.kd_stance == [1, 1, 1]
     assert proposed.mpc == sc.mpc.resolved("proposed")
     assert proposed.mpc.w_theta == sc.mpc.w_theta and proposed.mpc.f_max == sc.mpc.f_max
-    # The shared scenario is not modified; the resolved one has no overlays left.
+    # The shared scenario is not modified; the resolved one has no variants left.
     assert sc.mpc.w_p == [40, 40, 100] and set(sc.mpc.variants) == {"mit", "convex"}
     assert mit.mpc.variants == {} and mit.torque.variants == {}
     # What a run records: the resolved values, which load back to the same configuration.
@@ -61,7 +61,7 @@ def test_overlays_deep_merge_over_the_file(tmp_path):
     convex = sc.with_controller("convex")
     assert convex.mpc.w_theta == [1, 2, 3] and convex.mpc.horizon == 8
     base = load_scenario("trot_in_place")
-    # The file's own overlays of other variants are kept (merged key by key).
+    # The file's own settings of other variants are kept (merged key by key).
     assert sc.mpc.variants.get("mit") == base.mpc.variants.get("mit")
     assert sc.with_controller("proposed").mpc == dataclasses.replace(
         base.with_controller("proposed").mpc, horizon=8)

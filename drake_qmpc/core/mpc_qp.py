@@ -40,9 +40,13 @@ from drake_qmpc.core.centroidal import (
 from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.friction import friction_pyramid, friction_violation, tangent_basis
 from drake_qmpc.core.mit_model import rpy_of
-from drake_qmpc.core.overlays import apply_overlay, overlay_class, validate_overlays
 from drake_qmpc.core.qp_backends import QpData, QpOptions, check_backend, make_backend
 from drake_qmpc.core.so3 import log_so3
+from drake_qmpc.core.variant_settings import (
+    apply_variant_settings,
+    validate_variant_settings,
+    variant_settings_class,
+)
 
 #: The values of ``MpcConfig.inertia_source`` (drake_qmpc.core.model.INERTIA_SOURCES).
 INERTIA_SOURCES = ("table", "composite", "base")
@@ -51,7 +55,7 @@ INERTIA_SOURCES = ("table", "composite", "base")
 @dataclass
 class MpcParams:
     """Parameters of the centroidal MPC (model of Table I, weights of (30), QP options);
-    :class:`MpcConfig` adds the per-variant overlays."""
+    :class:`MpcConfig` adds the per-variant settings."""
 
     # Linearization: "proposed" (the paper), "convex" (MIT convex MPC, ref. [36], as the
     # paper describes it) or "mit" (MIT Cheetah-Software's code: rpy state, cost on rpy).
@@ -142,12 +146,13 @@ class MpcParams:
 
 #: A partial MpcParams (every field but ``variant`` and ``qp``, None = not set): one
 #: variant's own weights, bounds or model settings over the shared ones.
-MpcOverlay = overlay_class(MpcParams, "MpcOverlay", exclude=("variant", "qp"))
+MpcVariantSettings = variant_settings_class(MpcParams, "MpcVariantSettings",
+                                            exclude=("variant", "qp"))
 
 
 @dataclass
 class MpcConfig(MpcParams):
-    """Parameters of the centroidal MPC, with per-variant overlays.
+    """Parameters of the centroidal MPC, with per-variant settings.
 
     In a scenario YAML::
 
@@ -159,25 +164,25 @@ class MpcConfig(MpcParams):
     :meth:`resolved` gives the configuration one variant runs with.
     """
 
-    # Per-variant overlays: variant name -> the MpcParams fields that variant uses instead
-    # of the shared ones above (Scenario.with_controller applies them).
-    variants: dict[str, MpcOverlay] = field(default_factory=dict)
+    # Per-variant settings: variant name -> the MpcParams fields that variant uses
+    # instead of the shared ones above (Scenario.with_controller applies them).
+    variants: dict[str, MpcVariantSettings] = field(default_factory=dict)
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field (``variants.mit.w_p ...`` for one of
-        an overlay)."""
+        a variant's settings)."""
         super().validate()
-        validate_overlays(self, MpcParams, VARIANTS)
+        validate_variant_settings(self, MpcParams, VARIANTS)
 
     def resolved(self, variant: str) -> "MpcConfig":
-        """The configuration of ``variant``: its overlay over the shared fields, with
-        ``variant`` set and no overlays left (what a run records in its scenario.yaml)."""
+        """The configuration of ``variant``: its settings over the shared fields, with
+        ``variant`` set and no variants left (what a run records in its scenario.yaml)."""
         if variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
-        overlay = self.variants.get(variant)
-        if overlay is None:
+        settings = self.variants.get(variant)
+        if settings is None:
             return dataclasses.replace(self, variant=variant, variants={})
-        return apply_overlay(self, overlay, variant=variant, variants={})
+        return apply_variant_settings(self, settings, variant=variant, variants={})
 
 
 def _read_only(*arrays) -> None:

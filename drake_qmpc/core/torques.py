@@ -15,8 +15,12 @@ from drake_qmpc.core.leg_kinematics import (
     foot_positions_and_jacobians,
 )
 from drake_qmpc.core.model import LegInertia
-from drake_qmpc.core.overlays import apply_overlay, overlay_class, validate_overlays
 from drake_qmpc.core.so3 import quat_to_rotation_floats
+from drake_qmpc.core.variant_settings import (
+    apply_variant_settings,
+    validate_variant_settings,
+    variant_settings_class,
+)
 
 _Q_REF, _QD_REF = LEG_REFERENCE.q_ref.start, LEG_REFERENCE.qd_ref.start
 _P_FOOT, _V_FOOT = LEG_REFERENCE.p_foot.start, LEG_REFERENCE.v_foot.start
@@ -28,7 +32,7 @@ class TorqueParams:
     """Gains of the joint PD (7), the swing-leg impedance and the output limits.
 
     Per-joint values are [abad, hip pitch, knee], the same for every leg.
-    :class:`TorqueGains` adds the per-variant overlays.
+    :class:`TorqueGains` adds the per-variant settings.
     """
 
     # Update period of the zero-order-held torque [s] (500 Hz; 0.001 for 1 kHz).
@@ -70,28 +74,28 @@ class TorqueParams:
 
 
 #: A partial TorqueParams (None = not set): one MPC variant's own gains. (``effort_limit:
-#: null`` reads as "not set": an overlay cannot reset it to the model's limits.)
-TorqueOverlay = overlay_class(TorqueParams, "TorqueOverlay")
+#: null`` reads as "not set": a variant's settings cannot reset it to the model's limits.)
+TorqueVariantSettings = variant_settings_class(TorqueParams, "TorqueVariantSettings")
 
 
 @dataclass
 class TorqueGains(TorqueParams):
-    """:class:`TorqueParams` with per-variant overlays (``torque.variants: {mit: {kd_stance:
+    """:class:`TorqueParams` with per-variant settings (``torque.variants: {mit: {kd_stance:
     [...]}}`` in a scenario YAML); :meth:`resolved` gives the gains one variant runs with."""
 
-    # Per-variant overlays: MPC variant name -> the gains it uses instead of the shared ones.
-    variants: dict[str, TorqueOverlay] = field(default_factory=dict)
+    # Per-variant settings: MPC variant name -> the gains it uses instead of the shared ones.
+    variants: dict[str, TorqueVariantSettings] = field(default_factory=dict)
 
     def validate(self) -> None:
         super().validate()
-        validate_overlays(self, TorqueParams, VARIANTS)
+        validate_variant_settings(self, TorqueParams, VARIANTS)
 
     def resolved(self, variant: str) -> "TorqueGains":
-        """The gains of ``variant``: its overlay over the shared ones, no overlays left."""
-        overlay = self.variants.get(variant)
-        if overlay is None:
+        """The gains of ``variant``: its settings over the shared ones, no variants left."""
+        settings = self.variants.get(variant)
+        if settings is None:
             return dataclasses.replace(self, variants={})
-        return apply_overlay(self, overlay, variants={})
+        return apply_variant_settings(self, settings, variants={})
 
 
 def leg_gravity_torques(q12, g_B, inertia: LegInertia, geom: LegGeometry) -> list[float]:
