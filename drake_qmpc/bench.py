@@ -7,7 +7,7 @@ Two parts:
    cruise; ``stand``: of ``stand_attitude.yaml``, standing while the attitude reference
    moves) gives consecutive robot states at the MPC's 100 Hz. For every horizon K, the
    MPC command of each state is rebuilt as the ``ReferenceGenerator`` builds it, and for
-   every variant and QP backend a fresh :class:`~drake_qmpc.core.mpc_qp.CentroidalMpcSolver`
+   every variant and QP backend a fresh :class:`~drake_qmpc.core.mpc_solver.CentroidalMpcSolver`
    runs the whole sequence in order (so warm starts see what they see in the loop). Each
    call is timed whole (state and reference in, prediction, QP assembly, solve, forces
    out), and its forces are compared with a high-accuracy Clarabel solve of the same QP.
@@ -164,7 +164,7 @@ def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str
     conditions). Without that polish Clarabel itself is ~1 N off at K = 40 (objective
     ~1e6, Hessian condition ~1e8; measured KKT residual 4e-4 against DAQP's 1e-9).
     Instances where even it falls back are left out."""
-    from drake_qmpc.core.mpc_qp import CentroidalMpcSolver
+    from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
     from drake_qmpc.core.qp_backends import QpOptions
 
     qp = dataclasses.replace(seq.scenario.mpc.qp, clarabel_tol=1e-10, refine=True)
@@ -182,7 +182,7 @@ def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str
 def time_mpc_row(seq: RecordedSequence, instances: list[tuple], variant: str, horizon: int,
                  backend: str, refs: dict[int, np.ndarray], budget_s: float) -> dict:
     """Run the whole sequence through a fresh solver, timing every update."""
-    from drake_qmpc.core.mpc_qp import CentroidalMpcSolver
+    from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
 
     solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, backend))
     # Untimed: one instance per contact count, so the once-per-size setup (Drake builds a

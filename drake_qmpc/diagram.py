@@ -35,7 +35,7 @@ from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import Gait, gait_index
 from drake_qmpc.core.layout import log_layouts
 from drake_qmpc.core.model import QuadrupedModel
-from drake_qmpc.core.mpc_qp import MpcConfig
+from drake_qmpc.core.mpc_config import MpcConfig
 from drake_qmpc.core.sensors import delay_steps
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.loading import AddQuadruped, SetStandingState

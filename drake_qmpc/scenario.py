@@ -32,7 +32,7 @@ from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
 from drake_qmpc.core.experiments import ReferenceParams, StandParams, make_reference
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
-from drake_qmpc.core.mpc_qp import MpcConfig
+from drake_qmpc.core.mpc_config import MpcConfig
 from drake_qmpc.core.sensors import LatencyConfig, SensorsConfig
 from drake_qmpc.core.torques import TorqueGains
 from drake_qmpc.errors import ConfigError

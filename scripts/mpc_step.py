@@ -34,7 +34,9 @@ from drake_qmpc.core.leg_kinematics import (
     NOMINAL_BASE_HEIGHT,
     nominal_foot_positions_base,
 )
-from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference
+from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.mpc_qp import MpcReference
+from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
 from drake_qmpc.core.rigid_body import srb_rollout
 from drake_qmpc.core.so3 import rpy_to_rotation
 

@@ -6,7 +6,7 @@ import pytest
 from drake_qmpc.core.command import CommandStep, CommandTimelineParams
 from drake_qmpc.core.gait import GAIT_NAMES, GAIT_TABLE
 from drake_qmpc.core.layout import COMMAND, SOLVE_INFO, STATE
-from drake_qmpc.core.mpc_qp import MpcConfig
+from drake_qmpc.core.mpc_config import MpcConfig
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
 from drake_qmpc.run.metrics import velocity_from_logs
 from drake_qmpc.scenario import Scenario

@@ -29,7 +29,7 @@ import numpy as np
 from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.layout import VectorLayout, plant_state_layout
 from drake_qmpc.core.leg_kinematics import LEG_NAMES, LegGeometry
-from drake_qmpc.core.mpc_qp import INERTIA_SOURCES
+from drake_qmpc.core.mpc_config import INERTIA_SOURCES
 
 __all__ = ["LegInertia", "LegModel", "QuadrupedModel"]
 

@@ -7,15 +7,9 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.layout import CONTACT_FORCES, SOLVE_INFO, STATE, VectorLayout
-from drake_qmpc.core.mpc_qp import (
-    CentroidalMpcSolver,
-    MpcCommand,
-    MpcConfig,
-    MpcReference,
-    MpcSolution,
-    com_reference,
-    com_state,
-)
+from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.mpc_qp import MpcCommand, MpcReference, MpcSolution, com_reference, com_state
+from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
 

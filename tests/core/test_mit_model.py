@@ -15,12 +15,9 @@ from scipy.linalg import expm
 
 from drake_qmpc.core.centroidal import prediction_matrices, unpack_states
 from drake_qmpc.core.mit_model import continuous_model, discretize, rpy_of
-from drake_qmpc.core.mpc_qp import (
-    CentroidalMpcSolver,
-    MpcConfig,
-    MpcReference,
-    mit_rpy_reference,
-)
+from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.mpc_qp import MpcReference, mit_rpy_reference
+from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
 from drake_qmpc.core.so3 import rotation_to_rpy, rpy_to_rotation
 
 # Our layout [p, v, Theta, omega] from MIT's 13-state [rpy, p, omega, v, g].

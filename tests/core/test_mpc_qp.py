@@ -1,195 +1,50 @@
+"""The MPC's QP (core/mpc_qp.py): its assembly against the dense formulas of (30), the
+CoM's state and reference from the base's."""
+
 import numpy as np
-import pytest
 
-from drake_qmpc.core.centroidal import prediction_matrices
-from drake_qmpc.core.friction import friction_pyramid, friction_violation
-from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, MpcConfig, MpcReference
-from drake_qmpc.core.qp_backends import QpOptions
-from drake_qmpc.core.so3 import rpy_to_rotation
-from tests.conftest import qp_of_schedule
-
-K = 10
-
-
-def standing_reference(height=0.3, K=K):
-    return MpcReference(p=np.tile([0, 0, height], (K, 1)), v=np.zeros((K, 3)),
-                        R=np.tile(np.eye(3), (K, 1, 1)), w=np.zeros((K, 3)))
+from drake_qmpc.core.friction import friction_pyramid
+from drake_qmpc.core.mpc_qp import (
+    MpcReference,
+    assemble_qp,
+    com_reference,
+    com_state,
+    constraint_rows,
+    stance_columns,
+)
+from drake_qmpc.core.so3 import exp_so3, rpy_to_rotation
 
 
-def trot_schedule(K=K):
-    s = np.zeros((4, K), dtype=bool)
-    s[[0, 3], : K // 2] = True
-    s[[1, 2], K // 2:] = True
-    return s
+def test_stance_columns_pick_the_stance_feet_forces_step_by_step():
+    schedule = np.array([[1, 0], [0, 1], [1, 1], [0, 0]], bool)  # (n_feet, K)
+    # f is k outer, foot inner, axis innermost: step 0 feet 0, 2; step 1 feet 1, 2.
+    np.testing.assert_array_equal(stance_columns(schedule),
+                                  [0, 1, 2, 6, 7, 8, 15, 16, 17, 18, 19, 20])
 
 
-@pytest.mark.parametrize("variant", ["proposed", "convex"])
-def test_standstill_four_feet_carries_weight(robot, variant):
-    cfg = MpcConfig(variant=variant, mass=robot["mass"])
-    mpc = CentroidalMpcSolver(cfg)
-    sol = mpc.solve(np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
-                    np.ones((4, K), bool), standing_reference())
-    assert not sol.fallback and sol.status.startswith("solved")
-    weight = robot["mass"] * 9.81
-    total = sol.forces[0].sum(axis=0)
-    assert total[2] == pytest.approx(weight, rel=0.01)
-    np.testing.assert_allclose(total[:2], 0.0, atol=0.5)
-    # By symmetry each foot carries a quarter.
-    np.testing.assert_allclose(sol.forces[0, :, 2], weight / 4, rtol=0.02)
-    assert friction_violation(sol.forces, np.ones((K, 4), bool), cfg.mu, f_min=cfg.f_min,
-                              f_max=cfg.f_max) == 0.0
-    assert sol.solve_time_s > 0 and sol.n_vars == 12 * K
-    assert np.all(np.isfinite(sol.states)) and sol.states.shape == (K, 12)
-
-
-def test_trot_swing_feet_get_exactly_zero_and_faces_hold(robot):
-    cfg = MpcConfig(mass=robot["mass"], f_max=100.0)
-    mpc = CentroidalMpcSolver(cfg)
-    sched = trot_schedule()
-    p = np.tile([0.0, 0.0, 0.3], (K, 1))
-    p[:, 0] = 0.5 * 0.05 * np.arange(1, K + 1)
-    ref = MpcReference(p=p, v=np.tile([0.5, 0.0, 0.0], (K, 1)), R=np.tile(np.eye(3), (K, 1, 1)),
-                       w=np.zeros((K, 3)))
-    sol = mpc.solve(np.array([0, 0, 0.29]), np.array([0.2, 0, 0]),
-                    rpy_to_rotation([0.05, -0.03, 0.1]), np.array([0.1, 0, 0.2]),
-                    robot["feet"], sched, ref)
-    assert not sol.fallback
-    assert np.all(sol.forces[~sched.T] == 0.0)
-    assert sol.n_vars == 3 * sched.sum()
-    stance = sol.forces[sched.T]
-    # Every pyramid face and both bounds, checked row by row.
-    assert np.all(np.abs(stance[:, 0]) <= cfg.mu * stance[:, 2] + 1e-6)
-    assert np.all(np.abs(stance[:, 1]) <= cfg.mu * stance[:, 2] + 1e-6)
-    assert np.all(stance[:, 2] >= cfg.f_min - 1e-9) and np.all(stance[:, 2] <= cfg.f_max + 1e-9)
-    # Pushing forward: the plan accelerates the body in +x on average.
-    assert sol.forces[:, :, 0].sum() > 0
-
-
-def test_qp_matches_unconstrained_closed_form_when_constraints_inactive(robot):
-    """With loose bounds and an interior optimum, OSQP must find H^-1 g."""
-    cfg = MpcConfig(mass=robot["mass"], mu=5.0, f_min=0.0, f_max=1e4,
-                    qp=QpOptions(osqp_eps_abs=1e-7, osqp_eps_rel=1e-7))
-    mpc = CentroidalMpcSolver(cfg)
-    p0, v0, R0, w0 = np.array([0, 0, 0.28]), np.zeros(3), np.eye(3), np.zeros(3)
-    sched = np.ones((4, K), bool)
-    ref = standing_reference()
-    sol = mpc.solve(p0, v0, R0, w0, robot["feet"], sched, ref)
-    A, b = prediction_matrices(cfg.mass, np.diag(cfg.inertia), p0, v0, R0, w0, robot["feet"],
-                               cfg.dt, K)
-    N, bf = friction_pyramid(cfg.mu, (0, 0, 1), cfg.f_min, cfg.f_max)
-    qp = qp_of_schedule(A, b, mpc.reference_vector(ref, R0), cfg.state_weights(),
-                     np.asarray(cfg.w_f), sched, N, bf)
-    x_star = np.linalg.solve(qp.H, -qp.g)
-    assert np.all(qp.C @ x_star <= qp.d)  # the closed form is feasible: constraints inactive
-    np.testing.assert_allclose(sol.forces.reshape(-1), x_star, atol=0.05)
-
-
-def test_no_stance_foot_gives_flagged_fallback_not_exception(robot):
-    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
-    sol = mpc.solve(np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
-                    np.zeros((4, K), bool), standing_reference())
-    assert sol.fallback and "no_stance_foot" in sol.status
-    assert np.all(sol.forces == 0.0) and np.all(np.isfinite(sol.forces))
-
-
-def test_failed_solve_falls_back_to_shifted_previous_plan(robot):
-    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
-    args = (np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
-            np.ones((4, K), bool), standing_reference())
-    good = mpc.solve(*args)
-    bad = mpc.solve(*args, previous=good, inject_failure=True)
-    assert bad.fallback and "injected_failure" in bad.status and "shifted" in bad.status
-    np.testing.assert_allclose(bad.forces[:-1], good.forces[1:])
-    # A second failure shifts the fallback plan on; without a previous plan: static.
-    worse = mpc.solve(*args, previous=bad, inject_failure=True)
-    np.testing.assert_allclose(worse.forces[:-2], good.forces[2:])
-    static = mpc.solve(*args, inject_failure=True)
-    assert "static" in static.status
-    np.testing.assert_allclose(static.forces[..., 2], robot["mass"] * 9.81 / 4)
-    assert not mpc.solve(*args, previous=bad).fallback
-
-
-def test_solver_keeps_no_memory(robot):
-    """The same inputs give the same plan, whatever was solved before with this object."""
-    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
-    args = (np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
-            trot_schedule(), standing_reference())
-    first = mpc.solve(*args)
-    mpc.solve(np.array([0.1, 0, 0.25]), np.ones(3), np.eye(3), np.zeros(3), robot["feet"],
-              np.ones((4, K), bool), standing_reference(0.35), inject_failure=True)
-    again = mpc.solve(*args)
-    np.testing.assert_array_equal(again.forces, first.forces)
-    assert again.status == first.status
-    with pytest.raises(ValueError, match="read-only"):
-        again.forces[0, 0, 0] = 1.0  # a plan is immutable
-
-
-def test_nonfinite_state_gives_static_fallback(robot):
-    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
-    sched = trot_schedule()
-    sol = mpc.solve(np.array([0, np.nan, 0.3]), np.zeros(3), np.eye(3), np.zeros(3),
-                    robot["feet"], sched, standing_reference())
-    assert sol.fallback and "invalid_input" in sol.status and "p0" in sol.status
-    assert np.all(np.isfinite(sol.forces))
-    np.testing.assert_allclose(sol.forces[0].sum(0)[2], robot["mass"] * 9.81)
-    assert np.all(sol.forces[~sched.T] == 0)
-
-
-def test_config_validation_names_field():
-    with pytest.raises(ValueError, match="variant"):
-        CentroidalMpcSolver(MpcConfig(variant="nonlinear"))
-    with pytest.raises(ValueError, match="w_theta"):
-        CentroidalMpcSolver(MpcConfig(w_theta=[1.0, 2.0]))
-    with pytest.raises(ValueError, match="f_min"):
-        CentroidalMpcSolver(MpcConfig(f_min=10.0, f_max=5.0))
-
-
-def test_schedule_shape_checked(robot):
-    mpc = CentroidalMpcSolver(MpcConfig())
-    with pytest.raises(ValueError, match="schedule"):
-        mpc.solve(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
-                  np.ones((4, 3), bool), standing_reference())
-
-
-def test_plan_states_are_the_prediction_of_its_forces(robot):
-    cfg = MpcConfig(mass=robot["mass"])
-    mpc = CentroidalMpcSolver(cfg)
-    sched = trot_schedule()
-    p0, v0, R0, w0 = (np.array([0.01, 0, 0.29]), np.array([0.2, 0, 0]),
-                      rpy_to_rotation([0.05, -0.03, 0.1]), np.array([0.1, 0, 0.2]))
-    sol = mpc.solve(p0, v0, R0, w0, robot["feet"], sched, standing_reference())
-    A, b = prediction_matrices(cfg.mass, np.diag(cfg.inertia), p0, v0, R0, w0, robot["feet"],
-                               cfg.dt, K)
-    np.testing.assert_allclose(sol.states.reshape(-1), A @ sol.forces.reshape(-1) + b,
-                               rtol=1e-12, atol=1e-12)
-    assert sol.n_constraints == 6 * sched.sum()
-
-
-def test_bad_rotation_names_r0(robot):
-    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
-    sol = mpc.solve(np.array([0, 0, 0.3]), np.zeros(3), 2 * np.eye(3), np.zeros(3),
-                    robot["feet"], trot_schedule(), standing_reference())
-    assert sol.fallback and "R0" in sol.status
-
-
-def test_warm_start_is_the_previous_plan(robot):
-    """The backend is given the previous plan's forces at this QP's stance columns (solves
-    at 100 Hz against a 0.05 s step: the plan as it is, not shifted), and none without."""
-    args = (np.array([0, 0, 0.3]), np.zeros(3), np.eye(3), np.zeros(3), robot["feet"],
-            np.ones((4, K), bool), standing_reference())
-    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
-    guesses = []
-    solve = mpc.backend.solve
-    mpc.backend.solve = lambda qp, guess=None: guesses.append(guess) or solve(qp, guess)
-    plan = mpc.solve(*args)
-    mpc.solve(*args, previous=plan)
-    assert guesses[0] is None
-    np.testing.assert_array_equal(guesses[1], plan.forces.reshape(-1))
+def test_assembly_is_the_dense_qp_on_the_stance_columns():
+    """H = 2 (A_s^T W A_s + W_f), g = 2 A_s^T W (b - x_ref), and (5) once per stance foot."""
+    rng = np.random.default_rng(3)
+    K, n_feet = 3, 4
+    schedule = rng.random((n_feet, K)) < 0.6
+    columns = stance_columns(schedule)
+    n = len(columns) // 3
+    A = rng.normal(size=(12 * K, 3 * n_feet * K))
+    b, x_ref = rng.normal(size=12 * K), rng.normal(size=12 * K)
+    w, w_f = rng.random(12 * K) + 0.1, np.tile([1e-4, 2e-4, 3e-4], n)
+    N, bf = friction_pyramid(0.5, (0.0, 0.0, 1.0), 1.0, 160.0)
+    C, d = constraint_rows(N, bf, n)
+    qp = assemble_qp(A[:, columns], b, x_ref, w, w_f, C, d, columns)
+    As = A[:, columns]
+    np.testing.assert_allclose(qp.H, 2 * (As.T @ np.diag(w) @ As + np.diag(w_f)), rtol=1e-12)
+    np.testing.assert_array_equal(qp.H, qp.H.T)
+    np.testing.assert_allclose(qp.g, 2 * As.T @ np.diag(w) @ (b - x_ref), rtol=1e-12)
+    f = rng.normal(size=(n, 3))
+    np.testing.assert_allclose(C @ f.reshape(-1) - d, np.concatenate([N.T @ fi - bf for fi in f]))
+    assert qp.columns is columns and C.shape == (6 * n, 3 * n)
 
 
 def test_com_state_and_reference_of_a_point_fixed_in_the_base():
-    from drake_qmpc.core.mpc_qp import com_reference, com_state
-
     R = rpy_to_rotation([0.2, -0.1, 0.7])
     c_B = np.array([0.01, -0.02, -0.05])
     w = np.array([0.3, -0.2, 0.5])
@@ -197,7 +52,6 @@ def test_com_state_and_reference_of_a_point_fixed_in_the_base():
     np.testing.assert_allclose(p, [1.0, 2.0, 0.3] + R @ c_B)
     # The velocity is the derivative of p_WB + R c_B along R' = hat(w) R.
     h = 1e-7
-    from drake_qmpc.core.so3 import exp_so3
     p_h, _ = com_state(np.array([1.0, 2.0, 0.3]) + h * np.array([0.1, 0.0, 0.0]), [0, 0, 0],
                        exp_so3(h * w) @ R, w, c_B)
     np.testing.assert_allclose(v, (p_h - p) / h, atol=1e-6)
@@ -210,10 +64,3 @@ def test_com_state_and_reference_of_a_point_fixed_in_the_base():
         np.testing.assert_allclose(shifted.p[k], pk)
         np.testing.assert_allclose(shifted.v[k], vk)
     assert shifted.R is ref.R and shifted.w is ref.w
-
-
-def test_config_com_fields_named():
-    with pytest.raises(ValueError, match="com must be"):
-        MpcConfig(com="feet").validate()
-    with pytest.raises(ValueError, match="com_B"):
-        MpcConfig(com_B=[0.0, 0.0]).validate()

@@ -7,11 +7,9 @@ from drake_qmpc.core import qp_backends
 from drake_qmpc.core.centroidal import prediction_matrices
 from drake_qmpc.core.friction import friction_pyramid
 from drake_qmpc.core.gait import Gait, GaitConfig
-from drake_qmpc.core.mpc_qp import (
-    CentroidalMpcSolver,
-    MpcConfig,
-    MpcReference,
-)
+from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.mpc_qp import MpcReference
+from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
 from drake_qmpc.core.qp_backends import (
     BACKENDS,
     QpData,

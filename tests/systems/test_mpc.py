@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.friction import friction_violation
-from drake_qmpc.core.mpc_qp import MpcCommand, MpcConfig, MpcReference
+from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.mpc_qp import MpcCommand, MpcReference
 from drake_qmpc.systems.mpc import CentroidalMpc
 from tests.systems.conftest import standing_state
 
@@ -72,7 +73,8 @@ def test_plan_and_counters_live_in_the_context(plant_and_context):
 
 def test_the_mpc_plans_about_its_com_not_the_base_origin(plant_and_context):
     """With com_B set, one solve equals the core's solve of the CoM's state and reference."""
-    from drake_qmpc.core.mpc_qp import CentroidalMpcSolver, com_reference, com_state
+    from drake_qmpc.core.mpc_qp import com_reference, com_state
+    from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
     from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 
     plant, pctx = plant_and_context
