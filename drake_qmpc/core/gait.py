@@ -19,11 +19,12 @@ Two rules make the schedule usable from a standing start:
   ``start_time``).
 
 At the exact instant of an event the foot is already in its new state (stance at a
-touchdown, swing at a lift-off). Phases within ``_EPS`` of an event count as past it, so
+touchdown, swing at a lift-off). Phases within ``PHASE_TOLERANCE`` of an event count as past it, so
 step times built as ``t + k * dt`` in floating point land on the intended side.
 
 Legs are ordered FL, FR, RL, RR throughout
-(:data:`drake_qmpc.core.leg_kinematics.LEG_NAMES`).
+(:data:`drake_qmpc.core.leg_kinematics.LEG_NAMES`). A switch from one gait to another is
+:mod:`drake_qmpc.core.gait_switch`'s.
 """
 
 
@@ -90,8 +91,8 @@ def gait_index(name: str) -> int:
     except ValueError:
         raise ValueError(f"unknown gait {name!r}; known: {', '.join(GAIT_NAMES)}") from None
 
-# Tolerance on phases [cycles]: events closer than this count as having happened.
-_EPS = 1e-9
+#: Tolerance on phases [cycles]: events closer than this count as having happened.
+PHASE_TOLERANCE = 1e-9
 # Arrays of times up to this size are remembered by Gait.evaluate (an MPC horizon).
 _MEMO_MAX_TIMES = 64
 
@@ -322,7 +323,7 @@ class Gait:
         t = np.asarray(t, dtype=float)[..., None]
         tau = np.maximum(t - c, 0.0)  # the clock is frozen before its start
         cycles = tau / T + self._offsets
-        phase = np.clip(cycles - np.floor(cycles + _EPS), 0.0, 1.0 - _EPS)
+        phase = np.clip(cycles - np.floor(cycles + PHASE_TOLERANCE), 0.0, 1.0 - PHASE_TOLERANCE)
         shape = phase.shape
 
         if self._static:
@@ -337,18 +338,18 @@ class Gait:
         # hold time is skipped (the foot stays down).
         lift0 = c + (duty - self._offsets) * T  # n = 0
         hold = self._hold
-        n_last = np.floor((t - lift0) / T + _EPS)  # latest lift-off at or before t
+        n_last = np.floor((t - lift0) / T + PHASE_TOLERANCE)  # latest lift-off at or before t
         last = lift0 + n_last * T
-        in_swing = (t - last < t_sw - _EPS * T) & (last >= hold - _EPS * T) & (t >= c)
+        in_swing = (t - last < t_sw - PHASE_TOLERANCE * T) & (last >= hold - PHASE_TOLERANCE * T) & (t >= c)
         in_stance = ~in_swing
         # Next valid lift-off strictly after t (or at t for a foot still down).
         start = np.maximum(t, hold)
-        n_next = np.ceil((start - lift0) / T - _EPS)
+        n_next = np.ceil((start - lift0) / T - PHASE_TOLERANCE)
         nxt = lift0 + n_next * T
         # A lift-off exactly at t counts as happened (the foot is in swing then), so a
         # stance foot's next lift-off is later than t.
-        nxt = np.where(in_stance & (nxt <= t + _EPS * T) & (start <= t), nxt + T, nxt)
-        nxt = np.where(in_stance & (nxt < t - _EPS * T), nxt + T, nxt)
+        nxt = np.where(in_stance & (nxt <= t + PHASE_TOLERANCE * T) & (start <= t), nxt + T, nxt)
+        nxt = np.where(in_stance & (nxt < t - PHASE_TOLERANCE * T), nxt + T, nxt)
         ttl_stance = nxt - t
         ttd_swing = last + t_sw - t
         time_to_liftoff = np.where(in_stance, ttl_stance, ttd_swing + t_st)
@@ -427,174 +428,3 @@ class Gait:
         if int(horizon) != horizon or horizon < 1:
             raise ValueError(f"horizon must be an integer >= 1, got {horizon}")
         return t + dt * np.arange(int(horizon))
-
-
-# --------------------------------------------------------------------------------------
-# Switching gaits
-# --------------------------------------------------------------------------------------
-
-#: Size of a gait switch's state (kept in the Context): [old gait index, old clock start,
-#: old holds (4), new gait index, new clock start, new holds (4), handover times (4)].
-SWITCH_STATE_SIZE = 16
-_OLD, _OLD_CLOCK, _OLD_HOLD = 0, 1, slice(2, 6)
-_NEW, _NEW_CLOCK, _NEW_HOLD, _HANDOVER = 6, 7, slice(8, 12), slice(12, 16)
-_LONG_AGO = -1.0e9
-
-
-class GaitTransition:
-    """The contact schedule across a gait switch: leg i follows the old gait before its
-    handover time ``h_i`` and the new gait from then on.
-
-    A switch happens at an instant ``t_s`` (:func:`switch_gait`); a leg in stance at
-    ``t_s`` hands over at ``t_s``, a leg in swing finishes the old gait's swing and hands
-    over at its touchdown. The new gait's clock starts at ``t_s`` and it skips every swing
-    that would lift a leg off before its hold time (a leg that just landed stays down for
-    at least half a stance, and no leg lifts before the last old swing has landed), so no
-    foot is ever asked to be in the air where it is not, no stance is cut short, and the
-    two gaits' swings never overlap. It has the interface of :class:`Gait` that the motion
-    generator uses (``evaluate``, ``in_stance``, ``contact_schedule``, ``step_times``,
-    ``stance_duration``, ``swing_duration``).
-
-    Args:
-        old, new: the gaits before and after.
-        handover: (4,) handover times [s].
-    """
-
-    def __init__(self, old: Gait, new: Gait, handover) -> None:
-        self.old, self.new = old, new
-        self._handover = np.asarray(handover, dtype=float).reshape(4)
-        self._plain = bool(np.all(self._handover <= _LONG_AGO / 2))
-        self._memo: dict[object, GaitState] = {}
-        self.step_times = Gait.step_times
-
-    @property
-    def config(self) -> GaitConfig:
-        return self.new.config
-
-    @property
-    def is_static(self) -> bool:
-        return self.new.is_static and self._plain
-
-    @property
-    def period(self) -> float:
-        return self.new.period
-
-    @property
-    def stance_duration(self) -> float:
-        """The new gait's stance duration (the footholds are the new gait's), or the old
-        one's when the new gait is static (its swings are the old gait's)."""
-        d = self.new.stance_duration
-        return d if math.isfinite(d) else self.old.stance_duration
-
-    @property
-    def swing_duration(self) -> float:
-        d = self.new.swing_duration
-        return d if d > 0.0 else self.old.swing_duration
-
-    def evaluate(self, t: float | np.ndarray) -> GaitState:
-        """As :meth:`Gait.evaluate`, leg by leg from the old or the new gait."""
-        if self._plain:
-            return self.new.evaluate(t)
-        key = float(t) if np.ndim(t) == 0 else (np.shape(t), np.asarray(t, float).tobytes())
-        state = self._memo.get(key)
-        if state is not None:
-            return state
-        a, b = self.old.evaluate(t), self.new.evaluate(t)
-        use_new = np.asarray(t, dtype=float)[..., None] >= self._handover
-        state = GaitState(*(np.where(use_new, getattr(b, f), getattr(a, f))
-                            for f in GaitState.__dataclass_fields__))
-        if len(self._memo) >= 8:
-            self._memo.clear()
-        self._memo[key] = state
-        return state
-
-    def in_stance(self, t):
-        return self.evaluate(t).in_stance
-
-    def contact_schedule(self, t: float, dt: float, horizon: int) -> np.ndarray:
-        return self.evaluate(self.step_times(t, dt, horizon)).in_stance.T.copy()
-
-
-def initial_switch_state(index: int, t0: float, lead: float) -> np.ndarray:
-    """(16,) switch state of a run that starts standing in gait ``index`` at ``t0``: the
-    gait's clock starts at ``t0 + lead`` (every foot down until then)."""
-    start = t0 + lead
-    out = np.zeros(SWITCH_STATE_SIZE)
-    out[_OLD] = out[_NEW] = index
-    out[_OLD_CLOCK] = out[_NEW_CLOCK] = start
-    out[_OLD_HOLD] = out[_NEW_HOLD] = start
-    out[_HANDOVER] = _LONG_AGO
-    return out
-
-
-def switch_index(state) -> int:
-    """The gait a switch state is in (or switching to): an index into GAIT_NAMES."""
-    return int(round(float(state[_NEW])))
-
-
-def make_transition(state, configs) -> GaitTransition:
-    """The :class:`GaitTransition` of a switch state.
-
-    Args:
-        state: (16,) switch state.
-        configs: GaitConfig per gait index (GAIT_NAMES order).
-    """
-    s = np.asarray(state, dtype=float)
-    old = Gait(configs[int(round(s[_OLD]))], clock_start=s[_OLD_CLOCK], hold=s[_OLD_HOLD])
-    new = Gait(configs[int(round(s[_NEW]))], clock_start=s[_NEW_CLOCK], hold=s[_NEW_HOLD])
-    return GaitTransition(old, new, s[_HANDOVER])
-
-
-def switch_gait(state, t: float, requested: int, configs, lead: float) -> np.ndarray:
-    """The switch state after a request for gait ``requested`` at time t.
-
-    A request is taken when the previous switch is complete (every leg handed over) and
-    becomes effective at the next phase-consistent instant ``t_s >= t + lead``: for a
-    static gait any instant, else the start of a cycle of the current gait's clock (its
-    phase 0, where the reference leg touches down). ``lead`` lets the MPC see the new
-    schedule over its horizon before it starts. Until then the state is unchanged, and
-    the caller asks again at its next tick.
-
-    Args:
-        state: (16,) the switch state.
-        t: time [s].
-        requested: index of the requested gait (GAIT_NAMES).
-        configs: GaitConfig per gait index.
-        lead: least time from the request to the switch [s].
-
-    Returns:
-        (16,) the new switch state (the same values if nothing changes).
-    """
-    s = np.asarray(state, dtype=float).copy()
-    if requested == switch_index(s) or t < float(np.max(s[_HANDOVER])):
-        return s
-    current = make_transition(s, configs)
-    gait = current.new
-    earliest = t + lead
-    if gait.is_static:
-        t_s = earliest
-    else:
-        c, T = s[_NEW_CLOCK], gait.period
-        t_s = c + math.ceil((earliest - c) / T - _EPS) * T
-        t_s = max(t_s, earliest) if t_s < c else t_s
-    at = current.evaluate(t_s)
-    stance = np.asarray(at.in_stance)
-    handover = np.where(stance, t_s, t_s + np.asarray(at.time_to_touchdown))
-    new_cfg = configs[requested]
-    new_gait = Gait(new_cfg)
-    # A leg stays down at least half a stance of the new gait after its touchdown, the
-    # last one before t_s or the one that ends its swing.
-    settle = 0.0 if new_gait.is_static else 0.5 * new_gait.stance_duration
-    old_stance = current.stance_duration
-    with np.errstate(invalid="ignore"):
-        elapsed = old_stance - np.asarray(at.time_to_liftoff)  # in stance so far at t_s
-    elapsed = np.where(np.isfinite(elapsed), elapsed, math.inf)
-    hold = np.where(stance, np.maximum(t_s, t_s - elapsed + settle), handover + settle)
-    # No leg starts a swing of the new gait while one still finishes the old gait's: two
-    # gaits' swings overlapping can leave a single foot down.
-    hold = np.maximum(hold, float(np.max(handover)))
-    out = s.copy()
-    out[_OLD], out[_OLD_CLOCK], out[_OLD_HOLD] = s[_NEW], s[_NEW_CLOCK], s[_NEW_HOLD]
-    out[_NEW], out[_NEW_CLOCK], out[_NEW_HOLD] = requested, t_s, hold
-    out[_HANDOVER] = handover
-    return out

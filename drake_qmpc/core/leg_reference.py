@@ -73,7 +73,7 @@ class LegReferencePlanner:
             v_des, yaw_rate_des: the body reference's velocity [m/s] and yaw rate [rad/s]
                 at t (for the footholds).
             gait: the gait to follow instead of this planner's (a
-                :class:`~drake_qmpc.core.gait.GaitTransition` across a gait switch).
+                :class:`~drake_qmpc.core.gait_switch.GaitTransition` across a gait switch).
 
         Returns:
             (52,) finite; if a reference comes out non-finite, "hold the legs where they

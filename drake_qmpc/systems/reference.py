@@ -4,7 +4,7 @@ A thin system over :class:`drake_qmpc.core.motion.MotionGenerator`: the MPC's co
 over the horizon, the legs' references, and the lift-off bookkeeping in its Context.
 With a :class:`~drake_qmpc.core.command.CommandMode` the body reference comes from the
 ``command`` input (:mod:`drake_qmpc.core.command`) and the gait from the ``gait`` input
-(switched at phase-consistent instants, :func:`drake_qmpc.core.gait.switch_gait`), both
+(switched at phase-consistent instants, :func:`drake_qmpc.core.gait_switch.switch_gait`), both
 integrated in its Context; without one, from the offline reference and the fixed gait (the
 two inputs are then ignored).
 """
@@ -29,10 +29,9 @@ from drake_qmpc.core.command import (
     reference_row,
 )
 from drake_qmpc.core.foothold import FootholdConfig
-from drake_qmpc.core.gait import (
-    GAIT_NAMES,
+from drake_qmpc.core.gait import GAIT_NAMES, Gait
+from drake_qmpc.core.gait_switch import (
     SWITCH_STATE_SIZE,
-    Gait,
     initial_switch_state,
     make_transition,
     switch_gait,
