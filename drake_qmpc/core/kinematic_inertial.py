@@ -44,7 +44,7 @@ Context; :class:`KinematicInertialFilter` is its (stateless) step function. The 
 one compiled kernel (:mod:`drake_qmpc.core.jit`: numba over this module's plain-Python
 ``_step_kernel``; ~9 us a tick, against ~110 us as Python on floats and numpy); the leg
 kinematics, the rotation and the legs' gravity torques it calls are compiled from their
-one source (``leg_kinematics._fk_jac``, ``so3.quat_to_rotation_floats``,
+one source (``leg_formulas.foot_and_jacobian``, ``so3.quat_to_rotation_floats``,
 ``torques._leg_gravity``).
 """
 
@@ -56,10 +56,10 @@ import numpy as np
 from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.jit import jitable, njit, writable
 from drake_qmpc.core.layout import STATE, VectorLayout, state_block_starts
+from drake_qmpc.core.leg_formulas import foot_and_jacobian
 from drake_qmpc.core.leg_kinematics import (
     LEG_NAMES,
     LegGeometry,
-    _fk_jac,
     feet_in_world,
     foot_positions_and_jacobians,
 )
@@ -255,7 +255,7 @@ class KinematicInertialFilter:
             np.asarray(imu_rotation, dtype=float).reshape(9)
         prm[_IMU_P:_IMU_P + 3] = 0.0 if imu_position is None else imu_position
         self._prm = prm
-        self._fk = np.array(geometry._fk, dtype=float)  # (4, 13), leg_kinematics._fk_jac's
+        self._fk = np.array(geometry._fk, dtype=float)  # (4, 13), foot_and_jacobian's
         self._signs = np.array(geometry.axis_signs, dtype=float)
         if self._inertia is not None:
             prm[_GRAV] = 1.0
@@ -526,7 +526,7 @@ def _step_kernel(s, accel, gyro, q12, qd12, tau_m, stance, t, prm, fk, grav, sig
     trust = np.zeros(4)
     for i in range(4):
         j = 3 * i
-        p, J = _fk_jac(q12[j], q12[j + 1], q12[j + 2], fk[i], True)
+        p, J = foot_and_jacobian(q12[j], q12[j + 1], q12[j + 2], fk[i], True)
         t0, t1, t2 = tau_m[j], tau_m[j + 1], tau_m[j + 2]
         if prm[_GRAV] > 0:
             tg = _leg_gravity(q12[j], q12[j + 1], q12[j + 2], g_b0, g_b1, g_b2, grav[i])

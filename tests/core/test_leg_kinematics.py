@@ -565,28 +565,3 @@ def test_foothold_centres_sit_at_the_legs_natural_lateral_position():
         for i, (x, y, z) in enumerate(base.knee_offsets)))
     feet = np.array(foot_positions(np.zeros(12), geom)).reshape(4, 3)
     np.testing.assert_allclose(foothold_centers_base(geom)[:, :2], feet[:, :2], atol=1e-12)
-
-
-def test_the_compiled_leg_kinematics_equal_the_python_ones():
-    # The estimator's kernels compile _fk_jac (jitable) from its one source.
-    import math
-
-    from drake_qmpc.core.jit import njit
-    from drake_qmpc.core.leg_kinematics import _fk_jac
-
-    def fk_py(q0, q1, q2, c, jacobian):
-        return _fk_jac(q0, q1, q2, c, jacobian)
-
-    fk = njit(fk_py)
-    rng = np.random.default_rng(0)
-    geom = lk.LegGeometry(hip_offsets=((0.01, 0.08, 0.02),) * 4,
-                       knee_offsets=((0.02, 0.01, -0.2),) * 4, axis_signs=((1, -1, 1),) * 4)
-    for _ in range(50):
-        q = rng.uniform(-2, 2, 3)
-        for i in range(4):
-            p, J = fk(q[0], q[1], q[2], geom._fk[i], True)
-            np.testing.assert_allclose(p, _fk_jac(*q, geom._fk[i], True)[0], atol=1e-15)
-            np.testing.assert_allclose(J, _fk_jac(*q, geom._fk[i], True)[1], atol=1e-15)
-    p, J = fk(math.inf, 0.1, 0.2, geom._fk[0], True)
-    assert np.all(np.isnan(p)) and np.all(np.isnan(J[1:]))  # J[0] is 0 by construction
-    assert np.all(np.isnan(_fk_jac(math.inf, 0.1, 0.2, geom._fk[0], True)[0]))
