@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_qmpc.core.kinematic_inertial import KinematicInertialConfig
+from drake_qmpc.core.kinematic_inertial_config import KinematicInertialConfig
 from drake_qmpc.core.layout import STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import LegGeometry, feet_in_world
 from drake_qmpc.core.mocap_imu import MocapImuConfig

@@ -12,11 +12,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.estimation import contact_points_world
-from drake_qmpc.core.kinematic_inertial import (
-    FILTER_STATE,
-    KinematicInertialConfig,
-    KinematicInertialFilter,
-)
+from drake_qmpc.core.kinematic_inertial import FILTER_STATE, KinematicInertialFilter
+from drake_qmpc.core.kinematic_inertial_config import KinematicInertialConfig
 from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy

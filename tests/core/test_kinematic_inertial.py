@@ -8,11 +8,11 @@ import pytest
 from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.kinematic_inertial import (
     FILTER_STATE,
-    KinematicInertialConfig,
     KinematicInertialFilter,
     Measurements,
     fused_contact_probability,
 )
+from drake_qmpc.core.kinematic_inertial_config import KinematicInertialConfig
 from drake_qmpc.core.layout import STATE
 from drake_qmpc.core.leg_kinematics import (
     DEFAULT_GEOMETRY,
@@ -220,19 +220,6 @@ def test_a_lost_imu_sample_holds_the_filter():
                      joint_q=np.zeros(12), joint_v=np.zeros(12), joint_tau=np.zeros(12),
                      stance=np.ones(4))
     np.testing.assert_array_equal(filt.step(s, m, 0.0), s)
-
-
-@pytest.mark.parametrize("field, value, message", [
-    ("accel_noise", -1.0, "accel_noise must be >= 0"),
-    ("kinematic_position_noise", 0.0, "kinematic_position_noise must be > 0"),
-    ("schedule_confidence", 1.0, "schedule_confidence must be in (0, 1)"),
-    ("contact_off", 0.9, "contact_off must be <= contact_on"),
-    ("attitude_kp", "fast", "attitude_kp must be a finite number"),
-    ("leg_gravity", 1, "leg_gravity must be true or false"),
-])
-def test_config_errors_name_the_field(field, value, message):
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        KinematicInertialConfig(**{field: value}).validate()
 
 
 def test_a_slipping_foot_loses_trust():
