@@ -15,7 +15,8 @@ from pydrake.systems.primitives import (
     MatrixGain,
 )
 
-from drake_qmpc.core.sensors import MocapConfig, encoder_sample, imu_sample, torque_sample
+from drake_qmpc.core.sensor_noise import encoder_sample, imu_sample, quantize, torque_sample
+from drake_qmpc.core.sensors import MocapConfig
 from drake_qmpc.diagram import MakeQuadrupedDiagram, SetInitialState
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.sensors import MotionCapture
@@ -154,7 +155,6 @@ def test_encoder_count_in_cpp_is_the_noise_models_quantize_bit_for_bit_at_near_t
     # multiply-add (one rounding instead of two) or another order would round the other way.
     from pydrake.systems.framework import DiagramBuilder as Builder
 
-    from drake_qmpc.core.sensors import quantize
     from drake_qmpc.systems.sensors import quantizer
 
     counts, size, start, n = 65536, 20, 4, 12

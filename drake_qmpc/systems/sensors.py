@@ -13,7 +13,7 @@ The IMU frame is ``sensors.imu.position`` and ``rpy`` in the robot's IMU frame (
 YAML's ``imu_frame``; by default the base frame at its origin). The onboard sensors are sampled
 when read: a reading at time t is the true signal at t (or at t - ``latency.sensing``, through
 a delay line at the plant's step) plus the noise of sample ``k = floor(t / period)``
-(:mod:`drake_qmpc.core.sensors`: the IMU's bias random walk too is a pure function of the
+(:mod:`drake_qmpc.core.sensor_noise`: the IMU's bias random walk too is a pure function of the
 seed and k, so they hold no state). Motion capture is discrete state: captured at its
 rate, released ``mocap.latency_s`` later.
 
@@ -21,7 +21,7 @@ The onboard sensors run at 500 Hz in the closed loop, so their Python is kept to
 callback per sample: :class:`SensorNoise` looks up the sample's noise row (every term of
 every sensor, drawn a block of samples at a time), and Drake's C++ primitives add it to
 the true signals and count the encoders, in the order of operations of
-:mod:`drake_qmpc.core.sensors`'s ``*_sample`` functions (so the outputs are theirs bit for
+:mod:`drake_qmpc.core.sensor_noise`'s ``*_sample`` functions (so the outputs are theirs bit for
 bit). The true signals travel as one bus, [accel, gyro | plant state | torques], through
 one delay line, one noise adder, one encoder count and one split: Drake spends about 2 us
 on every system at every plant step (cache invalidation, event scheduling), which was a
@@ -54,13 +54,9 @@ from pydrake.systems.primitives import (
 from pydrake.systems.sensors import Accelerometer, Gyroscope
 
 from drake_qmpc.core.model import QuadrupedModel
-from drake_qmpc.core.sensors import (
+from drake_qmpc.core.sensor_noise import (
     SAMPLES_PER_BLOCK,
     STREAM_MOCAP,
-    LatencyConfig,
-    MocapConfig,
-    SensorsConfig,
-    delay_steps,
     encoder_noise_rows,
     imu_noise_rows,
     imu_scales,
@@ -69,6 +65,7 @@ from drake_qmpc.core.sensors import (
     standard_normals,
     torque_noise_rows,
 )
+from drake_qmpc.core.sensors import LatencyConfig, MocapConfig, SensorsConfig, delay_steps
 
 #: The Sensors diagram's output ports.
 SENSOR_PORTS = ("accel", "gyro", "joint_q", "joint_v", "joint_tau", "mocap_pose",
@@ -130,7 +127,7 @@ def quantizer(b: DiagramBuilder, size: int, counts_per_rev: int, start: int, n: 
     """The encoders' count in C++ (no Python per sample), on entries ``start:start + n``
     of a signal of ``size`` (the others pass): the (input, output) ports of
     ``((u / lsb + _RINT) - _RINT) lsb``, bit for bit
-    :func:`drake_qmpc.core.sensors.quantize` (``np.rint(u * (1 / lsb)) * lsb``, for
+    :func:`drake_qmpc.core.sensor_noise.quantize` (``np.rint(u * (1 / lsb)) * lsb``, for
     angles below 2^51 counts; Drake's ``AffineSystem`` rounds its product and its sum
     each, as ``tests/test_sensor_outputs.py`` checks on near-ties)."""
     lsb = 2.0 * math.pi / counts_per_rev
@@ -181,7 +178,7 @@ class MotionCapture(LeafSystem):
     times (but at exact ties of floating-point times). A tick with nothing due returns
     at once, telling Drake it did nothing (a constant schedule; Drake then leaves the state
     and what depends on it alone); a due one is one compiled kernel
-    (:func:`drake_qmpc.core.sensors.mocap_tick_kernel`).
+    (:func:`drake_qmpc.core.sensor_noise.mocap_tick_kernel`).
 
     State, one group: the released pose; its validity; the captures waiting for release
     (oldest first, of [pose (7), valid (1), k (1)]), their count, an unused slot, the
@@ -365,7 +362,7 @@ class Sensors(Diagram):
                 b.Connect(signal, self._delay.get_input_port())
                 signal = self._delay.get_output_port()
             # ((true + constant bias) + bias walk) + white noise, the order of
-            # core.sensors' *_sample functions (a term a sensor lacks is 0 there)
+            # core.sensor_noise's *_sample functions (a term a sensor lacks is 0 there)
             bias, walk, white = [], [], []
             if imu:
                 bias.append((at["accel"], imu_scales(cfg.imu)[1]))

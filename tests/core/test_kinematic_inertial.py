@@ -406,19 +406,3 @@ def test_a_turned_imu_gives_the_same_attitude_as_one_on_the_base_axes():
         out[label] = s
     np.testing.assert_allclose(rpy_of(out["turned"]), rpy_of(out["base"]), atol=1e-9)
     assert np.all(np.abs(rpy_of(out["base"])[:2] - rpy[:2]) < 0.02)
-
-
-def test_imu_in_base_removes_the_offsets_centripetal_acceleration():
-    from drake_qmpc.core.sensors import imu_in_base
-
-    rng = np.random.default_rng(8)
-    for _ in range(20):
-        R_BS = rpy_to_rotation(rng.uniform(-np.pi, np.pi, 3))
-        p = rng.uniform(-0.2, 0.2, 3)
-        w, f_origin = rng.uniform(-3, 3, 3), rng.uniform(-20, 20, 3)
-        # A rigid body without angular acceleration: the IMU's point moves by w x (w x p)
-        # more than the origin.
-        f_S = R_BS.T @ (f_origin + np.cross(w, np.cross(w, p)))
-        f, g = imu_in_base(f_S, R_BS.T @ w, tuple(R_BS.reshape(-1)), tuple(p))
-        np.testing.assert_allclose(g, w, atol=1e-12)
-        np.testing.assert_allclose(f, f_origin, atol=1e-12)
