@@ -255,42 +255,8 @@ def prediction_factors(mass: float, I_B: np.ndarray, p0: np.ndarray, v0: np.ndar
 
     R = c.R_template.copy()  # (K+1, 12, 6): p, pdot rows filled, R[K] zero
     if variant == "proposed":
-        w_hat, I0_w0 = hat(w0), I0 @ w0
-        Q, P = _coupling(I0, w_hat, I0_w0)  # Eq. (23), coupling_matrices
-        gyro = w_hat @ I0_w0  # w0^ I_0 w0
-        # Eq. (25) solved for I_0 wdot_k, i.e. Eq. (26):
-        #   I_0 wdot_k = M_k f_k - m g^ dp_k - Q dw_k + P dtheta_k - w0^ I_0 w0,
-        # with dw_k = dt sum_{j<k} wdot_j and dtheta_k = dt^2 sum_{j<k}(k-j-1/2) wdot_j
-        # + k dt w0, Eqs. (19), (21). Stacking k = 0..K-1 gives W = L W + E with L
-        # strictly block-lower-triangular Toeplitz, L_l = dt^2 (l - 1/2) I0^-1 P
-        # - dt I0^-1 Q; (I - L) is unit lower triangular.
-        L_blocks = c.half_lags_dt2 * (I0_inv @ P) - dt * (I0_inv @ Q)
-        L_blocks[0] = 0.0
-        lhs = L_blocks[c.strict].transpose(0, 2, 1, 3).reshape(3 * K, 3 * K)
-        lhs *= -1.0
-        lhs[c.diag3K] = 1.0
-        rhs = np.zeros((K, 3, 7))
-        rhs[0, :, 0:3] = I0_inv  # unit moment tau_0
-        # Unit force sum F_0: dp_l = dt^2/m (l - 1/2) F_0 for l >= 1 enters (26)
-        # through -m g^ dp_l.
-        g_hat = hat(g)
-        rhs[1:, :, 3:6] = c.half_lags_dt2[1:] * (-(I0_inv @ g_hat))
-        # Free motion (f = 0): dp_k = k dt v0 + dt^2 k^2 / 2 g, Eqs. (9)-(11), so
-        # -m g^ dp_k = -k dt m g^ v0 (g^ g = 0), and (26) reads, times I_0,
-        # I_0 wdot_k = k dt (P w0 - m g^ v0) - w0^ I_0 w0 + (the L W terms).
-        ramp = I0_inv @ (dt * (P @ w0 - mass * (g_hat @ v0)))
-        rhs[:, :, 6] = c.steps[:, None] * ramp - I0_inv @ gyro
-        W, info = dtrtrs(lhs, rhs.reshape(3 * K, 7), lower=1, unitdiag=1)
-        if info != 0:  # pragma: no cover (unit diagonal: never singular)
-            raise np.linalg.LinAlgError(f"dtrtrs failed with info {info}")
-        W = W.reshape(K, 3, 7)
-        # Eqs. (18)/(28) and (21)/(29): omega and dtheta responses at lags d = 0..K-1.
-        W2 = W.reshape(K, 21)
-        R[:K, 6:9] = (c.Cw1_dt2 @ W2).reshape(K, 3, 7)[..., :6]
-        R[:K, 9:12] = (c.S1_dt @ W2).reshape(K, 3, 7)[..., :6]
-        Wb = W[:, :, 6]
-        th_free = c.Cw1_dt2 @ Wb
-        w_free = c.S1_dt @ Wb
+        th_free, w_free = _proposed_angular_responses(c, R, I0, I0_inv, w0, v0, g, mass,
+                                                      dt, K)
     else:
         # [36]: I_0 wdot_j = sum_i (r_i - p0)^ f_ij, no coupling, no gyroscopic term.
         R[:K, 6:9, 0:3] = c.half_lags1_dt2[:, :, None] * I0_inv
@@ -308,6 +274,52 @@ def prediction_factors(mass: float, I_B: np.ndarray, p0: np.ndarray, v0: np.ndar
     b[:, 6:9] += th_free
     b[:, 9:12] += w_free
     return RB, b.reshape(-1)
+
+
+def _proposed_angular_responses(c, R: np.ndarray, I0: np.ndarray, I0_inv: np.ndarray,
+                                w0: np.ndarray, v0: np.ndarray, g: np.ndarray, mass: float,
+                                dt: float, K: int) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's angular motion, Eqs. (18)-(29), for :func:`prediction_factors`: fills
+    the dtheta and omega rows of the responses ``R`` (K+1, 12, 6) in place.
+
+    Returns:
+        The dtheta and omega parts of the free response (f = 0), (K, 3) each.
+    """
+    w_hat, I0_w0 = hat(w0), I0 @ w0
+    Q, P = _coupling(I0, w_hat, I0_w0)  # Eq. (23), coupling_matrices
+    gyro = w_hat @ I0_w0  # w0^ I_0 w0
+    # Eq. (25) solved for I_0 wdot_k, i.e. Eq. (26):
+    #   I_0 wdot_k = M_k f_k - m g^ dp_k - Q dw_k + P dtheta_k - w0^ I_0 w0,
+    # with dw_k = dt sum_{j<k} wdot_j and dtheta_k = dt^2 sum_{j<k}(k-j-1/2) wdot_j
+    # + k dt w0, Eqs. (19), (21). Stacking k = 0..K-1 gives W = L W + E with L
+    # strictly block-lower-triangular Toeplitz, L_l = dt^2 (l - 1/2) I0^-1 P
+    # - dt I0^-1 Q; (I - L) is unit lower triangular.
+    L_blocks = c.half_lags_dt2 * (I0_inv @ P) - dt * (I0_inv @ Q)
+    L_blocks[0] = 0.0
+    lhs = L_blocks[c.strict].transpose(0, 2, 1, 3).reshape(3 * K, 3 * K)
+    lhs *= -1.0
+    lhs[c.diag3K] = 1.0
+    rhs = np.zeros((K, 3, 7))
+    rhs[0, :, 0:3] = I0_inv  # unit moment tau_0
+    # Unit force sum F_0: dp_l = dt^2/m (l - 1/2) F_0 for l >= 1 enters (26)
+    # through -m g^ dp_l.
+    g_hat = hat(g)
+    rhs[1:, :, 3:6] = c.half_lags_dt2[1:] * (-(I0_inv @ g_hat))
+    # Free motion (f = 0): dp_k = k dt v0 + dt^2 k^2 / 2 g, Eqs. (9)-(11), so
+    # -m g^ dp_k = -k dt m g^ v0 (g^ g = 0), and (26) reads, times I_0,
+    # I_0 wdot_k = k dt (P w0 - m g^ v0) - w0^ I_0 w0 + (the L W terms).
+    ramp = I0_inv @ (dt * (P @ w0 - mass * (g_hat @ v0)))
+    rhs[:, :, 6] = c.steps[:, None] * ramp - I0_inv @ gyro
+    W, info = dtrtrs(lhs, rhs.reshape(3 * K, 7), lower=1, unitdiag=1)
+    if info != 0:  # pragma: no cover (unit diagonal: never singular)
+        raise np.linalg.LinAlgError(f"dtrtrs failed with info {info}")
+    W = W.reshape(K, 3, 7)
+    # Eqs. (18)/(28) and (21)/(29): omega and dtheta responses at lags d = 0..K-1.
+    W2 = W.reshape(K, 21)
+    R[:K, 6:9] = (c.Cw1_dt2 @ W2).reshape(K, 3, 7)[..., :6]
+    R[:K, 9:12] = (c.S1_dt @ W2).reshape(K, 3, 7)[..., :6]
+    Wb = W[:, :, 6]
+    return c.Cw1_dt2 @ Wb, c.S1_dt @ Wb
 
 
 def condensed_matrix(RB: np.ndarray, horizon: int, columns: np.ndarray | None = None

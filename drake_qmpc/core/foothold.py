@@ -214,20 +214,11 @@ def swing_trajectory(
             (dx * rate * dfx, dy * rate * dfx, delta * rate_z * dfz))
 
 
-def horizon_footholds(
-    gait: Gait,
-    t: float,
-    dt: float,
-    horizon: int,
-    p_WF: np.ndarray,
-    p_WB_ref: np.ndarray,
-    R_WB_ref: np.ndarray,
-    v_W: np.ndarray,
-    v_des_W: np.ndarray,
-    yaw_rate_des: float,
-    cfg: FootholdConfig = FootholdConfig(),
-    p_BH: np.ndarray = DEFAULT_P_BH,
-) -> np.ndarray:
+def horizon_footholds(gait: Gait, t: float, dt: float, horizon: int, p_WF: np.ndarray,
+                      p_WB_ref: np.ndarray, R_WB_ref: np.ndarray, v_W: np.ndarray,
+                      v_des_W: np.ndarray, yaw_rate_des: float,
+                      cfg: FootholdConfig = FootholdConfig(),
+                      p_BH: np.ndarray = DEFAULT_P_BH) -> np.ndarray:
     """Contact point of every foot at every MPC step: the ``feet=(K, n_feet, 3)`` argument
     of the MPC's ``prediction_matrices``.
 
@@ -271,19 +262,7 @@ def horizon_footholds(
         ValueError: if an array has the wrong shape.
     """
     K = int(horizon)
-    p_WF = np.asarray(p_WF, dtype=float)
-    p_WB_ref = np.asarray(p_WB_ref, dtype=float)
-    R_WB_ref = np.asarray(R_WB_ref, dtype=float)
-    p_BH = np.asarray(p_BH, dtype=float)
-    if p_WF.shape != (4, 3):
-        raise ValueError(f"p_WF must have shape (4, 3), got {p_WF.shape}")
-    if p_WB_ref.shape != (K, 3):
-        raise ValueError(f"p_WB_ref must have shape ({K}, 3), got {p_WB_ref.shape}")
-    if R_WB_ref.shape != (K, 3, 3):
-        raise ValueError(f"R_WB_ref must have shape ({K}, 3, 3), got {R_WB_ref.shape}")
-    if p_BH.shape != (4, 3):
-        raise ValueError(f"p_BH must have shape (4, 3), got {p_BH.shape}")
-
+    p_WF, p_WB_ref, R_WB_ref, p_BH = _horizon_arrays(K, p_WF, p_WB_ref, R_WB_ref, p_BH)
     step_times = gait.step_times(t, dt, K)
     steps = gait.evaluate(step_times)
     feet = np.broadcast_to(p_WF, (K, 4, 3)).copy()
@@ -299,18 +278,7 @@ def horizon_footholds(
     ground = cfg.ground_height
     offsets: dict[int, tuple[float, float]] = {}  # Raibert offset per landing step j
     for leg, hip in enumerate(p_BH.tolist()):
-        in_stance, k = stance[leg], 0
-        while k < K:
-            if in_stance[k]:
-                k += 1
-                continue
-            # A swing from step k to step `last`; its foothold holds up to the next lift-off.
-            last = k
-            while last + 1 < K and not in_stance[last + 1]:
-                last += 1
-            end = last + 1
-            while end < K and in_stance[end]:
-                end += 1
+        for k, last, end in _swings(stance[leg]):
             t_td = times[last] + ttd[leg][last]
             # The step the foot lands on; 1e-9 tolerance as a touchdown at t_k belongs to k.
             j = min(math.ceil((t_td - t) / dt - 1e-9), K - 1)
@@ -321,5 +289,44 @@ def horizon_footholds(
                 offset = offsets[j] = raibert_offset(v, v_des, yaw_rate, gait.stance_duration,
                                                      p_ref[j][2] - ground, cfg)
             feet[k:end, leg] = (hx + offset[0], hy + offset[1], ground)
-            k = end
     return feet
+
+
+def _horizon_arrays(K: int, p_WF, p_WB_ref, R_WB_ref, p_BH) -> tuple[np.ndarray, ...]:
+    """:func:`horizon_footholds`' arrays as float arrays, their shapes checked.
+
+    Raises:
+        ValueError: naming the first array of the wrong shape.
+    """
+    p_WF = np.asarray(p_WF, dtype=float)
+    p_WB_ref = np.asarray(p_WB_ref, dtype=float)
+    R_WB_ref = np.asarray(R_WB_ref, dtype=float)
+    p_BH = np.asarray(p_BH, dtype=float)
+    if p_WF.shape != (4, 3):
+        raise ValueError(f"p_WF must have shape (4, 3), got {p_WF.shape}")
+    if p_WB_ref.shape != (K, 3):
+        raise ValueError(f"p_WB_ref must have shape ({K}, 3), got {p_WB_ref.shape}")
+    if R_WB_ref.shape != (K, 3, 3):
+        raise ValueError(f"R_WB_ref must have shape ({K}, 3, 3), got {R_WB_ref.shape}")
+    if p_BH.shape != (4, 3):
+        raise ValueError(f"p_BH must have shape (4, 3), got {p_BH.shape}")
+    return p_WF, p_WB_ref, R_WB_ref, p_BH
+
+
+def _swings(in_stance: list[bool]):
+    """The swings of one leg over the horizon's steps, as ``(first, last, end)``: it swings
+    at steps ``first..last`` and its foothold holds up to the next lift-off, step ``end``
+    (exclusive; K when the horizon ends first)."""
+    K, k = len(in_stance), 0
+    while k < K:
+        if in_stance[k]:
+            k += 1
+            continue
+        last = k
+        while last + 1 < K and not in_stance[last + 1]:
+            last += 1
+        end = last + 1
+        while end < K and in_stance[end]:
+            end += 1
+        yield k, last, end
+        k = end
