@@ -125,29 +125,58 @@ def LegGeometryFromPlant(plant, plant_context, *, base_body: str,
     fields = {k: [] for k in ("hip_positions", "hip_offsets", "knee_offsets", "foot_offsets",
                               "axis_signs", "q_lower", "q_upper")}
     for leg in LEG_NAMES:
-        origins, signs = [], []
-        for role, joint, k in zip(_JOINT_ROLES, joints[leg], _EXPECTED_AXES):
-            X_BF = joint.frame_on_parent().CalcPose(context, frame_B)
-            axis = X_BF.rotation().matrix() @ joint.revolute_axis()
-            sign = 1.0 if axis[k] > 0 else -1.0
-            if np.max(np.abs(axis - sign * np.eye(3)[k])) > AXIS_TOLERANCE:
-                raise ValueError(
-                    f"LegGeometryFromPlant: leg {leg}, {role} joint {joint.name()!r}: axis "
-                    f"{np.round(axis, 9).tolist()} in {base_body!r} at the zero "
-                    f"configuration, not +-{'xyz'[k]}: not an ab/ad-hip-knee leg "
-                    "(axes +-x, +-y, +-y)")
-            origins.append(X_BF.translation())
-            signs.append(int(sign))
-        origins.append(feet[leg].CalcPose(context, frame_B).translation())
-        fields["hip_positions"].append(_rounded(origins[0]))
-        for name, k in (("hip_offsets", 1), ("knee_offsets", 2), ("foot_offsets", 3)):
-            fields[name].append(_rounded(origins[k] - origins[k - 1]))
-        fields["axis_signs"].append(signs)
-        lo = [_finite(j.position_lower_limits()[0], -math.pi) for j in joints[leg]]
-        hi = [_finite(j.position_upper_limits()[0], math.pi) for j in joints[leg]]
-        fields["q_lower"].append(lo)
-        fields["q_upper"].append(hi)
+        for name, value in _leg_fields(leg, joints[leg], feet[leg], context, frame_B,
+                                       base_body).items():
+            fields[name].append(value)
+    knees = _knee_directions(fields, given, q_standing, joints)
+    try:
+        geom = LegGeometry(**{k: tuple(tuple(r) for r in v) for k, v in fields.items()},
+                           knee_directions=tuple(knees), foot_radius=foot_radius)
+    except ValueError as e:
+        raise ValueError(f"LegGeometryFromPlant: {e}") from None
+    _check_chain(plant, context, frame_B, geom, joints, feet)
+    return geom
 
+
+def _leg_fields(leg: str, joints: list, foot, context, frame_B, base_body: str) -> dict:
+    """One leg's row of each LegGeometry field but the knee direction, read at the zero
+    configuration in ``context``: the ab/ad joint's origin, the offsets to the hip joint,
+    the knee joint and the foot, the axis signs and the joint limits (an unbounded one is
+    [-pi, pi]).
+
+    Raises:
+        ValueError: naming the leg and joint, if an axis is not +-x, +-y, +-y.
+    """
+    origins, signs = [], []
+    for role, joint, k in zip(_JOINT_ROLES, joints, _EXPECTED_AXES):
+        X_BF = joint.frame_on_parent().CalcPose(context, frame_B)
+        axis = X_BF.rotation().matrix() @ joint.revolute_axis()
+        sign = 1.0 if axis[k] > 0 else -1.0
+        if np.max(np.abs(axis - sign * np.eye(3)[k])) > AXIS_TOLERANCE:
+            raise ValueError(
+                f"LegGeometryFromPlant: leg {leg}, {role} joint {joint.name()!r}: axis "
+                f"{np.round(axis, 9).tolist()} in {base_body!r} at the zero "
+                f"configuration, not +-{'xyz'[k]}: not an ab/ad-hip-knee leg "
+                "(axes +-x, +-y, +-y)")
+        origins.append(X_BF.translation())
+        signs.append(int(sign))
+    origins.append(foot.CalcPose(context, frame_B).translation())
+    row = {"hip_positions": _rounded(origins[0])}
+    for name, k in (("hip_offsets", 1), ("knee_offsets", 2), ("foot_offsets", 3)):
+        row[name] = _rounded(origins[k] - origins[k - 1])
+    row["axis_signs"] = signs
+    row["q_lower"] = [_finite(j.position_lower_limits()[0], -math.pi) for j in joints]
+    row["q_upper"] = [_finite(j.position_upper_limits()[0], math.pi) for j in joints]
+    return row
+
+
+def _knee_directions(fields: dict, given: dict[str, int], q_standing: dict, joints: dict
+                     ) -> list[int]:
+    """Each leg's knee direction: the one given, else :func:`_knee_direction`'s.
+
+    Raises:
+        ValueError: naming the leg and its knee joint, if neither tells.
+    """
     knees = []
     for i, leg in enumerate(LEG_NAMES):
         kd = given.get(leg)
@@ -160,13 +189,7 @@ def LegGeometryFromPlant(plant, plant_context, *, base_body: str,
                 "plant_context has it straight; pass knee_directions (KNEE_BACKWARD or "
                 "KNEE_FORWARD) or set the standing configuration in plant_context")
         knees.append(kd)
-    try:
-        geom = LegGeometry(**{k: tuple(tuple(r) for r in v) for k, v in fields.items()},
-                           knee_directions=tuple(knees), foot_radius=foot_radius)
-    except ValueError as e:
-        raise ValueError(f"LegGeometryFromPlant: {e}") from None
-    _check_chain(plant, context, frame_B, geom, joints, feet)
-    return geom
+    return knees
 
 
 def _given_knee_directions(knee_directions) -> dict[str, int]:
