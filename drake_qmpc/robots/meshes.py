@@ -44,13 +44,13 @@ from urllib.parse import unquote, urlparse
 import numpy as np
 
 from drake_qmpc.core.so3 import rpy_to_rotation
-from drake_qmpc.errors import ConfigError, QmpcError
+from drake_qmpc.errors import ConfigError
+from drake_qmpc.robots.mesh_conversion import MeshConversionError, convert_mesh
 
 __all__ = [
     "CACHE_ENV",
     "DrakeReadableMesh",
     "DrakeReadableUrdf",
-    "MeshConversionError",
     "default_cache_dir",
     "example_robot_data_package_paths",
 ]
@@ -69,25 +69,8 @@ _CONVERTER_VERSION = b"drake_qmpc-meshes-2"
 DEFAULT_RGBA = (0.9, 0.9, 0.9, 1.0)
 # Radius of the sphere that stands for a mesh whose size is unknown [m].
 FALLBACK_SPHERE_RADIUS = 0.02
-# glTF's +Y is Drake's +Z: p_gltf = R_x(-90 deg) p_drake.
-_Z_UP_TO_GLTF = np.array(
-    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
-)
 
 _log = logging.getLogger(__name__)
-
-
-class MeshConversionError(QmpcError, RuntimeError):
-    """A mesh could not be read or converted.
-
-    Attributes:
-        bounds: (2, 3) lower and upper corners of the mesh in its own frame and units [m], or
-            None when the mesh could not be read at all.
-    """
-
-    def __init__(self, message: str, bounds: np.ndarray | None = None):
-        super().__init__(message)
-        self.bounds = bounds
 
 
 def default_cache_dir() -> Path:
@@ -171,7 +154,7 @@ def DrakeReadableMesh(
     target = cache / f"{_safe_stem(source)}-{digest[:20]}{'.obj' if geometry_only else '.gltf'}"
     if target.is_file():
         return target.resolve()
-    data = _convert(source, None if geometry_only else rgba)
+    data = convert_mesh(source, None if geometry_only else rgba)
     cache.mkdir(parents=True, exist_ok=True)
     _write_atomically(target, data)
     return target.resolve()
@@ -193,112 +176,6 @@ def _source_digest(source: Path, variant: bytes) -> str:
 
 def _safe_stem(source: Path) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]", "_", source.stem)[:60] or "mesh"
-
-
-def _collada_meter(source: Path) -> float:
-    """The length of the COLLADA file's unit in meters (1 when the file names none)."""
-    with open(source, "rb") as f:
-        head = f.read(1 << 16)  # <asset> comes first
-    m = re.search(rb"<unit\b[^>]*\bmeter\s*=\s*[\"']([^\"']+)[\"']", head)
-    if m is None:
-        return 1.0
-    try:
-        meter = float(m.group(1))
-    except ValueError:
-        return 1.0
-    return meter if np.isfinite(meter) and meter > 0 else 1.0
-
-
-def _has_appearance(scene) -> bool:
-    """Whether any geometry of a trimesh scene carries colours, a material or a texture."""
-    for geometry in scene.geometry.values():
-        visual = getattr(geometry, "visual", None)
-        if visual is not None and visual.kind is not None:
-            return True
-    return False
-
-
-def _convert(source: Path, rgba: tuple[float, ...] | None) -> bytes:
-    """The bytes of the Drake-readable copy of ``source``: glTF, or OBJ when ``rgba`` is None."""
-    if not source.is_file():
-        raise MeshConversionError(f"mesh file not found: {source}")
-    try:
-        import trimesh
-    except ImportError:
-        raise MeshConversionError(
-            f"cannot convert {source.name}: trimesh is missing (pip install -e '.[robots]')"
-        ) from None
-    try:
-        scene = trimesh.load(str(source), force="scene")
-    except Exception as e:  # noqa: BLE001 -- trimesh and pycollada raise many kinds on a bad file
-        raise MeshConversionError(f"cannot read mesh {source}: {type(e).__name__}: {e}") from None
-    if not any(len(getattr(g, "faces", ())) for g in scene.geometry.values()):
-        raise MeshConversionError(f"mesh {source} holds no triangles")
-    if source.suffix.lower() == ".dae":
-        meter = _collada_meter(source)
-        if meter != 1.0:
-            scene = scene.scaled(meter)
-    bounds = np.asarray(scene.bounds, dtype=float)
-    try:
-        if rgba is None:
-            from trimesh.exchange.obj import export_obj
-
-            mesh = scene.to_mesh() if hasattr(scene, "to_mesh") else scene.dump(concatenate=True)
-            text = export_obj(
-                mesh, include_normals=True, include_color=False, include_texture=False,
-                write_texture=False,
-            )
-            return text.encode()
-        from trimesh.exchange.gltf import export_gltf
-
-        if not _has_appearance(scene):
-            scene = _painted(scene, rgba)
-        scene.apply_transform(_Z_UP_TO_GLTF)
-        files = export_gltf(scene, embed_buffers=True, include_normals=True,
-                            tree_postprocessor=_linear_base_colors)
-        (data,) = files.values()
-        return bytes(data)
-    except Exception as e:  # noqa: BLE001 -- a failed export still knows the mesh's size
-        raise MeshConversionError(
-            f"cannot convert mesh {source}: {type(e).__name__}: {e}", bounds
-        ) from None
-
-
-def _linear_base_colors(tree: dict) -> None:
-    """Write the glTF's material colours in linear light, as its specification reads them.
-
-    COLLADA diffuse colours and URDF rgba are display (sRGB) values: rviz, Gazebo and Drake's
-    own Meshcat materials show them as they are. A glTF viewer decodes ``baseColorFactor`` as
-    linear, so without this a (0.45, 0.53, 0.67) grey-blue would show as a near white.
-    """
-    for material in tree.get("materials", []):
-        pbr = material.get("pbrMetallicRoughness", {})
-        if "baseColorFactor" in pbr:
-            rgb = np.clip(np.asarray(pbr["baseColorFactor"][:3], dtype=float), 0.0, 1.0)
-            linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
-            pbr["baseColorFactor"] = [float(v) for v in linear] + list(pbr["baseColorFactor"][3:])
-
-
-def _painted(scene, rgba: tuple[float, ...]):
-    """One mesh of ``scene`` in one matte colour, its normals split only at sharp edges.
-
-    CAD exports (MeshLab's COLLADA, STL) give each triangle corner its own normal; sharing the
-    vertices where the surface is smooth makes the file several times smaller, the look the same.
-    """
-    import trimesh
-
-    mesh = scene.to_mesh() if hasattr(scene, "to_mesh") else scene.dump(concatenate=True)
-    mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    mesh = mesh.smooth_shaded
-    mesh.visual = trimesh.visual.TextureVisuals(
-        material=trimesh.visual.material.PBRMaterial(
-            name="urdf_material",
-            baseColorFactor=[float(c) for c in rgba],
-            metallicFactor=0.0,
-            roughnessFactor=1.0,
-        )
-    )
-    return trimesh.Scene(mesh)
 
 
 def _write_atomically(target: Path, data: bytes) -> None:
@@ -374,24 +251,7 @@ def DrakeReadableUrdf(
     except ET.ParseError as e:
         raise ConfigError(f"URDF {urdf} is not valid XML: {e}") from None
 
-    named_rgba = {m.get("name"): _color(m) for m in root.findall("material") if m.get("name")}
-    converted: dict[tuple[Path, tuple | None], Path | _Failure] = {}
-    warned: set[Path | str] = set()
-
-    def convert(source: Path, rgba: tuple | None) -> Path | _Failure:
-        key = (source, rgba)
-        if key not in converted:
-            try:
-                converted[key] = DrakeReadableMesh(
-                    source, cache_dir=cache, rgba=rgba, geometry_only=rgba is None)
-            except MeshConversionError as e:
-                converted[key] = _Failure(e.bounds)
-                if source not in warned:
-                    warned.add(source)
-                    _log.warning("%s; %s", e, "its visual is drawn as a primitive shape instead"
-                                 if rgba is not None else "its collision geometry is dropped")
-        return converted[key]
-
+    meshes = _UrdfMeshes(urdf, packages, cache, root)
     for parent in root.iter():
         for element in list(parent):
             if element.tag not in ("visual", "collision"):
@@ -403,28 +263,10 @@ def DrakeReadableUrdf(
             mesh = geometry.find("mesh") if geometry is not None else None
             if mesh is None or not mesh.get("filename"):
                 continue
-            is_visual = element.tag == "visual"
-            source = _resolve(mesh.get("filename"), urdf.parent, packages)
-            if source is None:
-                result: Path | _Failure = _Failure(None)
-                name = mesh.get("filename")
-                if name not in warned:
-                    warned.add(name)
-                    _log.warning(
-                        "mesh %s in %s names a package not in package_paths (%s); %s", name,
-                        urdf.name, ", ".join(sorted(packages)) or "none given",
-                        "drawn as a primitive shape instead" if is_visual
-                        else "its collision geometry is dropped")
-            else:
-                rgba = _visual_rgba(element, named_rgba) if is_visual else None
-                readable = VISUAL_SUFFIXES if is_visual else COLLISION_SUFFIXES
-                if source.suffix.lower() in readable and source.is_file():
-                    result = source
-                else:
-                    result = convert(source, rgba)
+            result = meshes.readable(element, mesh)
             if isinstance(result, Path):
                 mesh.set("filename", result.as_uri())
-            elif is_visual:
+            elif element.tag == "visual":
                 _replace_with_primitive(element, geometry, mesh, result.bounds)
             else:
                 parent.remove(element)
@@ -436,6 +278,54 @@ def DrakeReadableUrdf(
         target.parent.mkdir(parents=True, exist_ok=True)
         _write_atomically(target, out)
     return target.resolve()
+
+
+class _UrdfMeshes:
+    """The meshes of one URDF made readable: each source converted once, each file that
+    fails warned about once (logger ``drake_qmpc.robots.meshes``)."""
+
+    def __init__(self, urdf: Path, packages: dict[str, Path], cache: Path, root: ET.Element):
+        self.urdf, self.packages, self.cache = urdf, packages, cache
+        self.named_rgba = {m.get("name"): _color(m) for m in root.findall("material")
+                           if m.get("name")}
+        self.converted: dict[tuple[Path, tuple | None], Path | _Failure] = {}
+        self.warned: set[Path | str] = set()
+
+    def readable(self, element: ET.Element, mesh: ET.Element) -> Path | _Failure:
+        """The file Drake reads for the ``<mesh>`` of a ``<visual>`` or ``<collision>``
+        ``element``: the source itself, its converted copy, or what stands for it."""
+        is_visual = element.tag == "visual"
+        source = _resolve(mesh.get("filename"), self.urdf.parent, self.packages)
+        if source is None:
+            name = mesh.get("filename")
+            if name not in self.warned:
+                self.warned.add(name)
+                _log.warning(
+                    "mesh %s in %s names a package not in package_paths (%s); %s", name,
+                    self.urdf.name, ", ".join(sorted(self.packages)) or "none given",
+                    "drawn as a primitive shape instead" if is_visual
+                    else "its collision geometry is dropped")
+            return _Failure(None)
+        rgba = _visual_rgba(element, self.named_rgba) if is_visual else None
+        readable = VISUAL_SUFFIXES if is_visual else COLLISION_SUFFIXES
+        if source.suffix.lower() in readable and source.is_file():
+            return source
+        return self.convert(source, rgba)
+
+    def convert(self, source: Path, rgba: tuple | None) -> Path | _Failure:
+        """``source`` converted once (a visual for an ``rgba``, else a collision)."""
+        key = (source, rgba)
+        if key not in self.converted:
+            try:
+                self.converted[key] = DrakeReadableMesh(
+                    source, cache_dir=self.cache, rgba=rgba, geometry_only=rgba is None)
+            except MeshConversionError as e:
+                self.converted[key] = _Failure(e.bounds)
+                if source not in self.warned:
+                    self.warned.add(source)
+                    _log.warning("%s; %s", e, "its visual is drawn as a primitive shape instead"
+                                 if rgba is not None else "its collision geometry is dropped")
+        return self.converted[key]
 
 
 def _namespaces(text: bytes) -> list[tuple[str, str]]:

@@ -163,8 +163,8 @@ def test_second_call_uses_the_cache_and_a_changed_source_converts_again(
     (converted,) = cache.glob("box-*.gltf")
     mtime = converted.stat().st_mtime_ns
     calls = []
-    real_convert = meshes._convert
-    monkeypatch.setattr(meshes, "_convert", lambda *a: calls.append(a) or real_convert(*a))
+    real_convert = meshes.convert_mesh
+    monkeypatch.setattr(meshes, "convert_mesh", lambda *a: calls.append(a) or real_convert(*a))
     assert DrakeReadableUrdf(urdf, cache_dir=cache) == first
     assert calls == [] and converted.stat().st_mtime_ns == mtime
     assert not list(cache.glob("**/*.tmp"))
