@@ -21,6 +21,8 @@ import logging
 import os
 import pathlib
 
+import numpy as np
+
 try:
     import numba
 except ImportError:  # pragma: no cover (numba is a dependency; a platform without wheels)
@@ -95,7 +97,5 @@ def jitable(fn):
 def writable(a):
     """``a`` as a writable float64 array (a copy if it is read-only, as a Drake Context's
     values are): one type signature per kernel, so one cache load per process."""
-    import numpy as np
-
     a = np.asarray(a, dtype=np.float64)
     return a if a.flags.writeable else a.copy()

@@ -34,6 +34,7 @@ import importlib.util
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
 from scipy.linalg.lapack import dpotrf, dpotrs, dtrtrs
 
 BACKENDS = ("osqp", "clarabel", "daqp", "proxsuite")
@@ -237,8 +238,6 @@ class _CachedProgram:
     """A MathematicalProgram for a fixed n and constraint matrix C, updated in place."""
 
     def __init__(self, n_vars: int, C: np.ndarray):
-        from pydrake.solvers import MathematicalProgram
-
         self.prog = MathematicalProgram()
         self.x = self.prog.NewContinuousVariables(n_vars, "f")
         self.cost = self.prog.AddQuadraticCost(np.eye(n_vars), np.zeros(n_vars), self.x,
@@ -285,8 +284,6 @@ class DrakeOsqpBackend(_DrakeBackend):
     warm_starts = True
 
     def __init__(self, options: QpOptions):
-        from pydrake.solvers import OsqpSolver, SolverOptions
-
         super().__init__(options)
         self._solver = OsqpSolver()
         o = options
@@ -346,8 +343,6 @@ class DrakeClarabelBackend(_DrakeBackend):
     name = "clarabel"
 
     def __init__(self, options: QpOptions):
-        from pydrake.solvers import ClarabelSolver, SolverOptions
-
         super().__init__(options)
         self._solver = ClarabelSolver()
         self._options = SolverOptions()
