@@ -1,5 +1,5 @@
 """The Sensors diagram's outputs are the noise models' samples of the true signals (so the
-recorded samples of tests/core/test_sensors.py pin them), and its sensing delay lines
+recorded samples of tests/core/test_sensor_noise.py pin them), and its sensing delay lines
 start primed."""
 
 import math
