@@ -32,7 +32,7 @@ from drake_qmpc.errors import ConfigError
 from drake_qmpc.run import controllers_of, prepare_scenario, run_metrics
 from drake_qmpc.run.logs import body_pose, select_columns
 from drake_qmpc.scenario import Scenario, load_scenario
-from drake_qmpc.tune import FIGURES
+from drake_qmpc.studies.tune import FIGURES
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The shared weight set (proposed, convex) and MIT's proportions (mit), as a --weights

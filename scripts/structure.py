@@ -33,7 +33,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("scenario", ("scenario",)),
     ("diagram", ("diagram", "simulate")),
     ("run", ("run",)),
-    ("studies", ("studies", "bench", "sweep", "tune", "engines")),
+    ("studies", ("studies",)),
     ("tools", ("graphviz",)),
     ("cli", ("cli", "__init__", "__main__")),
 )

@@ -1,5 +1,5 @@
 # qmpc tune /tmp/mit_snap/docs/tuning/stand_attitude_short.yaml --controller mit: best of 6 trials (trial 3), objective 0.2942
-# (mean over 2 seeded perturbations of the figure of merit / the paper's value; drake_qmpc.tune). Use: qmpc run SCENARIO --weights THIS_FILE
+# (mean over 2 seeded perturbations of the figure of merit / the paper's value; drake_qmpc.studies.tune). Use: qmpc run SCENARIO --weights THIS_FILE
 mpc:
   variants:
     mit:

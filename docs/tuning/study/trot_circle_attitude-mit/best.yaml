@@ -1,5 +1,5 @@
 # qmpc tune trot_circle_attitude --controller mit: best of 3 trials (trial 1), objective 0.2911
-# (mean over 2 seeded perturbations of the figure of merit / the paper's value; drake_qmpc.tune). Use: qmpc run SCENARIO --weights THIS_FILE
+# (mean over 2 seeded perturbations of the figure of merit / the paper's value; drake_qmpc.studies.tune). Use: qmpc run SCENARIO --weights THIS_FILE
 mpc:
   variants:
     mit:

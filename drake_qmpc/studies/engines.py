@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import socket
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
 from drake_qmpc.errors import ConfigError
@@ -77,8 +78,6 @@ class RayExecutor(Executor):
 def _probe(address: str, timeout: float = 5.0) -> None:
     """Fail fast (Ray's own connect retries for minutes) if nothing listens at a
     ``[ray://]HOST:PORT`` address."""
-    import socket
-
     hostport = address.split("://", 1)[-1].rstrip("/")
     host, sep, port = hostport.rpartition(":")
     if not sep or not port.isdigit():

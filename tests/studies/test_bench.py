@@ -6,7 +6,7 @@ A benchmark is not a test: nothing here looks at a timing.
 import json
 import math
 
-from drake_qmpc import bench
+from drake_qmpc.cli import main
 from tests.conftest import requires_robots_extra
 
 MPC_KEYS = {"variant", "backend", "horizon", "n_vars", "n_constraints", "median_ms", "p99_ms",
@@ -15,7 +15,7 @@ SIM_KEYS = {"scenario", "variant", "backend", "sim_s", "wall_s", "rtf", "fell"}
 
 
 def test_tiny_bench_prints_json_rows(capsys):
-    code = bench.main(["--json", "--instances", "4", "--horizons", "5", "--backends", "osqp",
+    code = main(["bench", "--json", "--instances", "4", "--horizons", "5", "--backends", "osqp",
                        "--variants", "proposed", "--sequences", "trot",
                        "--sim-scenarios", "stand", "--sim-duration", "0.1"])
     assert code == 0
@@ -40,10 +40,9 @@ def test_tiny_bench_prints_json_rows(capsys):
     assert row["robot"] == "table1"
 
 
-
 @requires_robots_extra
 def test_sim_robots_time_each_scenario_on_each_robot(capsys):
-    code = bench.main(["--json", "--sequences", "", "--variants", "convex",
+    code = main(["bench", "--json", "--sequences", "", "--variants", "convex",
                        "--sim-robots", "table1,go1", "--sim-scenarios", "stand",
                        "--sim-duration", "0.05"])
     assert code == 0
@@ -55,27 +54,27 @@ def test_sim_robots_time_each_scenario_on_each_robot(capsys):
 
 
 def test_table_output_and_bad_options(capsys, monkeypatch):
-    assert bench.main(["--instances", "2", "--horizons", "5", "--backends", "osqp",
+    assert main(["bench", "--instances", "2", "--horizons", "5", "--backends", "osqp",
                        "--variants", "convex", "--sequences", "stand",
                        "--sim-scenarios", ""]) == 0
     out = capsys.readouterr().out
     assert "med ms" in out and "stand  table1    convex    osqp" in out
-    assert bench.main(["--backends", "gurobi"]) == 2
+    assert main(["bench", "--backends", "gurobi"]) == 2
     assert "backend" in capsys.readouterr().err
-    assert bench.main(["--instances", "0"]) == 2
-    assert bench.main(["--sequences", "gallop", "--sim-scenarios", ""]) == 2
+    assert main(["bench", "--instances", "0"]) == 2
+    assert main(["bench", "--sequences", "gallop", "--sim-scenarios", ""]) == 2
     assert "gallop" in capsys.readouterr().err
     # An optional backend that is not installed: one clear line, exit code 2.
     from drake_qmpc.core import qp_backends
 
     monkeypatch.setitem(qp_backends._REQUIRES, "daqp", "no_such_package_xyz")
-    assert bench.main(["--backends", "daqp", "--sim-scenarios", ""]) == 2
+    assert main(["bench", "--backends", "daqp", "--sim-scenarios", ""]) == 2
     assert "drake_qmpc[fast]" in capsys.readouterr().err
     # Robots: an unknown one, and a real one without the robots extra, before any row.
-    assert bench.main(["--sequences", "", "--sim-robots", "table1,go7"]) == 2
+    assert main(["bench", "--sequences", "", "--sim-robots", "table1,go7"]) == 2
     err = capsys.readouterr()
     assert "unknown robot 'go7'" in err.err and "known:" in err.err and err.out == ""
-    assert bench.main(["--sequences", "", "--sim-robots", ""]) == 2
+    assert main(["bench", "--sequences", "", "--sim-robots", ""]) == 2
     assert "--sim-robots" in capsys.readouterr().err
     import importlib.metadata
 
@@ -85,17 +84,26 @@ def test_table_output_and_bad_options(capsys, monkeypatch):
     from drake_qmpc.robots import spec
 
     monkeypatch.setattr(spec, "distribution", missing)
-    assert bench.main(["--sequences", "", "--sim-robots", "table1,go1"]) == 2
+    assert main(["bench", "--sequences", "", "--sim-robots", "table1,go1"]) == 2
     err = capsys.readouterr()
     lines = err.err.strip().splitlines()
     assert len(lines) == 1 and "pip install -e '.[robots]'" in lines[0] and err.out == ""
-    assert bench.main(["--sequences", "trot", "--robot", "a1", "--sim-scenarios", ""]) == 2
+    assert main(["bench", "--sequences", "trot", "--robot", "a1", "--sim-scenarios", ""]) == 2
     assert "pip install -e '.[robots]'" in capsys.readouterr().err
 
 
-def test_qmpc_bench_passes_its_options_through(capsys):
-    from drake_qmpc.cli import main
+def test_qmpc_bench_help_and_a_bad_option(capsys):
+    assert main(["bench", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: qmpc bench [-h] [--json]") and "--sim-estimators" in out
+    assert main(["bench", "--instancez", "3"]) == 2
+    assert capsys.readouterr().err == "qmpc bench: error: unrecognized arguments: --instancez 3\n"
+    assert main(["bench", "--horizons", "5,x"]) == 2
+    assert "qmpc bench: error: argument --horizons: invalid parse value: '5,x'" in \
+        capsys.readouterr().err
 
+
+def test_qmpc_bench_passes_its_options_through(capsys):
     assert main(["bench", "--json", "--instances", "2", "--horizons", "5", "--backends",
                  "osqp", "--variants", "proposed", "--sequences", "stand",
                  "--sim-scenarios", ""]) == 0

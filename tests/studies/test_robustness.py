@@ -1,35 +1,24 @@
-"""A sweep of a few short runs writes its rows and summary, and resumes."""
+"""The robustness sweep: its specs, a few short runs that write their rows and summary and
+resume, a fall as a row, ``qmpc sweep --config``."""
 
 import dataclasses
-from concurrent.futures import Executor, Future
 
 import pytest
 
+from drake_qmpc.cli import main
 from drake_qmpc.errors import ConfigError
-from drake_qmpc.sweep import (
+from drake_qmpc.studies.robustness import (
+    COLUMNS,
     SweepConfig,
     make_specs,
-    read_rows,
+    plan_of,
     run_spec,
-    run_sweep,
     summarize,
     write_summary,
 )
+from drake_qmpc.studies.rows import read_rows, run_sweep, scenario_of
 from tests.conftest import requires_robots_extra
-
-
-class CountingExecutor(Executor):
-    """Runs in-process and counts what it was given (stands in for Ray/Dask)."""
-
-    def __init__(self):
-        self.submitted = 0
-
-    def submit(self, fn, *args, **kwargs):
-        self.submitted += 1
-        fut = Future()
-        fut.set_result(fn(*args, **kwargs))
-        return fut
-
+from tests.studies.conftest import InProcess
 
 
 def tiny_config():
@@ -49,6 +38,7 @@ def test_specs_are_stable_and_unique():
         make_specs(SweepConfig(controllers=["nope"]))
 
 
+@requires_robots_extra  # make_specs loads go1's URDF
 def test_the_robot_is_part_of_every_spec_and_its_id():
     table1 = make_specs(tiny_config())
     go1 = make_specs(dataclasses.replace(tiny_config(), robot="go1"))
@@ -75,12 +65,10 @@ def test_a_real_robot_without_the_extra_is_a_config_error(monkeypatch):
 
 @requires_robots_extra
 def test_a_go1_run_uses_go1():
-    from drake_qmpc.sweep import scenario_for
-
     cfg = dataclasses.replace(tiny_config(), robot="go1", duration=0.3, push_directions=[],
                               noise_seeds=[])
     (spec,) = make_specs(cfg)
-    assert scenario_for(spec).robot == "go1"
+    assert scenario_of(plan_of(spec)).robot == "go1"
     row = run_spec(spec)
     assert row["robot"] == "go1" and row["error"] == "" and row["fell"] is False
 
@@ -88,20 +76,20 @@ def test_a_go1_run_uses_go1():
 def test_sweep_writes_rows_summary_and_resumes(tmp_path):
     specs = make_specs(tiny_config())
     assert len(specs) == 4
-    ex = CountingExecutor()
-    rows = run_sweep(specs, tmp_path, executor=ex)
+    ex = InProcess()
+    rows = run_sweep(specs, tmp_path, row=run_spec, columns=COLUMNS, executor=ex)
     assert ex.submitted == 4 and len(rows) == 4
     assert all(r["error"] == "" for r in rows), rows
     assert all(r["fell"] == "False" for r in rows)
     assert all(r["robot"] == "table1" for r in rows)
     summary = write_summary(rows, tmp_path)
     assert (tmp_path / "summary.json").is_file() and (tmp_path / "summary.md").is_file()
-    nominal = [c for c in summary["conditions"] if c["condition"] == "nominal"][0]
+    nominal = next(c for c in summary["conditions"] if c["condition"] == "nominal")
     assert nominal["survival_rate"] == 1.0
     assert summary["push_impulse"]["table1/proposed/standing/forward"]["max_survived_Ns"] == 3.0
     # Resume: nothing left to run.
-    ex2 = CountingExecutor()
-    rows2 = run_sweep(specs, tmp_path, executor=ex2)
+    ex2 = InProcess()
+    rows2 = run_sweep(specs, tmp_path, row=run_spec, columns=COLUMNS, executor=ex2)
     assert ex2.submitted == 0 and len(rows2) == 4
     assert len(read_rows(tmp_path / "runs.csv")) == 4
     # A runs.csv of other columns (an older version's) is not appended to.
@@ -109,7 +97,7 @@ def test_sweep_writes_rows_summary_and_resumes(tmp_path):
     old.mkdir()
     (old / "runs.csv").write_text("run_id,controller\nabc,proposed\n")
     with pytest.raises(ConfigError, match="columns"):
-        run_sweep(specs, old, executor=CountingExecutor())
+        run_sweep(specs, old, row=run_spec, columns=COLUMNS, executor=InProcess())
 
 
 def test_a_fall_is_a_row_not_a_crash():
@@ -124,8 +112,6 @@ def test_a_fall_is_a_row_not_a_crash():
 
 
 def test_cli_sweep_runs_a_config_and_rejects_bad_input(tmp_path, capsys):
-    from drake_qmpc.cli import main
-
     cfg = tmp_path / "sweep.yaml"
     cfg.write_text("controllers: [convex]\nmodes: [standing]\nduration: 0.4\n"
                    "push_impulses: []\npayloads: []\nfrictions: []\nnoise_seeds: []\n")

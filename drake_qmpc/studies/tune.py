@@ -8,15 +8,16 @@ tracking_from_logs`, the one definition), each divided by the paper's value, ave
 the axes; a fall scores :data:`FALL_PENALTY` plus the share of the run it missed. A trial is
 scored on ``seeds`` seeded perturbations of the experiment (:func:`perturbed`: estimator
 noise and a small push in a seeded direction and time) and the mean is its value, so a set
-that only works on one noiseless run loses.
+that only works on one noiseless run loses. An evaluation is a run of
+:func:`drake_qmpc.studies.rows.run_row`, as a sweep's.
 
 The study lives in Optuna RDB storage (SQLite ``DIR/study.db`` by default, or any
 ``--storage`` URL, e.g. PostgreSQL); ``--trials N`` is the study's total, so running the same
 command again resumes it (and a study with more trials is read at the first N, so that
-studies can be compared at one budget): trials left running by a stopped tune are re-queued with their
-parameters (none is lost), and only the missing ones run. Only this process (the driver)
+studies can be compared at one budget): trials left running by a stopped tune are re-queued
+with their parameters (none is lost), and only the missing ones run. Only this process (the driver)
 talks to the storage; evaluations are specs mapped by an engine
-(:mod:`drake_qmpc.engines`: local processes or Ray tasks), so SQLite is fine on a cluster.
+(:mod:`drake_qmpc.studies.engines`: local processes or Ray tasks), so SQLite is fine on a cluster.
 
 The first two trials of every fresh study are the same for every variant: the shipped
 shared weights and a set in the MIT Cheetah's proportions (``SEED_SETS``).
@@ -33,14 +34,21 @@ import dataclasses
 import json
 import math
 import sys
-import time
+import warnings
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+import yaml
+from matplotlib import pyplot as plt
 
+from drake_qmpc.core.disturbances import Push
 from drake_qmpc.errors import ConfigError
+from drake_qmpc.scenario import CONTROLLERS, load_scenario
+from drake_qmpc.studies.engines import engine_width, make_engine
+from drake_qmpc.studies.rows import RunPlan, run_row, sensor_noise
 
 #: Per experiment (the reference's name): the paper's reported errors of its figure, as
 #: (coordinate, "max" | "mean", the paper's value). Sec. IV-B, Fig. 4: max x 0.109 m, y 0.068 m,
@@ -113,8 +121,6 @@ class TuneConfig:
     sampler_seed: int = 0
 
     def validate(self) -> None:
-        from drake_qmpc.scenario import CONTROLLERS
-
         if self.controller not in CONTROLLERS:
             raise ConfigError(f"--controller: unknown variant {self.controller!r}; use one of "
                               f"{', '.join(CONTROLLERS)}")
@@ -176,49 +182,49 @@ def perturbed(sc, seed: int, duration: float):
     """The scenario under perturbation ``seed``: estimator noise (NOISE, seeded) and a
     PUSH_IMPULSE push of 0.1 s, horizontal, its direction and start (in [1 s, T - 1 s])
     drawn from the seed."""
-    from drake_qmpc.core.disturbances import Push
-    from drake_qmpc.core.estimation import SensorNoise
-
     rng = np.random.default_rng(1000 + seed)
     angle = rng.uniform(0.0, 2.0 * np.pi)
     start = rng.uniform(1.0, max(1.0, duration - 1.0))
     f = PUSH_IMPULSE / 0.1
-    p, o, w, v = NOISE
-    noise = SensorNoise(position=p, orientation=o, angular_velocity=w, linear_velocity=v,
-                        seed=int(seed))
     push = Push(start=float(start), duration=0.1,
                 force=[float(f * np.cos(angle)), float(f * np.sin(angle)), 0.0])
-    return dataclasses.replace(sc, sensor_noise=noise, pushes=[*sc.pushes, push])
+    return dataclasses.replace(sc, sensor_noise=sensor_noise(NOISE, int(seed)),
+                               pushes=[*sc.pushes, push])
+
+
+def plan_of(spec: dict) -> RunPlan:
+    """An evaluation as :func:`drake_qmpc.studies.rows.run_row` runs it: the experiment as
+    the controller runs it, with the trial's parameters, perturbed by the seed, scored by
+    its figure of merit."""
+    params, seed = spec["params"], int(spec["seed"])
+
+    def trial(sc):
+        duration = sc.sim_duration()
+        sc = dataclasses.replace(sc, duration=duration)
+        return perturbed(apply_params(sc, params), seed, duration)
+
+    return RunPlan(scenario=spec["scenario"], controller=spec["controller"],
+                   robot=spec.get("robot"), duration=spec.get("duration"), perturb=trial,
+                   score=_objective)
+
+
+def _objective(sc, row: dict) -> float:
+    return score(row["errors"], figure_of(sc), row["fell"], row["sim_time_s"],
+                 sc.sim_duration())
 
 
 def evaluate(spec: dict) -> dict:
     """One evaluation (a pure function of its spec; never raises: an error scores as a
     fall and is recorded). ``spec``: scenario, robot, controller, params, seed, duration,
     trial (only carried)."""
-    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-    from drake_qmpc.run.metrics import tracking_from_logs
-    from drake_qmpc.scenario import load_scenario
-
-    t0 = time.perf_counter()
-    row = {"trial": spec.get("trial"), "seed": spec["seed"], "error": ""}
-    try:
-        sc = load_scenario(spec["scenario"], robot=spec.get("robot"))
-        sc = sc.with_controller(spec["controller"])
-        if spec.get("duration"):
-            sc = dataclasses.replace(sc, duration=float(spec["duration"]))
-        duration = sc.sim_duration()
-        sc = dataclasses.replace(sc, duration=duration)
-        sc = perturbed(apply_params(sc, spec["params"]), int(spec["seed"]), duration)
-        res = SimulateQuadruped(MakeQuadrupedDiagram(sc))
-        errors = tracking_from_logs(res.logs)["errors"]
-        row.update(fell=bool(res.fell), sim_time_s=float(res.sim_time_s),
-                   value=score(errors, figure_of(sc), bool(res.fell), float(res.sim_time_s),
-                               duration),
-                   errors={k: {s: float(v) for s, v in e.items()} for k, e in errors.items()})
-    except Exception as e:  # noqa: BLE001  a failed evaluation is a bad trial, not the end
-        row.update(fell=True, sim_time_s=0.0, value=FALL_PENALTY * 2.0, errors={},
-                   error=f"{type(e).__name__}: {e}"[:200])
-    row["wall_time_s"] = time.perf_counter() - t0
+    run = run_row(spec, plan_of)
+    row = {"trial": spec.get("trial"), "seed": spec["seed"], "error": run["error"]}
+    if run["error"]:  # a failed evaluation is a bad trial, not the end
+        row.update(fell=True, sim_time_s=0.0, value=FALL_PENALTY * 2.0, errors={})
+    else:
+        row.update(fell=run["fell"], sim_time_s=run["sim_time_s"], value=run["value"],
+                   errors=run["errors"])
+    row["wall_time_s"] = run["wall_time_s"]
     return row
 
 
@@ -286,15 +292,12 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
     artefacts. Returns ``study.json``'s content.
 
     Args:
-        executor: an engine (:func:`drake_qmpc.engines.make_engine`) to use and leave open
+        executor: an engine (:func:`drake_qmpc.studies.engines.make_engine`) to use and leave open
             (tests share one Ray); else one is made from ``engine``, ``jobs``, ``address``.
         progress: optional callable(done, total) after each finished trial.
     """
     import optuna
     from optuna.trial import TrialState
-
-    from drake_qmpc.engines import engine_width, make_engine
-    from drake_qmpc.scenario import load_scenario
 
     cfg.validate()
     # Fails early on a bad scenario or robot, with its own message.
@@ -360,7 +363,6 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
 
 def write_artifacts(study, cfg: TuneConfig, out: Path) -> dict:
     """best.yaml, trials.csv, study.json, history.png, importance.png."""
-    import yaml
     from optuna.trial import TrialState
 
     # The budget: the first `trials` complete trials (a study run further, or one variant's
@@ -373,7 +375,8 @@ def write_artifacts(study, cfg: TuneConfig, out: Path) -> dict:
     header = (f"# qmpc tune {cfg.scenario} --controller {cfg.controller}: best of "
               f"{len(complete)} trials (trial {best.number}), objective {best.value:.4f}\n"
               f"# (mean over {cfg.seeds} seeded perturbations of the figure of merit / the "
-              f"paper's value; drake_qmpc.tune). Use: qmpc run SCENARIO --weights THIS_FILE\n")
+              f"paper's value; drake_qmpc.studies.tune). Use: qmpc run SCENARIO --weights "
+              f"THIS_FILE\n")
     (out / "best.yaml").write_text(header + yaml.safe_dump(overlay, sort_keys=False,
                                                            default_flow_style=None))
     names = SPACES[cfg.space]
@@ -400,19 +403,13 @@ def write_artifacts(study, cfg: TuneConfig, out: Path) -> dict:
 
 
 def _ref_name(cfg: TuneConfig) -> str:
-    from drake_qmpc.scenario import load_scenario
-
     return getattr(load_scenario(cfg.scenario, robot=cfg.robot).reference, "name", "")
 
 
 def _plots(study, out: Path) -> None:
-    import warnings
-
-    import matplotlib
+    from optuna.visualization import matplotlib as ovm
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from optuna.visualization import matplotlib as ovm
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # optuna's ExperimentalWarning

@@ -17,23 +17,39 @@ Two parts:
    ``qmpc run S --robot R``). No visualizer is attached. A ``bare_plant`` row per robot
    times its plant alone, for reading the closed loops of the same run.
 
-A benchmark is not a test: nothing here asserts a timing. ``tests/test_bench.py`` runs a
-tiny smoke configuration to keep the command working.
+A benchmark is not a test: nothing here asserts a timing. ``tests/studies/test_bench.py``
+runs a tiny smoke configuration to keep the command working. The command line
+(``qmpc bench --help``) is :mod:`drake_qmpc.cli`'s.
 """
 
-import argparse
 import dataclasses
 import json
 import math
 import platform
-import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.controllers import PidController
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
+from threadpoolctl import threadpool_limits
 
+from drake_qmpc.core.centroidal import VARIANTS as KNOWN_VARIANTS
+from drake_qmpc.core.estimation import ESTIMATOR_KINDS, contact_points_world
+from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.motion import MotionGenerator
+from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
+from drake_qmpc.core.qp_backends import QpOptions, available_backends, check_backend
+from drake_qmpc.core.so3 import quat_wxyz_to_rotation
+from drake_qmpc.diagram import MakeQuadrupedDiagram, PrepareSimulator, ReadResult, SimulateQuadruped
 from drake_qmpc.errors import QmpcError
+from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
+from drake_qmpc.robots.spec import load_robot_spec, resolve_urdf
+from drake_qmpc.scenario import list_scenarios, load_scenario
 
 #: Recorded sequences: name -> scenario file whose closed loop provides the states.
 SEQUENCES = {"trot": "trot_straight", "stand": "stand_attitude"}
@@ -76,9 +92,7 @@ class BenchConfig:
     sim_estimators: list[str] = field(default_factory=lambda: ["truth"])
 
 
-# ----------------------------------------------------------------------------------
 # Recorded sequences and the MPC instances built from them
-# ----------------------------------------------------------------------------------
 
 
 @dataclass
@@ -99,9 +113,6 @@ def record_sequence(name: str, instances: int, robot: str = "table1") -> Recorde
     A trotting scenario stands until its gait's ``start_time``: those updates are left
     out, so a ``trot`` row is about trotting only.
     """
-    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-    from drake_qmpc.scenario import load_scenario
-
     scenario = load_scenario(SEQUENCES[name], robot=robot)
     period = scenario.mpc_period
     skip = max(0.0, scenario.gait.start_time) if scenario.gait.name != "stand" else 0.0
@@ -122,11 +133,6 @@ def record_sequence(name: str, instances: int, robot: str = "table1") -> Recorde
 def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
     """The arguments of ``CentroidalMpcSolver.solve`` for every recorded state, with the
     command the closed loop's motion generator would send at horizon K."""
-    from drake_qmpc.core.estimation import contact_points_world
-    from drake_qmpc.core.gait import Gait
-    from drake_qmpc.core.motion import MotionGenerator
-    from drake_qmpc.core.so3 import quat_wxyz_to_rotation
-
     sc, model = seq.scenario, seq.model
     layout = model.state_layout
     generator = MotionGenerator(
@@ -143,9 +149,7 @@ def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
     return out
 
 
-# ----------------------------------------------------------------------------------
 # MPC rows
-# ----------------------------------------------------------------------------------
 
 
 def mpc_config(seq: RecordedSequence, variant: str, horizon: int, backend: str, **kw):
@@ -164,9 +168,6 @@ def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str
     conditions). Without that polish Clarabel itself is ~1 N off at K = 40 (objective
     ~1e6, Hessian condition ~1e8; measured KKT residual 4e-4 against DAQP's 1e-9).
     Instances where even it falls back are left out."""
-    from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
-    from drake_qmpc.core.qp_backends import QpOptions
-
     qp = dataclasses.replace(seq.scenario.mpc.qp, clarabel_tol=1e-10, refine=True)
     assert isinstance(qp, QpOptions)
     solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, "clarabel", qp=qp))
@@ -182,8 +183,6 @@ def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str
 def time_mpc_row(seq: RecordedSequence, instances: list[tuple], variant: str, horizon: int,
                  backend: str, refs: dict[int, np.ndarray], budget_s: float) -> dict:
     """Run the whole sequence through a fresh solver, timing every update."""
-    from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
-
     solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, backend))
     # Untimed: one instance per contact count, so the once-per-size setup (Drake builds a
     # MathematicalProgram per QP size) stays out of the per-call numbers.
@@ -227,23 +226,17 @@ def time_mpc_row(seq: RecordedSequence, instances: list[tuple], variant: str, ho
     }
 
 
-# ----------------------------------------------------------------------------------
 # Closed-loop rows
-# ----------------------------------------------------------------------------------
 
 
 def _robot_label(robot: str) -> str:
     """A robot's name in the rows: its models/ name, or a robot YAML's file stem."""
-    from pathlib import Path
-
     return Path(str(robot)).stem
 
 
 def _bench_scenario(name: str, variant: str, backend: str, duration: float, robot: str,
                     estimator: str | None):
     """The scenario file ``name`` on ``robot`` as ``qmpc bench`` times it."""
-    from drake_qmpc.scenario import load_scenario
-
     scenario = load_scenario(name, robot=robot).with_controller(variant)
     scenario = dataclasses.replace(scenario, mpc=dataclasses.replace(scenario.mpc,
                                                                        backend=backend))
@@ -274,8 +267,6 @@ def time_simulation(name: str, variant: str, backend: str, duration: float,
                     robot: str = "table1", estimator: str | None = None) -> dict:
     """Simulate a scenario file on ``robot`` and time it (building the diagram is not
     timed); ``estimator`` replaces the scenario's ``estimator.kind``."""
-    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-
     scenario = _bench_scenario(name, variant, backend, duration, robot, estimator)
     qd = MakeQuadrupedDiagram(scenario)
     return _sim_row(name, variant, backend, robot, scenario, SimulateQuadruped(qd))
@@ -292,10 +283,6 @@ def time_simulations_paired(name: str, variant: str, backend: str, duration: flo
     rotating, so the machine's drift (25 % within an hour here) reaches them alike and
     their rtf ratios read the estimators' cost. Each row's ``rtf_ratio`` is its rtf over
     the first estimator's."""
-    from threadpoolctl import threadpool_limits
-
-    from drake_qmpc.diagram import MakeQuadrupedDiagram, PrepareSimulator, ReadResult
-
     runs = []
     for estimator in estimators:
         scenario = _bench_scenario(name, variant, backend, duration, robot, estimator)
@@ -328,13 +315,6 @@ def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
     """The plant alone, held standing by Drake's C++ joint PID (no Python in the loop):
     what this machine simulates at the moment, for reading the closed-loop rtf of the same
     run (the host's speed here varies by 20 % over an hour)."""
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.controllers import PidController
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
-
-    from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
-
     builder = DiagramBuilder()
     plant, _, _, model = AddQuadruped(builder, robot)
     L = model.state_layout
@@ -368,9 +348,7 @@ def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
             "rtf": float(duration / wall), "fell": False, "mpc_median_ms": math.nan}
 
 
-# ----------------------------------------------------------------------------------
-# Driver, table and command line
-# ----------------------------------------------------------------------------------
+# Driver and table
 
 
 def run_bench(cfg: BenchConfig, emit) -> list[dict]:
@@ -380,16 +358,11 @@ def run_bench(cfg: BenchConfig, emit) -> list[dict]:
     multi-threaded BLAS only contends with the simulator on a 2-core machine (measured:
     QP assembly 4.6 ms -> 0.5 ms), as in every simulation (``SimulateQuadruped``).
     """
-    from threadpoolctl import threadpool_limits
-
     with threadpool_limits(limits=1):
         return _run_bench(cfg, emit)
 
 
 def _run_bench(cfg: BenchConfig, emit) -> list[dict]:
-    from drake_qmpc.core.qp_backends import available_backends, check_backend
-    from drake_qmpc.scenario import list_scenarios
-
     backends = cfg.backends if cfg.backends is not None else available_backends()
     for name in list(backends) + list(cfg.sim_backends):
         try:
@@ -445,119 +418,56 @@ def format_row(row: dict) -> str:
     """One line of the table."""
     if row["kind"] == "mpc":
         err = row["max_force_err_N"]
-        return (f"{row['sequence']:<6} {row['robot']:<9} {row['variant']:<9} {row['backend']:<10} "
-                f"{row['horizon']:>3} {row['n_vars']:>5} {row['n_constraints']:>5} "
-                f"{row['median_ms']:>8.3f} {row['p99_ms']:>8.3f} {row['max_ms']:>8.3f} "
-                f"{row['build_ms_median']:>8.3f} {row['solve_ms_median']:>8.3f} "
-                f"{err:>9.2e} {row['instances']:>5}{'*' if row['truncated'] else ''}")
-    return (f"{row['scenario']:<22} {row['robot']:<9} {row['variant']:<9} {row['backend']:<10} "
-            f"{row['horizon']:>3} {row['sim_s']:>7.2f} {row['wall_s']:>7.2f} "
-            f"{row['rtf']:>6.2f} {row['mpc_median_ms']:>8.3f} {row.get('estimator', '-'):<18}"
+        return (f"{row['sequence']:<6} {row['robot']:<9} {row['variant']:<9} "
+                f"{row['backend']:<10} {row['horizon']:>3} {row['n_vars']:>5} "
+                f"{row['n_constraints']:>5} {row['median_ms']:>8.3f} {row['p99_ms']:>8.3f} "
+                f"{row['max_ms']:>8.3f} {row['build_ms_median']:>8.3f} "
+                f"{row['solve_ms_median']:>8.3f} {err:>9.2e} {row['instances']:>5}"
+                f"{'*' if row['truncated'] else ''}")
+    return (f"{row['scenario']:<22} {row['robot']:<9} {row['variant']:<9} "
+            f"{row['backend']:<10} {row['horizon']:>3} {row['sim_s']:>7.2f} "
+            f"{row['wall_s']:>7.2f} {row['rtf']:>6.2f} {row['mpc_median_ms']:>8.3f} "
+            f"{row.get('estimator', '-'):<18}"
             f"{'' if 'rtf_ratio' not in row else format(row['rtf_ratio'], '>8.3f')}"
             f"{'  FELL' if row['fell'] else ''}")
 
 
-MPC_HEADER = (f"{'seq':<6} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'vars':>5} {'cons':>5} "
-              f"{'med ms':>8} {'p99 ms':>8} {'max ms':>8} {'build':>8} {'solve':>8} "
-              f"{'err N':>9} {'n':>5}")
-SIM_HEADER = (f"{'scenario':<22} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'sim s':>7} "
-              f"{'wall s':>7} {'rtf':>6} {'mpc ms':>8} {'estimator':<18}{'rtf/1st':>8}")
+MPC_HEADER = (f"{'seq':<6} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'vars':>5} "
+              f"{'cons':>5} {'med ms':>8} {'p99 ms':>8} {'max ms':>8} {'build':>8} "
+              f"{'solve':>8} {'err N':>9} {'n':>5}")
+SIM_HEADER = (f"{'scenario':<22} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} "
+              f"{'sim s':>7} {'wall s':>7} {'rtf':>6} {'mpc ms':>8} {'estimator':<18}"
+              f"{'rtf/1st':>8}")
 
 
-def _csv(kind):
-    def parse(text: str):
-        items = [s.strip() for s in text.split(",") if s.strip()]
-        return [kind(s) for s in items]
-    return parse
+def row_printer(*, as_json: bool = False) -> Callable[[dict], None]:
+    """An ``emit`` for :func:`run_bench` that prints each row as it comes: a line of the
+    table under its header (printed again when the kind of row changes), or a JSON object."""
+    last_header = [None]
+
+    def emit(row: dict) -> None:
+        if as_json:
+            print(json.dumps(row), flush=True)
+            return
+        header = MPC_HEADER if row["kind"] == "mpc" else SIM_HEADER
+        if last_header[0] != header:
+            print("\n" + header, flush=True)
+            last_header[0] = header
+        print(format_row(row), flush=True)
+
+    return emit
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+def banner() -> str:
+    """The table's first line: this machine, and the paper's figures to read it against."""
+    return (f"qmpc bench: {platform.processor() or platform.machine()}, "
+            f"Python {platform.python_version()}; paper (C++, qpOASES): "
+            f"{PAPER_MS['mean']} ms mean, {PAPER_MS['max']} ms max")
 
 
-def make_parser() -> argparse.ArgumentParser:
-    d = BenchConfig()
-    p = _Parser(prog="qmpc bench", description=__doc__.split("\n\n")[0])
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object per line instead of the table")
-    p.add_argument("--instances", type=int, default=d.instances,
-                   help=f"consecutive MPC updates per sequence (default {d.instances})")
-    p.add_argument("--horizons", type=_csv(int), default=d.horizons,
-                   help="comma-separated horizons K (default 5,10,20,40)")
-    p.add_argument("--backends", type=_csv(str), default=None,
-                   help="comma-separated QP backends (default: every installed one)")
-    p.add_argument("--variants", type=_csv(str), default=d.variants,
-                   help="comma-separated MPC variants: proposed, convex, mit (default "
-                        "proposed,convex)")
-    p.add_argument("--sequences", type=_csv(str), default=d.sequences,
-                   help="comma-separated recorded sequences (default trot,stand)")
-    p.add_argument("--ref-samples", type=int, default=d.ref_samples,
-                   help="instances per row checked against the Clarabel reference, 0 for "
-                        "all (default: all up to K = 10, 100 beyond)")
-    p.add_argument("--row-budget", type=float, default=d.row_budget_s,
-                   help=f"wall seconds per MPC row before it stops early "
-                        f"(default {d.row_budget_s:g})")
-    p.add_argument("--sim-scenarios", type=_csv(str), default=None,
-                   help="comma-separated scenario files to time in closed loop "
-                        "(default: all of diagrams/; '' for none)")
-    p.add_argument("--sim-duration", type=float, default=d.sim_duration,
-                   help="cap on each closed loop's simulated time [s] (default: full)")
-    p.add_argument("--sim-backends", type=_csv(str), default=d.sim_backends,
-                   help="comma-separated backends of the closed loops (default osqp)")
-    p.add_argument("--sim-robots", type=_csv(str), default=d.sim_robots,
-                   help="comma-separated robots (see `qmpc list`) or robot YAMLs of the "
-                        "closed loops and bare-plant rows (default table1)")
-    p.add_argument("--sim-estimators", type=_csv(str), default=d.sim_estimators,
-                   help="comma-separated estimators (estimator.kind) of the closed loops, "
-                        "timed one after the other per scenario (default truth)")
-    p.add_argument("--robot", default=d.robot,
-                   help="the robot of the MPC rows' recorded sequences (default table1)")
-    return p
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``qmpc bench``; returns the exit code (2 on a bad option)."""
-    parser = make_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exit_:
-        return int(exit_.code or 0)
-    cfg = BenchConfig(instances=args.instances, horizons=args.horizons,
-                      backends=args.backends, variants=args.variants,
-                      sequences=args.sequences, ref_samples=args.ref_samples,
-                      row_budget_s=args.row_budget, sim_scenarios=args.sim_scenarios,
-                      sim_duration=args.sim_duration, sim_backends=args.sim_backends,
-                      sim_robots=args.sim_robots, robot=args.robot,
-                      sim_estimators=args.sim_estimators)
-    try:
-        _check(cfg)
-        if not args.json:
-            print(f"qmpc bench: {platform.processor() or platform.machine()}, "
-                  f"Python {platform.python_version()}; paper (C++, qpOASES): "
-                  f"{PAPER_MS['mean']} ms mean, {PAPER_MS['max']} ms max", flush=True)
-        state = {"header": None}
-
-        def emit(row):
-            if args.json:
-                print(json.dumps(row), flush=True)
-                return
-            header = MPC_HEADER if row["kind"] == "mpc" else SIM_HEADER
-            if state["header"] != header:
-                print("\n" + header, flush=True)
-                state["header"] = header
-            print(format_row(row), flush=True)
-
-        run_bench(cfg, emit)
-    except QmpcError as err:
-        print(f"qmpc: error: {' '.join(str(err).split())}", file=sys.stderr)
-        return 2
-    return 0
-
-
-def _check(cfg: BenchConfig) -> None:
-    from drake_qmpc.core.centroidal import VARIANTS as KNOWN_VARIANTS
-
+def check(cfg: BenchConfig) -> None:
+    """Every option of ``cfg`` is valid and every robot it names loads (QmpcError naming the
+    option, ConfigError for a robot), before anything is measured."""
     if cfg.instances < 1:
         raise QmpcError(f"--instances must be >= 1, got {cfg.instances}")
     if not cfg.horizons or min(cfg.horizons) < 1:
@@ -571,8 +481,6 @@ def _check(cfg: BenchConfig) -> None:
         raise QmpcError(f"--sim-duration must be >= 0, got {cfg.sim_duration}")
     if not cfg.sim_robots:
         raise QmpcError("--sim-robots: name at least one robot (see `qmpc list`)")
-    from drake_qmpc.core.estimation import ESTIMATOR_KINDS
-
     if not cfg.sim_estimators or any(e not in ESTIMATOR_KINDS for e in cfg.sim_estimators):
         raise QmpcError(f"--sim-estimators: choose from {', '.join(ESTIMATOR_KINDS)}, got "
                         f"{','.join(cfg.sim_estimators) or '(none)'}")
@@ -583,15 +491,5 @@ def _check(cfg: BenchConfig) -> None:
     if cfg.sequences:
         robots.append(cfg.robot)
     for robot in dict.fromkeys(robots):
-        _check_robot(robot)
+        resolve_urdf(load_robot_spec(robot))  # the YAML loads, its URDF is installed
 
-
-def _check_robot(robot: str) -> None:
-    """The robot's YAML loads and its URDF is installed (ConfigError otherwise)."""
-    from drake_qmpc.robots.spec import load_robot_spec, resolve_urdf
-
-    resolve_urdf(load_robot_spec(robot))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,109 @@
+"""``qmpc tune``: a tune on Ray, its resume, its best.yaml; the objective; an evaluation that
+crashes; bad input exits 2 naming the option.
+
+Tests that run a study need Optuna (the cluster extra) and skip without it; runs are 0.25 s
+long.
+"""
+
+import pytest
+import yaml
+
+from drake_qmpc.cli import main
+from drake_qmpc.errors import ConfigError
+from drake_qmpc.studies.tune import (
+    FALL_PENALTY,
+    PARAMETERS,
+    SPACES,
+    TuneConfig,
+    evaluate,
+    open_study,
+    overlay_of,
+    run_tune,
+    score,
+)
+from tests.studies.conftest import InProcess
+
+SHORT = 0.25
+CLUSTER = "the cluster extra: pip install -e '.[cluster]'"
+
+
+def test_a_tune_of_4_trials_on_ray_writes_a_best_yaml_that_qmpc_run_reads(ray_engine,
+                                                                          tmp_path):
+    pytest.importorskip("optuna", reason=CLUSTER)
+    cfg = TuneConfig(scenario="stand", controller="convex", trials=4, seeds=1,
+                     duration=SHORT)
+    summary = run_tune(cfg, tmp_path, executor=ray_engine)
+    assert summary["trials_complete"] == 4
+    for name in ("best.yaml", "trials.csv", "study.json", "history.png", "importance.png",
+                 "study.db"):
+        assert (tmp_path / name).is_file(), name
+    best = yaml.safe_load((tmp_path / "best.yaml").read_text())
+    assert best == overlay_of(summary["best_params"], "convex")
+    assert set(best["mpc"]["variants"]["convex"]) == {"w_p", "w_pdot", "w_theta", "w_omega"}
+    # The first trial is the shared weights, the same for every variant.
+    assert best["mpc"]["variants"]["convex"]["w_p"] != [None, None, None]
+    assert summary["best_value"] <= min(summary["seed_set_values"])
+    assert [r["seed"] for r in summary["best_runs"]] == [0]
+    assert not any(r["error"] for r in summary["best_runs"])
+
+
+def test_a_stopped_tune_resumes_without_losing_a_trial(tmp_path):
+    pytest.importorskip("optuna", reason=CLUSTER)
+    cfg = TuneConfig(scenario="stand", controller="proposed", trials=2, seeds=1,
+                     duration=SHORT)
+    engine = InProcess()
+    run_tune(cfg, tmp_path, executor=engine)
+    assert engine.submitted == 2
+    # A tune stopped with a trial in flight leaves it RUNNING in the storage.
+    study = open_study(cfg, tmp_path)
+    orphan = study.ask()
+    lost = {n: orphan.suggest_float(n, *PARAMETERS[n][3:5], log=True) for n in SPACES["weights"]}
+    cfg3 = TuneConfig(**{**cfg.__dict__, "trials": 3})
+    summary = run_tune(cfg3, tmp_path, executor=engine)
+    assert summary["trials_complete"] == 3 and engine.submitted == 3
+    study = open_study(cfg3, tmp_path)
+    states = {t.number: t.state.name for t in study.trials}
+    assert states[orphan.number] == "FAIL"
+    requeued = [t for t in study.trials if t.user_attrs.get("requeued_from") == orphan.number]
+    assert len(requeued) == 1 and requeued[0].state.name == "COMPLETE"
+    assert requeued[0].params == pytest.approx(lost)
+    # Resuming a finished study runs nothing; a smaller budget reads its first trials.
+    run_tune(cfg3, tmp_path, executor=engine)
+    assert engine.submitted == 3
+    first2 = run_tune(TuneConfig(**cfg.__dict__), tmp_path, executor=engine)
+    assert first2["trials_complete"] == 2 and first2["best_trial"] in (0, 1)
+    assert engine.submitted == 3
+    with pytest.raises(ConfigError, match="--seeds: the study"):
+        run_tune(TuneConfig(**{**cfg3.__dict__, "seeds": 2}), tmp_path, executor=engine)
+
+
+def test_the_score_is_the_papers_figure_normalized_and_a_fall_is_worse_than_any_run():
+    figure = (("x", "mean", 0.1), ("pitch", "max", 0.13))
+    errors = {"x": {"max": 0.3, "mean": 0.05}, "pitch": {"max": 0.26, "mean": 0.1}}
+    assert score(errors, figure, False, 5.0, 5.0) == pytest.approx((0.5 + 2.0) / 2)
+    assert score(errors, figure, True, 1.0, 5.0) > score(errors, figure, True, 4.0, 5.0) > 100
+
+
+def test_an_evaluation_that_crashes_scores_as_the_worst_fall():
+    row = evaluate({"scenario": "nosuch", "controller": "proposed", "params": {}, "seed": 1,
+                    "trial": 7})
+    assert list(row) == ["trial", "seed", "error", "fell", "sim_time_s", "value", "errors",
+                         "wall_time_s"]
+    assert (row["trial"], row["seed"], row["fell"], row["sim_time_s"], row["errors"]) == \
+        (7, 1, True, 0.0, {})
+    assert row["value"] == 2 * FALL_PENALTY and "unknown scenario 'nosuch'" in row["error"]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--controller", "nope", "--trials", "1"], "--controller: unknown variant 'nope'"),
+    (["--trials", "0"], "--trials must be >= 1, got 0"),
+    (["--space", "gains"], "--space: unknown space"),
+    (["--engine", "spark", "--trials", "1"], "--engine: unknown engine 'spark'"),
+])
+def test_bad_input_exits_2_naming_the_option(argv, message, tmp_path, capsys):
+    if "--engine" in argv:  # checked by run_tune, which needs Optuna
+        pytest.importorskip("optuna", reason=CLUSTER)
+    assert main(["tune", "stand", *argv, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1, err
+    assert not (tmp_path / "out").exists()
