@@ -296,8 +296,11 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
             (tests share one Ray); else one is made from ``engine``, ``jobs``, ``address``.
         progress: optional callable(done, total) after each finished trial.
     """
-    import optuna
-    from optuna.trial import TrialState
+    try:
+        import optuna
+        from optuna.trial import TrialState
+    except ImportError:
+        raise ConfigError("qmpc tune needs Optuna: pip install -e '.[cluster]'") from None
 
     cfg.validate()
     # Fails early on a bad scenario or robot, with its own message.

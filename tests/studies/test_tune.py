@@ -5,6 +5,8 @@ Tests that run a study need Optuna (the cluster extra) and skip without it; runs
 long.
 """
 
+import sys
+
 import pytest
 import yaml
 
@@ -107,3 +109,13 @@ def test_bad_input_exits_2_naming_the_option(argv, message, tmp_path, capsys):
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1, err
     assert not (tmp_path / "out").exists()
+
+
+def test_tune_without_optuna_is_one_line(tmp_path, capsys, monkeypatch):
+    """Without the cluster extra, `qmpc tune` says how to install it (exit 2, no traceback)."""
+    monkeypatch.setitem(sys.modules, "optuna", None)  # import optuna raises ImportError
+    monkeypatch.setitem(sys.modules, "optuna.trial", None)
+    assert main(["tune", "stand", "--controller", "proposed", "--trials", "1",
+                 "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install -e '.[cluster]'" in err[0]
