@@ -38,13 +38,17 @@ from typing import ClassVar
 import numpy as np
 
 from drake_qmpc.core.gait import GAIT_NAMES, GaitConfig, gait_index
-from drake_qmpc.core.layout import COMMAND
+from drake_qmpc.core.layout import COMMAND, VectorLayout
 from drake_qmpc.core.so3 import rpy_rates_to_angular_velocity, rpy_to_rotation
 
-#: Filter and anchor state kept in the reference system's Context (9,):
-#: the filtered command s (6, COMMAND layout), the anchor x, y [m], yaw [rad].
-FILTER_SIZE = COMMAND.size + 3
-_S, _XY, _YAW = slice(0, 6), slice(6, 8), 8
+#: Filter and anchor state kept in the command reference's Context (9,): the filtered
+#: command ``s`` (6, COMMAND layout), the anchor ``x``, ``y`` [m] and ``yaw`` [rad].
+COMMAND_FILTER = VectorLayout("command_filter", [
+    ("s", COMMAND.columns), ("x", ("x",)), ("y", ("y",)), ("yaw", ("yaw",))])
+FILTER_SIZE = COMMAND_FILTER.size
+_S = COMMAND_FILTER.s
+_X, _Y, _YAW = (COMMAND_FILTER.index(b) for b in ("x", "y", "yaw"))
+_HEIGHT = COMMAND.index("height")
 
 
 @dataclass
@@ -128,9 +132,14 @@ def initial_filter(command, x: float, y: float, yaw: float) -> np.ndarray:
     the anchor at the measured pose."""
     out = np.empty(FILTER_SIZE)
     out[_S] = command
-    out[_XY] = (x, y)
+    out[_X], out[_Y] = x, y
     out[_YAW] = yaw
     return out
+
+
+def anchor_pose(state) -> tuple[float, float, float]:
+    """The anchor of a (9,) filter state: its x, y [m] and yaw [rad], as floats."""
+    return float(state[_X]), float(state[_Y]), float(state[_YAW])
 
 
 def filter_command(s, target, dt: float, limits: CommandLimits) -> np.ndarray:
@@ -189,7 +198,7 @@ def advance_anchor(state, target, dt: float, limits: CommandLimits, x: float, y:
     """
     state = np.asarray(state, dtype=float)
     s = filter_command(state[_S], target, dt, limits)
-    ax, ay, ayaw = state[6], state[7], state[8]
+    ax, ay, ayaw = state[_X], state[_Y], state[_YAW]
     # Integrate with the command at the middle of the tick (exact for a ramp).
     m = 0.5 * (state[_S] + s)
     dx, dy = _arc_step(ayaw, m[0], m[1], m[2], dt)
@@ -202,7 +211,7 @@ def advance_anchor(state, target, dt: float, limits: CommandLimits, x: float, y:
     d = math.remainder(ayaw - yaw, 2.0 * math.pi)
     ayaw += min(max(d, -limits.max_yaw_error), limits.max_yaw_error) - d
     out = np.empty(FILTER_SIZE)
-    out[_S], out[6], out[7], out[8] = s, ax, ay, ayaw
+    out[_S], out[_X], out[_Y], out[_YAW] = s, ax, ay, ayaw
     return out
 
 
@@ -243,7 +252,7 @@ def horizon_reference(state, target, dt: float, steps: int, limits: CommandLimit
     mid = ramp(s0, target, (k + 0.5) * dt, accel)  # at the middle of step k
     # Rate of each ramp at t_k (one-sided: the rate of the step that starts at t_k).
     rate = (ramp(s0, target, (k + 1) * dt, accel) - at) / dt
-    x, y, yaw = float(state[6]), float(state[7]), float(state[8])
+    x, y, yaw = anchor_pose(state)
     p = np.empty((steps, 3))
     yaws = np.empty(steps)
     mids = mid.tolist()
@@ -437,9 +446,9 @@ def open_loop_path(params: CommandTimelineParams, dt: float = 0.02) -> np.ndarra
     far = CommandLimits(**{**dataclasses.asdict(lim), "max_position_error": math.inf,
                            "max_yaw_error": math.inf})
     for i in range(n):
-        out[i] = (state[6], state[7], state[3])
+        out[i] = (state[_X], state[_Y], state[_S][_HEIGHT])
         target = clamp_command(timeline_at(params, i * dt)[0], lim)[0]
-        state = advance_anchor(state, target, dt, far, state[6], state[7], state[8])
+        state = advance_anchor(state, target, dt, far, *anchor_pose(state))
     return out
 
 
@@ -452,7 +461,7 @@ def reference_row(state, target, dt: float, limits: CommandLimits) -> np.ndarray
     # The ramp's rate over the first step, (s(dt) - s) / dt.
     rate = [min(max(tg[i] - st[i], -acc[i] * dt), acc[i] * dt) / dt for i in range(6)]
     vx, vy, r, h, roll, pitch = st[:6]
-    x, y, yaw = st[6], st[7], st[8]
+    x, y, yaw = st[_X], st[_Y], st[_YAW]
     c, s = math.cos(yaw), math.sin(yaw)
     rd, pd = rate[4], rate[5]
     cp, sp, cr, sr = math.cos(pitch), math.sin(pitch), math.cos(roll), math.sin(roll)

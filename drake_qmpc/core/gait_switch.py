@@ -4,7 +4,7 @@ A switch happens at an instant ``t_s`` (:func:`switch_gait`): the request waits 
 current gait's next cycle start (any instant for a static gait), a leg in stance at
 ``t_s`` hands over to the new gait there, a leg in swing finishes the old gait's swing and
 hands over at its touchdown. :class:`GaitTransition` is the contact schedule across the
-switch. Its whole state is one vector (:data:`SWITCH_STATE_SIZE` entries), kept in the
+switch. Its whole state is one vector (:data:`SWITCH_STATE`), kept in the
 reference system's Context; the functions here are pure functions of it.
 """
 
@@ -14,12 +14,24 @@ import math
 import numpy as np
 
 from drake_qmpc.core.gait import PHASE_TOLERANCE, Gait, GaitConfig, GaitState
+from drake_qmpc.core.layout import VectorLayout
+from drake_qmpc.core.leg_kinematics import LEG_NAMES
 
-#: Size of a gait switch's state (kept in the Context): [old gait index, old clock start,
-#: old holds (4), new gait index, new clock start, new holds (4), handover times (4)].
-SWITCH_STATE_SIZE = 16
-_OLD, _OLD_CLOCK, _OLD_HOLD = 0, 1, slice(2, 6)
-_NEW, _NEW_CLOCK, _NEW_HOLD, _HANDOVER = 6, 7, slice(8, 12), slice(12, 16)
+#: A gait switch's state (kept in the Context, (16,)): [old gait index, old clock start
+#: [s], old holds (4) [s], new gait index, new clock start [s], new holds (4) [s],
+#: handover times (4) [s]], legs FL, FR, RL, RR.
+SWITCH_STATE = VectorLayout("gait_switch", [
+    ("old", ("old_gait",)), ("old_clock", ("old_clock_start",)),
+    ("old_hold", tuple(f"old_hold_{leg}" for leg in LEG_NAMES)),
+    ("new", ("new_gait",)), ("new_clock", ("new_clock_start",)),
+    ("new_hold", tuple(f"new_hold_{leg}" for leg in LEG_NAMES)),
+    ("handover", tuple(f"handover_{leg}" for leg in LEG_NAMES))])
+SWITCH_STATE_SIZE = SWITCH_STATE.size
+_OLD, _OLD_CLOCK, _OLD_HOLD = (SWITCH_STATE.index("old"), SWITCH_STATE.index("old_clock"),
+                               SWITCH_STATE.old_hold)
+_NEW, _NEW_CLOCK, _NEW_HOLD = (SWITCH_STATE.index("new"), SWITCH_STATE.index("new_clock"),
+                               SWITCH_STATE.new_hold)
+_HANDOVER = SWITCH_STATE.handover
 _LONG_AGO = -1.0e9
 
 

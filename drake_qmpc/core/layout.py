@@ -53,6 +53,18 @@ class VectorLayout:
         """``{block: x[slice]}`` (views of an array)."""
         return {block: x[sl] for block, sl in self.blocks.items()}
 
+    def index(self, block: str) -> int:
+        """The index of a one-entry block (``x[layout.index("yaw")]`` is a scalar where
+        ``x[layout.yaw]`` is a 1-vector).
+
+        Raises:
+            ValueError: if ``block`` is not a block of one entry.
+        """
+        sl = self.blocks.get(block)
+        if sl is None or sl.stop - sl.start != 1:
+            raise ValueError(f"{self.name}: {block!r} is not a block of one entry")
+        return sl.start
+
 
 def joint_names(legs: Sequence[str] = LEG_NAMES,
                 joints: Sequence[str] = ("hip_abad", "hip_pitch", "knee")) -> tuple[str, ...]:

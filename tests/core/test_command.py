@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.command import (
+    COMMAND_FILTER,
     CommandLimits,
     CommandStep,
     CommandTimelineParams,
     advance_anchor,
+    anchor_pose,
     clamp_command,
     filter_command,
     horizon_reference,
@@ -141,3 +143,16 @@ def test_reference_row_is_the_horizons_first_row():
         u, s = rng.normal(0, 0.3, 6), rng.normal(0, 0.3, 9)
         np.testing.assert_allclose(reference_row(s, u, 0.05, lim),
                                    horizon_reference(s, u, 0.05, 1, lim)[0], atol=1e-12)
+
+
+def test_the_filter_state_layout_holds_the_command_and_the_anchor():
+    u = np.array([0.4, -0.1, 0.3, 0.28, 0.02, -0.03])
+    state = initial_filter(u, 1.0, 2.0, 0.5)
+    assert COMMAND_FILTER.size == state.size == COMMAND.size + 3
+    np.testing.assert_array_equal(state[COMMAND_FILTER.s], u)
+    assert anchor_pose(state) == (1.0, 2.0, 0.5)
+    moved = advance_anchor(state, u, 0.1, CommandLimits(max_position_error=math.inf,
+                                                        max_yaw_error=math.inf),
+                           1.0, 2.0, 0.5)
+    x, y, yaw = anchor_pose(moved)
+    assert yaw == pytest.approx(0.5 + 0.3 * 0.1) and x > 1.0

@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.gait import GAIT_NAMES, GaitConfig, gait_index
-from drake_qmpc.core.gait_switch import initial_switch_state, make_transition, switch_gait
+from drake_qmpc.core.gait_switch import (
+    SWITCH_STATE,
+    initial_switch_state,
+    make_transition,
+    switch_gait,
+    switch_index,
+)
 
 FL, FR, RL, RR = range(4)
 
@@ -17,7 +23,8 @@ def test_a_switch_waits_for_the_cycle_and_no_foot_leaves_mid_swing():
     # Requested at 1.3 s: the trot's clock started at 0.25 s, so its next cycle start at
     # or after 1.3 + 0.25 s is 1.75 s.
     s2 = switch_gait(s, 1.3, pace, configs, 0.25)
-    assert s2[6] == pace and s2[7] == pytest.approx(1.75)
+    assert s2[SWITCH_STATE.index("new")] == pace
+    assert s2[SWITCH_STATE.index("new_clock")] == pytest.approx(1.75)
     before, after = make_transition(s, configs), make_transition(s2, configs)
     t = np.arange(0.0, 1.75, 0.002)
     np.testing.assert_array_equal(before.in_stance(t), after.in_stance(t))  # unchanged
@@ -38,3 +45,17 @@ def test_a_switch_waits_for_the_cycle_and_no_foot_leaves_mid_swing():
     np.testing.assert_array_equal(st[late, FL], ~st[late, FR])
     # A second request during the handover waits.
     assert np.array_equal(switch_gait(s2, 1.8, trot, configs, 0.25), s2)
+
+
+def test_the_switch_state_layout_names_its_entries():
+    trot, pace = gait_index("trot"), gait_index("pace")
+    s = initial_switch_state(trot, 0.5, 0.25)
+    S = SWITCH_STATE
+    assert S.size == s.size == 16
+    assert s[S.index("old")] == s[S.index("new")] == trot == switch_index(s)
+    np.testing.assert_array_equal(s[S.new_hold], 0.75)
+    assert np.all(s[S.handover] < 0.0)  # no switch yet: every leg handed over long ago
+    configs = [GaitConfig(name=n, start_time=0.0) for n in GAIT_NAMES]
+    s2 = switch_gait(s, 1.3, pace, configs, 0.25)
+    assert s2[S.index("old")] == trot and switch_index(s2) == pace
+    assert s2[S.index("old_clock")] == s[S.index("new_clock")]

@@ -53,3 +53,13 @@ def test_bad_layouts_are_refused():
         VectorLayout("v", [("a", ("x",)), ("b", ("x",))])
     with pytest.raises(ValueError, match="taken"):
         VectorLayout("v", [("a", ("x",)), ("a", ("y",))])
+
+
+def test_the_index_of_a_one_entry_block():
+    L = VectorLayout("v", [("a", ("a0", "a1")), ("b", ("b0",))])
+    assert L.index("b") == 2
+    x = np.arange(3.0)
+    assert x[L.index("b")] == 2.0 and np.ndim(x[L.index("b")]) == 0
+    for block in ("a", "c"):
+        with pytest.raises(ValueError, match=f"{block!r} is not a block of one entry"):
+            L.index(block)
