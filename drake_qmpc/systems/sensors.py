@@ -1,7 +1,8 @@
 """The robot's simulated sensors (Fig. 2): IMU, joint encoders and torques, motion capture.
 
 :class:`Sensors` is one Diagram holding them, built from the plant. Its output ports
-(INTERFACES.md, issue 14):
+(:data:`SENSOR_PORTS`, the sensor inputs of the estimator contract,
+:mod:`drake_qmpc.systems.estimators`):
 
 - ``accel`` (3): specific force in the IMU frame [m/s^2] (Drake's ``Accelerometer``),
 - ``gyro`` (3): angular velocity in the IMU frame [rad/s] (Drake's ``Gyroscope``),
@@ -18,7 +19,7 @@ seed and k, so they hold no state). Motion capture is discrete state: captured a
 rate, released ``mocap.latency_s`` later.
 
 The onboard sensors run at 500 Hz in the closed loop, so their Python is kept to one
-callback per sample: :class:`SensorNoise` looks up the sample's noise row (every term of
+callback per sample: :class:`SensorNoiseSource` looks up the sample's noise row (every term of
 every sensor, drawn a block of samples at a time), and Drake's C++ primitives add it to
 the true signals and count the encoders, in the order of operations of
 :mod:`drake_qmpc.core.sensor_noise`'s ``*_sample`` functions (so the outputs are theirs bit for
@@ -80,7 +81,7 @@ def _step_of(t: float, period: float) -> int:
     return math.floor(t / period + 1e-6)
 
 
-class SensorNoise(LeafSystem):
+class SensorNoiseSource(LeafSystem):
     """The onboard sensors' noise terms of sample ``k = floor(t / period)``: one output
     ``noise``, the concatenation of ``terms`` (name, size), a function of the time only.
 
@@ -129,7 +130,7 @@ def quantizer(b: DiagramBuilder, size: int, counts_per_rev: int, start: int, n: 
     ``((u / lsb + _RINT) - _RINT) lsb``, bit for bit
     :func:`drake_qmpc.core.sensor_noise.quantize` (``np.rint(u * (1 / lsb)) * lsb``, for
     angles below 2^51 counts; Drake's ``AffineSystem`` rounds its product and its sum
-    each, as ``tests/test_sensor_outputs.py`` checks on near-ties)."""
+    each, as ``tests/systems/test_sensors.py`` checks on near-ties)."""
     lsb = 2.0 * math.pi / counts_per_rev
     scale, shift = np.ones(size), np.zeros(size)
     scale[start:start + n], shift[start:start + n] = 1.0 / lsb, _RINT
@@ -280,6 +281,85 @@ class MotionCapture(LeafSystem):
         return None
 
 
+def _bus_parts(layout, outputs) -> list[tuple[str, int]]:
+    """The (name, size) parts of the onboard sensors' bus the ``outputs`` need:
+    ``accel``, ``gyro`` (3 each), ``state`` (the plant state), ``torque`` (the joints)."""
+    parts = []
+    if "accel" in outputs or "gyro" in outputs:
+        parts += [("accel", 3), ("gyro", 3)]
+    if "joint_q" in outputs or "joint_v" in outputs:
+        L = layout
+        if not (L.quat.stop == L.p.start and L.p.stop == L.q.start
+                and L.q.stop == L.w.start and L.w.stop == L.v.start
+                and L.v.stop == L.qd.start and L.qd.stop == L.size):
+            raise ValueError("Sensors: the state layout is not [quat, p, q, w, v, qd]")
+        parts.append(("state", layout.size))
+    if "joint_tau" in outputs:
+        parts.append(("torque", layout.q.stop - layout.q.start))
+    return parts
+
+
+def _noise_terms(cfg: SensorsConfig, layout, at: dict):
+    """The constant biases, bias walk and white noise of the bus whose parts start at
+    ``at``: three lists of (start, values or rows_of(block))."""
+    n_joints = layout.q.stop - layout.q.start
+    bias, walk, white = [], [], []
+    if "accel" in at:
+        bias.append((at["accel"], imu_scales(cfg.imu)[1]))
+        walk.append((at["accel"], lambda k: imu_noise_rows(cfg.imu, cfg.seed, k)[0]))
+        white.append((at["accel"], lambda k: imu_noise_rows(cfg.imu, cfg.seed, k)[1]))
+    enc = cfg.encoders
+    if "state" in at:
+        for block, which in ((layout.q, 0), (layout.qd, 1)):
+            white.append((at["state"] + block.start, lambda k, w=which:
+                          encoder_noise_rows(enc, cfg.seed, k, n_joints)[w]))
+    if "torque" in at:
+        bias.append((at["torque"], np.full(n_joints, float(cfg.torque.bias))))
+        white.append((at["torque"], lambda k: torque_noise_rows(
+            cfg.torque, cfg.seed, k, n_joints)))
+    return bias, walk, white
+
+
+def _AddNoise(b: DiagramBuilder, signal, cfg: SensorsConfig, size: int, bias, walk, white):
+    """((true + constant bias) + bias walk) + white noise on the bus ``signal``, the order of
+    :mod:`drake_qmpc.core.sensor_noise`' ``*_sample`` functions (a term a sensor lacks is 0
+    there), in C++ adders. Returns the noisy signal's port."""
+    constant = np.zeros(size)
+    for i, value in bias:
+        constant[i:i + len(value)] = value
+    noisy = b.AddNamedSystem("sensors_noisy", Adder(4, size))
+    b.Connect(signal, noisy.get_input_port(0))
+    b.Connect(b.AddNamedSystem("sensors_bias", ConstantVectorSource(
+        constant)).get_output_port(), noisy.get_input_port(1))
+    source = b.AddNamedSystem("sensor_noise", SensorNoiseSource(
+        cfg.imu.period, [("walk", size, bus_rows(size, walk)),
+                         ("white", size, bus_rows(size, white))]))
+    split = b.AddNamedSystem("sensor_noise_split", Demultiplexer([size, size]))
+    b.Connect(source.get_output_port(), split.get_input_port())
+    b.Connect(split.get_output_port(0), noisy.get_input_port(2))
+    b.Connect(split.get_output_port(1), noisy.get_input_port(3))
+    return noisy.get_output_port()
+
+
+def _ExportBus(b: DiagramBuilder, signal, bus_parts, layout, outputs) -> None:
+    """Export the segments of the bus ``signal`` named in ``outputs`` (of the state part
+    its joint angles and rates, ``joint_q`` and ``joint_v``)."""
+    n_joints = layout.q.stop - layout.q.start
+    segments = []  # (output name or None, size)
+    for name, start, n in bus_parts:
+        if name == "state":
+            segments += [(None, layout.q.start), ("joint_q", n_joints),
+                         (None, layout.qd.start - layout.q.stop),
+                         ("joint_v", n_joints)]
+        else:
+            segments.append(({"torque": "joint_tau"}.get(name, name), n))
+    out = b.AddNamedSystem("sensors_split", Demultiplexer([n for _, n in segments]))
+    b.Connect(signal, out.get_input_port())
+    for i, (name, _) in enumerate(segments):
+        if name in outputs:
+            b.ExportOutput(out.get_output_port(i), name)
+
+
 class Sensors(Diagram):
     """The robot's sensors, one Diagram (see the module's docstring for the ports).
 
@@ -301,131 +381,90 @@ class Sensors(Diagram):
         if unknown:
             raise ValueError(f"unknown sensor outputs {unknown}; known: {SENSOR_PORTS}")
         b = DiagramBuilder()
-        layout = model.state_layout
-        n_joints = layout.q.stop - layout.q.start
-        n_delay = delay_steps(latency.sensing, step)
         self._delay = None
         self._mocap = None
+        self._bus_parts = []  # (name, start, size) of the bus's parts
         self._R_BS = cfg.imu.pose_in_base(model)[0]
         self._g = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
         self._base = plant.GetBodyByName(model.base_body)
         self._plant = plant
-        imu = "accel" in outputs or "gyro" in outputs
-        joints = "joint_q" in outputs or "joint_v" in outputs
-        torque = "joint_tau" in outputs
-        # The onboard sensors as one bus of true signals, [accel, gyro | state | torques]
-        # (the parts the outputs need): one noise adder, one encoder count and one split
-        # for all of them, since Drake spends a little on every system at every step.
-        parts = []  # (name, size)
-        if imu:
-            parts += [("accel", 3), ("gyro", 3)]
-        if joints:
-            L = layout
-            if not (L.quat.stop == L.p.start and L.p.stop == L.q.start
-                    and L.q.stop == L.w.start and L.w.stop == L.v.start
-                    and L.v.stop == L.qd.start and L.qd.stop == L.size):
-                raise ValueError("Sensors: the state layout is not [quat, p, q, w, v, qd]")
-            parts.append(("state", layout.size))
-        if torque:
-            parts.append(("torque", n_joints))
+        parts = _bus_parts(model.state_layout, outputs)
         plant_state = None
         if parts:
-            starts = np.cumsum([0] + [n for _, n in parts]).tolist()
-            at = {name: starts[i] for i, (name, _) in enumerate(parts)}
-            self._bus_parts, size = [(name, at[name], n) for name, n in parts], starts[-1]
-            true = b.AddNamedSystem("sensors_true", Multiplexer([n for _, n in parts]))
-            ports = dict(zip([name for name, _ in parts],
-                             (true.get_input_port(i) for i in range(len(parts)))))
-            if imu:
-                R_BS, p_BS = cfg.imu.pose_in_base(model)
-                X_BS = RigidTransform(RotationMatrix(R_BS), p_BS)
-                acc = b.AddNamedSystem("accelerometer",
-                                       Accelerometer(self._base, X_BS, self._g))
-                gyr = b.AddNamedSystem("gyroscope", Gyroscope(self._base, X_BS))
-                poses = b.ExportInput(acc.get_body_poses_input_port(), "body_poses")
-                velocities = b.ExportInput(acc.get_body_velocities_input_port(),
-                                           "body_spatial_velocities")
-                b.ExportInput(acc.get_body_accelerations_input_port(),
-                              "body_spatial_accelerations")
-                b.ConnectInput(poses, gyr.get_body_poses_input_port())
-                b.ConnectInput(velocities, gyr.get_body_velocities_input_port())
-                b.Connect(acc.get_measurement_output_port(), ports["accel"])
-                b.Connect(gyr.get_measurement_output_port(), ports["gyro"])
-            if joints:
-                plant_state = b.ExportInput(ports["state"], "plant_state")
-            if torque:
-                b.ExportInput(ports["torque"], "applied_torques")
-            signal = true.get_output_port()
-            if n_delay:  # the true signals, latency.sensing ago
-                self._delay = b.AddNamedSystem("sensing_delay",
-                                               DiscreteTimeDelay(step, n_delay, size))
-                b.Connect(signal, self._delay.get_input_port())
-                signal = self._delay.get_output_port()
-            # ((true + constant bias) + bias walk) + white noise, the order of
-            # core.sensor_noise's *_sample functions (a term a sensor lacks is 0 there)
-            bias, walk, white = [], [], []
-            if imu:
-                bias.append((at["accel"], imu_scales(cfg.imu)[1]))
-                walk.append((at["accel"], lambda k: imu_noise_rows(cfg.imu, cfg.seed, k)[0]))
-                white.append((at["accel"], lambda k: imu_noise_rows(cfg.imu, cfg.seed, k)[1]))
-            enc = cfg.encoders
-            if joints:
-                for block, which in ((layout.q, 0), (layout.qd, 1)):
-                    white.append((at["state"] + block.start, lambda k, w=which:
-                                  encoder_noise_rows(enc, cfg.seed, k, n_joints)[w]))
-            if torque:
-                bias.append((at["torque"], np.full(n_joints, float(cfg.torque.bias))))
-                white.append((at["torque"], lambda k: torque_noise_rows(
-                    cfg.torque, cfg.seed, k, n_joints)))
-            constant = np.zeros(size)
-            for i, value in bias:
-                constant[i:i + len(value)] = value
-            noisy = b.AddNamedSystem("sensors_noisy", Adder(4, size))
-            b.Connect(signal, noisy.get_input_port(0))
-            b.Connect(b.AddNamedSystem("sensors_bias", ConstantVectorSource(
-                constant)).get_output_port(), noisy.get_input_port(1))
-            source = b.AddNamedSystem("sensor_noise", SensorNoise(
-                cfg.imu.period, [("walk", size, bus_rows(size, walk)),
-                                 ("white", size, bus_rows(size, white))]))
-            split = b.AddNamedSystem("sensor_noise_split", Demultiplexer([size, size]))
-            b.Connect(source.get_output_port(), split.get_input_port())
-            b.Connect(split.get_output_port(0), noisy.get_input_port(2))
-            b.Connect(split.get_output_port(1), noisy.get_input_port(3))
-            signal = noisy.get_output_port()
-            if joints and enc.counts_per_rev > 0:
-                counts_in, signal = quantizer(b, size, enc.counts_per_rev,
-                                              at["state"] + layout.q.start, n_joints)
-                b.Connect(noisy.get_output_port(), counts_in)
-            # the outputs: the bus's segments
-            segments = []  # (output name or None, size)
-            for name, start, n in self._bus_parts:
-                if name == "state":
-                    segments += [(None, layout.q.start), ("joint_q", n_joints),
-                                 (None, layout.qd.start - layout.q.stop),
-                                 ("joint_v", n_joints)]
-                else:
-                    segments.append(({"torque": "joint_tau"}.get(name, name), n))
-            out = b.AddNamedSystem("sensors_split", Demultiplexer([n for _, n in segments]))
-            b.Connect(signal, out.get_input_port())
-            for i, (name, _) in enumerate(segments):
-                if name in outputs:
-                    b.ExportOutput(out.get_output_port(i), name)
+            plant_state = self._AddOnboard(b, model, cfg, parts, outputs,
+                                           n_delay=delay_steps(latency.sensing, step),
+                                           step=step)
         if "mocap_pose" in outputs or "mocap_valid" in outputs:
-            mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed, step))
-            self._mocap = mocap
-            # Motion capture has its own latency: it reads the undelayed state.
-            if plant_state is None:
-                plant_state = b.ExportInput(mocap.GetInputPort("plant_state"), "plant_state")
-            else:
-                b.ConnectInput(plant_state, mocap.GetInputPort("plant_state"))
-            split = b.AddNamedSystem("mocap_split", Demultiplexer(
-                [7, 1, mocap.GetOutputPort("sample").size() - 8]))
-            b.Connect(mocap.GetOutputPort("sample"), split.get_input_port())
-            for i, name in enumerate(("mocap_pose", "mocap_valid")):
-                if name in outputs:
-                    b.ExportOutput(split.get_output_port(i), name)
+            self._AddMocap(b, model, cfg, step, plant_state, outputs)
         b.BuildInto(self)
         self.set_name("sensors")
+
+    def _AddOnboard(self, b: DiagramBuilder, model: QuadrupedModel, cfg: SensorsConfig,
+                    parts, outputs, *, n_delay: int, step: float):
+        """The onboard sensors as one bus of true signals [accel, gyro | state | torques]
+        (the ``parts`` the outputs need; see the module's docstring). Returns the exported
+        ``plant_state`` input (None if no part reads it)."""
+        layout = model.state_layout
+        starts = np.cumsum([0] + [n for _, n in parts]).tolist()
+        at = {name: starts[i] for i, (name, _) in enumerate(parts)}
+        self._bus_parts, size = [(name, at[name], n) for name, n in parts], starts[-1]
+        true = b.AddNamedSystem("sensors_true", Multiplexer([n for _, n in parts]))
+        ports = dict(zip([name for name, _ in parts],
+                         (true.get_input_port(i) for i in range(len(parts)))))
+        plant_state = None
+        if "accel" in at:
+            self._AddImu(b, model, cfg, ports)
+        if "state" in at:
+            plant_state = b.ExportInput(ports["state"], "plant_state")
+        if "torque" in at:
+            b.ExportInput(ports["torque"], "applied_torques")
+        signal = true.get_output_port()
+        if n_delay:  # the true signals, latency.sensing ago
+            self._delay = b.AddNamedSystem("sensing_delay",
+                                           DiscreteTimeDelay(step, n_delay, size))
+            b.Connect(signal, self._delay.get_input_port())
+            signal = self._delay.get_output_port()
+        signal = _AddNoise(b, signal, cfg, size, *_noise_terms(cfg, layout, at))
+        if "state" in at and cfg.encoders.counts_per_rev > 0:
+            counts_in, counted = quantizer(b, size, cfg.encoders.counts_per_rev,
+                                           at["state"] + layout.q.start,
+                                           layout.q.stop - layout.q.start)
+            b.Connect(signal, counts_in)
+            signal = counted
+        _ExportBus(b, signal, self._bus_parts, layout, outputs)
+        return plant_state
+
+    def _AddImu(self, b: DiagramBuilder, model: QuadrupedModel, cfg: SensorsConfig, ports):
+        """Drake's accelerometer and gyroscope at the IMU's pose on the base, into the
+        bus's ``accel`` and ``gyro`` ports."""
+        R_BS, p_BS = cfg.imu.pose_in_base(model)
+        X_BS = RigidTransform(RotationMatrix(R_BS), p_BS)
+        acc = b.AddNamedSystem("accelerometer", Accelerometer(self._base, X_BS, self._g))
+        gyr = b.AddNamedSystem("gyroscope", Gyroscope(self._base, X_BS))
+        poses = b.ExportInput(acc.get_body_poses_input_port(), "body_poses")
+        velocities = b.ExportInput(acc.get_body_velocities_input_port(),
+                                   "body_spatial_velocities")
+        b.ExportInput(acc.get_body_accelerations_input_port(), "body_spatial_accelerations")
+        b.ConnectInput(poses, gyr.get_body_poses_input_port())
+        b.ConnectInput(velocities, gyr.get_body_velocities_input_port())
+        b.Connect(acc.get_measurement_output_port(), ports["accel"])
+        b.Connect(gyr.get_measurement_output_port(), ports["gyro"])
+
+    def _AddMocap(self, b: DiagramBuilder, model: QuadrupedModel, cfg: SensorsConfig,
+                  step: float, plant_state, outputs) -> None:
+        """The motion capture, on the undelayed ``plant_state`` (it has its own latency)."""
+        mocap = b.AddNamedSystem("mocap", MotionCapture(model, cfg.mocap, cfg.seed, step))
+        self._mocap = mocap
+        if plant_state is None:
+            b.ExportInput(mocap.GetInputPort("plant_state"), "plant_state")
+        else:
+            b.ConnectInput(plant_state, mocap.GetInputPort("plant_state"))
+        split = b.AddNamedSystem("mocap_split", Demultiplexer(
+            [7, 1, mocap.GetOutputPort("sample").size() - 8]))
+        b.Connect(mocap.GetOutputPort("sample"), split.get_input_port())
+        for i, name in enumerate(("mocap_pose", "mocap_valid")):
+            if name in outputs:
+                b.ExportOutput(split.get_output_port(i), name)
 
     def Prime(self, root_context, diagram=None) -> None:
         """Fill the sensing delay line with the initial signals (a robot at rest: the
