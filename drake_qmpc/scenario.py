@@ -28,7 +28,7 @@ from drake_qmpc.core.body_reference import BodyReference
 from drake_qmpc.core.centroidal import VARIANTS
 from drake_qmpc.core.command import CommandTimelineParams
 from drake_qmpc.core.disturbances import Faults, Push
-from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
+from drake_qmpc.core.estimation import EstimatorConfig, TruthEstimatorNoise
 from drake_qmpc.core.experiments import ReferenceParams, StandParams, make_reference
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
@@ -88,7 +88,7 @@ class Scenario:
     pushes: list[Push] = field(default_factory=list)
     payload: Payload = field(default_factory=Payload)
     terrain: Terrain = field(default_factory=Terrain)
-    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+    sensor_noise: TruthEstimatorNoise = field(default_factory=TruthEstimatorNoise)
     faults: Faults = field(default_factory=Faults)
 
     def validate(self) -> None:

@@ -28,10 +28,11 @@ from pathlib import Path
 import numpy as np
 
 from drake_qmpc.core.experiments import StandAttitudeParams
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.run.metrics import tracking_from_logs
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario
+from drake_qmpc.simulate import SimulateQuadruped
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from simulate_scenario import solve_times  # noqa: E402

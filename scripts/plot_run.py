@@ -22,10 +22,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from drake_qmpc.core.layout import CONTACT_FORCES  # noqa: E402
 from drake_qmpc.core.metrics import resample  # noqa: E402
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped  # noqa: E402
+from drake_qmpc.diagram import MakeQuadrupedDiagram  # noqa: E402
 from drake_qmpc.errors import ConfigError  # noqa: E402
 from drake_qmpc.run.logs import body_pose  # noqa: E402
 from drake_qmpc.scenario import CONTROLLERS, load_scenario  # noqa: E402
+from drake_qmpc.simulate import SimulateQuadruped  # noqa: E402
 
 
 def plot_run(logs: dict, title: str, path: Path, weight: float | None = None) -> None:

@@ -27,11 +27,12 @@ import numpy as np
 from drake_qmpc.core.command import timeline_at
 from drake_qmpc.core.metrics import time_mean
 from drake_qmpc.core.sensors import LatencyConfig
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.run import controllers_of, prepare_scenario, run_metrics
 from drake_qmpc.run.logs import body_pose, select_columns
 from drake_qmpc.scenario import Scenario, load_scenario
+from drake_qmpc.simulate import SimulateQuadruped
 from drake_qmpc.studies.tune import FIGURES
 
 ROOT = Path(__file__).resolve().parent.parent

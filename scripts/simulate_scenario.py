@@ -23,10 +23,11 @@ import numpy as np
 
 from drake_qmpc.core.layout import LOG_LAYOUTS, SOLVE_INFO, STATE
 from drake_qmpc.core.metrics import new_solve_rows, solve_time_stats
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.run.metrics import tracking_from_logs
 from drake_qmpc.scenario import CONTROLLERS, list_scenarios, load_scenario
+from drake_qmpc.simulate import SimulateQuadruped
 
 
 def solve_times(logs: dict) -> np.ndarray:

@@ -12,8 +12,9 @@ from drake_qmpc.core.so3 import (
     rotation_to_rpy,
     rpy_to_rotation,  # noqa: F401
 )
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.scenario import Scenario
+from drake_qmpc.simulate import SimulateQuadruped
 
 
 def run(kind, variant):

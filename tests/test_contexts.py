@@ -13,9 +13,10 @@ from pydrake.systems.analysis import Simulator
 from threadpoolctl import threadpool_limits
 
 from drake_qmpc.core.disturbances import Faults, TimeWindow
-from drake_qmpc.core.estimation import SensorNoise
-from drake_qmpc.diagram import MakeQuadrupedDiagram, ReadResult, SetInitialState, SimulateQuadruped
+from drake_qmpc.core.estimation import TruthEstimatorNoise
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.scenario import load_scenario
+from drake_qmpc.simulate import ReadResult, SetInitialState, SimulateQuadruped
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +24,7 @@ def diagram():
     """A trot with estimator noise and a window of failed QPs (the fallback path)."""
     sc = load_scenario("trot_in_place")
     sc = dataclasses.replace(
-        sc, duration=1.2, sensor_noise=SensorNoise(position=1e-4, angular_velocity=1e-3),
+        sc, duration=1.2, sensor_noise=TruthEstimatorNoise(position=1e-4, angular_velocity=1e-3),
         faults=Faults(qp_failure=[TimeWindow(0.6, 0.65)]))
     return MakeQuadrupedDiagram(sc.with_controller("proposed"))
 

@@ -1,10 +1,18 @@
 """The diagram's wiring and its committed Graphviz rendering."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import LeafSystem
 
+from drake_qmpc.core.estimation import ESTIMATOR_KINDS
+from drake_qmpc.diagram import MakeQuadrupedDiagram
+from drake_qmpc.diagram.estimation import ESTIMATOR_FACTORIES, MakeEstimator
+from drake_qmpc.errors import ConfigError
 from drake_qmpc.graphviz import (
     DOT_FILE,
     DRAWINGS_DIR,
@@ -13,6 +21,14 @@ from drake_qmpc.graphviz import (
     diagram_structure,
     parse_graphviz,
 )
+from drake_qmpc.robots.loading import SetStandingState
+from drake_qmpc.scenario import Scenario, load_scenario
+from drake_qmpc.simulate import SimulateQuadruped
+from drake_qmpc.systems.command_reference import CommandReference
+from drake_qmpc.systems.kinematic_inertial import KinematicInertialEstimator
+from drake_qmpc.systems.mocap_imu import MocapImuEstimator
+from drake_qmpc.systems.offline_reference import OfflineReference
+from drake_qmpc.systems.truth import TruthEstimator
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMITTED = ROOT / DRAWINGS_DIR / DOT_FILE
@@ -77,12 +93,6 @@ def test_diagram_has_the_papers_blocks_and_named_ports(diagram):
 
 
 def test_body_contact_monitor_sees_the_body_on_the_ground_not_the_feet():
-    from pydrake.math import RigidTransform
-
-    from drake_qmpc.diagram import MakeQuadrupedDiagram
-    from drake_qmpc.robots.loading import SetStandingState
-    from drake_qmpc.scenario import load_scenario
-
     qd = MakeQuadrupedDiagram(load_scenario("stand"))
     context = qd.diagram.CreateDefaultContext()
     plant_context = qd.plant.GetMyMutableContextFromRoot(context)
@@ -98,11 +108,6 @@ def test_body_contact_monitor_sees_the_body_on_the_ground_not_the_feet():
 def test_measured_foot_forces_carry_the_weight_standing():
     # The FootForces system reads the plant's contact results: standing still, the ground
     # carries the robot's weight on its four feet, each foot about a quarter of it.
-    import dataclasses
-
-    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
-    from drake_qmpc.scenario import Scenario
-
     qd = MakeQuadrupedDiagram(dataclasses.replace(Scenario(), duration=0.6))
     result = SimulateQuadruped(qd)
     log = result.logs["foot_forces"]
@@ -112,3 +117,68 @@ def test_measured_foot_forces_carry_the_weight_standing():
     assert abs(f[:, :, 2].sum(axis=1).mean() - weight) < 0.03 * weight
     assert np.all(f[:, :, 2].mean(axis=0) > 0.15 * weight)
     assert np.abs(f[:, :, :2]).max() < 0.05 * weight  # no sideways push standing
+
+
+def _scenario(yaml: str = "", **fields) -> Scenario:
+    sc = yaml_load_typed(schema=Scenario, data=yaml or "{}", defaults=Scenario(duration=1.0))
+    return dataclasses.replace(sc, **fields)
+
+
+@pytest.mark.parametrize(("kind", "cls"), list(zip(ESTIMATOR_KINDS, (
+    TruthEstimator, MocapImuEstimator, KinematicInertialEstimator), strict=True)))
+def test_the_estimator_of_each_kind(kind, cls):
+    qd = MakeQuadrupedDiagram(_scenario(f"estimator: {{kind: {kind}}}"))
+    assert type(qd.estimator) is cls
+    assert (qd.sensors is None) == (kind == "truth")
+    with pytest.raises(ConfigError, match="unknown estimator 'oracle'"):
+        MakeEstimator("oracle", qd.model, qd.scenario, qd.plant)
+
+
+def test_an_estimator_input_the_diagram_lacks_is_a_config_error(monkeypatch):
+    class Oracle(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareVectorInputPort("oracle", 3)
+
+    monkeypatch.setitem(ESTIMATOR_FACTORIES, "truth",
+                        lambda model, scenario, plant: Oracle())
+    with pytest.raises(ConfigError, match="input 'oracle' is none of the diagram's signals"):
+        MakeQuadrupedDiagram(_scenario())
+
+
+def test_the_reference_follows_an_offline_reference_a_timeline_or_the_inputs():
+    offline = MakeQuadrupedDiagram(_scenario())
+    assert type(offline.reference) is OfflineReference
+    assert offline.diagram.num_input_ports() == 2  # exported, not read
+    driven = MakeQuadrupedDiagram(_scenario(), command_input=True)
+    assert type(driven.reference) is CommandReference
+    assert driven.diagram.num_input_ports() == 2
+    timeline = MakeQuadrupedDiagram(load_scenario("gait_trot"))
+    assert type(timeline.reference) is CommandReference
+    assert timeline.diagram.num_input_ports() == 0
+    assert timeline.diagram.HasSubsystemNamed("command_timeline")
+
+
+#: The loggers, in the order of drake_qmpc.diagram._LOGS (no push_wrench without pushes).
+LOGGERS = ["log_plant_state", "log_body_state", "log_contact_estimate", "log_body_reference",
+           "log_contact_forces", "log_solve_info", "log_joint_torques", "log_torque_info",
+           "log_leg_reference", "log_body_contact"]
+
+
+@pytest.mark.parametrize(("yaml", "systems"), [
+    ("", []),
+    (("latency: {sensing: 0.003, actuation: 0.002}\n"
+      "pushes: [{start: 0.5, force: [20, 0, 0]}]\n"
+      "faults: {nan_state: [{start: 0.5, end: 0.51}]}"),
+     ["actuation_delay", "sensing_delay", "pushes", "state_faults"]),
+    ("estimator: {kind: mocap_imu}\nlatency: {sensing: 0.003}", ["sensors"]),
+])
+def test_the_steps_add_the_systems_in_their_order(yaml, systems):
+    # Drake's order of a diagram's systems is the order they were added in: the steps of
+    # MakeQuadrupedDiagram keep it (and the logs with it).
+    qd = MakeQuadrupedDiagram(_scenario(yaml))
+    loggers = LOGGERS + (["log_push_wrench"] if "pushes" in systems else []) + [
+        "log_foot_forces"]
+    assert [s.get_name() for s in qd.diagram.GetSystems()] == [
+        "plant", "scene_graph", "estimator", "reference", "mpc", "torque", "monitor",
+        "foot_forces", *systems, *loggers]

@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.disturbances import Faults, Push, TimeWindow
-from drake_qmpc.core.estimation import SensorNoise, contact_points_world
+from drake_qmpc.core.estimation import TruthEstimatorNoise, contact_points_world
 from drake_qmpc.core.friction import effective_to_ground_friction
 from drake_qmpc.core.leg_kinematics import DEFAULT_GEOMETRY, NOMINAL_BASE_HEIGHT
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.environment import FrictionPatch, Payload, Terrain
 from drake_qmpc.scenario import Scenario
+from drake_qmpc.simulate import SimulateQuadruped
 
 
 def simulate(**kwargs):
@@ -86,7 +87,7 @@ def test_terrain_geometry_patches_and_step():
 
 
 def test_sensor_noise_perturbs_the_estimate_reproducibly():
-    noise = SensorNoise(position=0.002, angular_velocity=0.05, seed=7)
+    noise = TruthEstimatorNoise(position=0.002, angular_velocity=0.05, seed=7)
     _, a = simulate(sensor_noise=noise, duration=0.5)
     _, b = simulate(sensor_noise=noise, duration=0.5)
     np.testing.assert_array_equal(a.logs["body_state"]["x"], b.logs["body_state"]["x"])
@@ -103,7 +104,7 @@ def test_qp_failures_use_counted_fallbacks_and_the_loop_keeps_running():
     info = res.logs["solve_info"]
     t = info["t"]
     fb = info["x"][:, 1] > 0.5
-    # The log at t holds the solve of t - 0.01 (see diagram._LOGS).
+    # The log at t holds the solve of t - 0.01 (see drake_qmpc.diagram._LOGS).
     inside = (t >= 0.505) & (t < 0.805)
     assert np.all(fb[inside]) and not np.any(fb[t >= 0.815])
     assert res.mpc_fallbacks == int(inside.sum())

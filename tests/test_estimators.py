@@ -1,22 +1,15 @@
 """The sensors in the diagram and a short closed-loop stand with each estimator
 (estimator.kind), with latency; bad estimator, sensor and latency values exit 2."""
 
-import importlib.util
-
 import numpy as np
 import pytest
 
 from drake_qmpc.cli import main
 from drake_qmpc.core.estimation import ESTIMATOR_KINDS
-from drake_qmpc.diagram import (
-    MakeQuadrupedDiagram,
-    PrepareSimulator,
-    ReadResult,
-    SetInitialState,
-    SimulateQuadruped,
-)
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.run.metrics import estimation_from_logs
 from drake_qmpc.scenario import Scenario
+from drake_qmpc.simulate import PrepareSimulator, ReadResult, SetInitialState, SimulateQuadruped
 
 
 def _stand(kind, **latency):
@@ -59,9 +52,6 @@ def test_imu_at_rest_reads_gravity_and_the_encoders_the_joints():
 
 @pytest.mark.parametrize("kind", ESTIMATOR_KINDS)
 def test_short_closed_loop_stand_with_each_estimator(kind):
-    if kind == "kinematic_inertial" and importlib.util.find_spec(
-            "drake_qmpc.systems.kinematic_inertial") is None:
-        pytest.skip("the kinematic_inertial estimator is not in this tree yet")
     qd = MakeQuadrupedDiagram(_stand(kind))
     res = SimulateQuadruped(qd)
     assert not res.fell and res.sim_time_s == pytest.approx(1.0)

@@ -7,9 +7,10 @@ from drake_qmpc.core.command import CommandStep, CommandTimelineParams
 from drake_qmpc.core.gait import GAIT_NAMES, GAIT_TABLE
 from drake_qmpc.core.layout import COMMAND, SOLVE_INFO, STATE
 from drake_qmpc.core.mpc_config import MpcConfig
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.run.metrics import velocity_from_logs
 from drake_qmpc.scenario import Scenario
+from drake_qmpc.simulate import SimulateQuadruped
 
 # The weights of the gait scenarios (diagrams/gait_*.yaml): height over attitude.
 DYNAMIC = dict(mu=0.35, w_p=[40.0, 40.0, 1000.0], w_pdot=[2.0, 2.0, 10.0],
@@ -85,7 +86,7 @@ def test_the_command_port_drives_the_robot():
     from pydrake.systems.analysis import Simulator
 
     from drake_qmpc.core.gait import gait_index
-    from drake_qmpc.diagram import SetInitialState
+    from drake_qmpc.simulate import SetInitialState
 
     sim = Simulator(qd.diagram)
     ctx = sim.get_mutable_context()

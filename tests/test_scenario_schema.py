@@ -180,7 +180,7 @@ def test_qmpc_run_of_a_bad_file_exits_2_with_one_line(tmp_path, capsys):
 
 
 def test_the_simulator_config_is_applied(monkeypatch):
-    from drake_qmpc import diagram
+    from drake_qmpc import diagram, simulate
 
     applied = []
 
@@ -188,12 +188,12 @@ def test_the_simulator_config_is_applied(monkeypatch):
         applied.append(config.target_realtime_rate)
         real_apply(config, simulator)
 
-    real_apply = diagram.ApplySimulatorConfig
-    monkeypatch.setattr(diagram, "ApplySimulatorConfig", spy)
+    real_apply = simulate.ApplySimulatorConfig
+    monkeypatch.setattr(simulate, "ApplySimulatorConfig", spy)
     sc = yaml_load_typed(schema=Scenario, data="simulator: {target_realtime_rate: 50.0}",
                          defaults=Scenario(duration=0.05))
     sc.validate()
-    diagram.SimulateQuadruped(diagram.MakeQuadrupedDiagram(sc))
+    simulate.SimulateQuadruped(diagram.MakeQuadrupedDiagram(sc))
     assert applied == [50.0]
 
 

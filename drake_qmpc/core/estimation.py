@@ -61,8 +61,9 @@ class EstimatorConfig:
 
 
 @dataclass
-class SensorNoise:
-    """Estimation error: white Gaussian noise and constant biases (seeded; off by default)."""
+class TruthEstimatorNoise:
+    """The truth estimator's error: white Gaussian noise and constant biases added to the
+    true state (seeded; off by default). The scenario's ``sensor_noise``."""
 
     # Standard deviations of the noise added to each estimate (0 = none): base position
     # [m], base orientation [rad], base linear velocity [m/s], base angular velocity
@@ -124,7 +125,7 @@ def filtered_estimate(previous: np.ndarray, measured: np.ndarray, alpha: float,
     return x
 
 
-def perturbed_measurement(x: np.ndarray, noise: SensorNoise, step: int,
+def perturbed_measurement(x: np.ndarray, noise: TruthEstimatorNoise, step: int,
                           layout: VectorLayout = STATE) -> np.ndarray:
     """The state x with the sensor error of ``noise`` at sample
     ``step``: the noise is drawn from the stream (seed, step), so a run is reproducible

@@ -8,8 +8,8 @@ From the offline body reference (Sec. IV-A) and the gait, :class:`MotionGenerato
 - the legs' joint and foot references at one instant (:meth:`MotionGenerator.leg_reference`,
   the ``leg_reference`` layout of :mod:`drake_qmpc.core.leg_reference`);
 - the lift-off bookkeeping of the swing legs (:meth:`MotionGenerator.update_liftoff`), a
-  pure function of the previous bookkeeping, so its caller keeps it (the
-  ``ReferenceGenerator`` system, in its Context).
+  pure function of the previous bookkeeping, so its caller keeps it (the reference
+  systems, ``OfflineReference`` and ``CommandReference``, in their Context).
 
 It holds no state: the body reference and the gait are read through caches of pure
 functions of time (:class:`~drake_qmpc.core.grid.GridWindow`).

@@ -38,7 +38,8 @@ from threadpoolctl import threadpool_limits
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import GAIT_NAMES
 from drake_qmpc.core.layout import COMMAND
-from drake_qmpc.diagram import MakeCommandMode, MakeQuadrupedDiagram, ReadResult, SetInitialState
+from drake_qmpc.diagram import MakeQuadrupedDiagram
+from drake_qmpc.diagram.control import MakeCommandMode
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.run.artifacts import StagedDir, check_latest, default_out_dir, update_latest
 from drake_qmpc.run.metrics import run_metrics
@@ -49,6 +50,7 @@ from drake_qmpc.run.runner import (
     controllers_of,
     prepare_scenario,
 )
+from drake_qmpc.simulate import ReadResult, SetInitialState
 
 __all__ = ["BUTTONS", "SLIDERS", "STEP_S", "Drive", "LiveDriver"]
 
@@ -271,7 +273,7 @@ class LiveDriver:
         return status
 
     def result(self):
-        """The run's :class:`~drake_qmpc.diagram.SimulationResult` so far, with the
+        """The run's :class:`~drake_qmpc.simulate.SimulationResult` so far, with the
         commands the loop fixed as the log ``command`` (each held from its time on)."""
         result = ReadResult(self.qd, self.context)
         if self._history:

@@ -1,6 +1,6 @@
 """The logs of a simulation: named columns, the body pose they hold, and ``log.npz``.
 
-A simulation's logs (:attr:`drake_qmpc.diagram.SimulationResult.logs`) map a signal's name to
+A simulation's logs (:attr:`drake_qmpc.simulate.SimulationResult.logs`) map a signal's name to
 ``{"t": (N,), "x": (N, n)}``. :func:`log_columns` is the one place that names the columns of
 each signal (from :mod:`drake_qmpc.core.layout`); everything else here selects columns by
 those names.

@@ -168,7 +168,7 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
     """The content of ``metrics.json`` for one simulated controller.
 
     Args:
-        result: a :class:`drake_qmpc.diagram.SimulationResult` (only its fields are read).
+        result: a :class:`drake_qmpc.simulate.SimulationResult` (only its fields are read).
         scenario: the scenario as simulated.
         controller: ``"proposed"`` or ``"convex"``.
 

@@ -41,7 +41,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_qmpc.core.command import timeline_at
 from drake_qmpc.core.estimation import ESTIMATOR_KINDS
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.loading import AddQuadruped
 from drake_qmpc.run.artifacts import (
@@ -60,6 +60,7 @@ from drake_qmpc.run.plots.estimation import ESTIMATION_PLOT, plot_estimation
 from drake_qmpc.run.plots.forces import ForceBounds
 from drake_qmpc.run.replay import RecordReplay, replay_tracks
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario, overlay_scenario
+from drake_qmpc.simulate import SimulateQuadruped
 
 __all__ = [
     "CONTROLLER_CHOICES",
@@ -204,7 +205,7 @@ class ControllerRun:
 
     controller: str
     scenario: Scenario
-    result: object  # drake_qmpc.diagram.SimulationResult
+    result: object  # drake_qmpc.simulate.SimulationResult
     metrics: dict
     replay_html: str | None = None
 

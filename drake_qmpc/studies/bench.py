@@ -6,7 +6,7 @@ Two parts:
    seconds of ``diagrams/trot_straight.yaml``, a standing start, the acceleration and the
    cruise; ``stand``: of ``stand_attitude.yaml``, standing while the attitude reference
    moves) gives consecutive robot states at the MPC's 100 Hz. For every horizon K, the
-   MPC command of each state is rebuilt as the ``ReferenceGenerator`` builds it, and for
+   MPC command of each state is rebuilt as the ``OfflineReference`` builds it, and for
    every variant and QP backend a fresh :class:`~drake_qmpc.core.mpc_solver.CentroidalMpcSolver`
    runs the whole sequence in order (so warm starts see what they see in the loop). Each
    call is timed whole (state and reference in, prediction, QP assembly, solve, forces
@@ -45,11 +45,12 @@ from drake_qmpc.core.motion import MotionGenerator
 from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
 from drake_qmpc.core.qp_backends import QpOptions, available_backends, check_backend
 from drake_qmpc.core.so3 import quat_wxyz_to_rotation
-from drake_qmpc.diagram import MakeQuadrupedDiagram, PrepareSimulator, ReadResult, SimulateQuadruped
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import QmpcError
 from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
 from drake_qmpc.robots.spec import load_robot_spec, resolve_urdf
 from drake_qmpc.scenario import list_scenarios, load_scenario
+from drake_qmpc.simulate import PrepareSimulator, ReadResult, SimulateQuadruped
 
 #: Recorded sequences: name -> scenario file whose closed loop provides the states.
 SEQUENCES = {"trot": "trot_straight", "stand": "stand_attitude"}

@@ -28,11 +28,12 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
-from drake_qmpc.core.estimation import SensorNoise
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+from drake_qmpc.core.estimation import TruthEstimatorNoise
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.run.metrics import tracking_from_logs
 from drake_qmpc.scenario import Scenario, load_scenario
+from drake_qmpc.simulate import SimulateQuadruped
 from drake_qmpc.studies.engines import make_engine
 from drake_qmpc.yaml_schema import check_yaml, fields_of
 
@@ -84,12 +85,12 @@ def run_id(spec: dict) -> str:
     return hashlib.sha1(payload.encode()).hexdigest()[:12]
 
 
-def sensor_noise(levels, seed: int) -> SensorNoise:
+def sensor_noise(levels, seed: int) -> TruthEstimatorNoise:
     """Estimator noise of ``levels`` (position [m], orientation [rad], angular velocity
     [rad/s], linear velocity [m/s]) and ``seed``."""
     p, o, w, v = levels
-    return SensorNoise(position=p, orientation=o, angular_velocity=w, linear_velocity=v,
-                       seed=seed)
+    return TruthEstimatorNoise(position=p, orientation=o, angular_velocity=w,
+                               linear_velocity=v, seed=seed)
 
 
 def set_field(obj, path: str, value, *, where: str = "grid"):

@@ -3,7 +3,8 @@
 A thin system over :class:`drake_qmpc.core.kinematic_inertial.KinematicInertialFilter`:
 the IMU's attitude filter, the contacts from the joint torques and the gait schedule, and
 the Kalman filter of the base position and velocity with the legs' kinematics as
-measurements, at 500 Hz, with the filter's state in the Context.
+measurements, at 500 Hz, with the filter's state in the Context. Its ports are the
+estimator contract's (:mod:`drake_qmpc.systems.estimators`).
 """
 
 from __future__ import annotations
@@ -11,15 +12,14 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_qmpc.core.estimation import contact_points_world
 from drake_qmpc.core.kinematic_inertial import FILTER_STATE, KinematicInertialFilter
 from drake_qmpc.core.kinematic_inertial_config import KinematicInertialConfig
-from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE
+from drake_qmpc.core.layout import LEG_REFERENCE
 from drake_qmpc.core.model import QuadrupedModel
-from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
+from drake_qmpc.systems.estimators import EstimatorOutputs
 
 
-class KinematicInertialEstimator(LeafSystem):
+class KinematicInertialEstimator(EstimatorOutputs, LeafSystem):
     """Estimates the base and joint state from the IMU, the encoders and the joint torques.
 
     .. pydrake_system::
@@ -43,13 +43,13 @@ class KinematicInertialEstimator(LeafSystem):
     ``imu_rotation``, ``imu_position`` on the base, by default the base frame), ``gyro``
     (3 [rad/s]), ``joint_q``, ``joint_v``, ``joint_tau`` (the encoders' angles and rates
     and the measured torques, canonical joint order); ``leg_reference`` (the
-    ReferenceGenerator's, :data:`~drake_qmpc.core.layout.LEG_REFERENCE`): its stance flags
+    reference generator's, :data:`~drake_qmpc.core.layout.LEG_REFERENCE`): its stance flags
     are the gait schedule, the contact detector's prior; ``plant_state`` (the true state,
     the state layout), read once, at initialization and never after: the initial pose
     defines the world frame (position and yaw), as for a robot switched on at a known
     place.
 
-    Outputs as :class:`~drake_qmpc.systems.estimator.StateEstimator`'s:
+    Outputs as :class:`~drake_qmpc.systems.truth.TruthEstimator`'s:
     ``estimated_state`` (the state layout), ``foot_positions`` (12, the feet's contact
     points in world from the estimate), ``body_state`` (12, [p, rpy, v, w]); and
     ``contact_estimate`` (4, the fused contact probabilities, legs FL, FR, RL, RR).
@@ -74,20 +74,13 @@ class KinematicInertialEstimator(LeafSystem):
         x_default = np.zeros(layout.size)
         x_default[layout.quat.start] = 1.0
         self._filter_index = self.DeclareDiscreteState(self._filter.initial_state(x_default))
-        self._state_index = self.DeclareDiscreteState(x_default)
-        self._feet_index = self.DeclareDiscreteState(
-            contact_points_world(x_default, model.geometry, layout).reshape(-1))
+        self._state_index, self._feet_index = self.DeclareEstimateState(model)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._Update)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        self.DeclareStateOutputPort("estimated_state", self._state_index)
-        self.DeclareStateOutputPort("foot_positions", self._feet_index)
-        self.DeclareVectorOutputPort(
-            "body_state", BODY_STATE.size, self._CalcBody,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
-        self.DeclareVectorOutputPort(
-            "contact_estimate", 4, self._CalcContact,
-            prerequisites_of_calc={self.discrete_state_ticket(self._filter_index)})
+        self.DeclareEstimatorOutputs(
+            layout, self._state_index, self._feet_index, contact_calc=self._CalcContact,
+            contact_prerequisites={self.discrete_state_ticket(self._filter_index)})
 
     @property
     def filter(self) -> KinematicInertialFilter:
@@ -118,23 +111,7 @@ class KinematicInertialEstimator(LeafSystem):
             self._filter.contact_points(s, joint_q))
 
     # -- outputs ---------------------------------------------------------------------
-    def _CalcBody(self, context, output: BasicVector):
-        s = self._layout.unpack(context.get_discrete_state(self._state_index).get_value())
-        rpy = rotation_to_rpy(quat_wxyz_to_rotation(s["quat"]))
-        output.SetFromVector(np.concatenate([s["p"], rpy, s["v"], s["w"]]))
-
     def _CalcContact(self, context, output: BasicVector):
         output.SetFromVector(
             context.get_discrete_state(self._filter_index).get_value()[FILTER_STATE.probability])
 
-
-def make_estimator(model: QuadrupedModel, scenario, plant=None) -> KinematicInertialEstimator:
-    """The ``kinematic_inertial`` estimator of a scenario (``estimator.kind``): its
-    ``estimator.kinematic_inertial`` settings, at ``estimator.period``, the output
-    velocities low-passed at ``estimator.velocity_cutoff_hz``, the IMU where
-    ``sensors.imu`` puts it. ``plant`` is unused (the diagram's factories take it)."""
-    cfg = scenario.estimator
-    R_BS, p_BS = scenario.sensors.imu.pose_in_base(model)
-    return KinematicInertialEstimator(model, cfg.kinematic_inertial, period=cfg.period,
-                                      velocity_cutoff_hz=cfg.velocity_cutoff_hz,
-                                      imu_rotation=R_BS, imu_position=p_BS)

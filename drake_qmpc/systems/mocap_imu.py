@@ -2,8 +2,9 @@
 low-pass filtered velocities), over :mod:`drake_qmpc.core.mocap_imu`.
 
 ``estimator.kind: mocap_imu``. It reads only sensors (:mod:`drake_qmpc.systems.sensors`)
-and outputs what every estimator outputs (INTERFACES.md), so the reference, MPC and torque
-systems do not change.
+and outputs what every estimator outputs (the contract of
+:mod:`drake_qmpc.systems.estimators`), so the reference, MPC and torque systems do not
+change.
 """
 
 from __future__ import annotations
@@ -12,8 +13,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.estimation import EstimatorConfig, contact_points_world, low_pass_gain
-from drake_qmpc.core.layout import BODY_STATE, LEG_REFERENCE, state_block_starts
-from drake_qmpc.core.leg_kinematics import LEG_NAMES
+from drake_qmpc.core.layout import LEG_REFERENCE, state_block_starts
 from drake_qmpc.core.mocap_imu import (
     FUSION_SIZE,
     estimator_step,
@@ -21,10 +21,10 @@ from drake_qmpc.core.mocap_imu import (
     fusion_params,
 )
 from drake_qmpc.core.model import QuadrupedModel
-from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
+from drake_qmpc.systems.estimators import EstimatorOutputs
 
 
-class MocapImuEstimator(LeafSystem):
+class MocapImuEstimator(EstimatorOutputs, LeafSystem):
     """Motion capture + IMU fusion at the estimator's rate (500 Hz).
 
     .. pydrake_system::
@@ -84,24 +84,15 @@ class MocapImuEstimator(LeafSystem):
         self._ports = {name: self.DeclareVectorInputPort(name, size) for name, size in (
             ("accel", 3), ("gyro", 3), ("joint_q", n), ("joint_v", n), ("mocap_pose", 7),
             ("mocap_valid", 1), ("leg_reference", LEG_REFERENCE.size))}
-        x0 = np.zeros(L.size)
-        x0[L.quat.start] = 1.0
         self._fusion = self.DeclareDiscreteState(np.array(fusion_initial(np.zeros(3),
                                                                          (1, 0, 0, 0))))
-        self._est = self.DeclareDiscreteState(x0)
-        self._feet = self.DeclareDiscreteState(
-            contact_points_world(x0, self._geom, L).reshape(-1))
+        self._est, self._feet = self.DeclareEstimateState(model)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._Update)
-        self.DeclareStateOutputPort("estimated_state", self._est)
-        self.DeclareStateOutputPort("foot_positions", self._feet)
-        self.DeclareVectorOutputPort(
-            "body_state", BODY_STATE.size, self._CalcBody,
-            prerequisites_of_calc={self.discrete_state_ticket(self._est)})
         # the schedule's stance now: a function of the input, computed when read (logged)
-        self.DeclareVectorOutputPort(
-            "contact_estimate", len(LEG_NAMES), self._CalcContact,
-            prerequisites_of_calc={self._ports["leg_reference"].ticket()})
+        self.DeclareEstimatorOutputs(
+            L, self._est, self._feet, contact_calc=self._CalcContact,
+            contact_prerequisites={self._ports["leg_reference"].ticket()})
         assert FUSION_SIZE == len(fusion_initial(np.zeros(3), (1, 0, 0, 0)))
 
     def _Initialize(self, context, discrete_state):
@@ -132,8 +123,3 @@ class MocapImuEstimator(LeafSystem):
 
     def _CalcContact(self, context, output: BasicVector):
         output.SetFromVector(self._ports["leg_reference"].Eval(context)[LEG_REFERENCE.stance])
-
-    def _CalcBody(self, context, output: BasicVector):
-        s = self._layout.unpack(context.get_discrete_state(self._est).get_value())
-        rpy = rotation_to_rpy(quat_wxyz_to_rotation(s["quat"]))
-        output.SetFromVector(np.concatenate([s["p"], rpy, s["v"], s["w"]]))

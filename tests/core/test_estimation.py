@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from drake_qmpc.core.estimation import (
-    SensorNoise,
+    TruthEstimatorNoise,
     filtered_estimate,
     low_pass_gain,
     perturbed_measurement,
@@ -49,7 +49,7 @@ def test_a_nonfinite_measurement_keeps_the_previous_estimate():
 def test_noise_is_seeded_by_sample_and_biases_are_applied():
     rng = np.random.default_rng(2)
     x = state(rng)
-    noise = SensorNoise(position=0.01, joint_velocity=0.1, position_bias=[0.1, 0.0, 0.0],
+    noise = TruthEstimatorNoise(position=0.01, joint_velocity=0.1, position_bias=[0.1, 0.0, 0.0],
                         seed=7)
     a, b = perturbed_measurement(x, noise, 5), perturbed_measurement(x, noise, 5)
     np.testing.assert_array_equal(a, b)

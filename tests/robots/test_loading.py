@@ -105,8 +105,9 @@ def test_nominal_stance_stands_on_the_ground(built):
 
 @pytest.mark.parametrize("controller", ["proposed", "convex"])
 def test_stands_one_second(built, controller):
-    from drake_qmpc.diagram import MakeQuadrupedDiagram, SimulateQuadruped
+    from drake_qmpc.diagram import MakeQuadrupedDiagram
     from drake_qmpc.scenario import load_scenario
+    from drake_qmpc.simulate import SimulateQuadruped
 
     name, _ = built
     scenario = load_scenario("stand", robot=name).with_controller(controller)

@@ -2,7 +2,7 @@
 first.
 
 Every plot takes the logs of one or more controllers (``{controller: logs}``, each ``logs``
-as :class:`drake_qmpc.diagram.SimulationResult` holds them: name -> ``{"t": (N,), "x": (N,
+as :class:`drake_qmpc.simulate.SimulationResult` holds them: name -> ``{"t": (N,), "x": (N,
 n)}``) and writes one PNG; :func:`write_plots` writes them all. By figure family:
 
 - :mod:`~drake_qmpc.run.plots.tracking`: the paper's Figs. 4-7 (x, y, yaw; position;

@@ -17,9 +17,10 @@ from pydrake.systems.primitives import (
 
 from drake_qmpc.core.sensor_noise import encoder_sample, imu_sample, quantize, torque_sample
 from drake_qmpc.core.sensors import MocapConfig
-from drake_qmpc.diagram import MakeQuadrupedDiagram, SetInitialState
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.scenario import Scenario
-from drake_qmpc.systems.sensors import MotionCapture
+from drake_qmpc.simulate import SetInitialState
+from drake_qmpc.systems.sensors import MotionCapture, quantizer
 
 PORTS = ("accel", "gyro", "joint_q", "joint_v", "joint_tau")
 
@@ -153,13 +154,9 @@ def test_motion_capture_captures_on_the_step_grid_and_releases_after_its_latency
 def test_encoder_count_in_cpp_is_the_noise_models_quantize_bit_for_bit_at_near_ties():
     # Angles whose count u / lsb falls within a few ulps of a half count: where a fused
     # multiply-add (one rounding instead of two) or another order would round the other way.
-    from pydrake.systems.framework import DiagramBuilder as Builder
-
-    from drake_qmpc.systems.sensors import quantizer
-
     counts, size, start, n = 65536, 20, 4, 12
     lsb = 2.0 * math.pi / counts
-    b = Builder()
+    b = DiagramBuilder()
     u_in, y_out = quantizer(b, size, counts, start, n)
     b.ExportInput(u_in, "u")
     b.ExportOutput(y_out, "y")

@@ -1,35 +1,34 @@
-"""StateEstimator: the estimated robot state of Fig. 2, from the plant state.
+"""TruthEstimator: the estimated robot state of Fig. 2, from the plant state.
 
 A thin system over :mod:`drake_qmpc.core.estimation`: like the paper's estimator (motion
 capture fused with an IMU, Sec. IV-A) it reports the base pose and twist, the joint
 states and the feet's contact points, and low-pass filters the estimated velocities.
 Optional Gaussian noise and constant biases (seeded, off by default) stand in for sensor
-error.
+error. Its ports are the estimator contract's (:mod:`drake_qmpc.systems.estimators`).
 """
 
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from drake_qmpc.core.estimation import (
     EstimatorConfig,
-    SensorNoise,
+    TruthEstimatorNoise,
     contact_points_world,
     filtered_estimate,
     low_pass_gain,
     perturbed_measurement,
 )
-from drake_qmpc.core.layout import BODY_STATE
 from drake_qmpc.core.model import QuadrupedModel
-from drake_qmpc.core.so3 import quat_wxyz_to_rotation, rotation_to_rpy
+from drake_qmpc.systems.estimators import EstimatorOutputs
 
 
-class StateEstimator(LeafSystem):
+class TruthEstimator(EstimatorOutputs, LeafSystem):
     """Estimates the base and joint state (and the feet's contact points) at 500 Hz.
 
     .. pydrake_system::
 
-        name: StateEstimator
+        name: TruthEstimator
         input_ports:
         - plant_state
         output_ports:
@@ -54,13 +53,13 @@ class StateEstimator(LeafSystem):
     CONTACT_HEIGHT = 0.005
 
     def __init__(self, model: QuadrupedModel, config: EstimatorConfig | None = None,
-                 noise: SensorNoise | None = None, ground_height=None):
+                 noise: TruthEstimatorNoise | None = None, ground_height=None):
         super().__init__()
         self._ground = ground_height
         geometry, layout = model.geometry, model.state_layout
         self._cfg = config or EstimatorConfig()
         self._cfg.validate()
-        self._noise = noise or SensorNoise()
+        self._noise = noise or TruthEstimatorNoise()
         self._noise.validate()
         self._noisy = self._noise.active
         self._geom = geometry
@@ -68,23 +67,15 @@ class StateEstimator(LeafSystem):
         self._alpha = low_pass_gain(self._cfg.velocity_cutoff_hz, self._cfg.period)
         self._plant_state_port = self.DeclareVectorInputPort("plant_state", layout.size)
         # Until the initialization event reads the plant, hold a valid (identity) pose.
-        x_default = np.zeros(layout.size)
-        x_default[layout.quat.start] = 1.0
-        self._state_index = self.DeclareDiscreteState(x_default)
         # The feet's contact points are computed with the estimate (every consumer needs
         # them every tick) and output straight from the state, like the estimate itself.
-        self._feet_index = self.DeclareDiscreteState(
-            contact_points_world(x_default, geometry, layout).reshape(-1))
+        self._state_index, self._feet_index = self.DeclareEstimateState(model)
         self._contact_index = self.DeclareDiscreteState(np.ones(4))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._cfg.period, offset_sec=0.0, update=self._Update)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        self._estimated_port = self.DeclareStateOutputPort("estimated_state", self._state_index)
-        self._feet_port = self.DeclareStateOutputPort("foot_positions", self._feet_index)
-        self._body_port = self.DeclareVectorOutputPort(
-            "body_state", BODY_STATE.size, self._CalcBody,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
-        self.DeclareStateOutputPort("contact_estimate", self._contact_index)
+        self.DeclareEstimatorOutputs(layout, self._state_index, self._feet_index,
+                                     contact_state=self._contact_index)
 
     # -- events ----------------------------------------------------------------------
     def _Initialize(self, context, discrete_state):
@@ -108,9 +99,3 @@ class StateEstimator(LeafSystem):
     def _Measure(self, context, step: int) -> np.ndarray:
         x = np.array(self._plant_state_port.Eval(context), dtype=float)
         return perturbed_measurement(x, self._noise, step, self._layout) if self._noisy else x
-
-    # -- outputs ---------------------------------------------------------------------
-    def _CalcBody(self, context, output: BasicVector):
-        s = self._layout.unpack(context.get_discrete_state(self._state_index).get_value())
-        rpy = rotation_to_rpy(quat_wxyz_to_rotation(s["quat"]))
-        output.SetFromVector(np.concatenate([s["p"], rpy, s["v"], s["w"]]))

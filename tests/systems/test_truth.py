@@ -1,9 +1,11 @@
 import numpy as np
 import pytest
+from pydrake.common.eigen_geometry import Quaternion
 
-from drake_qmpc.core.estimation import EstimatorConfig, SensorNoise
+from drake_qmpc.core.estimation import EstimatorConfig, TruthEstimatorNoise
+from drake_qmpc.core.so3 import quat_wxyz_to_rotation
 from drake_qmpc.robots.loading import CalcFootPositionsInWorld
-from drake_qmpc.systems.estimator import StateEstimator
+from drake_qmpc.systems.truth import TruthEstimator
 from tests.systems.conftest import standing_state
 
 
@@ -17,7 +19,7 @@ def test_outputs_match_plant(table1_model, plant_and_context):
     rng = np.random.default_rng(0)
     q = np.tile([0.1, 0.8, -1.6], 4) + rng.normal(scale=0.1, size=12)
     x = standing_state(plant, pctx, rpy=(0.1, -0.2, 0.7), p=(0.3, -0.1, 0.29), q=q)
-    est = StateEstimator(table1_model, EstimatorConfig(velocity_cutoff_hz=0.0))
+    est = TruthEstimator(table1_model, EstimatorConfig(velocity_cutoff_hz=0.0))
     ctx = est.CreateDefaultContext()
     est.GetInputPort("plant_state").FixValue(ctx, x)
     step(est, ctx)
@@ -35,7 +37,7 @@ def test_outputs_match_plant(table1_model, plant_and_context):
 def test_velocity_low_pass(table1_model, plant_and_context):
     plant, pctx = plant_and_context
     cfg = EstimatorConfig(velocity_cutoff_hz=20.0)
-    est = StateEstimator(table1_model, cfg)
+    est = TruthEstimator(table1_model, cfg)
     ctx = est.CreateDefaultContext()
     x0 = standing_state(plant, pctx)
     est.GetInputPort("plant_state").FixValue(ctx, x0)
@@ -56,15 +58,15 @@ def test_noise_is_seeded_and_off_by_default(table1_model, plant_and_context):
     x = standing_state(plant, pctx)
 
     def estimate(noise):
-        est = StateEstimator(table1_model, EstimatorConfig(velocity_cutoff_hz=0), noise)
+        est = TruthEstimator(table1_model, EstimatorConfig(velocity_cutoff_hz=0), noise)
         ctx = est.CreateDefaultContext()
         est.GetInputPort("plant_state").FixValue(ctx, x)
         ctx.SetTime(0.01)
         step(est, ctx)
         return np.array(est.GetOutputPort("estimated_state").Eval(ctx))
 
-    np.testing.assert_array_equal(estimate(SensorNoise()), x)
-    noisy = SensorNoise(position=0.01, angular_velocity=0.1, seed=3)
+    np.testing.assert_array_equal(estimate(TruthEstimatorNoise()), x)
+    noisy = TruthEstimatorNoise(position=0.01, angular_velocity=0.1, seed=3)
     a, b = estimate(noisy), estimate(noisy)
     np.testing.assert_array_equal(a, b)
     assert np.abs(a[4:7] - x[4:7]).max() > 1e-4
@@ -74,7 +76,7 @@ def test_noise_is_seeded_and_off_by_default(table1_model, plant_and_context):
 
 def test_nonfinite_measurement_keeps_previous_estimate(table1_model, plant_and_context):
     plant, pctx = plant_and_context
-    est = StateEstimator(table1_model)
+    est = TruthEstimator(table1_model)
     ctx = est.CreateDefaultContext()
     x = standing_state(plant, pctx)
     est.GetInputPort("plant_state").FixValue(ctx, x)
@@ -92,14 +94,10 @@ def test_nonfinite_measurement_keeps_previous_estimate(table1_model, plant_and_c
 
 def test_bad_config_named(table1_model):
     with pytest.raises(ValueError, match="period"):
-        StateEstimator(table1_model, EstimatorConfig(period=0.0))
+        TruthEstimator(table1_model, EstimatorConfig(period=0.0))
 
 
 def test_quaternion_to_rotation_matches_drake():
-    from pydrake.common.eigen_geometry import Quaternion
-
-    from drake_qmpc.core.so3 import quat_wxyz_to_rotation
-
     rng = np.random.default_rng(5)
     for _ in range(20):
         q = rng.normal(size=4)

@@ -1,0 +1,165 @@
+"""The control steps of the quadruped diagram: the reference, the MPC and the torque
+controller, the torques to the motors, and the reference's command source.
+
+The reference is an :class:`~drake_qmpc.systems.offline_reference.OfflineReference` or, in
+a command mode (a command timeline, or a diagram driven from its ``command`` and ``gait``
+inputs), a :class:`~drake_qmpc.systems.command_reference.CommandReference`
+(:func:`MakeCommandMode`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from typing import NamedTuple
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import DiscreteTimeDelay
+
+from drake_qmpc.core.body_reference import BodyReference
+from drake_qmpc.core.command import CommandMode, CommandTimelineParams
+from drake_qmpc.core.gait import Gait, gait_index
+from drake_qmpc.core.model import QuadrupedModel
+from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.sensors import delay_steps
+from drake_qmpc.scenario import Scenario
+from drake_qmpc.systems.command import CommandTimelineSource
+from drake_qmpc.systems.command_reference import CommandReference
+from drake_qmpc.systems.mpc import CentroidalMpc
+from drake_qmpc.systems.offline_reference import OfflineReference
+from drake_qmpc.systems.torque import TorqueController
+
+#: Gaits with two-foot support lines or flight phases (see warn_dynamic_gait_weights).
+DYNAMIC_GAITS = ("flying_trot", "pace", "bound", "pronk", "gallop")
+
+
+def warn_dynamic_gait_weights(scenario: Scenario) -> None:
+    """One warning when a dynamic gait runs with attitude weighted over height.
+
+    On a line of two feet (pace, bound) or in flight, every newton that holds the base up
+    also rolls or pitches it; with the paper's weights (w_p z = 100 against w_theta = 200)
+    the QP gives up height, the base sinks a few cm a cycle and falls within about 0.5 s.
+    """
+    gaits = {scenario.gait.name}
+    if scenario.has_command:
+        gaits = {s.gait for s in scenario.reference.steps}
+    dynamic = sorted(g for g in gaits if g in DYNAMIC_GAITS)
+    w_p, w_theta = scenario.mpc.w_p, scenario.mpc.w_theta
+    if dynamic and w_p[2] < 2.0 * max(w_theta[0], w_theta[1]):
+        logging.getLogger("drake_qmpc").warning(
+            "gait %s with mpc.w_p z = %g below twice mpc.w_theta roll/pitch = %g: these "
+            "gaits need height weighted over attitude (diagrams/gait_pace.yaml: w_p z 1000, "
+            "w_pdot z 10, w_theta roll/pitch 20) or the base sinks and falls",
+            ", ".join(dynamic), w_p[2], max(w_theta[0], w_theta[1]))
+
+
+def MakeCommandMode(scenario: Scenario) -> CommandMode:
+    """The command mode of a scenario: its timeline's limits and gaits, or (an offline
+    reference, for a diagram driven from its ``command`` port) the defaults, standing at
+    the reference's base height in the scenario's gait."""
+    ref = scenario.reference
+    if isinstance(ref, CommandTimelineParams):
+        ref.validate()
+        return CommandMode(limits=ref.limits, gaits=ref.gait_configs(),
+                           switch_lead=ref.switch_lead,
+                           default=np.array([0, 0, 0, ref.base_height, 0, 0.0]),
+                           initial_gait=ref.initial_gait())
+    timeline = CommandTimelineParams(base_height=getattr(ref, "base_height", 0.3))
+    gaits = timeline.gait_configs()
+    index = gait_index(scenario.gait.name)
+    gaits[index] = dataclasses.replace(scenario.gait, start_time=0.0)
+    return CommandMode(limits=timeline.limits, gaits=gaits, switch_lead=timeline.switch_lead,
+                       default=np.array([0, 0, 0, timeline.base_height, 0, 0.0]),
+                       initial_gait=index)
+
+
+def MakeMpcConfig(scenario: Scenario, model: QuadrupedModel) -> MpcConfig:
+    """The MPC's config: the scenario's ``mpc``, with the robot's mass (unless
+    ``mpc_mass_from_plant`` is off: the controller does not know about the payload),
+    inertia and centre of mass as its ``inertia_source`` and ``com`` ask."""
+    mpc_cfg: MpcConfig = dataclasses.replace(scenario.mpc)
+    if scenario.mpc_mass_from_plant:
+        # The controller does not know about the payload.
+        mpc_cfg.mass = model.mass
+    mpc_cfg.inertia = model.mpc_inertia(mpc_cfg.inertia_source, mpc_cfg.inertia)
+    mpc_cfg.com_B = list(model.com_B) if mpc_cfg.com == "model" else [0.0, 0.0, 0.0]
+    return mpc_cfg
+
+
+class Control(NamedTuple):
+    """The controllers :func:`AddControl` added."""
+
+    reference: OfflineReference | CommandReference
+    mpc: CentroidalMpc
+    torque: TorqueController
+
+
+def AddControl(builder: DiagramBuilder, scenario: Scenario, model: QuadrupedModel, *,
+               body_reference: BodyReference | None, command_mode: CommandMode | None
+               ) -> Control:
+    """The reference (``reference``: the offline one, or with a command mode the
+    command-driven one), the MPC (``mpc``) and the torque controller (``torque``), wired
+    to each other by :func:`ConnectControl`."""
+    mpc_cfg = MakeMpcConfig(scenario, model)
+    if command_mode is None:
+        generator = OfflineReference(
+            model, body_reference, Gait(scenario.gait), horizon=mpc_cfg.horizon,
+            dt=mpc_cfg.dt, period=scenario.reference_period, foothold=scenario.foothold)
+    else:
+        generator = CommandReference(
+            model, command_mode, horizon=mpc_cfg.horizon, dt=mpc_cfg.dt,
+            period=scenario.reference_period, foothold=scenario.foothold)
+    reference = builder.AddNamedSystem("reference", generator)
+    mpc = builder.AddNamedSystem("mpc", CentroidalMpc(
+        mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure,
+        layout=model.state_layout))
+    torque = builder.AddNamedSystem("torque", TorqueController(model, scenario.torque))
+    return Control(reference, mpc, torque)
+
+
+def AddActuation(builder: DiagramBuilder, latency, step: float, torque: TorqueController,
+                 actuation) -> object:
+    """The torque controller's torques to the motors (``actuation``), through a delay
+    line of ``latency.actuation`` (``actuation_delay``) if it is not 0. Returns the
+    torques the motors apply (an output port)."""
+    applied = torque.GetOutputPort("joint_torques")
+    n_act = delay_steps(latency.actuation, step)
+    if n_act:
+        # The motors apply the torques commanded latency.actuation ago (zero before: as
+        # the torque controller's own output before its first update).
+        delay = builder.AddNamedSystem("actuation_delay", DiscreteTimeDelay(
+            step, n_act, applied.size()))
+        builder.Connect(applied, delay.get_input_port())
+        applied = delay.get_output_port()
+    builder.Connect(applied, actuation)
+    return applied
+
+
+def AddCommandSource(builder: DiagramBuilder, timeline: CommandTimelineParams | None,
+                     reference: LeafSystem) -> None:
+    """The reference's ``command`` and ``gait`` inputs: driven by the ``timeline``
+    (``command_timeline``), or (None) exported as the diagram's ``command`` and ``gait``
+    input ports."""
+    if timeline is not None:
+        source = builder.AddNamedSystem("command_timeline", CommandTimelineSource(timeline))
+        builder.Connect(source.GetOutputPort("command"), reference.GetInputPort("command"))
+        builder.Connect(source.GetOutputPort("gait"), reference.GetInputPort("gait"))
+    else:
+        builder.ExportInput(reference.GetInputPort("command"), "command")
+        builder.ExportInput(reference.GetInputPort("gait"), "gait")
+
+
+def ConnectControl(builder: DiagramBuilder, estimate, estimator: LeafSystem,
+                   control: Control) -> None:
+    """The estimate (``estimate``, an output port) and the feet's contact points into the
+    reference, the MPC and the torque controller, and those into each other."""
+    c = builder.Connect
+    reference, mpc, torque = control
+    c(estimate, reference.GetInputPort("estimated_state"))
+    c(estimator.GetOutputPort("foot_positions"), reference.GetInputPort("foot_positions"))
+    c(estimate, mpc.GetInputPort("estimated_state"))
+    c(reference.GetOutputPort("mpc_command"), mpc.GetInputPort("mpc_command"))
+    c(estimate, torque.GetInputPort("estimated_state"))
+    c(reference.GetOutputPort("leg_reference"), torque.GetInputPort("leg_reference"))
+    c(mpc.GetOutputPort("contact_forces"), torque.GetInputPort("contact_forces"))
