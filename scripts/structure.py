@@ -185,22 +185,38 @@ def figures(s: Structure) -> dict[str, int]:
             "upward_arrows": len(s.upward()), "function_local_imports": len(s.local_imports)}
 
 
-def to_dot(s: Structure) -> str:
-    """A Graphviz drawing: one box per module, one cluster per layer (lowest at the
-    bottom), upward arrows and the arrows of circles in red."""
+def to_dot(s: Structure, layers=LAYERS) -> str:
+    """A Graphviz drawing of the layers, lowest at the bottom: one box per layer listing its
+    modules, one arrow per pair of layers with the number of imports along it; arrows
+    running back up, and circles within a layer, drawn in red."""
     circle_of = {m for c in s.circles() for m in c}
-    upward = set(s.upward())
-    out = ["digraph structure {", "  rankdir=BT; newrank=true; node [shape=box, fontsize=10];"]
-    for i, (layer, _) in enumerate(LAYERS):
+    counts: dict[tuple[int, int], int] = {}
+    for a, b in s.arrows:
+        key = (s.layer[a], s.layer[b])
+        counts[key] = counts.get(key, 0) + 1
+    out = ["digraph structure {", "  rankdir=TB; node [shape=box, fontsize=10, "
+           "fontname=Helvetica]; edge [fontsize=9, fontname=Helvetica];"]
+    for i, (name, _) in enumerate(layers):
         members = sorted(m for m, k in s.layer.items() if k == i)
         if not members:
             continue
-        out.append(f'  subgraph cluster_{i} {{ label="{layer}"; style=rounded;')
-        out += [f'    "{m}";' for m in members]
-        out.append("  }")
-    for a, b in sorted(s.arrows):
-        bad = (a, b) in upward or (a in circle_of and b in circle_of)
-        out.append(f'  "{a}" -> "{b}"' + (" [color=red, penwidth=2];" if bad else ";"))
+        rows, row = [], []
+        for m in members:
+            row.append(m.split(".", 1)[-1])
+            if sum(len(r) + 2 for r in row) > 60:
+                rows.append(", ".join(row))
+                row = []
+        rows += [", ".join(row)] if row else []
+        inner = counts.get((i, i), 0)
+        red = any(m in circle_of for m in members)
+        body = "\\n".join(rows)
+        out.append(f'  L{i} [label="{name} ({len(members)} modules, {inner} imports within)'
+                   f'\\n{body}"' + (", color=red, penwidth=2" if red else "") + "];")
+    for (a, b), n in sorted(counts.items()):
+        if a != b:
+            up = b > a
+            out.append(f'  L{a} -> L{b} [label="{n}"' + (", color=red, penwidth=2, "
+                       "constraint=false" if up else "") + "];")
     out.append("}")
     return "\n".join(out) + "\n"
 
@@ -229,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.out:
         dot = Path(args.out).with_suffix(".dot")
         dot.parent.mkdir(parents=True, exist_ok=True)
-        dot.write_text(to_dot(s))
+        dot.write_text(to_dot(s, layers))
         if shutil.which("dot"):
             subprocess.run(["dot", "-Tsvg", str(dot), "-o", str(dot.with_suffix(".svg"))],
                            check=True)

@@ -113,7 +113,7 @@ BAD_YAML = {
     "malformed.yaml": ("name: x\nreference: [\n", "malformed.yaml"),
     "misspelled.yaml": ("name: x\ngaitt:\n  name: trot\n", "gaitt"),
     "bad_param.yaml": ("reference: !StandParams\n  durration: 2.0\n", "reference.durration"),
-    # Gaits and command timelines (issue 13).
+    # Gaits and command timelines.
     "unknown_gait.yaml": ("gait:\n  name: canter\n", "gait.name: unknown gait 'canter'; known: "
                           "stand, walk, trot"),
     "bad_duty.yaml": ("gait:\n  name: trot\n  duty_factor: 1.2\n",

@@ -82,4 +82,5 @@ def test_the_drawing_and_its_figures(tmp_path, capsys, structure):
     out = capsys.readouterr().out
     assert "circles: 0" in out and "upward_arrows: 0" in out
     dot = (tmp_path / "structure.dot").read_text()
-    assert dot.startswith("digraph") and '"systems.mpc" -> "core.' in dot
+    assert dot.startswith("digraph") and "L4 -> L1 [" in dot  # systems import core
+    assert "mpc, " in dot and "color=red" not in dot

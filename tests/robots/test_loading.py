@@ -119,7 +119,7 @@ def test_stands_one_second(built, controller):
     assert np.max(np.abs(z - qd.model.nominal_base_height)) < 0.03
     # The logged true state is canonical: the joints stay near the nominal stance (the
     # heavy-legged robots stand up to 2 cm high: the torques do not compensate the legs'
-    # own weight, see the README).
+    # own weight, see docs/robots.md).
     q = result.logs["plant_state"]["x"][-1, L.q]
     np.testing.assert_allclose(q, qd.model.q_nominal, atol=0.2)
 
