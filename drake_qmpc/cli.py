@@ -4,7 +4,7 @@
     qmpc list
     qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|mit|both|all]
                       [--estimator KIND] [--weights FILE] [--out DIR [--overwrite]]
-                      [--duration S] [--no-replay] [--forces] [--seed N]
+                      [--duration S] [--no-replay] [--no-plots] [--forces] [--seed N]
     qmpc sweep [--config SWEEP.yaml] [--robot ROBOT] [--out DIR] [--duration S]
                [--scenario S (--grid FIELD=[V,...])... [--grid-file G.yaml] [--seeds N,M]
                 [--weights FILE]] [--controller V|both|all]
@@ -135,6 +135,8 @@ def _add_run(p: argparse.ArgumentParser) -> None:
                    "(default: the scenario's)")
     p.add_argument("--no-replay", action="store_true", help="do not record a Meshcat replay "
                    "(replay.html)")
+    p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots (about 5 s "
+                   "a controller); log.npz keeps every signal (drake_qmpc.run.plots.write_plots)")
     p.add_argument("--forces", action="store_true", help="draw the contact forces at the feet in "
                    "the replay (measured red, MPC plan green)")
     p.add_argument("--seed", metavar="N", type=int, default=None, help="seed of the estimator "
@@ -146,7 +148,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     outcome = RunScenario(
         args.scenario, controller=args.controller, out=args.out, overwrite=args.overwrite,
-        duration=args.duration, replay=not args.no_replay, seed=args.seed,
+        duration=args.duration, replay=not args.no_replay, plots=not args.no_plots,
+        seed=args.seed,
         progress=_tqdm_progress, robot=args.robot, estimator=args.estimator,
         weights=args.weights, forces=args.forces,
     )

@@ -43,7 +43,8 @@ def test_run_writes_a_fresh_default_folder_and_never_replaces_a_run(
     tmp_path, monkeypatch, capsys
 ):
     monkeypatch.chdir(tmp_path)
-    assert main(["run", "stand", "--duration", "0.2", "--no-replay", "--seed", "7"]) == 0
+    assert main(["run", "stand", "--duration", "0.2", "--no-replay", "--no-plots",
+                 "--seed", "7"]) == 0
     out = capsys.readouterr().out
     assert "proposed" in out and "x error max/mean" in out and "MPC solves" in out
     parent = tmp_path / "runs" / "stand" / "proposed"
@@ -55,9 +56,11 @@ def test_run_writes_a_fresh_default_folder_and_never_replaces_a_run(
     assert metrics["seed"] == 7 and metrics["fell"] is False and metrics["scenario"] == "stand"
     assert metrics["tracking"]["source"] == "plant_state"
     assert not (first / "replay.html").exists()
+    assert not list(first.glob("*.png"))  # --no-plots (the plots: tests/run/test_runner.py)
 
     # A second run gets its own folder (a suffix within the same second); latest follows.
-    assert main(["run", "stand", "--duration", "0.1", "--no-replay", "--seed", "8"]) == 0
+    assert main(["run", "stand", "--duration", "0.1", "--no-replay", "--no-plots",
+                 "--seed", "8"]) == 0
     capsys.readouterr()
     runs = sorted(p.name for p in parent.iterdir() if p.name != "latest")
     assert len(runs) == 2 and first.name in runs
@@ -65,11 +68,12 @@ def test_run_writes_a_fresh_default_folder_and_never_replaces_a_run(
     assert second != first and json.loads((second / "metrics.json").read_text())["seed"] == 8
 
     # Naming an existing run with --out is refused, without --overwrite.
-    assert main(["run", "stand", "--out", str(first), "--no-replay", "--seed", "9"]) == 2
+    assert main(["run", "stand", "--out", str(first), "--no-replay", "--no-plots",
+                 "--seed", "9"]) == 2
     line = _one_error_line(capsys)
     assert "holds an earlier run" in line and "--overwrite" in line
     assert json.loads((first / "metrics.json").read_text())["seed"] == 7
-    assert main(["run", "stand", "--out", str(first), "--overwrite", "--no-replay",
+    assert main(["run", "stand", "--out", str(first), "--overwrite", "--no-replay", "--no-plots",
                  "--duration", "0.1", "--seed", "9"]) == 0
     assert json.loads((first / "metrics.json").read_text())["seed"] == 9
     assert sorted(p.name for p in parent.iterdir()) == sorted([*runs, "latest"])
@@ -263,7 +267,8 @@ def test_a_command_beyond_the_limits_is_clamped_with_one_warning(tmp_path, caplo
     path.write_text("name: fast\nreference: !CommandTimelineParams\n  duration: 0.1\n"
                     "  steps:\n    - {t: 0.0, gait: stand, v_x: 5.0}\n"
                     "    - {t: 0.05, v_x: 6.0}\n")
-    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-replay"]) == 0
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-replay",
+                 "--no-plots"]) == 0
     warnings = [r.getMessage() for r in caplog.records if "beyond the robot's limits"
                 in r.getMessage()]
     assert warnings == ["command: v_x beyond the robot's limits at t = 0.00 s, clamped to "

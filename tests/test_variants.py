@@ -103,12 +103,12 @@ def test_run_all_controllers_with_weights(tmp_path, capsys):
     best.write_text("mpc: {variants: {mit: {w_omega: [0.0, 0.0, 31.0]}}}\n")
     out = tmp_path / "all"
     assert main(["run", "stand", "--controller", "all", "--weights", str(best), "--out",
-                 str(out), "--duration", "0.3", "--no-replay"]) == 0
+                 str(out), "--duration", "0.3", "--no-replay", "--no-plots"]) == 0
     for c in ("proposed", "convex", "mit"):
-        assert (out / c / "metrics.json").is_file()
-        assert (out / c / "attitude.png").is_file()
+        assert (out / c / "metrics.json").is_file() and (out / c / "log.npz").is_file()
     assert set(json.loads((out / "summary.json").read_text())) == {"proposed", "convex", "mit"}
-    assert (out / "attitude.png").is_file()
+    # --no-plots: none, neither per controller nor together (plots: tests/run/test_runner.py)
+    assert not list(out.rglob("*.png"))
     rec = yaml.safe_load((out / "mit" / "scenario.yaml").read_text())
     assert rec["mpc"]["variant"] == "mit" and rec["mpc"]["w_omega"] == [0.0, 0.0, 31.0]
     rec = yaml.safe_load((out / "convex" / "scenario.yaml").read_text())

@@ -6,7 +6,8 @@ The artefacts of a run in its output folder ``DIR``:
 - ``log.npz``: every logged signal with the names of its columns
   (:func:`drake_qmpc.run.logs.write_log`);
 - ``scenario.yaml``: the scenario exactly as run (controller, duration, seed applied);
-- PNG plots in the style of the paper's Figs. 4-7 (:mod:`drake_qmpc.run.plots`);
+- PNG plots in the style of the paper's Figs. 4-7 (:mod:`drake_qmpc.run.plots`; unless
+  ``plots=False``);
 - ``replay.html``: a self-contained Meshcat recording of the run (unless ``replay=False``),
   recorded from the logs (:mod:`drake_qmpc.run.replay`): the camera follows the robot, a
   translucent ghost and a line show the reference, and ``forces=True`` draws the contact
@@ -280,20 +281,21 @@ def _plot_context(runs: dict[str, ControllerRun]) -> dict:
     }
 
 
-def _write_controller(folder: Path, run: ControllerRun) -> None:
+def _write_controller(folder: Path, run: ControllerRun, *, plots: bool = True) -> None:
     folder.mkdir(exist_ok=True)
     write_json(folder / "metrics.json", run.metrics)
     write_log(folder / "log.npz", run.result.logs, run.result.log_layouts)
     write_scenario(folder / "scenario.yaml", run.scenario)
-    write_plots(
-        {run.controller: run.result.logs},
-        folder,
-        scenario=run.scenario.name,
-        **_plot_context({run.controller: run}),
-    )
-    plot_estimation(run.result.logs, folder / ESTIMATION_PLOT,
-                    title=f"{run.scenario.name}: {run.controller}, "
-                          f"estimator {run.scenario.estimator.kind}")
+    if plots:
+        write_plots(
+            {run.controller: run.result.logs},
+            folder,
+            scenario=run.scenario.name,
+            **_plot_context({run.controller: run}),
+        )
+        plot_estimation(run.result.logs, folder / ESTIMATION_PLOT,
+                        title=f"{run.scenario.name}: {run.controller}, "
+                              f"estimator {run.scenario.estimator.kind}")
     if run.replay_html is not None:
         write_replay(folder / "replay.html", run.replay_html)
 
@@ -306,6 +308,7 @@ def RunScenario(
     overwrite: bool = False,
     duration: float | None = None,
     replay: bool = True,
+    plots: bool = True,
     seed: int | None = None,
     progress: ProgressFactory | None = None,
     robot: str | None = None,
@@ -326,6 +329,8 @@ def RunScenario(
         duration: simulated time [s] replacing the scenario's.
         replay: record the run in a Meshcat and write ``replay.html``
             (:func:`drake_qmpc.run.replay.RecordReplay`).
+        plots: write the PNG plots (about 5 s a controller; ``log.npz`` keeps every signal
+            for :func:`drake_qmpc.run.plots.write_plots` to draw later).
         seed: the seed of the estimator noise (``sensor_noise.seed``).
         progress: optional progress reporter (see :data:`ProgressFactory`).
         robot: the robot replacing the scenario's (see :func:`prepare_scenario`).
@@ -360,14 +365,15 @@ def RunScenario(
         for c in controllers:
             runs[c] = _simulate(sc.with_controller(c), c, replay=replay, progress=progress,
                                 forces=forces)
-            _write_controller(stage.path if single else stage.path / c, runs[c])
+            _write_controller(stage.path if single else stage.path / c, runs[c], plots=plots)
         if not single:
-            write_plots(
-                {c: r.result.logs for c, r in runs.items()},
-                stage.path,
-                scenario=sc.name,
-                **_plot_context(runs),
-            )
+            if plots:
+                write_plots(
+                    {c: r.result.logs for c, r in runs.items()},
+                    stage.path,
+                    scenario=sc.name,
+                    **_plot_context(runs),
+                )
             write_json(stage.path / "summary.json", {c: r.metrics for c, r in runs.items()})
             if replay:  # both robots in one scene, side by side
                 write_replay(stage.path / "replay.html",

@@ -224,7 +224,7 @@ def test_two_runs_to_one_folder_one_wins(tmp_path):
         barrier.wait()
         try:
             outcomes.append(RunScenario("stand", out=out, duration=0.1, replay=False,
-                                        seed=seed))
+                                        plots=False, seed=seed))
         except OutputDirError as err:
             errors.append(str(err))
 
