@@ -260,10 +260,11 @@ def erd():
         pytest.skip(str(e))
 
 
-def test_go1_loads_in_drake_with_its_meshes_on_every_leg_link(erd, tmp_path_factory):
-    cache = tmp_path_factory.mktemp("go1_cache")
+def test_go1_loads_in_drake_with_its_meshes_on_every_leg_link(erd):
+    # In the cache every run of go1 uses (default_cache_dir): the conversion, paid once a
+    # machine, is shared with the closed-loop tests of go1; a fresh cache converts here.
     urdf = erd["example-robot-data"] / "robots/go1_description/urdf/go1.urdf"
-    out = DrakeReadableUrdf(urdf, erd, cache_dir=cache)
+    out = DrakeReadableUrdf(urdf, erd)
     assert "package://" not in out.read_text()
     _, _, shapes = load(out)
     for leg in ("FL", "FR", "RL", "RR"):

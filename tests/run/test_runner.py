@@ -205,14 +205,14 @@ def test_a_fall_of_a_scenario_changed_in_python_is_a_result(tmp_path):
         stand, name="weak", mpc=dataclasses.replace(stand.mpc, f_min=0.0, f_max=2.0)
     )
     out = tmp_path / "out"
-    RunScenario(weak, out=out, duration=1.0, replay=False)
+    RunScenario(weak, out=out, duration=1.0, replay=False, plots=False)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["scenario"] == "weak"
     assert load_scenario(out / "scenario.yaml").mpc.f_max == 2.0
     assert metrics["fell"] is True
     assert 0.0 < metrics["fall_time_s"] < 1.0
     assert metrics["sim_time_s"] == pytest.approx(metrics["fall_time_s"], abs=0.02)
-    assert (out / "log.npz").is_file() and (out / PLOT_FILES["x_y_yaw"]).is_file()
+    assert (out / "log.npz").is_file() and not list(out.glob("*.png"))
 
 
 def test_two_runs_to_one_folder_one_wins(tmp_path):
