@@ -19,6 +19,10 @@ Expected errors (unknown scenario or robot, bad YAML or key, bad option value, u
 folder, an output folder that holds a run without ``--overwrite``) print one line
 ``qmpc: error: ...`` on stderr and exit with code 2; nothing is written then. Ctrl-C exits
 with 130, SIGTERM with 143, and leave nothing behind either.
+
+Each subcommand imports what it runs when it runs (the one exception to imports at the top):
+``qmpc --version`` and ``qmpc --help`` then start in 0.2 s instead of the 3 s that importing
+Drake takes.
 """
 
 from __future__ import annotations

@@ -12,8 +12,15 @@ from __future__ import annotations
 
 import html
 import re
+import shutil
+import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from pydrake.systems.framework import InputPortIndex
+
+from drake_qmpc.diagram import MakeQuadrupedDiagram
+from drake_qmpc.scenario import Scenario
 
 #: Where the block drawings are committed, relative to the repository's root (the scenario
 #: files have ``diagrams/`` to themselves).
@@ -109,8 +116,6 @@ def diagram_structure(diagram) -> DiagramStructure:
     if diagram.num_input_ports():
         # The diagram's own input ports, as the outputs of one block (Drake's Graphviz
         # draws them so).
-        from pydrake.systems.framework import InputPortIndex
-
         names = tuple(diagram.get_input_port(i).get_name()
                       for i in range(diagram.num_input_ports()))
         systems[INPUTS_BLOCK], inputs[INPUTS_BLOCK], outputs[INPUTS_BLOCK] = \
@@ -220,9 +225,6 @@ def canonical_graphviz(text: str) -> str:
 
 def DefaultDiagram(scenario=None):
     """The default closed-loop diagram (``scenario`` or ``Scenario(name="closed_loop")``)."""
-    from drake_qmpc.diagram import MakeQuadrupedDiagram
-    from drake_qmpc.scenario import Scenario
-
     return MakeQuadrupedDiagram(scenario or Scenario(name="closed_loop")).diagram
 
 
@@ -233,9 +235,6 @@ def DiagramGraphviz(scenario=None) -> str:
 
 def WriteDiagramFiles(folder: Path) -> tuple[Path, Path | None]:
     """Write the .dot file and, if Graphviz's ``dot`` is installed, the .svg into folder."""
-    import shutil
-    import subprocess
-
     folder.mkdir(parents=True, exist_ok=True)
     dot_path = folder / DOT_FILE
     dot_path.write_text(DiagramGraphviz())
