@@ -1,28 +1,15 @@
 """The ``qmpc`` command line.
 
+    qmpc {list, run, sweep, tune, drive, bench} ...   (qmpc SUBCOMMAND --help: its options)
     qmpc --version
-    qmpc list
-    qmpc run SCENARIO [--robot ROBOT] [--controller proposed|convex|mit|both|all]
-                      [--estimator KIND] [--weights FILE] [--out DIR [--overwrite]]
-                      [--duration S] [--no-replay] [--no-plots] [--forces] [--seed N]
-    qmpc sweep [--config SWEEP.yaml] [--robot ROBOT] [--out DIR] [--duration S]
-               [--scenario S (--grid FIELD=[V,...])... [--grid-file G.yaml] [--seeds N,M]
-                [--weights FILE]] [--controller V|both|all]
-               [--engine local|ray] [--address ADDR] [--jobs N]
-    qmpc tune SCENARIO --controller V --trials N --out DIR [--seeds S] [--space SPACE]
-               [--engine local|ray] [--address ADDR] [--jobs N] [--storage URL] [--robot R]
-    qmpc drive [--robot ROBOT] [--gait G] [--controller proposed|convex|mit] [--duration S]
-               [--record [--out DIR [--overwrite]]] [--port N]
-    qmpc bench [--json] [...]
 
 Expected errors (unknown scenario or robot, bad YAML or key, bad option value, unwritable output
 folder, an output folder that holds a run without ``--overwrite``) print one line
 ``qmpc: error: ...`` on stderr and exit with code 2; nothing is written then. Ctrl-C exits
 with 130, SIGTERM with 143, and leave nothing behind either.
 
-Each subcommand imports what it runs when it runs (the one exception to imports at the top):
-``qmpc --version`` and ``qmpc --help`` then start in 0.2 s instead of the 3 s that importing
-Drake takes.
+Each subcommand imports what it runs when it runs (imports are at the top elsewhere), so that
+``qmpc --version`` and ``--help`` start in 0.2 s, not the 3 s that importing Drake takes.
 """
 
 from __future__ import annotations
@@ -93,13 +80,17 @@ def _tqdm_progress(controller: str, duration: float) -> Iterator[Callable[[float
 def _cmd_list(args: argparse.Namespace) -> int:
     """The scenarios, then the robots (``--robot``), one line each: name and description."""
     from drake_qmpc.robots.spec import list_robots, load_robot_spec
-    from drake_qmpc.scenario import list_scenarios, load_scenario
+    from drake_qmpc.scenario import check_robot_defaults, list_scenarios, load_scenario
+
+    def robot_description(name: str) -> str:  # its defaults checked too, as a run reads them
+        check_robot_defaults(spec := load_robot_spec(name))
+        return spec.description
 
     scenarios, robots = list_scenarios(), list_robots()
     width = max((len(n) for n in [*scenarios, *robots]), default=0)
     failed = 0
     for names, describe in ((scenarios, lambda n: load_scenario(n).description),
-                            (robots, lambda n: load_robot_spec(n).description)):
+                            (robots, robot_description)):
         if names is robots:
             print("\nrobots (qmpc run SCENARIO --robot ROBOT):")
         for name in names:
