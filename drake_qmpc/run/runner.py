@@ -300,6 +300,18 @@ def _write_controller(folder: Path, run: ControllerRun, *, plots: bool = True) -
         write_replay(folder / "replay.html", run.replay_html)
 
 
+def _write_together(folder: Path, name: str, runs: dict[str, ControllerRun], *, plots: bool,
+                    replay: bool, forces: bool) -> None:
+    """The artefacts of several controllers together: their plots on the same axes,
+    ``summary.json`` and one replay with the robots side by side."""
+    if plots:
+        write_plots({c: r.result.logs for c, r in runs.items()}, folder, scenario=name,
+                    **_plot_context(runs))
+    write_json(folder / "summary.json", {c: r.metrics for c, r in runs.items()})
+    if replay:  # both robots in one scene, side by side
+        write_replay(folder / "replay.html", RecordReplay(replay_tracks(runs), forces=forces))
+
+
 def RunScenario(
     scenario: str | Path | Scenario,
     *,
@@ -367,17 +379,8 @@ def RunScenario(
                                 forces=forces)
             _write_controller(stage.path if single else stage.path / c, runs[c], plots=plots)
         if not single:
-            if plots:
-                write_plots(
-                    {c: r.result.logs for c, r in runs.items()},
-                    stage.path,
-                    scenario=sc.name,
-                    **_plot_context(runs),
-                )
-            write_json(stage.path / "summary.json", {c: r.metrics for c, r in runs.items()})
-            if replay:  # both robots in one scene, side by side
-                write_replay(stage.path / "replay.html",
-                             RecordReplay(replay_tracks(runs), forces=forces))
+            _write_together(stage.path, sc.name, runs, plots=plots, replay=replay,
+                            forces=forces)
         out_dir = stage.commit()
         if fresh:
             update_latest(out_dir)
