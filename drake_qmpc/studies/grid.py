@@ -32,8 +32,8 @@ COLUMNS = (
 def plan_of(spec: dict) -> RunPlan:
     """A grid run as :func:`drake_qmpc.studies.rows.run_row` runs it: the file, the
     controller, the grid point's fields (a field under ``variants`` before the controller's
-    overlay is resolved, any other after, so it holds for the run whatever the variant's own
-    set says), duration and noise, and the scenario checked."""
+    variant settings are resolved, any other after, so it holds for the run whatever the
+    variant's own settings say), duration and noise, and the scenario checked."""
     seed = spec["noise_seed"]
     return RunPlan(
         scenario=spec["scenario"], controller=spec["controller"], robot=spec.get("robot"),
