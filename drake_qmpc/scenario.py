@@ -26,17 +26,19 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from drake_qmpc.core.body_reference import BodyReference
 from drake_qmpc.core.centroidal import VARIANTS
-from drake_qmpc.core.command import CommandTimelineParams
+from drake_qmpc.core.command import CommandLimits, CommandTimelineParams
 from drake_qmpc.core.disturbances import Faults, Push
 from drake_qmpc.core.estimation import EstimatorConfig, TruthEstimatorNoise
 from drake_qmpc.core.experiments import ReferenceParams, StandParams, make_reference
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.robot_scaling import derived_defaults
 from drake_qmpc.core.sensors import LatencyConfig, SensorsConfig
 from drake_qmpc.core.torques import TorqueGains
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.environment import Payload, PlantConfig, Terrain
+from drake_qmpc.robots.loading import LoadQuadrupedModel
 from drake_qmpc.robots.spec import DEFAULT_ROBOT, RobotSpec, load_robot_spec
 from drake_qmpc.yaml_schema import check_yaml, merged, read_mapping_file, read_yaml_mapping
 
@@ -62,6 +64,10 @@ class Scenario:
     # (see drake_qmpc.core.experiments).
     reference: ReferenceParams = field(default_factory=StandParams)
     gait: GaitConfig = field(default_factory=lambda: GaitConfig(name="stand"))
+    # What a velocity command may ask (a command timeline, `qmpc drive`, the diagram's
+    # command port) and how fast it changes; the robot's, from its size, unless its YAML
+    # gives them.
+    command_limits: CommandLimits = field(default_factory=CommandLimits)
     foothold: FootholdConfig = field(default_factory=FootholdConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)
     # MPC update period [s] (the paper: 100 Hz).
@@ -114,7 +120,8 @@ class Scenario:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         sections = [(name, getattr(self, name)) for name in (
-            "reference", "gait", "foothold", "mpc", "estimator", "sensors", "latency",
+            "reference", "gait", "command_limits", "foothold", "mpc", "estimator", "sensors",
+            "latency",
             "torque", "plant")]
         sections.append(("simulator", _SimulatorChecks(self.simulator)))
         sections += [(f"pushes[{i}]", push) for i, push in enumerate(self.pushes)]
@@ -205,7 +212,7 @@ def _reference_classes() -> dict[str, type]:
 
 def check_robot_defaults(spec: RobotSpec) -> None:
     """Checks a robot's ``defaults``: a partial scenario, with ``references`` (per
-    trajectory; ``all`` for every one) in place of ``reference``.
+    trajectory; ``all`` for the fields every trajectory has) in place of ``reference``.
 
     Raises:
         ConfigError: naming the robot file and ``defaults.<field>``.
@@ -223,28 +230,48 @@ def check_robot_defaults(spec: RobotSpec) -> None:
     if problem:
         raise ConfigError(f"{path}: {problem}")
     refs = defaults.get("references", {}) or {}
-    problem = check_yaml(refs, dict[str, dict[str, float]], "defaults.references")
+    problem = check_yaml(refs, dict[str, dict], "defaults.references")
     if problem:
         raise ConfigError(f"{path}: {problem}")
     classes = _reference_classes()
     for traj, values in refs.items():
-        if traj != "all" and traj not in classes:
-            raise ConfigError(f"{path}: defaults.references.{traj}: unknown trajectory "
-                              f"(known: all, {', '.join(classes)})")
-        fields = set.intersection(*(
-            {f.name for f in dataclasses.fields(c)} for c in classes.values())) \
-            if traj == "all" else {f.name for f in dataclasses.fields(classes[traj])}
-        for key in values:
-            if key not in fields:
-                raise ConfigError(f"{path}: defaults.references.{traj}.{key}: unknown key "
-                                  f"(known: {', '.join(sorted(fields))})")
+        where = f"defaults.references.{traj}"
+        if traj == "all":
+            shared = set.intersection(*({f.name for f in dataclasses.fields(c)}
+                                        for c in classes.values()))
+            problem = next((f"{where}.{key}: unknown key (known: {', '.join(sorted(shared))})"
+                            for key in values if key not in shared), None)
+            problem = problem or check_yaml(values, dict[str, float], where)
+        elif traj in classes:
+            problem = check_yaml(values, classes[traj], where)
+        else:
+            problem = f"{where}: unknown trajectory (known: all, {', '.join(classes)})"
+        if problem:
+            raise ConfigError(f"{path}: {problem}")
 
 
-def robot_defaults_of(spec: RobotSpec, reference_class: type) -> dict:
-    """The robot's ``defaults`` as parsed YAML of a scenario whose reference is a
-    ``reference_class``: the partial scenario, its ``reference`` the values of
-    ``references.all`` and ``references.<trajectory>`` (tagged with the class)."""
-    defaults = dict(spec.defaults or {})
+def robot_defaults(spec: RobotSpec) -> dict:
+    """The robot's defaults as a run gets them: those derived from the robot's size
+    (:func:`drake_qmpc.core.robot_scaling.derived_defaults`), with its YAML's ``defaults``
+    (checked) merged over them.
+
+    Raises:
+        ConfigError: a bad ``defaults`` entry, or a robot whose model gives no size (naming
+            the robot file).
+    """
+    check_robot_defaults(spec)
+    try:
+        derived = derived_defaults(LoadQuadrupedModel(spec))
+    except ValueError as err:
+        raise ConfigError(f"{spec.source or spec.name}: {err}") from None
+    return merged(derived, spec.defaults or {})
+
+
+def robot_defaults_of(defaults: Mapping, reference_class: type) -> dict:
+    """A robot's ``defaults`` (:func:`robot_defaults`) as parsed YAML of a scenario whose
+    reference is a ``reference_class``: the partial scenario, its ``reference`` the values
+    of ``references.all`` and ``references.<trajectory>`` (tagged with the class)."""
+    defaults = dict(defaults)
     refs = defaults.pop("references", {}) or {}
     values = {**(refs.get("all") or {}), **(refs.get(reference_class.name) or {})}
     if values:
@@ -302,8 +329,7 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None,
         if candidate.is_file() and robot is None:
             robot_name = raw["robot"] = str(candidate.resolve())
     spec = load_robot_spec(robot_name)
-    check_robot_defaults(spec)
-    defaults = robot_defaults_of(spec, _reference_class(raw.get("reference")))
+    defaults = robot_defaults_of(robot_defaults(spec), _reference_class(raw.get("reference")))
     values = merged(defaults, raw)
     try:
         scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(values),

@@ -21,6 +21,8 @@ defaults:
     # Table I's principal moments (the base's: the legs are light).
     inertia_source: table
     inertia: [0.067, 0.272, 0.324]
+    # Table I's base mass (used when mpc_mass_from_plant is off).
+    mass: 12.4
     f_min: 1.0
     f_max: 160.0
     w_p: [40.0, 40.0, 100.0]

@@ -1,4 +1,7 @@
-"""Shared fixtures: the Table I robot standing on four feet."""
+"""Shared fixtures: the Table I robot standing on four feet; a robot that is not shipped."""
+
+import importlib.util
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -54,3 +57,26 @@ def has_robots_extra() -> bool:
 #: Skips a test of the real robots where the robots extra is not installed.
 requires_robots_extra = pytest.mark.skipif(
     not has_robots_extra(), reason="needs the robots extra: pip install -e '.[robots]'")
+
+
+def _make_robot_module():
+    """scripts/make_robot.py as a module."""
+    path = Path(__file__).resolve().parent.parent / "scripts" / "make_robot.py"
+    spec = importlib.util.spec_from_file_location("make_robot", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture
+def make_robot(tmp_path):
+    """``make_robot(*options) -> Path``: the robot YAML scripts/make_robot.py writes with
+    those options (a robot that is not shipped: by default 24 kg, standing at 0.505 m)."""
+    module = _make_robot_module()
+
+    def make(*options: str, name: str = "longleg") -> Path:
+        out = tmp_path / name
+        assert module.main(["--out", str(out), "--name", name, *options]) == 0
+        return out / f"{name}.yaml"
+
+    return make

@@ -5,7 +5,8 @@ a subprocess), so a new script is tested as soon as it exists: it must accept
 ``--duration`` and ``--out DIR``. ``render_diagram.py`` rewrites committed files and is
 tested by tests/test_diagram.py instead; ``results_tables.py`` takes a table's name and has
 its own test here; ``structure.py`` draws the package's imports and is tested by
-tests/test_layers.py. Script-specific checks are in ``CHECKS``.
+tests/test_layers.py; ``make_robot.py`` writes a robot and is tested by
+tests/test_own_robot.py. Script-specific checks are in ``CHECKS``.
 """
 
 import json
@@ -22,7 +23,7 @@ from drake_qmpc.core.layout import LOG_LAYOUTS
 from drake_qmpc.scenario import CONTROLLERS
 
 SCRIPTS_DIR = Path(__file__).resolve().parent.parent / "scripts"
-NOT_EXAMPLES = {"render_diagram.py", "results_tables.py", "structure.py"}
+NOT_EXAMPLES = {"render_diagram.py", "results_tables.py", "structure.py", "make_robot.py"}
 SCRIPTS = sorted(p.name for p in SCRIPTS_DIR.glob("*.py") if p.name not in NOT_EXAMPLES)
 DURATION = {"mpc_step.py": "0.5"}  # the horizon's length there; simulated time elsewhere
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")

@@ -53,9 +53,12 @@ _HEIGHT = COMMAND.index("height")
 
 @dataclass
 class CommandLimits:
-    """What a command may ask and how fast it may change (checked by :meth:`validate`).
+    """What a command may ask and how fast it may change (checked by :meth:`validate`): a
+    scenario's ``command_limits``.
 
-    The defaults suit the paper's robot (table1) and robots of its size (Go1, A1).
+    The defaults are the paper's robot's (table1). A scenario gets its robot's, derived
+    from the robot's size (:mod:`drake_qmpc.core.robot_scaling`) unless its robot YAML
+    gives them (``defaults.command_limits``).
     """
 
     # Largest forward speed [m/s] and largest backward speed (a positive number) [m/s].
@@ -334,8 +337,6 @@ class CommandTimelineParams:
     base_height: float = 0.30
     # The steps, in increasing time; before the first, standing still.
     steps: list[CommandStep] = field(default_factory=lambda: [CommandStep(gait="stand")])
-    # What a command may ask, and how fast it changes.
-    limits: CommandLimits = field(default_factory=CommandLimits)
     # Least time from a gait request to the switch [s] (the MPC's horizon sees it coming).
     switch_lead: float = 0.25
     # Changes to the gait table's rows for this run, by name (e.g. {name: pace, period:
@@ -350,10 +351,6 @@ class CommandTimelineParams:
             raise ValueError(f"base_height must be finite and > 0 [m], got {self.base_height}")
         if not (math.isfinite(self.switch_lead) and self.switch_lead >= 0.0):
             raise ValueError(f"switch_lead must be finite and >= 0 [s], got {self.switch_lead}")
-        try:
-            self.limits.validate()
-        except ValueError as err:
-            raise ValueError(f"limits.{err}") from None
         seen = set()
         for i, g in enumerate(self.gaits):
             try:
@@ -435,11 +432,11 @@ def timeline_at(params: CommandTimelineParams, t: float) -> tuple[np.ndarray, in
     return command, gait_index(gait)
 
 
-def open_loop_path(params: CommandTimelineParams, dt: float = 0.02) -> np.ndarray:
-    """(n, 3) the base path a timeline asks for, integrated open loop from the origin
-    (every step's command followed exactly, after the acceleration limits): for framing a
-    camera or drawing the reference's path."""
-    lim = params.limits
+def open_loop_path(params: CommandTimelineParams, lim: CommandLimits, dt: float = 0.02
+                   ) -> np.ndarray:
+    """(n, 3) the base path a timeline asks for under the limits ``lim``, integrated open
+    loop from the origin (every step's command followed exactly, after the acceleration
+    limits): for framing a camera or drawing the reference's path."""
     n = int(math.ceil(params.duration / dt)) + 1
     state = initial_filter(timeline_at(params, 0.0)[0], 0.0, 0.0, 0.0)
     out = np.empty((n, 3))

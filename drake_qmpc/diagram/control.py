@@ -19,7 +19,7 @@ from pydrake.systems.primitives import DiscreteTimeDelay
 
 from drake_qmpc.core.body_reference import BodyReference
 from drake_qmpc.core.command import CommandMode, CommandTimelineParams
-from drake_qmpc.core.gait import Gait, gait_index
+from drake_qmpc.core.gait import GAIT_TABLE, Gait, GaitConfig, gait_index
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.mpc_config import MpcConfig
 from drake_qmpc.core.sensors import delay_steps
@@ -55,23 +55,42 @@ def warn_dynamic_gait_weights(scenario: Scenario) -> None:
 
 
 def MakeCommandMode(scenario: Scenario) -> CommandMode:
-    """The command mode of a scenario: its timeline's limits and gaits, or (an offline
-    reference, for a diagram driven from its ``command`` port) the defaults, standing at
-    the reference's base height in the scenario's gait."""
+    """The command mode of a scenario: its ``command_limits``, and its timeline's gaits and
+    base height, or (an offline reference, for a diagram driven from its ``command`` port)
+    standing at the reference's base height in the scenario's gait.
+
+    The gait table's swing heights are the paper's robot's; a robot's own (the scenario's
+    ``gait.swing_height``, its trot's) scales every gait's that a timeline's ``gaits``
+    does not give.
+    """
     ref = scenario.reference
     if isinstance(ref, CommandTimelineParams):
         ref.validate()
-        return CommandMode(limits=ref.limits, gaits=ref.gait_configs(),
+        given = {g.name for g in ref.gaits}
+        gaits = [g if g.name in given else _scaled_swing(g, scenario.gait)
+                 for g in ref.gait_configs()]
+        return CommandMode(limits=scenario.command_limits, gaits=gaits,
                            switch_lead=ref.switch_lead,
                            default=np.array([0, 0, 0, ref.base_height, 0, 0.0]),
                            initial_gait=ref.initial_gait())
-    timeline = CommandTimelineParams(base_height=getattr(ref, "base_height", 0.3))
-    gaits = timeline.gait_configs()
+    timeline = CommandTimelineParams()
+    gaits = [_scaled_swing(g, scenario.gait) for g in timeline.gait_configs()]
     index = gait_index(scenario.gait.name)
     gaits[index] = dataclasses.replace(scenario.gait, start_time=0.0)
-    return CommandMode(limits=timeline.limits, gaits=gaits, switch_lead=timeline.switch_lead,
-                       default=np.array([0, 0, 0, timeline.base_height, 0, 0.0]),
+    return CommandMode(limits=scenario.command_limits, gaits=gaits,
+                       switch_lead=timeline.switch_lead,
+                       default=np.array([0, 0, 0, ref.base_height, 0, 0.0]),
                        initial_gait=index)
+
+
+def _scaled_swing(gait: GaitConfig, robot_gait: GaitConfig) -> GaitConfig:
+    """``gait`` with its swing height scaled by the robot's trot swing height
+    (``robot_gait.swing_height``) over the table's trot's (unchanged when it gives none)."""
+    robot = robot_gait.swing_height
+    if not robot or gait.swing_height is None:
+        return gait
+    return dataclasses.replace(
+        gait, swing_height=gait.swing_height * (robot / GAIT_TABLE["trot"].swing_height))
 
 
 def MakeMpcConfig(scenario: Scenario, model: QuadrupedModel) -> MpcConfig:

@@ -21,6 +21,7 @@ the legs' mass distribution (:class:`~drake_qmpc.core.model.LegInertia`, for the
 torques' gravity compensation).
 """
 
+import dataclasses
 import logging
 import math
 import xml.etree.ElementTree as ET
@@ -67,8 +68,10 @@ __all__ = [
     "AddRobot",
     "AddedQuadruped",
     "CalcFootPositionsInWorld",
+    "LoadQuadrupedModel",
     "QuadrupedModelFromPlant",
     "SetStandingState",
+    "WithUrdfGeometry",
 ]
 
 _log = logging.getLogger(__name__)
@@ -111,6 +114,7 @@ def AddQuadruped(
     """
     if not isinstance(spec, RobotSpec):
         spec = load_robot_spec(spec)
+    spec = WithUrdfGeometry(spec)
     config = plant_config or PlantConfig()
     config.validate()
     plant, scene_graph = AddMultibodyPlant(config.multibody, builder)
@@ -124,9 +128,32 @@ def AddQuadruped(
     return AddedQuadruped(plant, scene_graph, model_instance, model)
 
 
+def LoadQuadrupedModel(spec: RobotSpec) -> QuadrupedModel:
+    """The :class:`QuadrupedModel` of ``spec`` alone (on flat ground, no payload), as
+    :func:`AddQuadruped` reads it; remembered per robot (its spec and its URDF's
+    modification time), so that a scenario's robot-derived defaults and the run's diagram
+    do not each parse the URDF.
+
+    Raises:
+        ConfigError: as :func:`AddQuadruped`.
+    """
+    key = (repr(spec), resolve_urdf(spec).stat().st_mtime_ns)
+    model = _MODELS.get(key)
+    if model is None:
+        if len(_MODELS) >= 16:
+            _MODELS.pop(next(iter(_MODELS)))
+        model = _MODELS[key] = AddQuadruped(DiagramBuilder(), spec).model
+    return model
+
+
+#: LoadQuadrupedModel's models by (repr of the spec, URDF modification time).
+_MODELS: dict[tuple[str, int], QuadrupedModel] = {}
+
+
 def AddRobot(plant: MultibodyPlant, spec: RobotSpec) -> ModelInstanceIndex:
     """Parses the robot's URDF into ``plant`` (not finalized) and adds what it lacks:
     actuators, foot frames, contact geometry (see the module docstring)."""
+    spec = WithUrdfGeometry(spec)
     urdf = resolve_urdf(spec)
     parser = Parser(plant)
     packages = {}
@@ -216,6 +243,56 @@ def _UniqueMaterials(urdf: Path) -> Path:
     tmp.write_bytes(ET.tostring(root, encoding="utf-8", xml_declaration=True))
     tmp.replace(target)
     return target
+
+
+def WithUrdfGeometry(spec: RobotSpec) -> RobotSpec:
+    """``spec`` with what it leaves to the URDF filled in from the URDF: the foot radius
+    (``foot_radius`` 0: the collision sphere of the feet's links) and, with
+    ``replace_collision``, the base's contact box (``base_box`` empty: the base link's
+    collision box, and its centre).
+
+    Raises:
+        ConfigError: the URDF has no such sphere or box (naming the YAML field to give).
+    """
+    if spec.foot_radius > 0 and (spec.base_box or not spec.replace_collision):
+        return spec
+    urdf = resolve_urdf(spec)
+    links = {link.get("name"): link for link in ET.fromstring(urdf.read_bytes()).iter("link")}
+    where = spec.source.name if spec.source is not None else spec.name
+    changes = {}
+    if not spec.foot_radius > 0:
+        radii = {_CollisionShape(links.get(spec.legs[leg].foot_frame), "sphere", "radius")
+                 for leg in LEG_NAMES}
+        if len(radii) != 1 or None in radii:
+            feet = ", ".join(spec.legs[leg].foot_frame for leg in LEG_NAMES)
+            raise ConfigError(f"{where}: foot_radius: give the feet's contact sphere radius "
+                              f"[m] (the URDF's links {feet} have no collision sphere of "
+                              "one size)")
+        changes["foot_radius"] = float(radii.pop()[0][0])
+    if spec.replace_collision and not spec.base_box:
+        box = _CollisionShape(links.get(spec.base_body), "box", "size")
+        if box is None:
+            raise ConfigError(f"{where}: base_box: give the base's contact box size [m] (the "
+                              f"URDF's {spec.base_body!r} has no collision box)")
+        changes["base_box"], changes["base_box_center"] = list(box[0]), list(box[1])
+    return dataclasses.replace(spec, **changes)
+
+
+def _CollisionShape(link, shape: str, attribute: str):
+    """(the ``attribute`` numbers, the origin's xyz) of the first ``<collision>`` of
+    ``link`` (an XML element, or None) whose geometry is a ``shape``; None if none."""
+    for collision in (link.iter("collision") if link is not None else ()):
+        geometry = collision.find(f"geometry/{shape}")
+        if geometry is None or geometry.get(attribute) is None:
+            continue
+        origin = collision.find("origin")
+        xyz = origin.get("xyz", "0 0 0") if origin is not None else "0 0 0"
+        try:
+            return (tuple(float(v) for v in geometry.get(attribute).split()),
+                    tuple(float(v) for v in xyz.split()))
+        except ValueError:
+            return None
+    return None
 
 
 def _UrdfEffortLimits(urdf: Path) -> dict[str, float]:
@@ -313,6 +390,7 @@ def QuadrupedModelFromPlant(plant: MultibodyPlant, spec: RobotSpec,
         ConfigError: the base is not the plant's floating body, or the legs' kinematics
             cannot be read (naming the YAML field).
     """
+    spec = WithUrdfGeometry(spec)
     where = spec.source.name if spec.source is not None else spec.name
     base = plant.GetBodyByName(spec.base_body, model_instance)
     if not base.is_floating_base_body() or not base.has_quaternion_dofs():

@@ -34,6 +34,7 @@ found through the installed package, never downloaded.
 
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, distribution
@@ -123,8 +124,9 @@ class RobotSpec:
     base_body: str = "base"
     # The legs FL, FR, RL, RR.
     legs: dict[str, LegSpec] = field(default_factory=dict)
-    # Foot sphere radius [m] (the contact sphere added at each foot frame).
-    foot_radius: float = 0.02
+    # Foot sphere radius [m] (the contact sphere added at each foot frame); 0: the radius
+    # of the collision sphere the URDF gives the feet's links.
+    foot_radius: float = 0.0
     stance: StanceSpec = field(default_factory=StanceSpec)
     actuators: ActuatorSpec = field(default_factory=ActuatorSpec)
     # Replace the URDF's collision geometry by one sphere per foot and `base_box` (true for
@@ -132,8 +134,9 @@ class RobotSpec:
     # URDF's (the paper's robot carries its own spheres and box).
     replace_collision: bool = True
     # Size [m] and center in the base frame [m] of the base's contact box (the fall
-    # monitor's body contact), used with `replace_collision`.
-    base_box: list[float] = field(default_factory=lambda: [0.3, 0.15, 0.1])
+    # monitor's body contact), used with `replace_collision`; empty: the collision box the
+    # URDF gives the base link (and its center).
+    base_box: list[float] = field(default_factory=list)
     base_box_center: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     # The URDF's frame (or body) of the IMU, fixed on the base (e.g. Unitree's "imu_link");
     # empty: the base frame. The simulated IMU sits there (a scenario's sensors.imu
@@ -164,8 +167,9 @@ class RobotSpec:
             if spec.knee not in KNEE_DIRECTIONS:
                 raise ValueError(f"legs.{leg}.knee: must be one of {KNEE_DIRECTIONS}, got "
                                  f"{spec.knee!r}")
-        if not self.foot_radius > 0:
-            raise ValueError(f"foot_radius: must be > 0, got {self.foot_radius}")
+        if not (self.foot_radius >= 0 and math.isfinite(self.foot_radius)):
+            raise ValueError(f"foot_radius: must be > 0 (or 0: the URDF's), got "
+                             f"{self.foot_radius}")
         st = self.stance
         if st.hip_to_foot > 0 and st.joint_angles:
             raise ValueError("stance: give hip_to_foot or joint_angles, not both")
@@ -182,8 +186,9 @@ class RobotSpec:
                              f"{act.effort_limits}")
         if act.rotor_inertia < 0 or act.gear_ratio < 0:
             raise ValueError("actuators: rotor_inertia and gear_ratio must be >= 0")
-        if len(self.base_box) != 3 or min(self.base_box) <= 0:
-            raise ValueError(f"base_box: must be 3 positive sizes, got {self.base_box}")
+        if self.base_box and (len(self.base_box) != 3 or min(self.base_box) <= 0):
+            raise ValueError(f"base_box: must be 3 positive sizes (or empty: the URDF's), got "
+                             f"{self.base_box}")
         if len(self.base_box_center) != 3:
             raise ValueError("base_box_center: must be 3 numbers")
 

@@ -107,7 +107,7 @@ def test_timeline_steps_and_ramps():
     assert g == gait_index("trot") and u[0] == pytest.approx(0.5)
     u, g = timeline_at(p, 3.5)
     assert g == gait_index("trot") and u[0] == 0.0 and u[2] == 0.5  # gait "" keeps trot
-    path = open_loop_path(p)
+    path = open_loop_path(p, CommandLimits())
     assert path[-1, 0] > 1.0
 
 
@@ -115,7 +115,6 @@ def test_timeline_steps_and_ramps():
     ({"steps": [CommandStep(t=1.0), CommandStep(t=0.5)]}, r"steps\[1\]\.t: the timeline is out of order"),
     ({"steps": [CommandStep(t=0.0, gait="canter")]}, r"steps\[0\]\.gait: unknown gait 'canter'"),
     ({"steps": []}, "steps: give at least one step"),
-    ({"limits": CommandLimits(height_min=0.4, height_max=0.3)}, "limits.height_min"),
 ])
 def test_timeline_errors_name_the_field(change, message):
     p = CommandTimelineParams(**change)
