@@ -154,7 +154,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(format_summary(metrics))
     for c, m in metrics.items():
         if m["fell"]:
-            print(f"{c}: the robot fell at t = {m['fall_time_s']:.2f} s")
+            why = (m.get("fall_reason") or {}).get("text")
+            print(f"{c}: the robot fell at t = {m['fall_time_s']:.2f} s"
+                  + (f" ({why})" if why else ""))
     print(f"\nwrote {outcome.out_dir}/")
     return EXIT_OK
 

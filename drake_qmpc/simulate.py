@@ -35,6 +35,8 @@ class SimulationResult:
     mpc_fallbacks: int
     # The layout of each log, column names from the robot's joints (core.layout.log_layouts).
     log_layouts: dict = dataclasses.field(default_factory=dict)
+    # Why it fell (FallMonitor.GetFallReason: reason, value, joint_at_limit, text), or None.
+    fall_reason: dict | None = None
 
 
 def SetInitialState(qd: QuadrupedDiagram, context: Context) -> None:
@@ -58,11 +60,13 @@ def ReadResult(qd: QuadrupedDiagram, context: Context, *, wall_time_s: float = 0
         log = logger.FindLog(context)
         logs[name] = {"t": np.array(log.sample_times()), "x": np.array(log.data()).T}
     n_solves, n_fallbacks = qd.mpc.GetCounters(context)
-    fell, t_fall = qd.monitor.GetFall(qd.monitor.GetMyContextFromRoot(context))
+    monitor_context = qd.monitor.GetMyContextFromRoot(context)
+    fell, t_fall = qd.monitor.GetFall(monitor_context)
     return SimulationResult(logs=logs, sim_time_s=context.get_time(), wall_time_s=wall_time_s,
                             fell=fell, fall_time_s=t_fall, mpc_solves=n_solves,
                             mpc_fallbacks=n_fallbacks,
-                            log_layouts=log_layouts(qd.model.joint_names))
+                            log_layouts=log_layouts(qd.model.joint_names),
+                            fall_reason=qd.monitor.GetFallReason(monitor_context))
 
 
 def PrepareSimulator(qd: QuadrupedDiagram, *, fall: FallCriteria | None = None,

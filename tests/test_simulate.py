@@ -5,9 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
+from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.layout import log_layouts
 from drake_qmpc.diagram import MakeQuadrupedDiagram
-from drake_qmpc.scenario import Scenario
+from drake_qmpc.scenario import Scenario, load_scenario
 from drake_qmpc.simulate import SetInitialState, SimulateQuadruped
 
 
@@ -35,7 +36,7 @@ def test_a_run_reads_its_logs_counters_and_fall(delayed):
     times = []
     result = SimulateQuadruped(delayed, progress=times.append)
     assert result.sim_time_s == pytest.approx(0.3) and not result.fell
-    assert result.fall_time_s is None
+    assert result.fall_time_s is None and result.fall_reason is None
     assert result.mpc_solves == 30 and result.mpc_fallbacks == 0
     assert set(result.logs) == set(delayed.loggers)
     layouts = log_layouts(delayed.model.joint_names)
@@ -50,3 +51,13 @@ def test_a_run_reads_its_logs_counters_and_fall(delayed):
 def test_a_duration_must_be_positive(delayed):
     with pytest.raises(ValueError, match="duration must be > 0"):
         SimulateQuadruped(delayed, duration=0.0)
+
+
+def test_a_fall_records_its_reason():
+    sc = dataclasses.replace(load_scenario("stand_attitude"), duration=1.5)
+    result = SimulateQuadruped(MakeQuadrupedDiagram(sc.with_controller("proposed")),
+                               fall=FallCriteria(max_tilt=0.05))
+    assert result.fell and result.fall_reason["reason"] == "tilt"
+    assert 0.05 < result.fall_reason["value"] < 0.08
+    assert result.fall_reason["text"].startswith("tilt 0.05 rad above max_tilt 0.05 rad") \
+        or result.fall_reason["text"].startswith("tilt 0.06")

@@ -33,6 +33,48 @@ def tilt_of_quaternion(qw: float, qx: float, qy: float, qz: float) -> float:
     return math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * (qx * qx + qy * qy) / n2)))
 
 
+#: Why a run counts as a fall, by code (0: it has not fallen): the base too low, tilted too
+#: far, the body (not a foot) on the ground, or a non-finite state.
+FALL_REASONS = ("", "height", "tilt", "body_contact", "non_finite")
+
+
+def fall_reason(base_height: float, quat_wxyz, body_contact: bool, *, nominal_height: float,
+                criteria: FallCriteria) -> tuple[int, float]:
+    """Why the robot has fallen: ``(code, value)``, the code an index into
+    :data:`FALL_REASONS` (0: not fallen) and the value measured (the base height [m], the
+    tilt [rad]; NaN for the others). The checks in the order of :data:`FALL_REASONS`.
+
+    Args: as :func:`is_fallen`.
+    """
+    tilt = tilt_of_quaternion(*quat_wxyz)
+    if not (math.isfinite(base_height) and math.isfinite(tilt)):
+        return 4, math.nan
+    if base_height < criteria.min_height_frac * nominal_height:
+        return 1, float(base_height)
+    if tilt > criteria.max_tilt:
+        return 2, float(tilt)
+    if body_contact:
+        return 3, math.nan
+    return 0, math.nan
+
+
+def describe_fall(code: int, value: float, *, nominal_height: float, criteria: FallCriteria
+                  ) -> str:
+    """One phrase for a fall's reason (:func:`fall_reason`), e.g. ``"tilt 1.12 rad above
+    max_tilt 1.00 rad"``."""
+    name = FALL_REASONS[int(code)]
+    if name == "height":
+        return (f"base height {value:.3f} m below {criteria.min_height_frac:g} of the stance "
+                f"height {nominal_height:.3f} m")
+    if name == "tilt":
+        return f"tilt {value:.2f} rad above max_tilt {criteria.max_tilt:.2f} rad"
+    if name == "body_contact":
+        return "the body touched the ground"
+    if name == "non_finite":
+        return "the state is not finite"
+    return ""
+
+
 def is_fallen(base_height: float, quat_wxyz, body_contact: bool, *, nominal_height: float,
               criteria: FallCriteria) -> bool:
     """True if the robot has fallen: the base lower than ``min_height_frac`` of the
@@ -46,8 +88,5 @@ def is_fallen(base_height: float, quat_wxyz, body_contact: bool, *, nominal_heig
         nominal_height: the standing base height [m], > 0.
         criteria: the thresholds.
     """
-    tilt = tilt_of_quaternion(*quat_wxyz)
-    if not (math.isfinite(base_height) and math.isfinite(tilt)):
-        return True
-    return (base_height < criteria.min_height_frac * nominal_height
-            or tilt > criteria.max_tilt or bool(body_contact))
+    return fall_reason(base_height, quat_wxyz, body_contact, nominal_height=nominal_height,
+                       criteria=criteria)[0] != 0

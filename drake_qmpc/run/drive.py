@@ -241,6 +241,11 @@ class LiveDriver:
     def fell(self) -> bool:
         return self.qd.monitor.GetFall(self.qd.monitor.GetMyContextFromRoot(self.context))[0]
 
+    def fall_reason(self) -> str:
+        """Why the robot fell, in one phrase ("" before a fall)."""
+        why = self.qd.monitor.GetFallReason(self.qd.monitor.GetMyContextFromRoot(self.context))
+        return why["text"] if why else ""
+
     def step(self, dt: float = STEP_S) -> DriveStatus:
         """Read the controls, fix the ports and advance ``dt`` [s] of simulated time."""
         self.read_controls()
@@ -389,7 +394,8 @@ def Drive(
         except KeyboardInterrupt:
             status = None
         if status is not None and status.fell:
-            print_fn(f"qmpc drive: the robot fell at t = {status.t:.2f} s")
+            print_fn(f"qmpc drive: the robot fell at t = {status.t:.2f} s "
+                     f"({driver.fall_reason()})")
         driver.close()
         if stage is None:
             return None

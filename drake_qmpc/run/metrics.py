@@ -174,6 +174,7 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
 
     Returns:
         A JSON-ready dict: ``scenario``, ``controller``, ``fell``, ``fall_time_s``,
+        ``fall_reason`` (:meth:`~drake_qmpc.systems.monitors.FallMonitor.GetFallReason`),
         ``sim_time_s``, ``wall_time_s``, ``rtf`` (real-time factor, sim / wall),
         ``tracking`` (the true state's errors, :func:`tracking_from_logs`),
         ``tracking_estimated`` (the estimate's), ``velocity`` (commanded and actual mean
@@ -191,6 +192,7 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
         "controller": controller,
         "fell": bool(result.fell),
         "fall_time_s": None if result.fall_time_s is None else float(result.fall_time_s),
+        "fall_reason": result.fall_reason,
         "duration_s": float(scenario.sim_duration()),
         "sim_time_s": float(result.sim_time_s),
         "wall_time_s": wall,

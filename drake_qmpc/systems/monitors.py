@@ -12,8 +12,12 @@ from pydrake.geometry import QueryObject
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_qmpc.core.fall import FallCriteria, is_fallen
+from drake_qmpc.core.fall import FALL_REASONS, FallCriteria, describe_fall, fall_reason
 from drake_qmpc.core.model import QuadrupedModel
+
+
+#: A leg joint this close to a position limit at a fall is named in its reason [rad].
+JOINT_LIMIT_MARGIN = 0.02
 
 
 class FallMonitor(LeafSystem):
@@ -34,8 +38,11 @@ class FallMonitor(LeafSystem):
         - fall
 
     ``fall`` (2,) is [fell (0/1), time of the fall [s] (NaN before one)], the discrete
-    state. Parameters (numeric, per Context): [nominal base height [m], min_height_frac,
-    max_tilt [rad], stop_on_fall (0/1)].
+    state. A second discrete state keeps the reason: [code (an index into
+    :data:`~drake_qmpc.core.fall.FALL_REASONS`), the value measured, the leg joint nearest
+    its limit at the fall (-1: none within :data:`JOINT_LIMIT_MARGIN`)], read by
+    :meth:`GetFallReason`. Parameters (numeric, per Context): [nominal base height [m],
+    min_height_frac, max_tilt [rad], stop_on_fall (0/1)].
 
     Args:
         plant: the finalized plant (its own state ordering on ``plant_state``).
@@ -65,6 +72,10 @@ class FallMonitor(LeafSystem):
             [float(nominal_height), criteria.min_height_frac, criteria.max_tilt,
              float(stop_on_fall)]))
         self._fall = self.DeclareDiscreteState([0.0, math.nan])
+        self._reason = self.DeclareDiscreteState([0.0, math.nan, -1.0])
+        self._joint_names = model.joint_names
+        self._q_leg = np.array([i for leg in model.legs for i in leg.q_index])
+        self._q_lower, self._q_upper = np.array(model.q_lower), np.array(model.q_upper)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0,
                                                 update=self._Check)
         self.DeclareVectorOutputPort("body_contact", 1, self._CalcBodyContact)
@@ -84,6 +95,31 @@ class FallMonitor(LeafSystem):
         fell, t_fall = context.get_discrete_state(self._fall).get_value()
         return bool(fell > 0.5), (float(t_fall) if fell > 0.5 else None)
 
+    def GetFallReason(self, context) -> dict | None:
+        """Why the robot fell, in ``context`` (this system's): ``{"reason": one of
+        FALL_REASONS, "value": the value measured or None, "joint_at_limit": the leg joint
+        nearest its position limit or None, "text": one line}``; None before a fall."""
+        if not self.GetFall(context)[0]:
+            return None
+        code, value, joint = context.get_discrete_state(self._reason).get_value().tolist()
+        height, min_frac, max_tilt, _ = \
+            context.get_numeric_parameter(self._params).get_value().tolist()
+        text = describe_fall(int(code), value, nominal_height=height,
+                             criteria=FallCriteria(min_frac, max_tilt))
+        name = self._joint_names[int(joint)] if joint >= 0 else None
+        if name is not None:
+            text += f"; {name} at its position limit"
+        return {"reason": FALL_REASONS[int(code)],
+                "value": float(value) if math.isfinite(value) else None,
+                "joint_at_limit": name, "text": text}
+
+    def _JointAtLimit(self, q) -> int:
+        """The leg joint (0-11) nearest its position limit if within the margin, else -1."""
+        q = q[self._q_leg]
+        margin = np.minimum(q - self._q_lower, self._q_upper - q)
+        i = int(np.argmin(margin))
+        return i if margin[i] <= JOINT_LIMIT_MARGIN else -1
+
     def _BodyTouches(self, context) -> bool:
         body = self._body
         return any(pair.id_A in body or pair.id_B in body
@@ -98,14 +134,17 @@ class FallMonitor(LeafSystem):
         x = self._state_port.Eval(context)
         height, min_frac, max_tilt, stop = \
             context.get_numeric_parameter(self._params).get_value().tolist()
-        fallen = is_fallen(float(x[self._z]), x[self._quat].tolist(), False,
-                           nominal_height=height,
-                           criteria=FallCriteria(min_frac, max_tilt)) \
-            or self._BodyTouches(context)
-        if not fallen:
+        criteria = FallCriteria(min_frac, max_tilt)
+        code, value = fall_reason(float(x[self._z]), x[self._quat].tolist(), False,
+                                  nominal_height=height, criteria=criteria)
+        if code == 0 and self._BodyTouches(context):
+            code, value = FALL_REASONS.index("body_contact"), math.nan
+        if code == 0:
             return EventStatus.DidNothing()
         t = context.get_time()
         discrete_state.get_mutable_vector(self._fall).SetFromVector([1.0, t])
+        discrete_state.get_mutable_vector(self._reason).SetFromVector(
+            [float(code), value, float(self._JointAtLimit(np.asarray(x)))])
         if stop > 0.5:
             return EventStatus.ReachedTermination(self, f"fell at t = {t:.3f} s")
         return EventStatus.Succeeded()

@@ -5,7 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from drake_qmpc.core.fall import FallCriteria, is_fallen, tilt_of_quaternion
+from drake_qmpc.core.fall import (
+    FALL_REASONS,
+    FallCriteria,
+    describe_fall,
+    fall_reason,
+    is_fallen,
+    tilt_of_quaternion,
+)
 from drake_qmpc.core.so3 import rotation_to_quat_wxyz, rpy_to_rotation
 
 LEVEL = (1.0, 0.0, 0.0, 0.0)
@@ -37,3 +44,15 @@ def test_bad_criteria_named():
         FallCriteria(max_tilt=0.0).validate()
     with pytest.raises(ValueError, match="min_height_frac"):
         FallCriteria(min_height_frac=1.5).validate()
+
+
+def test_the_reason_of_a_fall_is_named_with_its_value():
+    kw = {"nominal_height": 0.3, "criteria": FallCriteria()}
+    code, value = fall_reason(0.29, LEVEL, False, **kw)
+    assert code == 0 and math.isnan(value)
+    code, value = fall_reason(0.17, LEVEL, False, **kw)
+    assert FALL_REASONS[code] == "height" and value == 0.17
+    assert describe_fall(code, value, **kw) == \
+        "base height 0.170 m below 0.6 of the stance height 0.300 m"
+    assert FALL_REASONS[fall_reason(0.29, LEVEL, True, **kw)[0]] == "body_contact"
+    assert FALL_REASONS[fall_reason(float("nan"), LEVEL, False, **kw)[0]] == "non_finite"

@@ -85,11 +85,13 @@ def test_run_metrics_is_the_metrics_json_content(synthetic_logs):
         fall_time_s=0.75,
         mpc_solves=5,
         mpc_fallbacks=1,
+        fall_reason={"reason": "tilt", "value": 1.1, "joint_at_limit": None, "text": "tilt"},
     )
     m = run_metrics(result, scenario=scenario, controller="convex")
     json.dumps(m, allow_nan=False)  # plain JSON
     assert m["scenario"] == "stand" and m["controller"] == "convex"
     assert m["fell"] is True and m["fall_time_s"] == 0.75
+    assert m["fall_reason"]["reason"] == "tilt"
     assert m["sim_time_s"] == 1.0 and m["wall_time_s"] == 4.0 and m["rtf"] == pytest.approx(0.25)
     assert m["tracking"]["source"] == "plant_state"
     assert m["tracking"]["errors"]["x"]["max"] == pytest.approx(0.02)
@@ -110,7 +112,7 @@ def test_run_metrics_is_the_metrics_json_content(synthetic_logs):
 
 def test_summary_shows_the_true_state_errors(synthetic_logs):
     result = SimpleNamespace(logs=synthetic_logs, sim_time_s=1.0, wall_time_s=4.0, fell=False,
-                             fall_time_s=None)
+                             fall_time_s=None, fall_reason=None)
     m = run_metrics(result, scenario=load_scenario("stand"), controller="proposed")
     table = format_summary({"convex": m, "proposed": m})
     lines = table.splitlines()
