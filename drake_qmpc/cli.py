@@ -345,6 +345,8 @@ def _add_drive(p: argparse.ArgumentParser) -> None:
                    "holds an earlier run")
     p.add_argument("--port", metavar="N", type=int, default=None, help="the Meshcat port "
                    "(default: the first free from 7000)")
+    p.add_argument("--weights", metavar="FILE", default=None, help="a partial scenario YAML "
+                   "over the robot's (e.g. command_limits: {v_x_max: 2.0}, or gains)")
 
 
 def _cmd_drive(args: argparse.Namespace) -> int:
@@ -352,7 +354,7 @@ def _cmd_drive(args: argparse.Namespace) -> int:
 
     Drive(robot=args.robot, gait=args.gait, controller=args.controller,
           duration=args.duration, record=args.record, out=args.out, overwrite=args.overwrite,
-          port=args.port)
+          port=args.port, weights=args.weights)
     return EXIT_OK
 
 

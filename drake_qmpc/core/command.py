@@ -109,6 +109,14 @@ class CommandLimits:
                          self.roll_max, self.pitch_max])
 
 
+def describe_limits(limits: CommandLimits) -> str:
+    """The limits in one line, e.g. ``v_x -0.8..1.5 m/s, v_y +-0.6 m/s, yaw rate +-1.5
+    rad/s, height 0.18..0.34 m``."""
+    return (f"v_x -{limits.v_x_min:g}..{limits.v_x_max:g} m/s, v_y +-{limits.v_y_max:g} m/s, "
+            f"yaw rate +-{limits.yaw_rate_max:g} rad/s, height {limits.height_min:g}.."
+            f"{limits.height_max:g} m")
+
+
 def clamp_command(command, limits: CommandLimits) -> tuple[np.ndarray, list[str]]:
     """The command clamped to the limits, and the names of the entries that were clamped.
 

@@ -35,6 +35,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 from threadpoolctl import threadpool_limits
 
+from drake_qmpc.core.command import describe_limits
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import GAIT_NAMES
 from drake_qmpc.core.layout import COMMAND
@@ -303,9 +304,10 @@ def _check_drive_options(*, gait: str, controller: str, duration: float | None,
         raise ConfigError(f"--realtime must be >= 0, got {realtime}")
 
 
-def _drive_scenario(robot: str | None, controller: str):
-    """The standing scenario of ``robot`` with ``controller``, named ``drive[-<robot>]``."""
-    sc = prepare_scenario("stand", robot=robot)
+def _drive_scenario(robot: str | None, controller: str, weights: str | Path | None = None):
+    """The standing scenario of ``robot`` with ``controller`` (and a ``--weights`` file over
+    it), named ``drive[-<robot>]``."""
+    sc = prepare_scenario("stand", robot=robot, weights=weights)
     sc = dataclasses.replace(sc, name=f"drive-{Path(str(robot)).stem}" if robot else "drive")
     return sc.with_controller(controller)
 
@@ -368,6 +370,7 @@ def Drive(
     overwrite: bool = False,
     realtime: float = 1.0,
     port: int | None = None,
+    weights: str | Path | None = None,
     print_fn: Callable[[str], None] = print,
 ) -> Path | None:
     """``qmpc drive``: build, print the page's URL, drive until Stop, optionally record.
@@ -377,7 +380,7 @@ def Drive(
     """
     _check_drive_options(gait=gait, controller=controller, duration=duration,
                          realtime=realtime)
-    sc = _drive_scenario(robot, controller)
+    sc = _drive_scenario(robot, controller, weights)
     params = MeshcatParams(host="localhost")
     if port is not None:
         params.port = int(port)
@@ -388,6 +391,8 @@ def Drive(
         print_fn(f"qmpc drive: open {meshcat.web_url()} (sliders and buttons under "
                  "'Open Controls'; keys W/S A/D Q/E, 1-8 gaits, Space zero, C camera, "
                  "Esc stop)")
+        print_fn(f"qmpc drive: {describe_limits(sc.command_limits)} (the robot's; "
+                 "command_limits in a --weights file changes them)")
         try:
             status = driver.run(duration=duration, realtime=realtime,
                                 on_step=_status_printer(print_fn))

@@ -105,3 +105,17 @@ def test_a_slider_moved_in_a_real_browser_drives_the_robot(meshcat):
         finally:
             browser.close()
     driver.close()
+
+
+def test_the_limits_are_the_robots_and_a_weights_file_changes_them(meshcat, tmp_path):
+    from drake_qmpc.run.drive import LiveDriver, _drive_scenario
+
+    weights = tmp_path / "limits.yaml"
+    weights.write_text("command_limits: {v_x_max: 2.0, height_max: 0.36}\n")
+    sc = _drive_scenario(None, "proposed", weights)
+    assert sc.command_limits.v_x_max == 2.0 and sc.command_limits.height_max == 0.36
+    assert sc.command_limits.height_min == 0.18  # the rest the robot's
+    meshcat.DeleteAddedControls()
+    driver = LiveDriver(sc, meshcat=meshcat)
+    assert driver._range("v_x") == (-0.8, 2.0) and driver._range("height")[1] == 0.36
+    driver.close()
