@@ -17,27 +17,85 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import importlib.util
 import logging
 import os
 import pathlib
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # pragma: no cover (numba is a dependency; a platform without wheels)
-    numba = None
-
-#: True when the kernels run compiled.
-COMPILED = numba is not None
+#: True when the kernels run compiled (numba is installed; it is imported at the first
+#: kernel call, so that a run that calls none, e.g. with the truth estimator, does not pay
+#: its 1.5 s import).
+COMPILED = importlib.util.find_spec("numba") is not None
 
 _warned = False
+#: numba, once a kernel has been called; the jitable formulas waiting for it; the kernels
+#: not yet handed to numba, in the order they were declared.
+_numba = None
+_pending_jitables: list = []
+_pending_kernels: list = []
+
+
+def _numba_module():
+    """numba, imported on first use, with every jitable formula declared so far
+    registered with it."""
+    global _numba
+    if _numba is None:
+        import numba
+        from numba.extending import register_jitable
+
+        for fn in _pending_jitables:
+            register_jitable(fn)
+        _pending_jitables.clear()
+        _numba = numba
+    return _numba
+
+
+class _Kernel:
+    """A kernel until its first call: then it and every kernel declared before it become
+    numba dispatchers, which replace it in its module (a kernel calling another by name
+    sees the dispatcher, as numba needs)."""
+
+    def __init__(self, fn):
+        functools.update_wrapper(self, fn)
+        self.py_func = fn
+        self.dispatcher = None
+        _pending_kernels.append(self)
+
+    def __call__(self, *args):
+        if self.dispatcher is None:
+            while _pending_kernels:
+                _pending_kernels.pop(0)._declare()
+        return self.dispatcher(*args)
+
+    def _declare(self) -> None:
+        numba = _numba_module()
+        fn = self.py_func
+        path = cache_dir()
+        if path is None:
+            self.dispatcher = numba.njit(fn)
+        else:
+            # numba keys its cache on the kernel's own file, not on the jitable formulas
+            # it inlines from other files: the folder is keyed on every core source
+            # instead, so an edit anywhere under core/ compiles afresh. CACHE_DIR is set
+            # only while the kernel is declared (its cache locator is chosen then).
+            saved = numba.config.CACHE_DIR
+            numba.config.CACHE_DIR = path
+            try:
+                self.dispatcher = numba.njit(cache=True)(fn)
+            finally:
+                numba.config.CACHE_DIR = saved
+        module = fn.__globals__
+        for name, value in list(module.items()):
+            if value is self:
+                module[name] = self.dispatcher
 
 
 def njit(fn):
-    """``fn`` compiled by numba (cached on disk: :func:`cache_dir`), or ``fn`` itself
-    without numba."""
-    if numba is None:
+    """``fn`` compiled by numba at its first call (cached on disk: :func:`cache_dir`), or
+    ``fn`` itself without numba."""
+    if not COMPILED:
         global _warned
         if not _warned:
             _warned = True
@@ -45,19 +103,7 @@ def njit(fn):
                 "numba is not installed: the 500 Hz estimator kernels run as plain Python "
                 "(same results, ~10x slower); pip install numba")
         return fn
-    path = cache_dir()
-    if path is None:
-        return numba.njit(fn)
-    # numba keys its cache on the kernel's own file, not on the jitable formulas it
-    # inlines from other files: the folder is keyed on every core source instead, so an
-    # edit anywhere under core/ compiles afresh. CACHE_DIR is set only while the kernel
-    # is declared (its cache locator is chosen then).
-    saved = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = path
-    try:
-        return numba.njit(cache=True)(fn)
-    finally:
-        numba.config.CACHE_DIR = saved
+    return _Kernel(fn)
 
 
 @functools.lru_cache(maxsize=1)
@@ -86,8 +132,11 @@ def cache_dir() -> str | None:
 
 def jitable(fn):
     """``fn`` (a plain-Python formula) made callable from compiled kernels (numba's
-    ``register_jitable``); from Python it stays ``fn`` itself."""
-    if numba is None:
+    ``register_jitable``, once numba is imported); from Python it stays ``fn`` itself."""
+    if not COMPILED:
+        return fn
+    if _numba is None:
+        _pending_jitables.append(fn)
         return fn
     from numba.extending import register_jitable
 

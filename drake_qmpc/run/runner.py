@@ -56,9 +56,6 @@ from drake_qmpc.run.artifacts import (
 )
 from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
-from drake_qmpc.run.plots import write_plots
-from drake_qmpc.run.plots.estimation import ESTIMATION_PLOT, plot_estimation
-from drake_qmpc.run.plots.forces import ForceBounds
 from drake_qmpc.run.replay import RecordReplay, replay_tracks
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario, overlay_scenario
 from drake_qmpc.simulate import SimulateQuadruped
@@ -270,15 +267,27 @@ def _simulate(
     return run
 
 
-def _plot_context(runs: dict[str, ControllerRun]) -> dict:
-    """The scenario's facts the plots draw: push windows, force bounds, falls."""
-    sc = next(iter(runs.values())).scenario
-    return {
-        "pushes": [(p.start, p.start + p.duration) for p in sc.pushes],
-        "bounds": {c: ForceBounds(r.scenario.mpc.f_min, r.scenario.mpc.f_max, r.scenario.mpc.mu)
-                   for c, r in runs.items()},
-        "fall_times": {c: r.result.fall_time_s for c, r in runs.items()},
-    }
+def _write_plots(folder: Path, runs: dict[str, ControllerRun], *, estimation: bool) -> None:
+    """The plots of ``runs`` on the same axes (and, with ``estimation``, the estimate
+    against the truth of the one run), with the scenario's push windows, force bounds and
+    falls drawn in."""
+    # Imported here: matplotlib's import is about 2 s of a short run's start-up, which a run
+    # without plots (qmpc run --no-plots, the studies) does not pay.
+    from drake_qmpc.run.plots import write_plots
+    from drake_qmpc.run.plots.estimation import ESTIMATION_PLOT, plot_estimation
+    from drake_qmpc.run.plots.forces import ForceBounds
+
+    first = next(iter(runs.values()))
+    write_plots({c: r.result.logs for c, r in runs.items()}, folder,
+                scenario=first.scenario.name,
+                pushes=[(p.start, p.start + p.duration) for p in first.scenario.pushes],
+                bounds={c: ForceBounds(r.scenario.mpc.f_min, r.scenario.mpc.f_max,
+                                       r.scenario.mpc.mu) for c, r in runs.items()},
+                fall_times={c: r.result.fall_time_s for c, r in runs.items()})
+    if estimation:
+        plot_estimation(first.result.logs, folder / ESTIMATION_PLOT,
+                        title=f"{first.scenario.name}: {first.controller}, "
+                              f"estimator {first.scenario.estimator.kind}")
 
 
 def _write_controller(folder: Path, run: ControllerRun, *, plots: bool = True) -> None:
@@ -287,26 +296,17 @@ def _write_controller(folder: Path, run: ControllerRun, *, plots: bool = True) -
     write_log(folder / "log.npz", run.result.logs, run.result.log_layouts)
     write_scenario(folder / "scenario.yaml", run.scenario)
     if plots:
-        write_plots(
-            {run.controller: run.result.logs},
-            folder,
-            scenario=run.scenario.name,
-            **_plot_context({run.controller: run}),
-        )
-        plot_estimation(run.result.logs, folder / ESTIMATION_PLOT,
-                        title=f"{run.scenario.name}: {run.controller}, "
-                              f"estimator {run.scenario.estimator.kind}")
+        _write_plots(folder, {run.controller: run}, estimation=True)
     if run.replay_html is not None:
         write_replay(folder / "replay.html", run.replay_html)
 
 
-def _write_together(folder: Path, name: str, runs: dict[str, ControllerRun], *, plots: bool,
+def _write_together(folder: Path, runs: dict[str, ControllerRun], *, plots: bool,
                     replay: bool, forces: bool) -> None:
     """The artefacts of several controllers together: their plots on the same axes,
     ``summary.json`` and one replay with the robots side by side."""
     if plots:
-        write_plots({c: r.result.logs for c, r in runs.items()}, folder, scenario=name,
-                    **_plot_context(runs))
+        _write_plots(folder, runs, estimation=False)
     write_json(folder / "summary.json", {c: r.metrics for c, r in runs.items()})
     if replay:  # both robots in one scene, side by side
         write_replay(folder / "replay.html", RecordReplay(replay_tracks(runs), forces=forces))
@@ -379,7 +379,7 @@ def RunScenario(
                                 forces=forces)
             _write_controller(stage.path if single else stage.path / c, runs[c], plots=plots)
         if not single:
-            _write_together(stage.path, sc.name, runs, plots=plots, replay=replay,
+            _write_together(stage.path, runs, plots=plots, replay=replay,
                             forces=forces)
         out_dir = stage.commit()
         if fresh:
