@@ -10,7 +10,9 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
 from drake_qmpc.core.estimation import ESTIMATOR_KINDS
+from drake_qmpc.core.gait import GAIT_NAMES, GaitConfig
 from drake_qmpc.diagram import MakeQuadrupedDiagram
+from drake_qmpc.diagram.control import MakeCommandMode
 from drake_qmpc.diagram.estimation import ESTIMATOR_FACTORIES, MakeEstimator
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.graphviz import (
@@ -182,3 +184,18 @@ def test_the_steps_add_the_systems_in_their_order(yaml, systems):
     assert [s.get_name() for s in qd.diagram.GetSystems()] == [
         "plant", "scene_graph", "estimator", "reference", "mpc", "torque", "monitor",
         "foot_forces", *systems, *loggers]
+
+
+def test_the_command_modes_swing_heights_are_the_robots():
+    sc = load_scenario("gait_trot")
+    table = {g.name: g.resolved().swing_height for g in MakeCommandMode(sc).gaits}
+    assert table["trot"] == 0.08 and table["pace"] == 0.06  # the paper's robot: the table's
+    tall = dataclasses.replace(sc, gait=GaitConfig(name="stand", swing_height=0.15).resolved())
+    gaits = {g.name: g.resolved() for g in MakeCommandMode(tall).gaits}
+    assert gaits["trot"].swing_height == pytest.approx(0.15)
+    assert gaits["pace"].swing_height == pytest.approx(0.06 * 0.15 / 0.08)
+    assert gaits["stand"].swing_height == 0.0 and len(gaits) == len(GAIT_NAMES)
+    given = dataclasses.replace(tall, reference=dataclasses.replace(
+        sc.reference, gaits=[GaitConfig(name="walk", swing_height=0.05)]))
+    walk = next(g for g in MakeCommandMode(given).gaits if g.name == "walk")
+    assert walk.swing_height == 0.05  # a timeline's own row keeps its value

@@ -87,10 +87,11 @@ def _scaled_swing(gait: GaitConfig, robot_gait: GaitConfig) -> GaitConfig:
     """``gait`` with its swing height scaled by the robot's trot swing height
     (``robot_gait.swing_height``) over the table's trot's (unchanged when it gives none)."""
     robot = robot_gait.swing_height
-    if not robot or gait.swing_height is None:
+    table = GAIT_TABLE[gait.name].swing_height if gait.swing_height is None else gait.swing_height
+    if not robot or robot == GAIT_TABLE["trot"].swing_height:
         return gait
     return dataclasses.replace(
-        gait, swing_height=gait.swing_height * (robot / GAIT_TABLE["trot"].swing_height))
+        gait, swing_height=table * (robot / GAIT_TABLE["trot"].swing_height))
 
 
 def MakeMpcConfig(scenario: Scenario, model: QuadrupedModel) -> MpcConfig:
