@@ -7,11 +7,12 @@ description: "IIT HyQ (86.8 kg; hydraulic 150 N m joints; knees X-shaped)."
 urdf: example-robot-data:robots/hyq_description/robots/hyq_no_sensors.urdf
 # The URDF's root link ("trunk" is welded to it at the identity).
 base_body: base_link
+# The hind knees bend forward: their limits [0.35, 2.44] rad allow no other side.
 legs:
   FL: {joints: [lf_haa_joint, lf_hfe_joint, lf_kfe_joint], foot_frame: lf_foot}
   FR: {joints: [rf_haa_joint, rf_hfe_joint, rf_kfe_joint], foot_frame: rf_foot}
-  RL: {joints: [lh_haa_joint, lh_hfe_joint, lh_kfe_joint], foot_frame: lh_foot}
-  RR: {joints: [rh_haa_joint, rh_hfe_joint, rh_kfe_joint], foot_frame: rh_foot}
+  RL: {joints: [lh_haa_joint, lh_hfe_joint, lh_kfe_joint], foot_frame: lh_foot, knee: forward}
+  RR: {joints: [rh_haa_joint, rh_hfe_joint, rh_kfe_joint], foot_frame: rh_foot, knee: forward}
 # The URDF's foot collision sphere.
 foot_radius: 0.02175
 # The SRDF's "straight_standing" pose (its "standing" splays the HAA joints by -0.2 rad).
