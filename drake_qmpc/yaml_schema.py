@@ -9,6 +9,7 @@ so that a wrong key or value is one line such as ``mpc.horizon: expected an inte
 """
 
 import dataclasses
+import re
 import types
 import typing
 from pathlib import Path
@@ -18,8 +19,8 @@ from pydrake.common.yaml import yaml_load
 
 from drake_qmpc.errors import ConfigError
 
-__all__ = ["check_yaml", "fields_of", "merged", "read_mapping_file", "read_yaml_mapping",
-           "show"]
+__all__ = ["check_yaml", "duplicate_key", "fields_of", "merged", "read_mapping_file",
+           "read_text_file", "read_yaml_mapping", "show"]
 
 _NONE = type(None)
 
@@ -203,21 +204,119 @@ def read_yaml_mapping(name_or_path: str | Path, known: dict[str, Path], what: st
 
 def read_mapping_file(path: Path, file_kind: str, what: str) -> dict:
     """The YAML mapping in ``path`` (messages: "<file_kind> not found", "expected a
-    mapping of <what> fields")."""
+    mapping of <what> fields").
+
+    Raises:
+        ConfigError: the file is missing or unreadable, is not UTF-8 text, is invalid YAML,
+            repeats a key of a mapping (the YAML loader would keep the last silently), or
+            is not a mapping; naming the file and, where there is one, the field.
+    """
+    path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{file_kind} not found: {path}")
+    text = read_text_file(path)
     try:
-        raw = yaml_load(filename=str(path))
+        raw = yaml_load(data=text) if text else None
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: {_yaml_syntax_message(err)}") from None
-    except UnicodeDecodeError as err:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {err.start}: "
-                          f"{err.object[err.start:err.start + 1]!r})") from None
-    except OSError as err:
-        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
+    problem = duplicate_key(text)
+    if problem:
+        raise ConfigError(f"{path}: {problem}")
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping of {what} fields, got {show(raw)}")
     return raw
+
+
+def read_text_file(path: Path) -> str:
+    """The text of a UTF-8 file (a scenario, a robot YAML, a URDF).
+
+    Raises:
+        ConfigError: the file cannot be read, or is not UTF-8: naming the file, the line
+            and byte, and for YAML the field the bad byte is in.
+    """
+    try:
+        data = Path(path).read_bytes()
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the file ({err.strerror})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        bad = data[err.start:err.start + 1]
+        field_ = _field_at(data, err.start) if Path(path).suffix in (".yaml", ".yml") else ""
+        where = f"{field_}: " if field_ else ""
+        raise ConfigError(f"{path}: {where}not UTF-8 text (line {line}, byte {err.start}: "
+                          f"{bad!r})") from None
+
+
+def _field_at(data: bytes, offset: int) -> str:
+    """The dotted path of the YAML value holding byte ``offset`` of ``data`` (the bytes
+    that are not UTF-8 read as U+FFFD), or "" (in a comment, or not valid YAML)."""
+    text = data.decode("utf-8", "surrogateescape")
+    index = len(data[:offset].decode("utf-8", "surrogateescape"))
+    text = re.sub("[\udc80-\udcff]", "\ufffd", text)
+    try:
+        node = yaml.compose(text, Loader=_COMPOSER)
+    except yaml.YAMLError:
+        return ""
+    path = ""
+    while isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+        pairs = node.value if isinstance(node, yaml.MappingNode) else \
+            [(None, item) for item in node.value]
+        for i, (key, value) in enumerate(pairs):
+            if key is not None and key.start_mark.index <= index < key.end_mark.index:
+                return _join(path, str(key.value))
+            if value.start_mark.index <= index < value.end_mark.index:
+                path = _join(path, str(key.value)) if key is not None else f"{path}[{i}]"
+                node = value
+                break
+        else:
+            return ""  # between the items: a comment (a block's end mark takes them in)
+    return path
+
+
+#: PyYAML's composer (the node tree, with line marks), in C where it is installed.
+_COMPOSER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_MERGE = "tag:yaml.org,2002:merge"
+
+
+def duplicate_key(text: str) -> str | None:
+    """The first key that a YAML mapping of ``text`` repeats, at any depth, as ``PATH:
+    duplicate key (lines A and B)``, or None (Drake's loader, as PyYAML's, keeps the
+    last value silently). Keys merged in with ``<<`` may be overridden: not duplicates."""
+    try:
+        root = yaml.compose(text, Loader=_COMPOSER)
+    except yaml.YAMLError:
+        return None  # reported by the loader
+    return _first_duplicate(root, "", set())
+
+
+def _first_duplicate(node, path: str, visited: set[int]) -> str | None:
+    """:func:`duplicate_key` of a composed node, in document order (an alias's node once)."""
+    if node is None or id(node) in visited:
+        return None
+    visited.add(id(node))
+    if isinstance(node, yaml.SequenceNode):
+        children = [(f"{path}[{i}]", item) for i, item in enumerate(node.value)]
+    elif isinstance(node, yaml.MappingNode):
+        children, lines = [], {}
+        for key, value in node.value:
+            if key.tag == _MERGE:
+                children.append((path, value))
+                continue
+            name = str(key.value)
+            if name in lines:
+                return (f"{_join(path, name)}: duplicate key (lines {lines[name]} and "
+                        f"{key.start_mark.line + 1})")
+            lines[name] = key.start_mark.line + 1
+            children.append((_join(path, name), value))
+    else:
+        return None
+    for child_path, child in children:
+        problem = _first_duplicate(child, child_path, visited)
+        if problem:
+            return problem
+    return None
 
 
 def merged(under: dict, over: dict) -> dict:

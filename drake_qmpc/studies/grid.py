@@ -18,6 +18,7 @@ import yaml
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.scenario import list_scenarios, load_scenario
 from drake_qmpc.studies.rows import AXES, RunPlan, run_id, run_row, scenario_of, sensor_noise
+from drake_qmpc.yaml_schema import read_mapping_file
 
 #: Columns of a grid sweep's runs.csv: the run, its grid point (``point``: the fields set,
 #: JSON), then the results as the robustness sweep's.
@@ -60,16 +61,13 @@ def parse_grid_option(text: str) -> tuple[str, list]:
 
 
 def load_grid_file(path: str | Path) -> dict[str, list]:
-    """A grid YAML: a mapping of dotted field paths to lists of values."""
-    try:
-        raw = yaml.safe_load(Path(path).read_text())
-    except OSError as err:
-        raise ConfigError(f"--grid-file {path}: cannot read it ({err.strerror})") from None
-    except yaml.YAMLError as err:
-        raise ConfigError(f"--grid-file {path}: invalid YAML ({str(err).splitlines()[0]})") \
-            from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"--grid-file {path}: expected a mapping of FIELD: [values]")
+    """A grid YAML: a mapping of dotted field paths to lists of values.
+
+    Raises:
+        ConfigError: unreadable, not UTF-8, invalid YAML, a key given twice, not a mapping of
+            non-empty lists (naming the file and the key).
+    """
+    raw = read_mapping_file(Path(path), "--grid-file", "grid")
     for k, v in raw.items():
         if not isinstance(v, list) or not v:
             raise ConfigError(f"--grid-file {path}: {k}: expected a non-empty list of values")

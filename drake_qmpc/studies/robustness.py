@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from drake_qmpc.core.disturbances import Push
 from drake_qmpc.errors import ConfigError
@@ -28,6 +28,7 @@ from drake_qmpc.robots.environment import Payload, Terrain
 from drake_qmpc.robots.spec import load_robot_spec, resolve_urdf
 from drake_qmpc.scenario import CONTROLLERS
 from drake_qmpc.studies.rows import RunPlan, run_id, run_row, sensor_noise
+from drake_qmpc.yaml_schema import check_yaml, read_mapping_file
 
 #: Columns of runs.csv, in order; err_* are the tracking errors of the true state [m, rad]
 #: (drake_qmpc.run.metrics.tracking_from_logs, as `qmpc run` reports them).
@@ -226,9 +227,13 @@ def write_summary(rows: list[dict], out_dir: Path) -> dict:
 def load_sweep_config(path: str | Path | None) -> SweepConfig:
     if path is None:
         return SweepConfig()
+    raw = read_mapping_file(Path(path), "sweep config", "SweepConfig")
+    problem = check_yaml(raw, SweepConfig)
+    if problem:
+        raise ConfigError(f"{path}: {problem}")
     try:
-        cfg = yaml_load_typed(schema=SweepConfig, filename=str(path), defaults=SweepConfig())
-    except Exception as err:
+        cfg = yaml_load_typed(schema=SweepConfig, data=yaml_dump(raw), defaults=SweepConfig())
+    except Exception as err:  # anything check_yaml lets through
         raise ConfigError(f"{path}: {err}") from err
     cfg.validate()
     return cfg

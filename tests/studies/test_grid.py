@@ -62,6 +62,9 @@ def test_grid_options_and_files_are_checked(tmp_path):
     path.write_text("mpc.horizon: [5]\ngait.duty_factor: 0.5\n")
     with pytest.raises(ConfigError, match="gait.duty_factor: expected a non-empty list"):
         load_grid_file(path)
+    path.write_text("mpc.horizon: [5]\nmpc.horizon: [10]\n")
+    with pytest.raises(ConfigError, match=f"^{path}: mpc.horizon: duplicate key"):
+        load_grid_file(path)
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -39,6 +39,20 @@ def test_specs_are_stable_and_unique():
 
 
 @requires_robots_extra  # make_specs loads go1's URDF
+def test_a_sweep_config_file_is_checked_as_a_scenario_is(tmp_path):
+    from drake_qmpc.studies.robustness import load_sweep_config
+
+    path = tmp_path / "sweep.yaml"
+    path.write_text("duration: 1.0\nmodes: [standing]\n")
+    assert load_sweep_config(path).duration == 1.0
+    for text, expected in [("duration: 1.0\nduration: 2.0\n", "duration: duplicate key"),
+                           ("durations: 1.0\n", r"durations: unknown key \(known: robot, "),
+                           ("modes: standing\n", "modes: expected a list of strings")]:
+        path.write_text(text)
+        with pytest.raises(ConfigError, match=f"^{path}: {expected}"):
+            load_sweep_config(path)
+
+
 def test_the_robot_is_part_of_every_spec_and_its_id():
     table1 = make_specs(tiny_config())
     go1 = make_specs(dataclasses.replace(tiny_config(), robot="go1"))
