@@ -15,6 +15,7 @@ the YAML tag names the trajectory's parameter class::
 
 
 import dataclasses
+import re
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -129,6 +130,7 @@ class Scenario:
             "payload", "terrain", "sensor_noise", "faults")]
         for path, section in sections:
             _validate_section(path, section)
+        _check_periods(self)
 
     def make_reference(self) -> BodyReference:
         """The body reference of :attr:`reference` (validated first).
@@ -178,6 +180,41 @@ def _validate_section(path: str, section) -> None:
         raise ConfigError(f"{path}.{err}") from err
     except TypeError as err:
         raise ConfigError(f"{path}: a value has the wrong type ({err})") from err
+
+
+def _check_periods(sc: Scenario) -> None:
+    """Every period and delay of the loop a whole number of the plant's steps (to 1e-9,
+    relative): the plant advances in steps, so an update between two of them sees the last
+    step's state, and a delay line delays whole steps. An ``mpc_period`` of 0.0125 s at 1 ms
+    would solve on a plant state up to 0.5 ms old, and a latency of 2.5 ms would be 3 ms.
+    (Motion capture runs off the step grid on purpose: ``sensors.mocap``.)
+
+    Raises:
+        ConfigError: naming the first such field, e.g. ``mpc_period``.
+    """
+    step = sc.plant.multibody.time_step
+    periods = {"mpc_period": sc.mpc_period, "reference_period": sc.reference_period,
+               "estimator.period": sc.estimator.period, "torque.period": sc.torque.period,
+               "latency.sensing": sc.latency.sensing,
+               "latency.actuation": sc.latency.actuation}
+    for name, settings in sc.torque.variants.items():
+        if settings.period is not None:
+            periods[f"torque.variants.{name}.period"] = settings.period
+    for name, value in periods.items():
+        if value > 0 and not _whole_steps(value, step):
+            raise ConfigError(f"{name} must be a whole number of the plant's steps "
+                              f"(plant.multibody.time_step {step:g} s), got {value:g}")
+    rate = sc.sensors.imu.rate_hz
+    if not _whole_steps(1.0 / rate, step):
+        raise ConfigError(f"sensors.imu.rate_hz: its period must be a whole number of the "
+                          f"plant's steps (plant.multibody.time_step {step:g} s), got "
+                          f"{rate:g} Hz")
+
+
+def _whole_steps(period: float, step: float) -> bool:
+    """``period`` [s] is k >= 1 steps of ``step`` [s], to 1e-9 relative."""
+    k = round(period / step)
+    return k >= 1 and abs(period - k * step) <= 1e-9 * period
 
 
 @dataclass
@@ -318,8 +355,10 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None,
     problem = check_yaml(raw, Scenario)
     if problem:
         raise ConfigError(f"{path}: {problem}")
+    sources = [(str(path), raw)]  # who set what, for the messages
     for over in overlays:
-        raw = merged(raw, read_overlay(over))
+        sources.append((_overlay_name(over), read_overlay(over)))
+        raw = merged(raw, sources[-1][1])
     if robot is not None:
         raw["robot"] = str(robot)
     robot_name = raw.get("robot", DEFAULT_ROBOT)
@@ -339,7 +378,9 @@ def load_scenario(name_or_path: str | Path, *, robot: str | None = None,
     try:
         scenario.validate()
     except ConfigError as err:
-        raise ConfigError(f"{path}: {err}") from err
+        robot_file = (str(spec.source or robot_name), defaults)
+        raise ConfigError(f"{_who_set(str(err), [robot_file, *sources], str(path))}: "
+                          f"{err}") from err
     # The gait as run (the table's values in the fields the file left out), so that the
     # run's scenario.yaml records them.
     scenario.gait = scenario.gait.resolved()
@@ -358,19 +399,40 @@ def read_overlay(overlay: str | Path | Mapping) -> dict:
             and the key's path named, e.g. ``best.yaml: mpc.variants.mit.w_q: unknown key``).
     """
     if isinstance(overlay, Mapping):
-        where, raw = "overlay", dict(overlay)
+        raw = dict(overlay)
     else:
-        path, raw = _read_overlay_file(Path(overlay))
-        where = str(path)
+        raw = read_mapping_file(Path(overlay), "weights file", "scenario")
+    where = _overlay_name(overlay)
     problem = check_yaml(raw, Scenario)
     if problem:
         raise ConfigError(f"{where}: {problem}")
     return raw
 
 
-def _read_overlay_file(path: Path) -> tuple[Path, dict]:
-    """The mapping of an overlay file (a path, never a name, whatever its suffix)."""
-    return path, read_mapping_file(path, "weights file", "scenario")
+def _overlay_name(overlay: str | Path | Mapping) -> str:
+    """How messages name an overlay: its file (a path, never a name, whatever its suffix),
+    or "overlay" for a mapping."""
+    return "overlay" if isinstance(overlay, Mapping) else str(Path(overlay))
+
+
+def _who_set(message: str, sources: Sequence[tuple[str, dict]], default: str) -> str:
+    """The name of the last of ``sources`` (name, parsed YAML; later ones win) that sets the
+    field a validation ``message`` starts with (``mpc.variants.mitt: ...``, ``pushes[1].start
+    must be ...``), or ``default`` if none sets it (a code default's)."""
+    match = re.match(r"[A-Za-z_][\w.\[\]]*", message)
+    keys = re.sub(r"\[\d+\]", "", match.group(0)).split(".") if match else []
+    for name, raw in reversed(sources):
+        node = raw
+        for key in keys:
+            if isinstance(node, list):
+                break  # a list is replaced whole: this source set it
+            if not isinstance(node, dict) or key not in node:
+                node = None
+                break
+            node = node[key]
+        if keys and node is not None:
+            return name
+    return default
 
 
 def overlay_scenario(scenario: "Scenario", overlays: Sequence[str | Path | Mapping]
@@ -384,13 +446,17 @@ def overlay_scenario(scenario: "Scenario", overlays: Sequence[str | Path | Mappi
     if not overlays:
         return scenario
     raw = yaml_load(data=yaml_dump_typed(scenario))
-    for over in overlays:
-        raw = merged(raw, read_overlay(over))
+    sources = [(_overlay_name(over), read_overlay(over)) for over in overlays]
+    for _, over in sources:
+        raw = merged(raw, over)
     try:
         out = yaml_load_typed(schema=Scenario, data=yaml_dump(raw), defaults=Scenario())
     except Exception as err:  # anything check_yaml lets through
         raise ConfigError(f"overlay: {type(err).__name__}: {err}") from err
-    out.validate()
+    try:
+        out.validate()
+    except ConfigError as err:
+        raise ConfigError(f"{_who_set(str(err), sources, 'the scenario')}: {err}") from err
     return out
 
 

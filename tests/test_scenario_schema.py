@@ -133,6 +133,29 @@ BAD = {
                             "torque.variants.convx: unknown variant (known: proposed, "),
     "torque_variant_value": ("torque: {variants: {mit: {kd_stance: [1, -1, 1]}}}",
                              "torque.variants.mit.kd_stance must be 3 nonnegative numbers"),
+    "mu_infinite": ("mpc: {mu: .inf}", "mpc.mu must be finite and >= 0, got inf"),
+    "horizon_too_long": ("mpc: {horizon: 1000}", "mpc.horizon must be <= 100 steps"),
+    "variant_horizon_too_long": ("mpc: {variants: {mit: {horizon: 101}}}",
+                                 "mpc.variants.mit.horizon must be <= 100 steps"),
+    # Periods and delays: whole steps of the plant's 1 ms (or its own time_step).
+    "mpc_period_between_steps": ("mpc_period: 0.0125", (
+        "mpc_period must be a whole number of the plant's steps (plant.multibody.time_step "
+        "0.001 s), got 0.0125")),
+    "mpc_period_below_a_step": ("mpc_period: 0.0005", "mpc_period must be a whole number"),
+    "reference_period": ("reference_period: 0.0015", "reference_period must be a whole number"),
+    "estimator_period": ("estimator: {period: 0.0025}", "estimator.period must be a whole"),
+    "torque_period": ("torque: {period: 0.0015}", "torque.period must be a whole"),
+    "torque_variant_period": ("torque: {variants: {mit: {period: 0.0015}}}",
+                              "torque.variants.mit.period must be a whole"),
+    "latency": ("latency: {sensing: 0.0025}", "latency.sensing must be a whole"),
+    "imu_rate": ("sensors: {imu: {rate_hz: 300.0}}", (
+        "sensors.imu.rate_hz: its period must be a whole number of the plant's steps "
+        "(plant.multibody.time_step 0.001 s), got 300 Hz")),
+    "period_of_another_step": ("plant: {multibody: {time_step: 0.005}}", (
+        "reference_period must be a whole number of the plant's steps "
+        "(plant.multibody.time_step 0.005 s), got 0.002")),
+    "duplicate_key": ("mpc:\n  horizon: 5\n  horizon: 6",
+                      "mpc.horizon: duplicate key (lines 2 and 3)"),
     "syntax": ("reference: [", "invalid YAML at line 2, column 1: "),
     "not_a_mapping": ("- 1\n- 2", "expected a mapping of scenario fields, got [1, 2]"),
 }
@@ -148,6 +171,43 @@ def test_a_bad_file_names_the_file_the_section_and_the_field(tmp_path, case):
     message = str(info.value)
     assert "\n" not in message
     assert message.startswith(f"{path}: {expected}"), message
+
+
+def test_periods_of_whole_steps_are_taken_to_rounding(tmp_path):
+    path = tmp_path / "fine.yaml"
+    path.write_text("plant: {multibody: {time_step: 0.0005}}\nmpc_period: 0.0105\n"
+                    "reference_period: 0.0005\ntorque: {period: 0.0015}\n"
+                    "latency: {sensing: 0.003, actuation: 0.0}\n"
+                    "sensors: {imu: {rate_hz: 400.0}}\n")
+    sc = load_scenario(path)
+    assert (sc.mpc_period, sc.reference_period, sc.torque.period) == (0.0105, 0.0005, 0.0015)
+    path.write_text("mpc_period: 0.030000000000000002\n")  # 0.1 + 0.2 - 0.27, say
+    assert load_scenario(path).mpc_period == pytest.approx(0.03)
+
+
+def test_a_bad_value_of_a_weights_file_names_the_weights_file(tmp_path):
+    from drake_qmpc.scenario import overlay_scenario
+
+    weights = tmp_path / "best.yaml"
+    for text, expected in [
+            ("mpc: {variants: {mitt: {w_f: [1.0, 1.0, 1.0]}}}",
+             "mpc.variants.mitt: unknown variant (known: proposed, convex, mit)"),
+            ("torque: {variants: {convx: {kp_swing: [1.0, 1.0, 1.0]}}}",
+             "torque.variants.convx: unknown variant"),
+            ("mpc: {f_min: 500.0}", "mpc.f_min must be in [0, f_max = 160.0], got 500.0"),
+            ("mpc: {horizon: 5, horizon: 6}", "mpc.horizon: duplicate key (lines 1 and 1)")]:
+        weights.write_text(text + "\n")
+        for load in (lambda: load_scenario("stand", overlays=[weights]),
+                     lambda: overlay_scenario(load_scenario("stand"), [weights])):
+            with pytest.raises(ConfigError) as info:
+                load()
+            assert str(info.value).startswith(f"{weights}: {expected}"), info.value
+    # What the scenario file sets is still the scenario file's.
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text("mpc: {f_max: 10.0, f_min: 20.0}\n")
+    weights.write_text("mpc: {w_p: [1.0, 1.0, 1.0]}\n")
+    with pytest.raises(ConfigError, match=f"^{scenario}: mpc.f_min must be in"):
+        load_scenario(scenario, overlays=[weights])
 
 
 def test_check_yaml_accepts_what_drake_converts():

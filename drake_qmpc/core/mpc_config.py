@@ -19,6 +19,10 @@ from drake_qmpc.core.variant_settings import (
     variant_settings_class,
 )
 
+#: The longest horizon K a scenario may ask [steps] (the paper's is 10): the condensed QP's
+#: matrices grow as K^2 and a solve faster still.
+MAX_HORIZON = 100
+
 #: The values of ``MpcConfig.inertia_source`` (drake_qmpc.core.model.INERTIA_SOURCES).
 INERTIA_SOURCES = ("table", "composite", "base")
 
@@ -78,6 +82,9 @@ class MpcParams:
         if not (isinstance(self.horizon, (int, float, np.integer)) and
                 float(self.horizon).is_integer() and self.horizon >= 1):
             raise ValueError(f"horizon must be a positive integer, got {self.horizon}")
+        if self.horizon > MAX_HORIZON:
+            raise ValueError(f"horizon must be <= {MAX_HORIZON} steps (the QP's memory grows "
+                             f"as K^2), got {self.horizon}")
         for name in ("dt", "mass"):
             val = getattr(self, name)
             if not np.isfinite(val) or val <= 0:
@@ -94,7 +101,7 @@ class MpcParams:
             raise ValueError(f"inertia_source must be one of {INERTIA_SOURCES}, got "
                              f"{self.inertia_source!r}")
         if not (self.mu >= 0 and np.isfinite(self.mu)):
-            raise ValueError(f"mu must be nonnegative, got {self.mu}")
+            raise ValueError(f"mu must be finite and >= 0, got {self.mu}")
         if not (0.0 <= self.f_min <= self.f_max):
             raise ValueError(f"f_min must be in [0, f_max = {self.f_max}], got {self.f_min}")
         for name in ("w_p", "w_pdot", "w_theta", "w_omega", "w_f"):

@@ -197,7 +197,7 @@ class SensorsConfig:
 @dataclass
 class LatencyConfig:
     """Delays in the loop [s], realized as delay lines in the Context at the plant's time
-    step (rounded to a whole number of steps).
+    step: whole numbers of steps (a scenario refuses others, ``Scenario.validate``).
 
     ``sensing``: from the robot to the estimator (every onboard sensor, or the true state
     of the ``truth`` estimator; motion capture has its own ``sensors.mocap.latency_s``).
