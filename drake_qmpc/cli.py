@@ -78,29 +78,36 @@ def _tqdm_progress(controller: str, duration: float) -> Iterator[Callable[[float
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    """The scenarios, then the robots (``--robot``), one line each: name and description."""
-    from drake_qmpc.robots.spec import list_robots, load_robot_spec
+    """The scenarios, then the robots of ``models/`` and ``$DRAKE_QMPC_ROBOT_PATH``, one line
+    each: name and description (a robot not shipped: its file, and the ones it hides). A
+    file that does not load has its error in its line; the listing goes on (exit 2)."""
+    from drake_qmpc.robots.spec import ROBOT_PATH_ENV, find_robots, load_robot_spec, models_dir
     from drake_qmpc.scenario import check_robot_defaults, list_scenarios, load_scenario
 
-    def robot_description(name: str) -> str:  # its defaults checked too, as a run reads them
-        check_robot_defaults(spec := load_robot_spec(name))
-        return spec.description
+    def robot(paths: list[Path]) -> str:  # its defaults checked too, as a run reads them
+        check_robot_defaults(spec := load_robot_spec(paths[0]))
+        shipped = paths[0].parent.resolve() == models_dir().resolve()
+        return spec.description + ("" if shipped else f" [{'; hides '.join(map(str, paths))}]")
 
-    scenarios, robots = list_scenarios(), list_robots()
-    width = max((len(n) for n in [*scenarios, *robots]), default=0)
-    failed = 0
-    for names, describe in ((scenarios, lambda n: load_scenario(n).description),
-                            (robots, robot_description)):
-        if names is robots:
-            print("\nrobots (qmpc run SCENARIO --robot ROBOT):")
-        for name in names:
-            try:
-                description = describe(name)
-            except QmpcError as err:
-                print(f"qmpc: error: {_one_line(err)}", file=sys.stderr)
-                failed += 1
-                continue
-            print(f"{name.ljust(width)}  {description}")
+    scenarios, robots = list_scenarios(), find_robots()
+    width, failed = max((len(n) for n in [*scenarios, *robots]), default=0), 0
+
+    def line(name: str, describe: Callable[[], str]) -> None:
+        nonlocal failed
+        try:
+            text = describe()
+        except QmpcError as err:
+            failed, text = failed + 1, f"error: {_one_line(err)}"
+        print(f"{name.ljust(width)}  {text}")
+
+    for name in scenarios:
+        line(name, lambda name=name: load_scenario(name).description)
+    print(f"\nrobots (qmpc run SCENARIO --robot ROBOT; models/ and ${ROBOT_PATH_ENV}):")
+    for name, paths in robots.items():
+        line(name, lambda paths=paths: robot(paths))
+    if failed:
+        print(f"qmpc: error: {failed} of the files above did not load (their lines say why)",
+              file=sys.stderr)
     return EXIT_USAGE if failed else EXIT_OK
 
 
@@ -431,7 +438,8 @@ def _version() -> str:
 #: The subcommands: name -> (its line in ``qmpc --help``, the function adding its options
 #: (None: it has none), the function running it).
 SUBCOMMANDS = {
-    "list": ("list the scenarios of diagrams/ and the robots of models/", None, _cmd_list),
+    "list": ("list the scenarios of diagrams/ and the robots (models/, $DRAKE_QMPC_ROBOT_PATH)",
+             None, _cmd_list),
     "run": ("simulate a scenario and write metrics, logs, plots and a replay", _add_run,
             _cmd_run),
     "sweep": ("robustness study: disturbed runs of both controllers, in parallel", _add_sweep,

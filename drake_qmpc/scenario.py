@@ -299,6 +299,8 @@ def robot_defaults(spec: RobotSpec) -> dict:
     check_robot_defaults(spec)
     try:
         derived = derived_defaults(LoadQuadrupedModel(spec))
+    except ConfigError:
+        raise  # (it names its file: the robot's, or its URDF)
     except ValueError as err:
         raise ConfigError(f"{spec.source or spec.name}: {err}") from None
     return merged(derived, spec.defaults or {})

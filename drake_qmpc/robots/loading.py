@@ -62,6 +62,7 @@ from drake_qmpc.robots.spec import (
     load_robot_spec,
     resolve_urdf,
 )
+from drake_qmpc.yaml_schema import read_text_file
 
 __all__ = [
     "AddQuadruped",
@@ -154,14 +155,14 @@ def AddRobot(plant: MultibodyPlant, spec: RobotSpec) -> ModelInstanceIndex:
     """Parses the robot's URDF into ``plant`` (not finalized) and adds what it lacks:
     actuators, foot frames, contact geometry (see the module docstring)."""
     spec = WithUrdfGeometry(spec)
-    urdf = resolve_urdf(spec)
+    urdf, text = _UrdfText(spec)
     parser = Parser(plant)
     packages = {}
     if spec.is_example_robot_data:
         packages["example-robot-data"] = example_robot_data_root()
     for name, root in packages.items():
         parser.package_map().Add(name, str(root))
-    readable = _ReadableUrdf(urdf, packages, drop_collisions=spec.replace_collision)
+    readable = _ReadableUrdf(urdf, text, packages, drop_collisions=spec.replace_collision)
     drake_log = logging.getLogger("drake")
     quiet = _HarmlessParserWarnings()
     drake_log.addFilter(quiet)
@@ -205,10 +206,9 @@ class _HarmlessParserWarnings(logging.Filter):
         return not any(noise in message for noise in self._NOISE)
 
 
-def _ReadableUrdf(urdf: Path, packages: dict, *, drop_collisions: bool) -> Path:
-    """The URDF, or a copy Drake reads: meshes converted (the meshes module) or dropped,
-    collisions dropped if asked."""
-    text = urdf.read_text()
+def _ReadableUrdf(urdf: Path, text: str, packages: dict, *, drop_collisions: bool) -> Path:
+    """The URDF (its ``text``), or a copy Drake reads: meshes converted (the meshes module)
+    or dropped, collisions dropped if asked."""
     if not drop_collisions and "<mesh" not in text:
         return urdf
     readable = Path(DrakeReadableUrdf(urdf, package_paths=packages,
@@ -245,6 +245,16 @@ def _UniqueMaterials(urdf: Path) -> Path:
     return target
 
 
+def _UrdfText(spec: RobotSpec) -> tuple[Path, str]:
+    """The robot's URDF file and its text; a ConfigError naming ``urdf`` if it is not UTF-8
+    (Drake's parser reads it so, and throws from deep inside on other bytes)."""
+    urdf = resolve_urdf(spec)
+    try:
+        return urdf, read_text_file(urdf)
+    except ConfigError as err:
+        raise ConfigError(f"{spec.source or spec.name}: urdf: {err}") from None
+
+
 def WithUrdfGeometry(spec: RobotSpec) -> RobotSpec:
     """``spec`` with what it leaves to the URDF filled in from the URDF: the foot radius
     (``foot_radius`` 0: the collision sphere of the feet's links) and, with
@@ -256,8 +266,12 @@ def WithUrdfGeometry(spec: RobotSpec) -> RobotSpec:
     """
     if spec.foot_radius > 0 and (spec.base_box or not spec.replace_collision):
         return spec
-    urdf = resolve_urdf(spec)
-    links = {link.get("name"): link for link in ET.fromstring(urdf.read_bytes()).iter("link")}
+    urdf, text = _UrdfText(spec)
+    try:
+        links = {link.get("name"): link for link in ET.fromstring(text).iter("link")}
+    except ET.ParseError as err:
+        raise ConfigError(f"{spec.source or spec.name}: urdf: {urdf} is not valid XML "
+                          f"({err})") from None
     where = spec.source.name if spec.source is not None else spec.name
     changes = {}
     if not spec.foot_radius > 0:

@@ -1,8 +1,9 @@
 """Robots as files: the robot YAML schema (:class:`RobotSpec`), where robots are found, and
 the scenario values that scale with the robot.
 
-A robot YAML (``models/<name>.yaml``, or any path) names the URDF, how its legs, joints and
-feet are called, the foot radius and nominal stance, what the URDF lacks (actuators' effort
+A robot YAML (``models/<name>.yaml``, ``<name>.yaml`` in a folder of the search path
+``$DRAKE_QMPC_ROBOT_PATH``, or any path) names the URDF, how its legs, joints and feet are
+called, the foot radius and nominal stance, what the URDF lacks (actuators' effort
 limits, rotor inertia), and ``defaults``: the scenario values that must scale with the
 robot (gains, MPC weights and force bounds, swing height, gait period, the experiments'
 speeds and attitude amplitudes, base height), as a partial scenario::
@@ -50,15 +51,18 @@ from drake_qmpc.yaml_schema import check_yaml, read_yaml_mapping
 __all__ = [
     "DEFAULT_ROBOT",
     "ERD_PREFIX",
+    "ROBOT_PATH_ENV",
     "ActuatorSpec",
     "LegSpec",
     "RobotSpec",
     "StanceSpec",
     "example_robot_data_root",
+    "find_robots",
     "list_robots",
     "load_robot_spec",
     "models_dir",
     "resolve_urdf",
+    "robot_path",
 ]
 
 #: The robot of a scenario that names none: the paper's (Table I).
@@ -156,10 +160,16 @@ class RobotSpec:
         if sorted(self.legs) != sorted(LEG_NAMES):
             raise ValueError(f"legs: must name the legs {', '.join(LEG_NAMES)}, got "
                              f"{', '.join(self.legs) or 'none'}")
+        owner: dict[str, str] = {}  # joint -> the leg naming it first
         for leg, spec in self.legs.items():
             if len(spec.joints) != 3:
                 raise ValueError(f"legs.{leg}.joints: must name 3 joints [ab/ad, hip, knee], "
                                  f"got {spec.joints}")
+            for joint in spec.joints:
+                if joint in owner:
+                    other = "twice" if owner[joint] == leg else f"by legs.{owner[joint]} too"
+                    raise ValueError(f"legs.{leg}.joints: joint {joint!r} is named {other}")
+                owner[joint] = leg
             if not spec.foot_frame:
                 raise ValueError(f"legs.{leg}.foot_frame: must name a frame")
             if len(spec.foot_offset) != 3:
@@ -201,21 +211,45 @@ class RobotSpec:
 # Where robots are.
 
 
-def models_dir() -> Path:
-    """The folder of the robot YAMLs (and the paper's robot's URDF).
+#: The environment variable of the robot search path: folders of robot YAMLs, separated by
+#: ``os.pathsep`` (":" on Linux), searched before the shipped ``models/``.
+ROBOT_PATH_ENV = "DRAKE_QMPC_ROBOT_PATH"
 
-    ``$DRAKE_QMPC_MODELS_DIR`` if set, else the package data ``drake_qmpc.models`` (the
-    repository's ``models/`` in an editable install, a copy in a wheel).
-    """
-    env = os.environ.get("DRAKE_QMPC_MODELS_DIR")
-    if env:
-        return Path(env)
+
+def models_dir() -> Path:
+    """The folder of the shipped robot YAMLs (and the paper's robot's URDF): the package
+    data ``drake_qmpc.models`` (the repository's ``models/`` in an editable install, a copy
+    in a wheel)."""
     return Path(str(files("drake_qmpc.models")))
 
 
+def robot_path() -> list[Path]:
+    """The folders robots are found in, in order: each folder of ``$DRAKE_QMPC_ROBOT_PATH``
+    (empty entries skipped), then the shipped :func:`models_dir`."""
+    env = os.environ.get(ROBOT_PATH_ENV, "")
+    return [*(Path(p) for p in env.split(os.pathsep) if p), models_dir()]
+
+
+def find_robots() -> dict[str, list[Path]]:
+    """Robot name -> every YAML file of that name (``<name>.yaml``) along
+    :func:`robot_path`, in its order (a folder that does not exist is skipped); sorted by
+    name."""
+    found: dict[str, list[Path]] = {}
+    for folder in robot_path():
+        if folder.is_dir():
+            for p in sorted(folder.glob("*.yaml")):
+                found.setdefault(p.stem, []).append(p)
+    return dict(sorted(found.items()))
+
+
 def list_robots() -> dict[str, Path]:
-    """Robot name -> YAML file, for every ``models/*.yaml``."""
-    return {p.stem: p for p in sorted(models_dir().glob("*.yaml"))}
+    """Robot name -> YAML file, for every ``*.yaml`` along :func:`robot_path`.
+
+    A name found in several folders is the first folder's: a robot of
+    ``$DRAKE_QMPC_ROBOT_PATH`` hides a shipped one of the same name (``qmpc list`` shows
+    its file).
+    """
+    return {name: paths[0] for name, paths in find_robots().items()}
 
 
 def example_robot_data_root() -> Path:
@@ -258,7 +292,8 @@ def resolve_urdf(spec: RobotSpec) -> Path:
 
 
 def load_robot_spec(name_or_path: str | os.PathLike) -> RobotSpec:
-    """Load a robot YAML by name (a file in ``models/``) or path.
+    """Load a robot YAML by name (a file along :func:`robot_path`: ``models/`` and
+    ``$DRAKE_QMPC_ROBOT_PATH``) or path.
 
     Raises:
         ConfigError: unknown robot (listing the known ones), unreadable file, unknown or

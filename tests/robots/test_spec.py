@@ -76,3 +76,51 @@ def test_a_missing_imu_frame_names_the_field(tmp_path):
     path = _robot_yaml(tmp_path, "imu_frame: no_such_link\n")
     with pytest.raises(ConfigError, match="imu_frame: no frame 'no_such_link'"):
         MakeQuadrupedDiagram(Scenario(robot=str(path), duration=1.0))
+
+
+def _robot_folder(folder, name: str, description: str):
+    """A copy of table1 (its YAML and URDF) named ``name`` in ``folder``."""
+    folder.mkdir(exist_ok=True)
+    shipped = list_robots()["table1"]
+    (folder / "quadruped.urdf").write_bytes((shipped.parent / "quadruped.urdf").read_bytes())
+    text = shipped.read_text().replace("name: table1", f"name: {name}")
+    text = text.replace(text[text.index("description:"):text.index("\nurdf:")],
+                        f'description: "{description}"')
+    (folder / f"{name}.yaml").write_text(text)
+    return folder / f"{name}.yaml"
+
+
+def test_the_robot_path_adds_folders_before_the_shipped_robots(tmp_path, monkeypatch):
+    import os
+
+    from drake_qmpc.robots.spec import find_robots, models_dir, robot_path
+
+    first, second = tmp_path / "first", tmp_path / "second"
+    mine = _robot_folder(first, "mine", "Mine.")
+    own_table1 = _robot_folder(first, "table1", "My table1.")
+    _robot_folder(second, "mine", "Another mine.")
+    monkeypatch.setenv("DRAKE_QMPC_ROBOT_PATH",
+                       os.pathsep.join([str(first), "", str(tmp_path / "missing"), str(second)]))
+    assert robot_path() == [first, tmp_path / "missing", second, models_dir()]
+    robots = list_robots()
+    assert robots["mine"] == mine and robots["table1"] == own_table1  # the first folder wins
+    assert "go1" in robots  # the shipped ones are still there
+    assert find_robots()["table1"] == [own_table1, models_dir() / "table1.yaml"]
+    assert load_robot_spec("mine").description == "Mine."
+    assert load_scenario("stand", robot="mine").robot == "mine"
+    monkeypatch.delenv("DRAKE_QMPC_ROBOT_PATH")
+    assert "mine" not in list_robots() and list_robots()["table1"].parent == models_dir()
+
+
+def test_the_same_joint_on_two_legs_names_the_leg(tmp_path):
+    path = _robot_yaml(tmp_path, "")
+    text = path.read_text()
+    path.write_text(text.replace("FR: {joints: [FR_hip_abad, FR_hip_pitch, FR_knee]",
+                                 "FR: {joints: [FL_hip_abad, FR_hip_pitch, FR_knee]"))
+    with pytest.raises(ConfigError, match=r": legs.FR.joints: joint 'FL_hip_abad' is named by "
+                                          r"legs.FL too$"):
+        load_robot_spec(path)
+    path.write_text(text.replace("FR: {joints: [FR_hip_abad, FR_hip_pitch, FR_knee]",
+                                 "FR: {joints: [FR_hip_abad, FR_hip_pitch, FR_hip_pitch]"))
+    with pytest.raises(ConfigError, match="legs.FR.joints: joint 'FR_hip_pitch' is named twice"):
+        load_robot_spec(path)

@@ -64,6 +64,23 @@ def test_an_unknown_gait_is_refused(meshcat, capsys):
     assert main(["drive", "--duration", "-1"]) == 2
 
 
+def test_a_robot_by_path_or_on_the_robot_path_drives(tmp_path, monkeypatch, capsys):
+    from drake_qmpc.cli import main
+    from drake_qmpc.robots.spec import list_robots
+
+    shipped = list_robots()["table1"]
+    (tmp_path / "quadruped.urdf").write_bytes((shipped.parent / "quadruped.urdf").read_bytes())
+    robot = tmp_path / "mine.yaml"
+    robot.write_text(shipped.read_text().replace("name: table1", "name: mine"))
+    assert main(["drive", "--robot", str(robot), "--duration", "0.2"]) == 0
+    monkeypatch.setenv("DRAKE_QMPC_ROBOT_PATH", str(tmp_path))
+    monkeypatch.chdir(tmp_path.parent)  # by its name, from another folder
+    assert main(["drive", "--robot", "mine", "--duration", "0.2"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.count("qmpc drive: open http://") == 2
+    assert "Traceback" not in captured.err
+
+
 @pytest.mark.skipif(not shutil.which(CHROMIUM) and not os.path.exists(CHROMIUM),
                     reason=f"no chromium at {CHROMIUM} (apt-get install chromium; "
                            "QMPC_CHROMIUM names another)")
