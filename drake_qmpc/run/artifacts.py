@@ -4,7 +4,10 @@ A run writes everything into a hidden staging folder next to its output folder a
 it into place when complete (:class:`StagedDir`), so an interrupted or failed run leaves no
 partial result that looks real. The rename is the commit: of two runs committing to one
 folder, exactly one wins and the other gets :class:`OutputDirError`. An existing run folder
-is replaced only with ``overwrite=True``.
+is replaced only with ``overwrite=True``, and only if it holds nothing but what a run writes
+(:func:`run_files`): a file of the user's in it is never deleted. What a killed run left
+next to its folder (hidden folders named with its process id) is removed by the next run
+into that parent folder (:func:`remove_stale`).
 
 The default folder of a run is fresh: ``runs/SCENARIO/CONTROLLER/<timestamp>``
 (:func:`default_out_dir`), with a suffix ``-2``, ``-3``, ... if that name is taken, and a
@@ -21,8 +24,11 @@ from __future__ import annotations
 import errno
 import html
 import json
+import logging
 import os
+import re
 import shutil
+import stat
 import tempfile
 import time
 from pathlib import Path
@@ -31,14 +37,16 @@ from typing import Self
 from pydrake.common.yaml import yaml_dump_typed
 
 from drake_qmpc.errors import QmpcError
-from drake_qmpc.scenario import Scenario
+from drake_qmpc.scenario import CONTROLLERS, Scenario
 
 __all__ = [
     "LATEST",
     "RUN_MARKERS",
+    "RUN_SUBFOLDERS",
     "OutputDirError",
     "StagedDir",
     "default_out_dir",
+    "run_files",
     "update_latest",
     "write_json",
     "write_replay",
@@ -48,10 +56,20 @@ __all__ = [
 
 #: Files that mark a folder as the output of a run.
 RUN_MARKERS = ("metrics.json", "summary.json")
+#: The subfolders of a run of several controllers: one per controller, each holding what
+#: a run of one writes (:func:`run_files`).
+RUN_SUBFOLDERS = frozenset(CONTROLLERS)
+#: A hidden folder or link a run makes next to its output folder, named with its process
+#: id: the staging folder, the earlier run moved aside while replacing it, the new link.
+_OWN_HIDDEN = re.compile(r"^\.(?P<name>.+)\.(?P<kind>partial|old)-(?P<pid>\d+)-[a-z0-9_]+$"
+                         r"|^\.latest-(?P<link_pid>\d+)-\d+$")
+#: A staging folder of a qmpc of before, without its process id.
+_OLD_PARTIAL = re.compile(r"^\..+\.partial-[a-z0-9_]+$")
 #: Name of the link to the newest run in a default output folder's parent.
 LATEST = "latest"
 # Errors of rename(2) when the target is a non-empty folder (another run's).
 _TAKEN = (errno.EEXIST, errno.ENOTEMPTY)
+_log = logging.getLogger("drake_qmpc")
 
 
 class OutputDirError(QmpcError):
@@ -74,14 +92,17 @@ def _suffixed(path: Path, k: int) -> Path:
 class StagedDir:
     """A folder built under a hidden temporary name and renamed into place when complete.
 
-    Opening it checks that ``final`` can be written (creating missing parents) and creates
-    the staging folder next to it, so an unwritable output fails before any work is done.
+    Opening it checks that ``final`` can be written (creating missing parents), removes
+    what killed runs left in its parent (:func:`remove_stale`) and creates the staging
+    folder next to it (``.<name>.partial-<pid>-*``), so an unwritable output fails before
+    any work is done.
     :meth:`commit` renames the staged folder to ``final``; leaving the ``with`` block
     without committing deletes the staged folder and any parents this created.
 
     Args:
         final: the output folder.
-        overwrite: replace ``final`` if it holds an earlier run. Without it, an existing
+        overwrite: replace ``final`` if it holds an earlier run, and nothing else (a
+            file a run does not write is refused, with or without it). Without it, an existing
             run folder is refused on opening, and a folder another run committed meanwhile
             is refused on :meth:`commit`; an empty folder is taken (nothing is replaced).
         unique: ``final`` is a name to start from: if taken, commit to ``final-2``,
@@ -90,8 +111,8 @@ class StagedDir:
 
     Raises:
         OutputDirError: ``final`` is not a folder, is a symbolic link, holds an earlier run
-            (without ``overwrite``), is a non-empty folder that does not hold a run, or
-            cannot be created or written.
+            (without ``overwrite``) or files a run does not write, is a non-empty folder
+            that does not hold a run, or cannot be created or written.
     """
 
     def __init__(
@@ -126,7 +147,10 @@ class StagedDir:
             for folder in reversed(missing):
                 folder.mkdir()
                 self._created.append(folder)
-            self.path = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-", dir=final.parent))
+            if not missing:
+                remove_stale(final.parent)
+            self.path = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-{os.getpid()}-",
+                                              dir=final.parent))
         except OSError as err:
             self._remove_created()
             raise OutputDirError(f"cannot write {self._what()}: {err.strerror or err}") from err
@@ -149,12 +173,20 @@ class StagedDir:
                 f"{shown} is a non-empty folder that does not hold a qmpc run; "
                 "refusing to replace it"
             )
+        self._check_foreign(final)
         if entries and not self._overwrite:
-            raise OutputDirError(
-                f"{shown} holds an earlier run; pass --overwrite (overwrite=True) to replace it"
-            )
+            raise OutputDirError(f"{shown} holds an earlier run; pass --overwrite to replace it")
         if not os.access(final, os.W_OK | os.X_OK):
             raise OutputDirError(f"{shown} is not writable")
+
+    def _check_foreign(self, final: Path) -> None:
+        """Refuse a run folder holding what a run does not write (a user's notes): replacing
+        the run would delete it."""
+        foreign = foreign_entry(final)
+        if foreign is not None:
+            raise OutputDirError(
+                f"{self._what()} holds {foreign.relative_to(final)}, which a run does not "
+                "write; move it away first (--overwrite replaces a run's own files only)")
 
     def commit(self) -> Path:
         """Rename the staged folder to ``final`` (see the class's ``overwrite``, ``unique``).
@@ -211,8 +243,10 @@ class StagedDir:
 
     def _commit_replacing(self) -> Path:
         final = self._final
+        self._check_foreign(final)  # (a file added while this run ran)
         for _ in range(100):  # each round loses only to a run committing at the same time
-            aside = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
+            aside = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-{os.getpid()}-",
+                                          dir=final.parent))
             try:
                 try:
                     os.rename(final, aside / final.name)
@@ -249,6 +283,104 @@ class StagedDir:
             except OSError:
                 break
         self._created = []
+
+
+def run_files() -> frozenset[str]:
+    """The files a run writes into its folder (and, with several controllers, into each
+    of :data:`RUN_SUBFOLDERS`): ``overwrite`` replaces a folder that holds nothing else."""
+    # Imported here: the plots' names come with matplotlib (about 2 s to import), which a
+    # run that replaces no folder does not pay.
+    from drake_qmpc.run.plots import PLOT_FILES
+    from drake_qmpc.run.plots.estimation import ESTIMATION_PLOT
+
+    return frozenset({*RUN_MARKERS, "log.npz", "scenario.yaml", "replay.html", ESTIMATION_PLOT,
+                      *PLOT_FILES.values()})
+
+
+def foreign_entry(folder: Path) -> Path | None:
+    """The first file or folder in a run folder that a run does not write
+    (:func:`run_files`, in :data:`RUN_SUBFOLDERS`), or None (also if it is gone: another
+    run is replacing it)."""
+    known = run_files()
+
+    def not_a_run_file(entry: Path) -> bool:
+        try:
+            return entry.name not in known or not stat.S_ISREG(entry.lstat().st_mode)
+        except FileNotFoundError:
+            return False  # gone meanwhile: another run is replacing the folder
+
+    try:
+        for entry in sorted(Path(folder).iterdir()):
+            if entry.name in RUN_SUBFOLDERS and entry.is_dir() and not entry.is_symlink():
+                inner = [p for p in sorted(entry.iterdir()) if not_a_run_file(p)]
+                if inner:
+                    return inner[0]
+            elif not_a_run_file(entry):
+                return entry
+    except FileNotFoundError:
+        pass
+    return None
+
+
+def remove_stale(folder: Path) -> list[Path]:
+    """Remove what killed runs left in ``folder`` (a run folder's parent): their hidden
+    staging folders, earlier runs moved aside (put back if the run replacing them had not
+    committed), temporary links. Such a thing is stale if the process its name records is
+    gone, or started after it was last changed (its process id reused). A staging folder
+    of a qmpc of before (no process id) is reported, not removed.
+
+    Returns:
+        What was removed (each also logged as a warning).
+    """
+    removed = []
+    for entry in sorted(Path(folder).glob(".*")):
+        match = _OWN_HIDDEN.match(entry.name)
+        if match is None:
+            if _OLD_PARTIAL.match(entry.name) and entry.is_dir():
+                _log.warning("%s: left by an interrupted run of an earlier qmpc; remove it",
+                             entry)
+            continue
+        pid = int(match["pid"] or match["link_pid"])
+        try:
+            changed = entry.lstat().st_mtime
+        except FileNotFoundError:
+            continue  # removed meanwhile (by its run)
+        if not _process_gone(pid, since=changed):
+            continue
+        if match["kind"] == "old" and (entry / match["name"]).is_dir() \
+                and not (entry.parent / match["name"]).exists():
+            os.rename(entry / match["name"], entry.parent / match["name"])
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+        _log.warning("removed %s (left by a run that was killed: process %d)", entry, pid)
+        removed.append(entry)
+    return removed
+
+
+def _process_gone(pid: int, *, since: float) -> bool:
+    """Whether process ``pid`` no longer runs, or started after ``since`` (a time.time())
+    and so reuses the id of the one that ran then (Linux's /proc; elsewhere: the first)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        pass  # another user's process: it runs
+    started = _process_start(pid)
+    return started is not None and started > since + 2.0  # /proc's times: to a second
+
+
+def _process_start(pid: int) -> float | None:
+    """When process ``pid`` started (time.time()), from Linux's /proc; None elsewhere."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text()
+                    .splitlines() if line.startswith("btime "))
+        return boot + float(fields[19]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, StopIteration, IndexError, ValueError):
+        return None
 
 
 def _umask() -> int:

@@ -149,3 +149,69 @@ def test_latest_that_is_not_a_link_is_refused(tmp_path):
     with pytest.raises(OutputDirError, match="not a symbolic link"):
         update_latest(run)
     assert (tmp_path / "latest").is_dir() and not (tmp_path / "latest").is_symlink()
+
+
+def _dead_pid() -> int:
+    """A process id no process has (one just ended)."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    return int(proc.stdout)
+
+
+def test_overwrite_replaces_a_run_folder_holding_only_what_a_run_writes(tmp_path):
+    final = tmp_path / "out"
+    (final / "proposed").mkdir(parents=True)
+    for name in ("summary.json", "replay.html", "x_y_yaw.png"):
+        (final / name).write_text("{}")
+    for name in ("metrics.json", "log.npz", "scenario.yaml", "estimation.png"):
+        (final / "proposed" / name).write_text("{}")
+    for notes in (final / "notes.txt", final / "proposed" / "mine.png"):
+        notes.write_text("keep me")
+        for overwrite in (False, True):
+            with pytest.raises(OutputDirError) as info:
+                StagedDir(final, overwrite=overwrite).__enter__()
+            assert str(info.value) == (
+                f"--out {final} holds {notes.relative_to(final)}, which a run does not write; "
+                "move it away first (--overwrite replaces a run's own files only)")
+        assert notes.read_text() == "keep me"
+        notes.unlink()
+    (final / "convex").mkdir()  # a controller's folder, empty
+    stage = _stage(final, "new", overwrite=True)
+    (final / "notes.txt").write_text("added while the run ran")
+    with pytest.raises(OutputDirError, match="holds notes.txt"):
+        stage.commit()
+    stage.__exit__(None, None, None)
+    (final / "notes.txt").unlink()
+    with StagedDir(final, overwrite=True) as stage:
+        (stage.path / "metrics.json").write_text(json.dumps({"run": "new"}))
+        stage.commit()
+    assert _run_of(final) == "new" and sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_what_a_killed_run_left_is_removed_by_the_next_run(tmp_path, caplog):
+    dead, alive = _dead_pid(), os.getpid()
+    staged = tmp_path / f".out.partial-{dead}-abc_123"
+    staged.mkdir()
+    (staged / "metrics.json").write_text("{}")
+    aside = tmp_path / f".earlier.old-{dead}-x1y2z3"  # killed while replacing "earlier"
+    (aside / "earlier").mkdir(parents=True)
+    (aside / "earlier" / "metrics.json").write_text(json.dumps({"run": "earlier"}))
+    link = tmp_path / f".latest-{dead}-123456"
+    link.symlink_to("nowhere")
+    running = tmp_path / f".other.partial-{alive}-k9k9k9"  # this process's: in use
+    running.mkdir()
+    old_style = tmp_path / ".older.partial-q1w2e3r4"  # no process id: reported only
+    old_style.mkdir()
+    with StagedDir(tmp_path / "out") as stage:
+        (stage.path / "metrics.json").write_text(json.dumps({"run": "new"}))
+        assert stage.path.name.startswith(f".out.partial-{alive}-")
+        stage.commit()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["out", "earlier", running.name, old_style.name])
+    assert _run_of(tmp_path / "earlier") == "earlier"  # put back: its replacement never came
+    messages = [r.getMessage() for r in caplog.records]
+    assert f"removed {staged} (left by a run that was killed: process {dead})" in messages
+    assert any(m.startswith(f"{old_style}: left by an interrupted run") for m in messages)

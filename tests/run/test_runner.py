@@ -177,11 +177,12 @@ def test_run_both_controllers_layout_replacing_an_earlier_run(tmp_path):
     out = tmp_path / "both"
     out.mkdir()
     (out / "summary.json").write_text('{"old": true}')
-    (out / "stale.png").write_text("")
+    # A plot of the earlier run that this one does not draw (stand does not travel in x-y).
+    (out / PLOT_FILES["xy_plane"]).write_text("")
     outcome = RunScenario(
         "stand", controller="both", out=out, overwrite=True, duration=0.3, replay=True
     )
-    assert not (out / "stale.png").exists()  # the earlier run is replaced, not merged
+    assert not (out / PLOT_FILES["xy_plane"]).exists()  # replaced, not merged
     assert list(outcome.runs) == ["proposed", "convex"]
     for c in ("proposed", "convex"):
         _check_common_artefacts(out / c, c, 0.3)
