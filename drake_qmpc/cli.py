@@ -6,7 +6,8 @@
 Expected errors (unknown scenario or robot, bad YAML or key, bad option value, unwritable output
 folder, an output folder that holds a run without ``--overwrite``) print one line
 ``qmpc: error: ...`` on stderr and exit with code 2; nothing is written then. Ctrl-C exits
-with 130, SIGTERM with 143, and leave nothing behind either.
+with 130 in any phase (:class:`drake_qmpc.signals.Sigint`), SIGTERM with 143, and leave
+nothing behind either; a closed stdout (``qmpc list | head``) ends it quietly with 141.
 
 Each subcommand imports what it runs when it runs (imports are at the top elsewhere), so that
 ``qmpc --version`` and ``--help`` start in 0.2 s, not the 3 s that importing Drake takes.
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import shutil
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -27,6 +29,7 @@ from tqdm import tqdm
 
 from drake_qmpc import __version__
 from drake_qmpc.errors import QmpcError
+from drake_qmpc.signals import Sigint, Terminated, raise_if_interrupted
 
 # Each subcommand imports the layers it runs (scenario, run, studies: pydrake, numba, Ray,
 # Optuna) when it runs, and only its own options are built (_make_parser): `qmpc --version`
@@ -38,6 +41,7 @@ EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process killed by it
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: stdout's reader closed it
 
 
 class _Parser(argparse.ArgumentParser):
@@ -71,8 +75,13 @@ def _tqdm_progress(controller: str, duration: float) -> Iterator[Callable[[float
                disable=None, ncols=min(100, size.columns), nrows=size.lines, leave=True,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s sim "
                "[{elapsed}<{remaining}]")
+
+    def update(t: float) -> None:
+        raise_if_interrupted()  # (the simulation calls it: C++ code may drop a Ctrl-C)
+        bar.update(round(min(t, duration), 2) - bar.n)
+
     try:
-        yield lambda t: bar.update(round(min(t, duration), 2) - bar.n)
+        yield update
     finally:
         bar.close()
 
@@ -479,7 +488,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     Args:
         argv: the arguments (without the program name); ``sys.argv[1:]`` by default.
     """
-    argv = sys.argv[1:] if argv is None else list(argv)
+    with Sigint().installed() as sigint:
+        try:
+            return _main(sys.argv[1:] if argv is None else list(argv))
+        except BrokenPipeError:
+            # The reader went away (qmpc list | head): say nothing more, as a process killed
+            # by SIGPIPE; stdout to /dev/null, so that the flush at exit does not fail again.
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return EXIT_BROKEN_PIPE
+        except KeyboardInterrupt:  # in any phase, the imports and the parser's included
+            return _interrupted()
+        except Terminated:
+            print("qmpc: terminated; nothing was written", file=sys.stderr)
+            return EXIT_TERMINATED
+        except Exception as err:
+            if sigint.seen:  # a Ctrl-C that C++ code turned into another error
+                return _interrupted()
+            if isinstance(err, QmpcError):
+                print(f"qmpc: error: {_one_line(err)}", file=sys.stderr)
+                return EXIT_USAGE
+            raise
+
+
+def _main(argv: list[str]) -> int:
     # The first word that is not an option names the subcommand (qmpc's own options take
     # no value).
     parser = _make_parser(next((a for a in argv if not a.startswith("-")), None))
@@ -490,19 +521,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
-    from drake_qmpc.run import Terminated
+    code = args.func(args)
+    sys.stdout.flush()  # a closed pipe raises here, not at exit
+    return code
 
-    try:
-        return args.func(args)
-    except QmpcError as err:
-        print(f"qmpc: error: {_one_line(err)}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("qmpc: interrupted; nothing was written", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except Terminated:
-        print("qmpc: terminated; nothing was written", file=sys.stderr)
-        return EXIT_TERMINATED
+
+def _interrupted() -> int:
+    print("qmpc: interrupted; nothing was written", file=sys.stderr)
+    return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ from pathlib import Path
 #: The layers, lowest first: (name, module prefixes). A module belongs to the first layer
 #: one of whose prefixes it equals or starts with (``prefix.``).
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("errors", ("errors",)),
+    ("errors", ("errors", "signals")),
     ("core", ("core",)),
     ("yaml", ("yaml_schema",)),
     ("robots", ("robots",)),

@@ -73,6 +73,15 @@ def test_run_writes_a_fresh_default_folder_and_never_replaces_a_run(
     line = _one_error_line(capsys)
     assert "holds an earlier run" in line and "--overwrite" in line
     assert json.loads((first / "metrics.json").read_text())["seed"] == 7
+    # --overwrite replaces only what a run writes: a file of the user's is refused, kept.
+    (first / "notes.txt").write_text("mine")
+    assert main(["run", "stand", "--out", str(first), "--overwrite", "--no-replay", "--no-plots",
+                 "--duration", "0.1"]) == 2
+    assert _one_error_line(capsys) == (
+        f"qmpc: error: --out {first} holds notes.txt, which a run does not write; move it "
+        "away first (--overwrite replaces a run's own files only)")
+    assert (first / "notes.txt").read_text() == "mine"
+    (first / "notes.txt").unlink()
     assert main(["run", "stand", "--out", str(first), "--overwrite", "--no-replay", "--no-plots",
                  "--duration", "0.1", "--seed", "9"]) == 0
     assert json.loads((first / "metrics.json").read_text())["seed"] == 9
@@ -110,6 +119,34 @@ def test_sigterm_leaves_nothing_and_exits_143(tmp_path):
             proc.communicate()
     assert proc.returncode == 143, err
     assert "terminated; nothing was written" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sigint_leaves_nothing_and_exits_130(tmp_path):
+    # Ctrl-C once the staging folder exists: in the diagram build or the simulation.
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "drake_qmpc.cli", "run", "stand", "--out", str(out),
+         "--duration", "60", "--no-replay"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob(".run.partial-*")):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the run never started"
+            time.sleep(0.05)
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("WARNING:drake")]
+    assert lines == ["qmpc: interrupted; nothing was written"], err
     assert list(tmp_path.iterdir()) == []
 
 
@@ -273,3 +310,113 @@ def test_a_command_beyond_the_limits_is_clamped_with_one_warning(tmp_path, caplo
                 in r.getMessage()]
     assert warnings == ["command: v_x beyond the robot's limits at t = 0.00 s, clamped to "
                         "v_x=1.5"]
+
+
+def _robot_copy(folder, name="mine"):
+    """models/table1.yaml and its URDF copied into ``folder`` (the robot named ``name``):
+    (the YAML, the URDF)."""
+    from drake_qmpc.robots.spec import list_robots
+
+    folder.mkdir(exist_ok=True)
+    shipped = list_robots()["table1"]
+    urdf = folder / "quadruped.urdf"
+    urdf.write_bytes((shipped.parent / "quadruped.urdf").read_bytes())
+    robot = folder / f"{name}.yaml"
+    robot.write_text(shipped.read_text().replace("name: table1", f"name: {name}"))
+    return robot, urdf
+
+
+def _bad_input(tmp_path, case: str) -> tuple[list[str], str]:
+    """The arguments of ``qmpc run`` for a bad input, and the message expected."""
+    scenario, weights = tmp_path / "s.yaml", tmp_path / "w.yaml"
+    robot, urdf = _robot_copy(tmp_path / "robot")
+    text = robot.read_text()
+    if case == "scenario_not_utf8":
+        scenario.write_bytes(b'name: s\ndescription: "caf\xe9"\n')
+        return [str(scenario)], f"{scenario}: description: not UTF-8 text (line 2, byte 25"
+    if case == "robot_not_utf8":
+        robot.write_bytes(text.replace("name: mine", "name: m\u00efne").encode("latin-1"))
+        return ["stand", "--robot", str(robot)], f"{robot}: name: not UTF-8 text (line "
+    if case == "weights_not_utf8":
+        weights.write_bytes(b"mpc:\n  backend: osq\xfe\n")
+        return ["stand", "--weights", str(weights)], f"{weights}: mpc.backend: not UTF-8 text"
+    if case == "urdf_not_utf8":
+        urdf.write_bytes(urdf.read_bytes().replace(b"</robot>", b"<!-- \xe9 --></robot>"))
+        return ["stand", "--robot", str(robot)], f"{robot}: urdf: {urdf}: not UTF-8 text (line "
+    if case == "joint_on_two_legs":
+        robot.write_text(text.replace("FR: {joints: [FR_hip_abad", "FR: {joints: [FL_hip_abad"))
+        return (["stand", "--robot", str(robot)],
+                f"{robot}: legs.FR.joints: joint 'FL_hip_abad' is named by legs.FL too")
+    if case == "duplicate_key_scenario":
+        scenario.write_text("name: s\nmpc:\n  horizon: 5\n  horizon: 6\n")
+        return [str(scenario)], f"{scenario}: mpc.horizon: duplicate key (lines 3 and 4)"
+    if case == "duplicate_key_robot":
+        robot.write_text(text.replace("foot_radius: 0.02", "foot_radius: 0.02\nfoot_radius: 0.03"))
+        return ["stand", "--robot", str(robot)], f"{robot}: foot_radius: duplicate key (lines "
+    if case == "duplicate_key_weights":
+        weights.write_text("mpc:\n  variants:\n    mit: {w_f: [1, 1, 1], w_f: [2, 2, 2]}\n")
+        return (["stand", "--weights", str(weights)],
+                f"{weights}: mpc.variants.mit.w_f: duplicate key (lines 3 and 3)")
+    if case == "weights_unknown_variant":
+        weights.write_text("mpc: {variants: {mitt: {w_f: [1.0, 1.0, 1.0]}}}\n")
+        return (["stand", "--weights", str(weights)],
+                f"{weights}: mpc.variants.mitt: unknown variant (known: proposed, convex, mit)")
+    periods = {"mpc_period_80hz": "mpc_period: 0.0125", "mpc_period_2khz": "mpc_period: 0.0005",
+               "reference_period": "reference_period: 0.0015"}
+    if case in periods:
+        scenario.write_text(f"name: s\n{periods[case]}\n")
+        field = periods[case].split(":")[0]
+        return [str(scenario)], (f"{scenario}: {field} must be a whole number of the plant's "
+                                 f"steps (plant.multibody.time_step 0.001 s), got "
+                                 f"{periods[case].split()[1]}")
+    if case == "horizon_1000":
+        scenario.write_text("name: s\nmpc: {horizon: 1000}\n")
+        return [str(scenario)], f"{scenario}: mpc.horizon must be <= 100 steps"
+    assert case == "mu_infinite"
+    scenario.write_text("name: s\nmpc: {mu: .inf}\n")
+    return [str(scenario)], f"{scenario}: mpc.mu must be finite and >= 0, got inf"
+
+
+BAD_INPUTS = ["scenario_not_utf8", "robot_not_utf8", "weights_not_utf8", "urdf_not_utf8",
+              "joint_on_two_legs", "duplicate_key_scenario", "duplicate_key_robot",
+              "duplicate_key_weights", "weights_unknown_variant", "mpc_period_80hz",
+              "mpc_period_2khz", "reference_period", "horizon_1000", "mu_infinite"]
+
+
+@pytest.mark.parametrize("case", BAD_INPUTS)
+def test_bad_input_exits_2_with_one_line_naming_the_file_and_field(tmp_path, capsys, case):
+    args, expected = _bad_input(tmp_path, case)
+    inputs = sorted(tmp_path.rglob("*"))
+    assert main(["run", *args, "--out", str(tmp_path / "out"), "--no-replay", "--no-plots"]) == 2
+    line = _one_error_line(capsys)
+    assert line.startswith(f"qmpc: error: {expected}"), line
+    assert sorted(tmp_path.rglob("*")) == inputs  # no output folder, no .partial
+
+
+def test_list_shows_the_robot_path_and_goes_on_past_a_bad_file(tmp_path, monkeypatch, capsys):
+    from drake_qmpc.robots.spec import models_dir
+
+    mine, _ = _robot_copy(tmp_path / "robots")
+    own_table1, _ = _robot_copy(tmp_path / "robots", name="table1")
+    (tmp_path / "robots" / "broken.yaml").write_bytes(b"name: broken\nurdf: x\xff.urdf\n")
+    monkeypatch.setenv("DRAKE_QMPC_ROBOT_PATH", str(tmp_path / "robots"))
+    assert main(["list"]) == 2
+    captured = capsys.readouterr()
+    lines = captured.out.split("\nrobots")[1].splitlines()[1:]
+    by_name = {ln.split()[0]: ln for ln in lines}
+    assert {"mine", "table1", "broken", "go1"} <= set(by_name)
+    assert by_name["mine"].endswith(f"[{mine}]")
+    assert by_name["table1"].endswith(f"[{own_table1}; hides {models_dir() / 'table1.yaml'}]")
+    assert "error: " in by_name["broken"] and "urdf: not UTF-8 text (line 2" in by_name["broken"]
+    assert not by_name["go1"].endswith("]")  # a shipped one: no file shown
+    assert captured.err.strip() == ("qmpc: error: 1 of the files above did not load (their "
+                                    "lines say why)")
+
+
+def test_list_into_a_closed_pipe_ends_quietly(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "drake_qmpc.cli", "list"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path,
+                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    proc.stdout.close()  # as `qmpc list | head -1` does, before qmpc writes
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141 and "Traceback" not in err and "Error" not in err, err

@@ -23,7 +23,6 @@ from drake_qmpc.run.runner import (
     ControllerRun,
     RunOutcome,
     RunScenario,
-    Terminated,
     controllers_of,
     prepare_scenario,
 )
@@ -35,7 +34,6 @@ __all__ = [
     "RunOutcome",
     "RunScenario",
     "StagedDir",
-    "Terminated",
     "controllers_of",
     "default_out_dir",
     "format_summary",

@@ -30,10 +30,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import signal
-import threading
-from collections.abc import Callable, Iterator
-from contextlib import AbstractContextManager, contextmanager, nullcontext
+from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,6 +56,7 @@ from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
 from drake_qmpc.run.replay import RecordReplay, replay_tracks
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario, overlay_scenario
+from drake_qmpc.signals import raise_if_interrupted, sigterm_raises
 from drake_qmpc.simulate import SimulateQuadruped
 
 __all__ = [
@@ -66,7 +65,6 @@ __all__ = [
     "ProgressFactory",
     "RunOutcome",
     "RunScenario",
-    "Terminated",
     "controllers_of",
     "prepare_scenario",
 ]
@@ -80,14 +78,6 @@ CONTROLLER_GROUPS = {"both": ("proposed", "convex"), "all": CONTROLLERS}
 #: A progress reporter: called with (controller, duration [s]) before a simulation, it
 #: returns a context manager that yields the callback SimulateQuadruped calls with t [s].
 ProgressFactory = Callable[[str, float], AbstractContextManager[Callable[[float], None]]]
-
-
-class Terminated(BaseException):
-    """The run received SIGTERM (raised in the main thread, as KeyboardInterrupt for Ctrl-C).
-
-    A ``BaseException``, as ``KeyboardInterrupt``, so that no ``except Exception`` swallows
-    it on its way out.
-    """
 
 
 # --------------------------------------------------------------------------------------
@@ -216,38 +206,18 @@ class RunOutcome:
     runs: dict[str, ControllerRun]
 
 
-@contextmanager
-def _sigterm_raises() -> Iterator[None]:
-    """Turn SIGTERM into :class:`Terminated` in the main thread for the duration of the block.
-
-    So that a terminated run unwinds as an interrupted one does (the staging folder is
-    removed). Elsewhere than in the main thread (where no handler can be installed) this
-    does nothing. The previous handler is restored on leaving.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        raise Terminated(f"terminated by signal {signum}")
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _simulate(
     scenario: Scenario, controller: str, *, replay: bool, progress: ProgressFactory | None,
     forces: bool = False,
 ) -> ControllerRun:
     qd = MakeQuadrupedDiagram(scenario)
+    raise_if_interrupted()  # a Ctrl-C that C++ code dropped, between the phases
     reporter = progress(controller, qd.duration) if progress is not None else nullcontext(None)
     with reporter as update:
         result = SimulateQuadruped(qd, progress=update)
         if update is not None:
             update(result.sim_time_s)
+    raise_if_interrupted()
     if scenario.has_command:
         # The command as the timeline asks it (the plots draw it beside the reference, the
         # command after its limits), at the true state's sample times.
@@ -366,7 +336,7 @@ def RunScenario(
     out_dir = default_out_dir(sc.name, controller) if fresh else Path(out)
     runs: dict[str, ControllerRun] = {}
     with (
-        _sigterm_raises(),
+        sigterm_raises(),
         StagedDir(
             out_dir, overwrite=overwrite, unique=fresh, option="output folder" if fresh else "--out"
         ) as stage,
@@ -381,6 +351,7 @@ def RunScenario(
         if not single:
             _write_together(stage.path, runs, plots=plots, replay=replay,
                             forces=forces)
+        raise_if_interrupted()
         out_dir = stage.commit()
         if fresh:
             update_latest(out_dir)

@@ -3,9 +3,7 @@
 import base64
 import dataclasses
 import json
-import os
 import re
-import signal
 import threading
 from pathlib import Path
 
@@ -16,12 +14,10 @@ from drake_qmpc.errors import ConfigError
 from drake_qmpc.run import (
     OutputDirError,
     RunScenario,
-    Terminated,
     controllers_of,
     prepare_scenario,
 )
 from drake_qmpc.run.plots import PLOT_FILES
-from drake_qmpc.run.runner import _sigterm_raises
 from drake_qmpc.scenario import load_scenario, scenarios_dir
 
 # --------------------------------------------------------------------------------------
@@ -63,28 +59,6 @@ def test_a_scenario_is_named_as_its_folder(tmp_path):
     for bad in ("", "a/b", "..", ".hidden"):
         with pytest.raises(ConfigError, match="cannot name an output folder"):
             prepare_scenario(dataclasses.replace(original, name=bad))
-
-
-def test_sigterm_raises_terminated_only_inside_the_block():
-    seen = []
-
-    def previous(signum, frame):
-        seen.append(signum)
-
-    before = signal.signal(signal.SIGTERM, previous)
-    try:
-        with pytest.raises(Terminated), _sigterm_raises():
-            assert signal.getsignal(signal.SIGTERM) is not previous
-            os.kill(os.getpid(), signal.SIGTERM)
-            for _ in range(1000):  # the handler runs between bytecodes of the main thread
-                pass
-        assert signal.getsignal(signal.SIGTERM) is previous
-        os.kill(os.getpid(), signal.SIGTERM)
-        for _ in range(1000):
-            pass
-        assert seen == [signal.SIGTERM]
-    finally:
-        signal.signal(signal.SIGTERM, before)
 
 
 def test_an_earlier_run_is_refused_before_simulating(tmp_path):

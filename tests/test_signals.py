@@ -1,0 +1,81 @@
+"""drake_qmpc.signals: SIGTERM raises Terminated inside its block only; Ctrl-C is remembered,
+and held where asked."""
+
+import os
+import signal
+
+import pytest
+
+from drake_qmpc.signals import Sigint, Terminated, sigterm_raises
+
+
+def _let_the_handler_run():
+    for _ in range(1000):  # a handler runs between bytecodes of the main thread
+        pass
+
+
+def test_sigterm_raises_terminated_only_inside_the_block():
+    seen = []
+
+    def previous(signum, frame):
+        seen.append(signum)
+
+    before = signal.signal(signal.SIGTERM, previous)
+    try:
+        with pytest.raises(Terminated), sigterm_raises():
+            assert signal.getsignal(signal.SIGTERM) is not previous
+            os.kill(os.getpid(), signal.SIGTERM)
+            _let_the_handler_run()
+        assert signal.getsignal(signal.SIGTERM) is previous
+        os.kill(os.getpid(), signal.SIGTERM)
+        _let_the_handler_run()
+        assert seen == [signal.SIGTERM]
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def test_ctrl_c_is_remembered_and_held_until_the_block_ends():
+    sigint = Sigint()
+    before = signal.getsignal(signal.SIGINT)
+    with sigint.installed():
+        assert signal.getsignal(signal.SIGINT) is sigint and not sigint.seen
+        done = []
+        with pytest.raises(KeyboardInterrupt), sigint.held():
+            os.kill(os.getpid(), signal.SIGINT)
+            _let_the_handler_run()
+            done.append("the block ran to its end")
+        assert done and sigint.seen
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            _let_the_handler_run()
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_dropped_ctrl_c_is_raised_again_between_phases():
+    from drake_qmpc.signals import raise_if_interrupted
+
+    raise_if_interrupted()  # none installed: nothing
+    sigint = Sigint()
+    with sigint.installed():
+        raise_if_interrupted()  # none came
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            _let_the_handler_run()
+        except KeyboardInterrupt:
+            pass  # as pybind11 drops one in a type conversion
+        with pytest.raises(KeyboardInterrupt):
+            raise_if_interrupted()
+    raise_if_interrupted()
+
+
+def test_extension_modules_load_with_ctrl_c_held(monkeypatch):
+    import importlib
+    import sys
+
+    sigint = Sigint()
+    monkeypatch.delitem(sys.modules, "_decimal", raising=False)
+    monkeypatch.delitem(sys.modules, "decimal", raising=False)
+    with sigint.installed():
+        module = importlib.import_module("_decimal")  # an extension module of the stdlib
+    assert type(module.__loader__).__name__ == "_HeldLoader"
+    assert module.__loader__.get_filename("_decimal") == module.__file__
