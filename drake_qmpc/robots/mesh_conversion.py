@@ -58,12 +58,11 @@ def _has_appearance(scene) -> bool:
     return False
 
 
-def convert_mesh(source: Path, rgba: tuple[float, ...] | None) -> bytes:
-    """The bytes of the Drake-readable copy of ``source``: glTF, or OBJ when ``rgba`` is None.
+def _load_scene(source: Path):
+    """``source`` as a trimesh scene in meters.
 
     Raises:
-        MeshConversionError: the file is missing, unreadable, holds no triangles, or its
-            export failed (then with its bounds).
+        MeshConversionError: the file is missing, unreadable or holds no triangles.
     """
     if not source.is_file():
         raise MeshConversionError(f"mesh file not found: {source}")
@@ -83,6 +82,28 @@ def convert_mesh(source: Path, rgba: tuple[float, ...] | None) -> bytes:
         meter = _collada_meter(source)
         if meter != 1.0:
             scene = scene.scaled(meter)
+    return scene
+
+
+def mesh_bounds(source: Path) -> np.ndarray:
+    """The (2, 3) lower and upper corners of the mesh file ``source`` in its own frame [m]
+    (the COLLADA unit applied, as :func:`convert_mesh` reads it).
+
+    Raises:
+        MeshConversionError: the file is missing, unreadable or holds no triangles, or
+            trimesh is not installed.
+    """
+    return np.asarray(_load_scene(source).bounds, dtype=float)
+
+
+def convert_mesh(source: Path, rgba: tuple[float, ...] | None) -> bytes:
+    """The bytes of the Drake-readable copy of ``source``: glTF, or OBJ when ``rgba`` is None.
+
+    Raises:
+        MeshConversionError: the file is missing, unreadable, holds no triangles, or its
+            export failed (then with its bounds).
+    """
+    scene = _load_scene(source)
     bounds = np.asarray(scene.bounds, dtype=float)
     try:
         if rgba is None:
