@@ -1,6 +1,6 @@
 """The ``qmpc`` command line.
 
-    qmpc {list, run, sweep, tune, drive, bench} ...   (qmpc SUBCOMMAND --help: its options)
+    qmpc {list, run, sweep, tune, drive, bench, robot} ...   (qmpc SUBCOMMAND --help)
     qmpc --version
 
 Expected errors (unknown scenario or robot, bad YAML or key, bad option value, unwritable output
@@ -374,6 +374,25 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_robot(p: argparse.ArgumentParser) -> None:
+    check = p.add_subparsers(dest="action", metavar="ACTION", required=True).add_parser(
+        "check", help="check a robot against its URDF and draw its stance (exit 2 on an error)")
+    check.add_argument("robot", metavar="ROBOT", help="a robot (see `qmpc list`) or a YAML")
+    check.add_argument("--out", metavar="DIR", default=None, help="the folder of stance.png "
+                       "(default: ./robot_check_ROBOT)")
+
+
+def _cmd_robot(args: argparse.Namespace) -> int:
+    from drake_qmpc.robots.check import CheckRobot
+    from drake_qmpc.robots.stance_picture import WriteStancePicture
+
+    check = CheckRobot(args.robot)
+    print(check.report())
+    out = Path(args.out or f"robot_check_{check.robot}")
+    print(f"wrote {WriteStancePicture(check, out / 'stance.png')}")
+    return EXIT_USAGE if check.errors else EXIT_OK
+
+
 def _comma_list(kind):
     """An option type: comma-separated values of ``kind`` (``""``: none); argparse names it
     ``parse`` in its messages (``invalid parse value``)."""
@@ -458,6 +477,8 @@ SUBCOMMANDS = {
     "drive": ("drive the robot live in a Meshcat page (sliders, buttons, keys, gamepad)",
               _add_drive, _cmd_drive),
     "bench": ("time the MPC update and the closed loop", _add_bench, _cmd_bench),
+    "robot": ("check a robot against its URDF (qmpc robot check ROBOT) and draw its stance",
+              _add_robot, _cmd_robot),
 }
 
 

@@ -420,3 +420,33 @@ def test_list_into_a_closed_pipe_ends_quietly(tmp_path):
     proc.stdout.close()  # as `qmpc list | head -1` does, before qmpc writes
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141 and "Traceback" not in err and "Error" not in err, err
+
+
+def test_robot_check_of_table1_prints_its_checks_and_draws_its_stance(tmp_path, capsys,
+                                                                       monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["robot", "check", "table1"]) == 0
+    out = capsys.readouterr().out
+    assert "  OK       stance.hip_to_foot: the feet 0.280 m from the hips" in out
+    assert "ERROR" not in out and "WARNING" not in out and "0 errors, 0 warnings" in out
+    assert "  mass                             13.16 kg" in out
+    assert (tmp_path / "robot_check_table1" / "stance.png").is_file()
+
+
+@pytest.mark.parametrize("yaml, urdf, field", [
+    ([("stance: {hip_to_foot: 0.28}", "stance: {hip_to_foot: 0.75}")], [], "stance.hip_to_foot"),
+    ([], [('lower="-2.7" upper="-0.5"', 'lower="0.5" upper="2.7"')], "legs.FL.knee"),
+    ([], [('effort="33.5"', 'effort="3.0"')], "actuators.effort_limits"),
+], ids=["unreachable stance", "knees against their limits", "too weak to stand"])
+def test_a_bad_robot_exits_2_from_robot_check_and_from_run(tmp_path, capsys, yaml, urdf,
+                                                            field):
+    from tests.table1 import Table1Copy
+
+    robot = Table1Copy(tmp_path, yaml=yaml, urdf=urdf)
+    assert main(["robot", "check", str(robot), "--out", str(tmp_path / "check")]) == 2
+    out = capsys.readouterr().out
+    assert f"  ERROR    {field}: " in out and (tmp_path / "check" / "stance.png").is_file()
+    run_out = tmp_path / "run"
+    assert main(["run", "stand", "--robot", str(robot), "--out", str(run_out)]) == 2
+    assert f"qmpc: error: mine.yaml: robot check: {field}: " in _one_error_line(capsys)
+    assert not run_out.exists()
