@@ -42,7 +42,9 @@ from drake_qmpc.core.command import timeline_at
 from drake_qmpc.core.estimation import ESTIMATOR_KINDS
 from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
+from drake_qmpc.robots.check import CheckRobot
 from drake_qmpc.robots.loading import AddQuadruped
+from drake_qmpc.robots.spec import load_robot_spec
 from drake_qmpc.run.artifacts import (
     StagedDir,
     check_latest,
@@ -140,7 +142,8 @@ def prepare_scenario(
 
     Raises:
         ConfigError: unknown scenario, bad file or key, bad duration or seed, a name that
-            cannot name a folder.
+            cannot name a folder, a robot that fails a check of
+            :func:`~drake_qmpc.robots.check.CheckRobot` (its warnings are logged once).
     """
     if duration is not None and not (math.isfinite(duration) and duration > 0.0):
         raise ConfigError(f"--duration must be a positive number of seconds, got {duration}")
@@ -177,8 +180,11 @@ def prepare_scenario(
     sc.validate()
     if not sc.has_command:
         sc.make_reference()  # fail now, not after the output folder exists
-    # The robot loads (its files are installed; the YAML's joints and frames are in them).
-    AddQuadruped(DiagramBuilder(), sc.robot, sc.plant)
+    # The robot loads (its files are installed; the YAML's joints and frames are in them),
+    # and passes the robot checks: a bad robot fails now with the reason, not with a fall.
+    spec = load_robot_spec(sc.robot)
+    CheckRobot(spec, AddQuadruped(DiagramBuilder(), spec, sc.plant), meshes=False
+               ).raise_errors()
     return sc
 
 
