@@ -48,6 +48,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_qmpc.core.leg_kinematics import (
     LEG_NAMES,
 )
+from drake_qmpc.core.robot_scaling import derived_defaults
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.check_geometry import (
     base_contact_boxes,
@@ -56,8 +57,14 @@ from drake_qmpc.robots.check_geometry import (
     stance_frames,
 )
 from drake_qmpc.robots.check_stance import check_knees, check_stance
-from drake_qmpc.robots.loading import AddedQuadruped, AddQuadruped, SetStandingState
+from drake_qmpc.robots.loading import (
+    AddedQuadruped,
+    AddQuadruped,
+    SetStandingState,
+    WithUrdfGeometry,
+)
 from drake_qmpc.robots.spec import RobotSpec, load_robot_spec, resolve_urdf
+from drake_qmpc.yaml_schema import merged
 
 __all__ = [
     "EFFORT_MARGIN",
@@ -107,6 +114,9 @@ class RobotCheck:
     findings: list[Finding] = field(default_factory=list)
     # The model's numbers: (what, value with its unit) rows.
     table: list[tuple[str, str]] = field(default_factory=list)
+    # The scenario defaults a run of the robot gets: (field, value, where it comes from:
+    # "derived" from the robot, or "robot YAML") rows.
+    defaults: list[tuple[str, str, str]] = field(default_factory=list)
     # The stance, in the base frame [m]: per leg (FL, FR, RL, RR) the names and positions
     # of its ab/ad, hip and knee joints and its foot center.
     legs: dict[str, list[tuple[str, tuple[float, float, float]]]] = field(default_factory=dict)
@@ -120,6 +130,8 @@ class RobotCheck:
         """The findings, one line each, and the model's table, as ``qmpc robot check``
         prints them."""
         width = max((len(what) for what, _ in self.table), default=0)
+        wide = max((len(what) for what, _, _ in self.defaults), default=0)
+        wider = max((len(value) for _, value, _ in self.defaults), default=0)
         errors, warnings = len(self.errors), len(self.warnings)
         count = f"{errors} error{'s' * (errors != 1)}, {warnings} warning{'s' * (warnings != 1)}"
         return "\n".join([
@@ -127,6 +139,9 @@ class RobotCheck:
             *(f"  {finding}" for finding in self.findings),
             "", "the model:",
             *(f"  {what.ljust(width)}  {value}" for what, value in self.table),
+            "", _DEFAULTS_TITLE,
+            *(f"  {what.ljust(wide)}  {value.ljust(wider)}  {source}"
+              for what, value, source in self.defaults),
             "", count])
 
     @property
@@ -175,6 +190,7 @@ def CheckRobot(robot: RobotSpec | str | os.PathLike, added: AddedQuadruped | Non
     spec = robot if isinstance(robot, RobotSpec) else load_robot_spec(robot)
     if added is None:
         added = AddQuadruped(DiagramBuilder(), spec)
+    spec = WithUrdfGeometry(spec)  # (foot_radius, base_box as the plant has them)
     plant, model = added.plant, added.model
     context = plant.CreateDefaultContext()
     SetStandingState(plant, context, model)
@@ -193,6 +209,7 @@ def CheckRobot(robot: RobotSpec | str | os.PathLike, added: AddedQuadruped | Non
     result.findings += [Finding(*f) for f in check_base_box(spec, added, urdf, boxes,
                                                             meshes=meshes)]
     result.table = _model_table(model, spec)
+    _check_defaults(result, spec, model)
     return result
 
 
@@ -373,6 +390,67 @@ def _model_table(model, spec: RobotSpec) -> list[tuple[str, str]]:
                                f"{_fmt(np.linalg.eigvalsh(model.composite_inertia), '.3f')} "
                                "kg m^2")),
     ]
+
+
+def _flat(tree: dict, prefix: str = "") -> dict[str, object]:
+    """A nested mapping's leaves by dotted path."""
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _text(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_text(v) for v in value) + "]"
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+_DEFAULTS_TITLE = ("the defaults a run gets (derived from the robot, the robot YAML's "
+                   "defaults over them; a scenario file's over both):")
+#: A reference's base height this far from the stance's is a warning [m].
+BASE_HEIGHT_TOLERANCE = 0.02
+
+
+def _check_defaults(result: RobotCheck, spec: RobotSpec, model) -> None:
+    """6: the scenario defaults the robot gets (:func:`~drake_qmpc.core.robot_scaling.
+    derived_defaults`, its YAML's ``defaults`` over them), and the references' base height
+    against the stance's, and inside the command's height range."""
+    try:
+        derived = derived_defaults(model)
+    except ValueError as err:
+        result.findings.append(Finding(ERROR, "stance", f"no defaults derive from it: {err}"))
+        return
+    given, derived_flat = _flat(spec.defaults or {}), _flat(derived)
+    gets = _flat(merged(derived, spec.defaults or {}))
+    for path, value in gets.items():
+        source = "derived"
+        if path in given:
+            source = "robot YAML" + (f" (derived: {_text(derived_flat[path])})"
+                                     if path in derived_flat and derived_flat[path] != value
+                                     else "")
+        result.defaults.append((path, _text(value), source))
+    h, found = model.nominal_base_height, []
+    lo, hi = gets.get("command_limits.height_min"), gets.get("command_limits.height_max")
+    for path, value in gets.items():
+        if not path.endswith(".base_height") or not isinstance(value, (int, float)):
+            continue
+        if abs(value - h) > BASE_HEIGHT_TOLERANCE:
+            found.append(Finding(WARNING, f"defaults.{path}", (
+                f"{value:.3f} m, but the stance puts the base at {h:.3f} m: the references "
+                f"hold it {abs(value - h):.3f} m {'lower' if value < h else 'higher'}")))
+    if lo is not None and hi is not None and not lo <= h <= hi:
+        found.append(Finding(WARNING, "defaults.command_limits", (
+            f"the command's height range [{lo:.3f}, {hi:.3f}] m leaves out the stance height "
+            f"{h:.3f} m: a commanded run moves the base to it")))
+    if not found:
+        found.append(Finding(OK, "defaults", (
+            f"the references' base height is the stance's ({h:.3f} m), inside the command's "
+            f"height range [{lo:.3f}, {hi:.3f}] m")))
+    result.findings += found
 
 
 def _rows(values) -> list[tuple[float, ...]]:

@@ -24,7 +24,7 @@ def test_table1_is_clean():
     assert check.errors == [] and check.warnings == []
     ok = levels(check, OK)
     assert {"legs.*.knee", "stance.hip_to_foot", "urdf", "actuators.effort_limits",
-            "legs.*.foot_frame"} <= set(ok)
+            "legs.*.foot_frame", "defaults"} <= set(ok)
     assert "64% of the legs' reach 0.440 m" in ok["stance.hip_to_foot"]
     assert "6.1x margin" in ok["actuators.effort_limits"]
     table = dict(check.table)
@@ -128,15 +128,30 @@ def test_raise_errors_names_the_fields_and_logs_each_warning_once(tmp_path, capl
                                         "stance: {hip_to_foot: 0.42}")])
     with caplog.at_level(logging.WARNING, logger="drake_qmpc"):
         CheckRobot(robot).raise_errors()
-    assert [r.getMessage() for r in caplog.records] == [(
-        "mine.yaml: robot check: stance.hip_to_foot: FL FR RL RR: the leg nearly straight: "
-        "0.420 m is 95% of its reach 0.440 m (the knee near its singularity cannot push the "
-        "base up)")]
+    assert [r.getMessage() for r in caplog.records] == [
+        ("mine.yaml: robot check: stance.hip_to_foot: FL FR RL RR: the leg nearly straight: "
+         "0.420 m is 95% of its reach 0.440 m (the knee near its singularity cannot push the "
+         "base up)"),
+        ("mine.yaml: robot check: defaults.references.all.base_height: 0.300 m, but the "
+         "stance puts the base at 0.440 m: the references hold it 0.140 m lower")]
     robot = Table1Copy(tmp_path, yaml=[("stance: {hip_to_foot: 0.28}",
                                         "stance: {hip_to_foot: 0.75}")])
     with pytest.raises(ConfigError, match=r"mine.yaml: robot check: stance.hip_to_foot: FL FR "
                        r"RL RR: the foot 0.750 m .*beyond the leg's reach.*see qmpc robot check"):
         CheckRobot(robot).raise_errors()
+
+
+def test_the_defaults_a_run_gets_and_their_base_height(tmp_path):
+    rows = {what: (value, source) for what, value, source in
+            CheckRobot(MODELS / "table1.yaml").defaults}
+    assert rows["references.all.base_height"] == ("0.3", "robot YAML")
+    assert rows["command_limits.height_max"] == ("0.34", "derived")
+    assert rows["mpc.f_max"] == ("160", "robot YAML (derived: 150)")
+    # A robot YAML whose references stand lower than its stance: a warning naming the field.
+    robot = Table1Copy(tmp_path, yaml=[("all: {base_height: 0.30}", "all: {base_height: 0.25}")])
+    assert levels(CheckRobot(robot), WARNING) == {"defaults.references.all.base_height": (
+        "0.250 m, but the stance puts the base at 0.300 m: the references hold it 0.050 m "
+        "lower")}
 
 
 def test_the_picture_is_a_png(tmp_path):
@@ -149,3 +164,16 @@ def test_the_picture_is_a_png(tmp_path):
 def test_every_shipped_robot_passes(path):
     check = CheckRobot(path)
     assert check.errors == [], [str(f) for f in check.errors]
+
+
+def test_the_robot_that_is_not_shipped(make_robot):
+    """scripts/make_robot.py's robot (an X of knees, hips below the body): clean, and wrong
+    in the ways its options make it."""
+    check = CheckRobot(make_robot())
+    assert check.errors == [] and check.warnings == []
+    assert "FL backward, FR backward, RL forward, RR forward" in levels(check, OK)["legs.*.knee"]
+    errors = levels(CheckRobot(make_robot("--wrong-knee-limits", name="knees")), ERROR)
+    assert sorted(errors) == ["legs.FL.knee", "legs.FR.knee", "legs.RL.knee", "legs.RR.knee"]
+    assert "(set legs.RL.knee: backward)" in errors["legs.RL.knee"]
+    errors = levels(CheckRobot(make_robot("--effort", "10", name="weak")), ERROR)
+    assert errors["actuators.effort_limits"].startswith("too weak to stand")
