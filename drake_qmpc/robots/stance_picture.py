@@ -92,8 +92,8 @@ def _draw_view(ax, check, h: int, v: int, named: tuple[str, ...], ground: float 
         if leg in named:
             _name_frames(ax, frames, h, v, color)
         elif not named:
-            name, xyz = frames[-1]
-            ax.annotate(f"{leg}: {name}", (xyz[h], xyz[v]), xytext=(0, -14),
+            name, xyz = frames[-1]  # outward, clear of the foot's circle
+            ax.annotate(f"{leg}: {name}", (xyz[h], xyz[v]), xytext=(0, 12 if xyz[v] > 0 else -20),
                         textcoords="offset points", fontsize=8, color=color, ha="center")
     points = np.array(points)
     span = np.ptp(points, axis=0)
