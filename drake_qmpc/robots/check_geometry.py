@@ -267,11 +267,11 @@ def _urdf_base_bounds(spec: RobotSpec, added: AddedQuadruped, context, urdf: ET.
     base's links, and what it is; None when it gives none that can be measured."""
     plant = added.plant
     base = plant.GetBodyByName(spec.base_body)
-    links, best = _urdf_links(urdf), None
+    links, best, urdf_path = _urdf_links(urdf), None, resolve_urdf(spec)
     for body in plant.GetBodiesWeldedTo(base):
         X_BL = body.body_frame().CalcPose(context, base.body_frame())
         for geometry, xyz, rpy in _collisions(links.get(body.name())):
-            bounds = _urdf_geometry_bounds(geometry, resolve_urdf(spec), meshes)
+            bounds = _urdf_geometry_bounds(geometry, urdf_path, meshes)
             if bounds is None:
                 continue
             center, half = bounds.mean(axis=0), (bounds[1] - bounds[0]) / 2

@@ -44,8 +44,8 @@ _ROLES = ("ab/ad", "hip", "knee")
 _KNEE_WORDS = {KNEE_BACKWARD: "backward", -KNEE_BACKWARD: "forward"}
 
 
-def _bend(geom, i: int, q_knee: float) -> float:
-    """Leg i's angle from the thigh to the shank about +y at knee angle q_knee [rad] (its
+def _bend(geom, i: int, q_knee):
+    """Leg i's angle from the thigh to the shank about +y at knee angle(s) q_knee [rad] (its
     sign is the knee direction, as the IK takes it)."""
     (dkx, _, dkz), (dfx, _, dfz) = geom.knee_offsets[i], geom.foot_offsets[i]
     return geom.axis_signs[i][2] * q_knee - (math.atan2(dkx, dkz) - math.atan2(dfx, dfz))
@@ -53,8 +53,8 @@ def _bend(geom, i: int, q_knee: float) -> float:
 
 def _knee_sides(geom, i: int, lo: float, hi: float) -> set[int]:
     """The knee directions (+-1) that leg i's knee limits [lo, hi] allow."""
-    bends = [_bend(geom, i, q) for q in np.linspace(lo, hi, 721)]
-    return {int(np.sign(s)) for s in np.sin(bends) if abs(s) > 1e-3}
+    sines = np.sin(_bend(geom, i, np.linspace(lo, hi, 721)))
+    return {int(np.sign(s)) for s in sines[np.abs(sines) > 1e-3]}
 
 
 def check_knees(spec: RobotSpec, model) -> tuple[Found, set[str]]:
@@ -100,7 +100,7 @@ def _reach(geom, i: int) -> tuple[float, float, float, float]:
     lk, lf = math.hypot(dkx, dkz), math.hypot(dfx, dfz)
     kd = geom.knee_directions[i]
     q = np.linspace(geom.q_lower[i][2], geom.q_upper[i][2], 2001)
-    bend = np.array([_bend(geom, i, a) for a in q])
+    bend = _bend(geom, i, q)
     side = np.sin(bend) * kd >= -1e-9
     d = np.sqrt(np.maximum(lk * lk + lf * lf + 2.0 * lk * lf * np.cos(bend[side]), 0.0))
     if d.size == 0:
