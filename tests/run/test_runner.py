@@ -4,7 +4,8 @@ import base64
 import dataclasses
 import json
 import re
-import threading
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -191,25 +192,19 @@ def test_a_fall_of_a_scenario_changed_in_python_is_a_result(tmp_path):
 
 
 def test_two_runs_to_one_folder_one_wins(tmp_path):
+    # Two processes, as two users' `qmpc run`s would be (two simulations in threads of one
+    # process can deadlock in pydrake's Python systems: that is not a user's case).
     out = tmp_path / "same"
-    barrier = threading.Barrier(2)
-    outcomes, errors = [], []
-
-    def run(seed):
-        barrier.wait()
-        try:
-            outcomes.append(RunScenario("stand", out=out, duration=0.1, replay=False,
-                                        plots=False, seed=seed))
-        except OutputDirError as err:
-            errors.append(str(err))
-
-    threads = [threading.Thread(target=run, args=(seed,)) for seed in (1, 2)]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
-    assert len(outcomes) == 1 and len(errors) == 1, (outcomes, errors)
-    assert "another run" in errors[0] or "earlier run" in errors[0]
-    winner = outcomes[0].runs["proposed"].metrics["seed"]
+    command = [sys.executable, "-c", "import sys; from drake_qmpc.cli import main; "
+               "sys.exit(main())", "run", "stand", "--duration", "0.1", "--no-replay",
+               "--no-plots", "--out", str(out), "--seed"]
+    procs = [subprocess.Popen([*command, str(seed)], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for seed in (1, 2)]
+    results = [(p.wait(timeout=120), *p.communicate()) for p in procs]
+    codes = sorted(code for code, _, _ in results)
+    assert codes == [0, 2], results
+    loser = next(err for code, _, err in results if code == 2)
+    assert "another run" in loser or "earlier run" in loser, loser
+    winner = next(seed for seed, (code, _, _) in zip((1, 2), results) if code == 0)
     assert json.loads((out / "metrics.json").read_text())["seed"] == winner
     assert sorted(p.name for p in tmp_path.iterdir()) == ["same"]
