@@ -95,8 +95,13 @@ def test_version_prints_the_package_version(capsys):
     assert capsys.readouterr().out.strip() == f"qmpc {version('drake_qmpc')}"
 
 
-def test_sigterm_leaves_nothing_and_exits_143(tmp_path):
-    # A long run, terminated once its staging folder exists (the handler is in place then).
+@pytest.mark.parametrize("signum, code, line", [
+    (signal.SIGTERM, 143, "qmpc: terminated; nothing was written"),
+    (signal.SIGINT, 130, "qmpc: interrupted; nothing was written"),  # Ctrl-C
+])
+def test_a_signal_leaves_nothing_and_exits_with_its_code(tmp_path, signum, code, line):
+    # A long run, signalled once its staging folder exists (the handler is in place then):
+    # in the diagram build or the simulation.
     out = tmp_path / "run"
     proc = subprocess.Popen(
         [sys.executable, "-m", "drake_qmpc.cli", "run", "stand", "--out", str(out),
@@ -111,42 +116,15 @@ def test_sigterm_leaves_nothing_and_exits_143(tmp_path):
             assert time.monotonic() < deadline, "the run never started"
             time.sleep(0.05)
         time.sleep(0.5)  # into the diagram build or the simulation
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(signum)
         _, err = proc.communicate(timeout=180)  # generous: CI machines may be loaded
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 143, err
-    assert "terminated; nothing was written" in err and "Traceback" not in err
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_sigint_leaves_nothing_and_exits_130(tmp_path):
-    # Ctrl-C once the staging folder exists: in the diagram build or the simulation.
-    out = tmp_path / "run"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "drake_qmpc.cli", "run", "stand", "--out", str(out),
-         "--duration", "60", "--no-replay"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
-        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
-    )
-    try:
-        deadline = time.monotonic() + 120
-        while not list(tmp_path.glob(".run.partial-*")):
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, "the run never started"
-            time.sleep(0.05)
-        time.sleep(0.5)
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=180)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 130, err
+    assert proc.returncode == code, err
     lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("WARNING:drake")]
-    assert lines == ["qmpc: interrupted; nothing was written"], err
+    assert lines == [line], err
     assert list(tmp_path.iterdir()) == []
 
 
