@@ -9,8 +9,9 @@ import pytest
 from drake_qmpc.core.layout import STATE
 from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
-from drake_qmpc.robots.loading import LoadQuadrupedModel, WithUrdfGeometry
+from drake_qmpc.robots.loading import LoadQuadrupedModel
 from drake_qmpc.robots.spec import load_robot_spec
+from drake_qmpc.robots.urdf import WithUrdfGeometry
 from drake_qmpc.scenario import load_scenario
 from drake_qmpc.simulate import SimulateQuadruped
 

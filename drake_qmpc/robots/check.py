@@ -57,13 +57,9 @@ from drake_qmpc.robots.check_geometry import (
     stance_frames,
 )
 from drake_qmpc.robots.check_stance import check_knees, check_stance
-from drake_qmpc.robots.loading import (
-    AddedQuadruped,
-    AddQuadruped,
-    SetStandingState,
-    WithUrdfGeometry,
-)
+from drake_qmpc.robots.loading import AddedQuadruped, AddQuadruped, SetStandingState
 from drake_qmpc.robots.spec import RobotSpec, load_robot_spec, resolve_urdf
+from drake_qmpc.robots.urdf import WithUrdfGeometry
 from drake_qmpc.yaml_schema import merged
 
 __all__ = [

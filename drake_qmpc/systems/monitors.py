@@ -15,7 +15,6 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from drake_qmpc.core.fall import FALL_REASONS, FallCriteria, describe_fall, fall_reason
 from drake_qmpc.core.model import QuadrupedModel
 
-
 #: A leg joint this close to a position limit at a fall is named in its reason [rad].
 JOINT_LIMIT_MARGIN = 0.02
 
