@@ -37,6 +37,7 @@ from typing import Self
 from pydrake.common.yaml import yaml_dump_typed
 
 from drake_qmpc.errors import QmpcError
+from drake_qmpc.run.plot_files import ESTIMATION_PLOT, PLOT_FILES
 from drake_qmpc.scenario import CONTROLLERS, Scenario
 
 __all__ = [
@@ -288,11 +289,6 @@ class StagedDir:
 def run_files() -> frozenset[str]:
     """The files a run writes into its folder (and, with several controllers, into each
     of :data:`RUN_SUBFOLDERS`): ``overwrite`` replaces a folder that holds nothing else."""
-    # Imported here: the plots' names come with matplotlib (about 2 s to import), which a
-    # run that replaces no folder does not pay.
-    from drake_qmpc.run.plots import PLOT_FILES
-    from drake_qmpc.run.plots.estimation import ESTIMATION_PLOT
-
     return frozenset({*RUN_MARKERS, "log.npz", "scenario.yaml", "replay.html", ESTIMATION_PLOT,
                       *PLOT_FILES.values()})
 

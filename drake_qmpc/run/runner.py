@@ -56,6 +56,7 @@ from drake_qmpc.run.artifacts import (
 )
 from drake_qmpc.run.logs import write_log
 from drake_qmpc.run.metrics import run_metrics
+from drake_qmpc.run.plot_files import ESTIMATION_PLOT
 from drake_qmpc.run.replay import RecordReplay, replay_tracks
 from drake_qmpc.scenario import CONTROLLERS, Scenario, load_scenario, overlay_scenario
 from drake_qmpc.signals import raise_if_interrupted, sigterm_raises
@@ -250,7 +251,7 @@ def _write_plots(folder: Path, runs: dict[str, ControllerRun], *, estimation: bo
     # Imported here: matplotlib's import is about 2 s of a short run's start-up, which a run
     # without plots (qmpc run --no-plots, the studies) does not pay.
     from drake_qmpc.run.plots import write_plots
-    from drake_qmpc.run.plots.estimation import ESTIMATION_PLOT, plot_estimation
+    from drake_qmpc.run.plots.estimation import plot_estimation
     from drake_qmpc.run.plots.forces import ForceBounds
 
     first = next(iter(runs.values()))

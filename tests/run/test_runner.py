@@ -18,7 +18,7 @@ from drake_qmpc.run import (
     controllers_of,
     prepare_scenario,
 )
-from drake_qmpc.run.plots import PLOT_FILES
+from drake_qmpc.run.plot_files import PLOT_FILES
 from drake_qmpc.scenario import load_scenario, scenarios_dir
 
 # --------------------------------------------------------------------------------------

@@ -30,6 +30,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from drake_qmpc.run.logs import Logs
+from drake_qmpc.run.plot_files import PLOT_FILES
 from drake_qmpc.run.plots.common import PushWindows, pushes_to_draw
 from drake_qmpc.run.plots.forces import ForceBounds, plot_contact_forces
 from drake_qmpc.run.plots.gait import plot_gait
@@ -44,20 +45,8 @@ from drake_qmpc.run.plots.tracking import (
 )
 from drake_qmpc.run.plots.velocity import plot_velocity
 
-__all__ = ["PLOT_FILES", "write_plots"]
+__all__ = ["write_plots"]
 
-#: File written by each plot of :func:`write_plots`.
-PLOT_FILES = {
-    "x_y_yaw": "x_y_yaw.png",
-    "position": "position.png",
-    "attitude": "attitude.png",
-    "xy_plane": "xy_plane.png",
-    "solve_times": "solve_times.png",
-    "contact_forces": "contact_forces.png",
-    "gait": "gait.png",
-    "velocity": "velocity.png",
-    "tracking_error": "tracking_error.png",
-}
 
 
 def write_plots(

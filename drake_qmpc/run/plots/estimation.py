@@ -19,10 +19,8 @@ from drake_qmpc.core.so3 import wrap_angle
 from drake_qmpc.run.logs import Logs, body_pose, select_columns
 from drake_qmpc.run.metrics import ESTIMATED_COORDINATES
 
-__all__ = ["ESTIMATION_PLOT", "plot_estimation"]
+__all__ = ["plot_estimation"]
 
-#: File name of the plot in a run's folder.
-ESTIMATION_PLOT = "estimation.png"
 
 
 def plot_estimation(logs: Logs, path: Path, *, title: str = "") -> Path | None:

@@ -1,6 +1,7 @@
 """The estimate-vs-truth plot: written when both are logged, skipped otherwise."""
 
-from drake_qmpc.run.plots.estimation import ESTIMATION_PLOT, plot_estimation
+from drake_qmpc.run.plot_files import ESTIMATION_PLOT
+from drake_qmpc.run.plots.estimation import plot_estimation
 from tests.run.conftest import make_synthetic_logs
 
 

@@ -1,6 +1,7 @@
 """Every plot of a run written."""
 
-from drake_qmpc.run.plots import PLOT_FILES, write_plots
+from drake_qmpc.run.plot_files import PLOT_FILES
+from drake_qmpc.run.plots import write_plots
 from drake_qmpc.run.plots.forces import ForceBounds
 from tests.run.conftest import make_synthetic_logs
 from tests.run.plots.conftest import with_contacts
