@@ -14,7 +14,8 @@ The artefacts of a run in its output folder ``DIR``:
   forces at the feet.
 
 With ``controller="both"`` the folder holds ``proposed/`` and ``convex/`` (each as above, with
-its own ``replay.html``), the plots of both controllers on the same axes, ``summary.json``
+its own ``replay.html`` and ``estimation.png``, but not the tracking plots: those are drawn
+once), the plots of both controllers on the same axes, ``summary.json``
 (both metrics) and a ``replay.html`` that shows both robots side by side in one scene;
 ``controller="all"`` does the same for ``proposed/``, ``convex/`` and ``mit/``.
 
@@ -244,10 +245,11 @@ def _simulate(
     return run
 
 
-def _write_plots(folder: Path, runs: dict[str, ControllerRun], *, estimation: bool) -> None:
-    """The plots of ``runs`` on the same axes (and, with ``estimation``, the estimate
-    against the truth of the one run), with the scenario's push windows, force bounds and
-    falls drawn in."""
+def _write_plots(folder: Path, runs: dict[str, ControllerRun], *, tracking: bool,
+                 estimation: bool) -> None:
+    """With ``tracking``, the plots of ``runs`` on the same axes, with the scenario's push
+    windows, force bounds and falls drawn in; with ``estimation``, the estimate against the
+    truth of the (one) run."""
     # Imported here: matplotlib's import is about 2 s of a short run's start-up, which a run
     # without plots (qmpc run --no-plots, the studies) does not pay.
     from drake_qmpc.run.plots import write_plots
@@ -255,25 +257,30 @@ def _write_plots(folder: Path, runs: dict[str, ControllerRun], *, estimation: bo
     from drake_qmpc.run.plots.forces import ForceBounds
 
     first = next(iter(runs.values()))
-    write_plots({c: r.result.logs for c, r in runs.items()}, folder,
-                scenario=first.scenario.name,
-                pushes=[(p.start, p.start + p.duration) for p in first.scenario.pushes],
-                bounds={c: ForceBounds(r.scenario.mpc.f_min, r.scenario.mpc.f_max,
-                                       r.scenario.mpc.mu) for c, r in runs.items()},
-                fall_times={c: r.result.fall_time_s for c, r in runs.items()})
+    if tracking:
+        write_plots({c: r.result.logs for c, r in runs.items()}, folder,
+                    scenario=first.scenario.name,
+                    pushes=[(p.start, p.start + p.duration) for p in first.scenario.pushes],
+                    bounds={c: ForceBounds(r.scenario.mpc.f_min, r.scenario.mpc.f_max,
+                                           r.scenario.mpc.mu) for c, r in runs.items()},
+                    fall_times={c: r.result.fall_time_s for c, r in runs.items()})
     if estimation:
         plot_estimation(first.result.logs, folder / ESTIMATION_PLOT,
                         title=f"{first.scenario.name}: {first.controller}, "
                               f"estimator {first.scenario.estimator.kind}")
 
 
-def _write_controller(folder: Path, run: ControllerRun, *, plots: bool = True) -> None:
+def _write_controller(folder: Path, run: ControllerRun, *, plots: bool = True,
+                      tracking_plots: bool = True) -> None:
+    """One controller's artefacts; its estimation plot with ``plots``, and its tracking plots
+    too with ``tracking_plots`` (off beside other controllers: theirs are drawn together,
+    on the same axes, one folder up)."""
     folder.mkdir(exist_ok=True)
     write_json(folder / "metrics.json", run.metrics)
     write_log(folder / "log.npz", run.result.logs, run.result.log_layouts)
     write_scenario(folder / "scenario.yaml", run.scenario)
     if plots:
-        _write_plots(folder, {run.controller: run}, estimation=True)
+        _write_plots(folder, {run.controller: run}, tracking=tracking_plots, estimation=True)
     if run.replay_html is not None:
         write_replay(folder / "replay.html", run.replay_html)
 
@@ -283,7 +290,7 @@ def _write_together(folder: Path, runs: dict[str, ControllerRun], *, plots: bool
     """The artefacts of several controllers together: their plots on the same axes,
     ``summary.json`` and one replay with the robots side by side."""
     if plots:
-        _write_plots(folder, runs, estimation=False)
+        _write_plots(folder, runs, tracking=True, estimation=False)
     write_json(folder / "summary.json", {c: r.metrics for c, r in runs.items()})
     if replay:  # both robots in one scene, side by side
         write_replay(folder / "replay.html", RecordReplay(replay_tracks(runs), forces=forces))
@@ -354,7 +361,8 @@ def RunScenario(
         for c in controllers:
             runs[c] = _simulate(sc.with_controller(c), c, replay=replay, progress=progress,
                                 forces=forces)
-            _write_controller(stage.path if single else stage.path / c, runs[c], plots=plots)
+            _write_controller(stage.path if single else stage.path / c, runs[c], plots=plots,
+                              tracking_plots=single)
         if not single:
             _write_together(stage.path, runs, plots=plots, replay=replay,
                             forces=forces)

@@ -18,7 +18,7 @@ from drake_qmpc.run import (
     controllers_of,
     prepare_scenario,
 )
-from drake_qmpc.run.plot_files import PLOT_FILES
+from drake_qmpc.run.plot_files import ESTIMATION_PLOT, PLOT_FILES
 from drake_qmpc.scenario import load_scenario, scenarios_dir
 
 # --------------------------------------------------------------------------------------
@@ -85,7 +85,8 @@ def _embedded_commands(html: str) -> list[bytes]:
     return [base64.b64decode(p) for p in payloads]
 
 
-def _check_common_artefacts(folder: Path, controller: str, duration: float) -> dict:
+def _check_common_artefacts(folder: Path, controller: str, duration: float, *,
+                            tracking_plots: bool = True) -> dict:
     metrics = json.loads((folder / "metrics.json").read_text())
     assert metrics["controller"] == controller and metrics["fell"] is False
     assert metrics["sim_time_s"] == pytest.approx(duration)
@@ -108,7 +109,10 @@ def _check_common_artefacts(folder: Path, controller: str, duration: float) -> d
             x = log[f"{name}_x"]
             assert x.shape == (log[f"{name}_t"].size, len(columns[name]))
     for key in ("x_y_yaw", "position", "attitude", "solve_times", "contact_forces"):
-        assert (folder / PLOT_FILES[key]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (folder / PLOT_FILES[key]).is_file() == tracking_plots
+        if tracking_plots:
+            assert (folder / PLOT_FILES[key]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (folder / ESTIMATION_PLOT).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rerun = load_scenario(folder / "scenario.yaml")  # the scenario as run, reloadable
     assert rerun.mpc.variant == controller and rerun.duration == pytest.approx(duration)
     assert rerun.name == metrics["scenario"]
@@ -160,7 +164,8 @@ def test_run_both_controllers_layout_replacing_an_earlier_run(tmp_path):
     assert not (out / PLOT_FILES["xy_plane"]).exists()  # replaced, not merged
     assert list(outcome.runs) == ["proposed", "convex"]
     for c in ("proposed", "convex"):
-        _check_common_artefacts(out / c, c, 0.3)
+        # Each its estimation plot; the tracking plots once, both on the same axes, above.
+        _check_common_artefacts(out / c, c, 0.3, tracking_plots=False)
         assert any(b"set_animation" in cmd
                    for cmd in _embedded_commands((out / c / "replay.html").read_text()))
     # The top replay shows both robots in one scene, side by side (one recording).
