@@ -53,12 +53,13 @@ def test_a_sweep_config_file_is_checked_as_a_scenario_is(tmp_path):
             load_sweep_config(path)
 
 
-def test_the_robot_is_part_of_every_spec_and_its_id():
+def test_the_robot_is_part_of_every_spec_and_its_id(make_robot):
     table1 = make_specs(tiny_config())
-    go1 = make_specs(dataclasses.replace(tiny_config(), robot="go1"))
-    assert {s["robot"] for s in table1} == {"table1"} and {s["robot"] for s in go1} == {"go1"}
-    assert not {s["run_id"] for s in table1} & {s["run_id"] for s in go1}
-    assert [dict(s, robot="table1", run_id="") for s in go1] == \
+    other = str(make_robot())  # a robot by path (no extra needed)
+    others = make_specs(dataclasses.replace(tiny_config(), robot=other))
+    assert {s["robot"] for s in table1} == {"table1"} and {s["robot"] for s in others} == {other}
+    assert not {s["run_id"] for s in table1} & {s["run_id"] for s in others}
+    assert [dict(s, robot="table1", run_id="") for s in others] == \
         [dict(s, run_id="") for s in table1]
     with pytest.raises(ConfigError, match=r"sweep\.robot: unknown robot 'go7'; known: "):
         make_specs(SweepConfig(robot="go7"))
