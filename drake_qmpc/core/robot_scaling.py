@@ -43,6 +43,7 @@ The fall check needs nothing here: it is relative to the robot's stance height
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -66,19 +67,18 @@ _PAPER_AMPLITUDES = {"stand_attitude": (0.4487989505128276, 0.4487989505128276),
                      "trot_circle_attitude": (0.3141592653589793, 0.3141592653589793)}
 
 
+@dataclass(frozen=True)
 class RobotSize:
     """The few numbers of a robot the laws use (see the module docstring)."""
 
-    def __init__(self, mass: float, weight: float, height: float, depth: float,
-                 leg_length: float, leg_mass_fraction: float, hip_x: float, hip_y: float):
-        self.mass, self.weight, self.height, self.depth = mass, weight, height, depth
-        self.leg_length, self.leg_mass_fraction = leg_length, leg_mass_fraction
-        self.hip_x, self.hip_y = hip_x, hip_y
-
-    def __repr__(self) -> str:
-        return (f"RobotSize(mass={self.mass:.3f} kg, height={self.height:.3f} m, "
-                f"depth={self.depth:.3f} m, leg_length={self.leg_length:.3f} m, "
-                f"leg_mass_fraction={self.leg_mass_fraction:.2f})")
+    mass: float  # [kg]
+    weight: float  # [N]
+    height: float  # the stance base height h [m]
+    depth: float  # the feet's mean depth below the hip-pitch joints at the stance, d0 [m]
+    leg_length: float  # thigh + shank, L [m]
+    leg_mass_fraction: float  # the legs' share of the mass
+    hip_x: float  # the hips' mean distance ahead of / behind the base origin [m]
+    hip_y: float  # and to its side [m]
 
 
 def robot_size(model: QuadrupedModel) -> RobotSize:

@@ -88,7 +88,7 @@ def _scaled_swing(gait: GaitConfig, robot_gait: GaitConfig) -> GaitConfig:
     (``robot_gait.swing_height``) over the table's trot's (unchanged when it gives none)."""
     robot = robot_gait.swing_height
     table = GAIT_TABLE[gait.name].swing_height if gait.swing_height is None else gait.swing_height
-    if not robot or robot == GAIT_TABLE["trot"].swing_height:
+    if not robot:
         return gait
     return dataclasses.replace(
         gait, swing_height=table * (robot / GAIT_TABLE["trot"].swing_height))
