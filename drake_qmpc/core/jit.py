@@ -1,4 +1,4 @@
-"""Compiled kernels for the 500 Hz paths: numba over plain-Python source.
+"""Compiled kernels for the 500 Hz paths and the MPC update: numba over plain-Python source.
 
 A kernel is ordinary Python on floats, tuples and numpy arrays, written in the subset
 numba compiles (no dataclasses, no exceptions caught by class). :func:`njit` compiles it
@@ -25,8 +25,8 @@ import pathlib
 import numpy as np
 
 #: True when the kernels run compiled (numba is installed; it is imported at the first
-#: kernel call, so that a run that calls none, e.g. with the truth estimator, does not pay
-#: its 1.5 s import).
+#: kernel call, so that a process that calls none, e.g. one that only reads scenarios or
+#: logs, does not pay its 1.5 s import).
 COMPILED = importlib.util.find_spec("numba") is not None
 
 _warned = False
@@ -57,9 +57,10 @@ class _Kernel:
     numba dispatchers, which replace it in its module (a kernel calling another by name
     sees the dispatcher, as numba needs)."""
 
-    def __init__(self, fn):
+    def __init__(self, fn, fastmath):
         functools.update_wrapper(self, fn)
         self.py_func = fn
+        self.fastmath = fastmath
         self.dispatcher = None
         _pending_kernels.append(self)
 
@@ -74,7 +75,7 @@ class _Kernel:
         fn = self.py_func
         path = cache_dir()
         if path is None:
-            self.dispatcher = numba.njit(fn)
+            self.dispatcher = numba.njit(fastmath=self.fastmath)(fn)
         else:
             # numba keys its cache on the kernel's own file, not on the jitable formulas
             # it inlines from other files: the folder is keyed on every core source
@@ -83,7 +84,7 @@ class _Kernel:
             saved = numba.config.CACHE_DIR
             numba.config.CACHE_DIR = path
             try:
-                self.dispatcher = numba.njit(cache=True)(fn)
+                self.dispatcher = numba.njit(cache=True, fastmath=self.fastmath)(fn)
             finally:
                 numba.config.CACHE_DIR = saved
         module = fn.__globals__
@@ -92,18 +93,26 @@ class _Kernel:
                 module[name] = self.dispatcher
 
 
-def njit(fn):
+def njit(fn, *, fastmath=False):
     """``fn`` compiled by numba at its first call (cached on disk: :func:`cache_dir`), or
-    ``fn`` itself without numba."""
+    ``fn`` itself without numba.
+
+    Args:
+        fn: the kernel, plain Python.
+        fastmath: numba's ``fastmath``: False (IEEE order, the default) or a set of LLVM
+            flags; ``{"reassoc"}`` lets LLVM vectorize a sum (the dense factorizations of
+            :mod:`drake_qmpc.core.kkt`). The result differs from ``fn``'s by rounding
+            only, and is the same on every call of one compiled kernel.
+    """
     if not COMPILED:
         global _warned
         if not _warned:
             _warned = True
             logging.getLogger("drake_qmpc").warning(
-                "numba is not installed: the 500 Hz estimator kernels run as plain Python "
-                "(same results, ~10x slower); pip install numba")
+                "numba is not installed: the 500 Hz estimator kernels and the MPC update "
+                "run as plain Python (same results, 10-1000x slower); pip install numba")
         return fn
-    return _Kernel(fn)
+    return _Kernel(fn, fastmath)
 
 
 @functools.lru_cache(maxsize=1)
@@ -143,8 +152,9 @@ def jitable(fn):
     return register_jitable(fn)
 
 
-def writable(a):
-    """``a`` as a writable float64 array (a copy if it is read-only, as a Drake Context's
-    values are): one type signature per kernel, so one cache load per process."""
-    a = np.asarray(a, dtype=np.float64)
+def writable(a, dtype=np.float64):
+    """``a`` as a writable array of ``dtype`` (a copy if it is read-only, as a Drake
+    Context's values and the MPC's immutable values are): one type signature per kernel,
+    so one cache load per process."""
+    a = np.asarray(a, dtype=dtype)
     return a if a.flags.writeable else a.copy()

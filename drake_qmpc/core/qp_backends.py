@@ -35,7 +35,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
-from scipy.linalg.lapack import dpotrf, dpotrs, dtrtrs
+
+from drake_qmpc.core.jit import writable
+from drake_qmpc.core.kkt import hot_start_kernel, matvec_kernel, refine_kernel, sparse_rows
 
 BACKENDS = ("osqp", "clarabel", "daqp", "proxsuite")
 """Names accepted by :func:`make_backend` and ``MpcConfig.backend``."""
@@ -57,6 +59,12 @@ class QpData:
     C: np.ndarray  # (m, n)
     d: np.ndarray  # (m,)
     columns: np.ndarray  # (n,) indices of the decision variables into the full f
+    # C's nonzeros row by row (kkt.sparse_rows; computed from C when not given).
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def __post_init__(self) -> None:
+        if self.rows is None:
+            self.rows = sparse_rows(self.C)
 
 
 @dataclass
@@ -150,7 +158,8 @@ def make_backend(name: str, options: QpOptions | None = None) -> "QpBackend":
 
 # ----------------------------------------------------------------------------------
 def refine_on_active_set(qp: QpData, active: np.ndarray, *, max_passes: int = 50,
-                         feas_tol: float = 1e-7, dual_tol: float = 1e-9) -> np.ndarray | None:
+                         feas_tol: float = 1e-7, dual_tol: float = 1e-9
+                         ) -> np.ndarray | None:
     """Exact solution of the QP if ``active`` (or a few corrections of it) is its active set.
 
     Solves ``min 1/2 x^T H x + g^T x  s.t.  C_A x = d_A`` through the Cholesky factor of
@@ -172,39 +181,12 @@ def refine_on_active_set(qp: QpData, active: np.ndarray, *, max_passes: int = 50
     Returns:
         (n,) the refined solution, or None if no KKT point was found.
     """
-    # LAPACK directly: at n ~ 60 the numpy/scipy wrappers cost more than the work.
-    L, info = dpotrf(qp.H, lower=1, clean=1)
-    if info != 0:
-        return None
-    x_free, _ = dpotrs(L, -qp.g, lower=1)
-    active = np.array(active, dtype=bool)
-    tol = feas_tol * np.maximum(1.0, np.abs(qp.d))
-    for _ in range(max_passes + 1):
-        idx = np.flatnonzero(active)
-        if idx.size:
-            CA = qp.C[idx]
-            # H^-1 C_A^T through L: Y = L^-1 C_A^T, S = Y^T Y = C_A H^-1 C_A^T.
-            Y, _ = dtrtrs(L, CA.T, lower=1)
-            try:
-                lam = np.linalg.solve(Y.T @ Y, CA @ x_free - qp.d[idx])
-            except np.linalg.LinAlgError:  # dependent active rows
-                return None
-            dx, _ = dpotrs(L, CA.T @ lam, lower=1)
-            x = x_free - dx
-        else:
-            lam = np.zeros(0)
-            x = x_free
-        excess = qp.C @ x - qp.d - tol
-        worst = int(np.argmax(excess))
-        primal_ok = not excess[worst] > 0.0
-        dual_ok = not (lam.size and lam.min() < -dual_tol)
-        if primal_ok and dual_ok:
-            return x if np.isfinite(x).all() else None
-        if not dual_ok:
-            active[idx[int(np.argmin(lam))]] = False
-        if not primal_ok:
-            active[worst] = True
-    return None
+    # Compiled (kkt.refine_kernel): at n ~ 60 the numpy/scipy wrappers cost more than the
+    # work, and a multi-threaded BLAS far more.
+    x, ok = refine_kernel(writable(qp.H), writable(qp.g), *qp.rows, writable(qp.d),
+                          np.array(active, dtype=bool), int(max_passes), float(feas_tol),
+                          float(dual_tol))
+    return x if ok else None
 
 
 class QpBackend:
@@ -275,6 +257,8 @@ class _DrakeBackend(QpBackend):
 _HOT_START_TOL = 1e-6
 # Active-set corrections tried from a warm start before OSQP is run.
 _HOT_START_PASSES = 3
+# refine_on_active_set's default tolerances, for the hot start.
+_FEAS_TOL, _DUAL_TOL = 1e-7, 1e-9
 
 
 class DrakeOsqpBackend(_DrakeBackend):
@@ -302,13 +286,13 @@ class DrakeOsqpBackend(_DrakeBackend):
         if self.options.active_set_hot_start and self.options.refine and guess is not None:
             # The previous plan's tight rows as the predicted active set: a KKT point found
             # from it (refine_on_active_set verifies the KKT conditions) is the optimum of
-            # this strictly convex QP, the one OSQP would be polished to.
-            tight = qp.C @ guess - qp.d >= -_HOT_START_TOL * np.maximum(1.0, np.abs(qp.d))
-            # A row of a force the previous plan did not have (zero: a foot that was not
-            # in stance at that step) says nothing about this one: leave it out.
-            tight &= (np.abs(qp.C) @ np.abs(guess)) > 0.0
-            x = refine_on_active_set(qp, tight, max_passes=_HOT_START_PASSES)
-            if x is not None:
+            # this strictly convex QP, the one OSQP would be polished to. A row of a force
+            # the previous plan did not have (zero: a foot that was not in stance at that
+            # step) says nothing about this one: it is left out.
+            x, ok = hot_start_kernel(writable(qp.H), writable(qp.g), *qp.rows, writable(qp.d),
+                                     writable(guess),
+                                     _HOT_START_TOL, _HOT_START_PASSES, _FEAS_TOL, _DUAL_TOL)
+            if ok:
                 return QpResult(x, "solved", 0, refined=True)
         prog = self._program(qp)
         result = self._run(prog, qp, guess, self._options)
@@ -332,7 +316,8 @@ class DrakeOsqpBackend(_DrakeBackend):
         x = result.get_x_val()  # the program holds only x, in order
         y = np.asarray(details.y)
         # OSQP's polishing rule for an upper bound: active if u - Cx < y.
-        active = (qp.d - qp.C @ x) < y if y.shape == qp.d.shape else None
+        active = (qp.d - matvec_kernel(*qp.rows, x, len(qp.d))) < y \
+            if y.shape == qp.d.shape else None
         status = "solved" if int(details.status_val) == 1 else "solved_inaccurate"
         return self._finish(qp, x, status, iters, active)
 
@@ -362,7 +347,8 @@ class DrakeClarabelBackend(_DrakeBackend):
                             iters)
         x = result.get_x_val()  # the program holds only x, in order
         # An interior point ends ~tol inside the active rows: take them from the slacks.
-        active = (qp.d - qp.C @ x) < 1e3 * self.options.clarabel_tol * np.maximum(1.0, np.abs(qp.d))
+        slack = qp.d - matvec_kernel(*qp.rows, x, len(qp.d))
+        active = slack < 1e3 * self.options.clarabel_tol * np.maximum(1.0, np.abs(qp.d))
         return self._finish(qp, x, "solved", iters, active)
 
 
