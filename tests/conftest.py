@@ -27,17 +27,22 @@ def robot():
 
 
 def qp_of_schedule(A, b, x_ref, state_weights, w_f, schedule, N_face, b_face):
-    """The QP (30) of the full prediction ``X = A f + b`` for a contact schedule, built from
-    the MPC's own pieces (stance columns, constraint rows, assembly)."""
-    from drake_qmpc.core.mpc_qp import assemble_qp, constraint_rows, stance_columns
+    """The QP (30) of the full prediction ``X = A f + b`` for a contact schedule, by its
+    dense formulas on the stance columns of A (the MPC's stance columns and constraint
+    rows): ``H = 2 (As^T W As + W_f)``, ``g = 2 As^T W (b - x_ref)``."""
+    from drake_qmpc.core.mpc_qp import constraint_rows, stance_columns
+    from drake_qmpc.core.qp_backends import QpData
 
     schedule = np.asarray(schedule, dtype=bool)
     K = schedule.shape[1]
     columns = stance_columns(schedule)
     n = len(columns) // 3
     C, d = constraint_rows(N_face, b_face, n)
-    return assemble_qp(np.asarray(A)[:, columns], b, x_ref, np.tile(state_weights, K),
-                       np.tile(w_f, n), C, d, columns)
+    As = np.asarray(A)[:, columns]
+    W = np.diag(np.tile(state_weights, K))
+    H = 2.0 * (As.T @ W @ As + np.diag(np.tile(w_f, n)))
+    return QpData(H=0.5 * (H + H.T), g=2.0 * As.T @ W @ (b - x_ref), C=C, d=d,
+                  columns=columns)
 
 
 def has_robots_extra() -> bool:

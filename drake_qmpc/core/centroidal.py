@@ -16,64 +16,42 @@ linearizations:
   omega``, zero-order hold by the matrix exponential. Its ``x_k`` carries the predicted
   roll, pitch, yaw ``Theta_k`` in place of ``dtheta_k``.
 
-Pure numpy, no Python loop over the horizon. The prediction is linear time-invariant in
-the per-step inputs ``u_j = [tau_j, F_j]`` (the moment ``sum_i (r_i - p0)^ f_ij`` and the
-force sum ``sum_i f_ij``): ``x_{j+1+d}`` responds to ``u_j`` through one (12, 6) block
-``R_d`` for every ``j``, so ``A[k, j] = R_{k-j} B_j`` with ``B_j`` the per-step map from
-``f_j`` to ``u_j``. The recursion (26) is solved once, by one triangular solve of size
-3K, for the six unit inputs and the free response together, and ``A`` is gathered from
-the products ``R_d B_j`` by one cached index.
+The prediction is linear time-invariant in the per-step inputs ``u_j = [tau_j, F_j]``
+(the moment ``sum_i (r_i - p0)^ f_ij`` and the force sum ``sum_i f_ij``): ``x_{j+1+d}``
+responds to ``u_j`` through one (12, 6) block ``R_d`` for every ``j``, so ``A[k, j] =
+R_{k-j} B_j`` with ``B_j`` the per-step map from ``f_j`` to ``u_j``
+(:func:`prediction_factors` gives the ``R_d`` and the free response; the MPC assembles its
+QP from them without forming A). The recursion (26) is solved once, by forward
+substitution over the K steps, for the six unit inputs and the free response together.
+The 100 Hz path is a compiled kernel (:mod:`drake_qmpc.core.jit`); :func:`condensed_matrix`
+gathers A itself, in numpy, for the callers that want it.
 """
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
-from scipy.linalg.lapack import dtrtrs
 
 from drake_qmpc.core.constants import GRAVITY_W
+from drake_qmpc.core.jit import jitable, njit, writable
 from drake_qmpc.core.mit_model import response_blocks, rpy_of_one
-from drake_qmpc.core.so3 import hat, rot_z
 
 VARIANTS = ("proposed", "convex", "mit")
 STATE_DIM = 12  # [p, pdot, dtheta, omega] (mit: [p, pdot, rpy, omega])
 
 
 @lru_cache(maxsize=64)
-def _horizon_weights(horizon: int) -> tuple[np.ndarray, np.ndarray]:
-    """Integration weights of Eqs. (10)/(11) and (19)/(21) for rows k = 0..K.
-
-    Returns:
-        S: (K+1, K) with S[k, j] = 1 for j < k (sum of accelerations, Eqs. (10), (19)).
-        C: (K+1, K) with C[k, j] = k - j - 1/2 for j < k (Eqs. (11), (21)).
-    """
-    k = np.arange(horizon + 1)[:, None]
-    j = np.arange(horizon)[None, :]
-    lower = (j < k).astype(float)
-    S = lower
-    C = (k - j - 0.5) * lower
-    S.setflags(write=False)
-    C.setflags(write=False)
-    return S, C
-
-
-@lru_cache(maxsize=64)
-def _lags(horizon: int) -> tuple[np.ndarray, np.ndarray]:
-    """Lag indices of the block-Toeplitz matrices of a horizon K.
-
-    Returns:
-        lag: (K, K) with lag[k, j] = k - j for k >= j and K (a zero block) otherwise;
-            row k is x_{k+1}, column j is the force of step j.
-        strict: (K, K) with strict[k, j] = k - j for k > j and 0 (a zero block) otherwise.
-    """
+def _lags(horizon: int) -> np.ndarray:
+    """(K, K) lag indices of the block-Toeplitz A of a horizon K: ``lag[k, j] = k - j``
+    for k >= j and K (a zero block) otherwise; row k is x_{k+1}, column j the force of
+    step j."""
     k = np.arange(horizon)[:, None]
     j = np.arange(horizon)[None, :]
     lag = np.where(k >= j, k - j, horizon)
-    strict = np.where(k > j, k - j, 0)
     lag.setflags(write=False)
-    strict.setflags(write=False)
-    return lag, strict
+    return lag
 
 
 def _as_finite(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
@@ -85,10 +63,49 @@ def _as_finite(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
     return arr
 
 
+@jitable
 def yaw_only_rotation(R: np.ndarray) -> np.ndarray:
     """The rotation about world z with the yaw of ``R`` (zero roll and pitch), as [36] assumes."""
-    yaw = np.arctan2(R[1, 0], R[0, 0])
-    return rot_z(yaw)
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    out = np.zeros((3, 3))
+    out[0, 0], out[0, 1], out[1, 0], out[1, 1], out[2, 2] = c, -s, s, c, 1.0
+    return out
+
+
+@jitable
+def _hat3(v) -> np.ndarray:
+    """hat(v) (3, 3), inside a kernel (:func:`drake_qmpc.core.so3.hat` in numpy)."""
+    out = np.zeros((3, 3))
+    out[0, 1], out[0, 2], out[1, 2] = -v[2], v[1], -v[0]
+    out[1, 0], out[2, 0], out[2, 1] = v[2], -v[1], v[0]
+    return out
+
+
+@jitable
+def _mm3(A, B) -> np.ndarray:
+    """``A @ B`` of (3, 3) matrices (B may have more columns), in loops."""
+    out = np.zeros((3, B.shape[1]))
+    for r in range(3):
+        for c in range(B.shape[1]):
+            out[r, c] = A[r, 0] * B[0, c] + A[r, 1] * B[1, c] + A[r, 2] * B[2, c]
+    return out
+
+
+@jitable
+def _mv3(A, v) -> np.ndarray:
+    """``A @ v`` of a (3, 3) matrix and a 3-vector, in loops."""
+    out = np.zeros(3)
+    for r in range(3):
+        out[r] = A[r, 0] * v[0] + A[r, 1] * v[1] + A[r, 2] * v[2]
+    return out
+
+
+@jitable
+def _rotated(Rr, I) -> np.ndarray:
+    """``Rr I Rr^T``, symmetrized (Eq. (2): a body inertia in world)."""
+    X = _mm3(_mm3(Rr, I), Rr.T.copy())
+    return 0.5 * (X + X.T)
 
 
 def coupling_matrices(I0: np.ndarray, w0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -101,15 +118,15 @@ def coupling_matrices(I0: np.ndarray, w0: np.ndarray) -> tuple[np.ndarray, np.nd
         I0: (3, 3) world-frame inertia at k = 0 [kg m^2].
         w0: (3,) w_WB_W at k = 0 [rad/s].
     """
-    return _coupling(I0, hat(w0), I0 @ w0)
+    return _coupling(np.asarray(I0, dtype=float), np.asarray(w0, dtype=float))
 
 
-def _coupling(I0: np.ndarray, w_hat: np.ndarray, I0_w0: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`coupling_matrices` from ``hat(w0)`` and ``I0 w0`` (which the 100 Hz path
-    also needs for the gyroscopic term)."""
-    Q = w_hat @ I0 - hat(I0_w0)
-    return Q, w_hat @ Q.T
+@jitable
+def _coupling(I0: np.ndarray, w0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`coupling_matrices`, the formula the prediction kernel compiles."""
+    w_hat = _hat3(w0)
+    Q = _mm3(w_hat, I0) - _hat3(_mv3(I0, w0))
+    return Q, _mm3(w_hat, Q.T.copy())
 
 
 def prediction_matrices(
@@ -176,8 +193,8 @@ def prediction_matrices(
     w0 = _as_finite("w0", w0, (3,))
     g = _as_finite("gravity", gravity, (3,))
     feet_k = _feet_per_step(feet, K)
-    RB, b = prediction_factors(mass, I_B, p0, v0, R0, w0, feet_k, dt, K, variant, g)
-    return condensed_matrix(RB, K), b
+    R, b = prediction_factors(mass, I_B, p0, v0, R0, w0, dt, K, variant, g)
+    return condensed_matrix(R, feet_k - p0), b
 
 
 def check_inertia(inertia_body) -> np.ndarray:
@@ -194,12 +211,21 @@ def check_inertia(inertia_body) -> np.ndarray:
     return I_B
 
 
+@jitable
 def is_rotation(R: np.ndarray) -> bool:
-    """True if the (3, 3) ``R`` is orthonormal (to 1e-6) with determinant > 0."""
-    if not np.all(np.abs(R.T @ R - _I3) <= _ORTHO_TOL):
-        return False
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0.0
+    """True if the (3, 3) ``R`` is orthonormal (to 1e-6, as ``np.allclose(R^T R, I,
+    atol=1e-6)``) with determinant > 0; False for NaN."""
+    for i in range(3):
+        for j in range(3):
+            s = R[0, i] * R[0, j] + R[1, i] * R[1, j] + R[2, i] * R[2, j]
+            if i == j:
+                if not abs(s - 1.0) <= 1e-6 + 1e-5:
+                    return False
+            elif not abs(s) <= 1e-6:
+                return False
+    return (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+            - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+            + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0])) > 0.0
 
 
 def _feet_per_step(feet, K: int) -> np.ndarray:
@@ -220,176 +246,226 @@ def _feet_per_step(feet, K: int) -> np.ndarray:
 
 
 def prediction_factors(mass: float, I_B: np.ndarray, p0: np.ndarray, v0: np.ndarray,
-                       R0: np.ndarray, w0: np.ndarray, feet_k: np.ndarray, dt: float,
-                       K: int, variant: str, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                       R0: np.ndarray, w0: np.ndarray, dt: float, K: int, variant: str,
+                       g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The factors of :func:`prediction_matrices`, for inputs it has already checked.
 
     Args:
-        feet_k: (K, n_feet, 3) contact points per step; the others as in
-            :func:`prediction_matrices`, as float arrays of the right shapes.
+        As in :func:`prediction_matrices`, as float arrays of the right shapes (the feet
+        do not enter: they are in the input maps ``B_j``).
 
     Returns:
-        RB: (K, (K+1) 12, 3 n_feet), ``RB[j, 12 d + r] = (R_d B_j)[r]``: the response of
-            x_{j+1+d} to f_j, with d = K a zero block. :func:`condensed_matrix` gathers
-            A (or some of its columns) from it.
+        R: (K, 12, 6), ``R[d]`` the response of x_{j+1+d} to the step input u_j = [tau_j,
+            F_j] (the same for every j). :func:`condensed_matrix` builds A from it.
         b: (12 K,) the prediction with zero contact forces.
     """
-    n_feet = feet_k.shape[1]
-    c = _constants(K, n_feet, dt, mass)
     if variant == "mit":
         # MIT's c2qp: the per-input responses Adt^d Bdt and the free motion Adt^k x_0.
         rpy0 = rpy_of_one(R0)
-        R = np.zeros((K + 1, STATE_DIM, 6))
-        R[:K], free = response_blocks(mass, _inverse(I_B), float(rpy0[2]), dt, K, rpy0,
-                                      p0, w0=w0, v0=v0, g=g)
-        B = c.B_template.copy()
-        B[:, 0:3] = ((feet_k - p0).reshape(K, 3 * n_feet) @ c.hat_map).reshape(
-            K, 3, 3 * n_feet)
-        return np.matmul(R.reshape((K + 1) * STATE_DIM, 6), B), free.reshape(-1)
-    # Eq. (2) at k = 0 (yaw only for [36]); I_0^-1 = R I_B^-1 R^T.
-    Rr = R0 if variant == "proposed" else yaw_only_rotation(R0)
-    I0 = Rr @ I_B @ Rr.T
-    I0 = 0.5 * (I0 + I0.T)
-    I0_inv = Rr @ _inverse(I_B) @ Rr.T
-    I0_inv = 0.5 * (I0_inv + I0_inv.T)
+        R, free = response_blocks(mass, _inverse(I_B), float(rpy0[2]), dt, K, rpy0, p0,
+                                  w0=w0, v0=v0, g=g)
+        return R, free.reshape(-1)
+    return _responses_kernel(float(mass), writable(I_B), _inverse(I_B), writable(p0),
+                             writable(v0), writable(R0), writable(w0), writable(g),
+                             float(dt), int(K), variant == "proposed")
 
-    R = c.R_template.copy()  # (K+1, 12, 6): p, pdot rows filled, R[K] zero
-    if variant == "proposed":
-        th_free, w_free = _proposed_angular_responses(c, R, I0, I0_inv, w0, v0, g, mass,
-                                                      dt, K)
+
+def _responses_kernel(mass, I_B, I_B_inv, p0, v0, R0, w0, g, dt, K, proposed):
+    """:func:`prediction_factors` of the ``proposed`` (True) or ``convex`` variant.
+
+    Linear motion by Eqs. (9)-(11): ``p`` responds to F_j by ``(d + 1/2) dt^2 / m``,
+    ``pdot`` by ``dt / m``; the free motion is ``p0 + t v0 + t^2 / 2 g``, ``v0 + t g``
+    (t = k dt), with ``dtheta = t w0`` and ``omega = w0`` before the angular response.
+    """
+    R = np.zeros((K, STATE_DIM, 6))
+    b = np.empty((K, STATE_DIM))
+    for d in range(K):
+        t = (d + 1.0) * dt
+        for i in range(3):
+            R[d, i, 3 + i] = dt * dt / mass * (d + 0.5)
+            R[d, 3 + i, 3 + i] = dt / mass
+            b[d, i] = p0[i] + t * v0[i] + 0.5 * t * t * g[i]
+            b[d, 3 + i] = v0[i] + t * g[i]
+            b[d, 6 + i] = t * w0[i]
+            b[d, 9 + i] = w0[i]
+    # Eq. (2) at k = 0 (yaw only for [36]); I_0^-1 = R I_B^-1 R^T.
+    Rr = R0.copy() if proposed else yaw_only_rotation(R0)
+    I0_inv = _rotated(Rr, I_B_inv)
+    if proposed:
+        _proposed_angular(R, b, _rotated(Rr, I_B), I0_inv, w0, v0, g, mass, dt, K)
     else:
         # [36]: I_0 wdot_j = sum_i (r_i - p0)^ f_ij, no coupling, no gyroscopic term.
-        R[:K, 6:9, 0:3] = c.half_lags1_dt2[:, :, None] * I0_inv
-        R[:K, 9:12, 0:3] = dt * I0_inv
-        th_free = w_free = 0.0
-
-    # Per-step input maps B_j = [(r_1 - p0)^ .. (r_n - p0)^; I .. I], (K, 6, 3 n).
-    B = c.B_template.copy()
-    B[:, 0:3] = ((feet_k - p0).reshape(K, 3 * n_feet) @ c.hat_map).reshape(K, 3, 3 * n_feet)
-    RB = np.matmul(R.reshape((K + 1) * STATE_DIM, 6), B)
-
-    # Free response: [p0 + k dt v0 + dt^2 k^2 / 2 g, v0 + k dt g, k dt w0, w0] for
-    # k = 1..K by one product with constant weights, plus the angular recursion's part.
-    b = (c.free_map @ np.concatenate([p0, v0, w0, g])).reshape(K, STATE_DIM)
-    b[:, 6:9] += th_free
-    b[:, 9:12] += w_free
-    return RB, b.reshape(-1)
+        for d in range(K):
+            for r in range(3):
+                for c in range(3):
+                    R[d, 6 + r, c] = (d + 0.5) * dt * dt * I0_inv[r, c]
+                    R[d, 9 + r, c] = dt * I0_inv[r, c]
+    return R, b.reshape(-1)
 
 
-def _proposed_angular_responses(c, R: np.ndarray, I0: np.ndarray, I0_inv: np.ndarray,
-                                w0: np.ndarray, v0: np.ndarray, g: np.ndarray, mass: float,
-                                dt: float, K: int) -> tuple[np.ndarray, np.ndarray]:
-    """The paper's angular motion, Eqs. (18)-(29), for :func:`prediction_factors`: fills
-    the dtheta and omega rows of the responses ``R`` (K+1, 12, 6) in place.
+@jitable
+def _proposed_angular(R, b, I0, I0_inv, w0, v0, g, mass, dt, K):
+    """The paper's angular motion, Eqs. (18)-(29): fills the dtheta and omega rows of the
+    responses ``R`` (K, 12, 6) and adds their free parts to ``b`` (K, 12), in place.
 
-    Returns:
-        The dtheta and omega parts of the free response (f = 0), (K, 3) each.
+    Eq. (25) solved for I_0 wdot_k, i.e. Eq. (26):
+    ``I_0 wdot_k = M_k f_k - m g^ dp_k - Q dw_k + P dtheta_k - w0^ I_0 w0``, with
+    ``dw_k = dt sum_{j<k} wdot_j`` and ``dtheta_k = dt^2 sum_{j<k}(k-j-1/2) wdot_j +
+    k dt w0``, Eqs. (19), (21). Stacking k = 0..K-1 gives ``W = L W + E`` with L strictly
+    block-lower-triangular Toeplitz, ``L_l = dt^2 (l - 1/2) I0^-1 P - dt I0^-1 Q``: forward
+    substitution, ``W_k = E_k + sum_{l=1..k} L_l W_{k-l}``, for the seven columns of W_k:
+    the unit moment tau_0, the unit force sum F_0 and the free motion (f = 0).
     """
-    w_hat, I0_w0 = hat(w0), I0 @ w0
-    Q, P = _coupling(I0, w_hat, I0_w0)  # Eq. (23), coupling_matrices
-    gyro = w_hat @ I0_w0  # w0^ I_0 w0
-    # Eq. (25) solved for I_0 wdot_k, i.e. Eq. (26):
-    #   I_0 wdot_k = M_k f_k - m g^ dp_k - Q dw_k + P dtheta_k - w0^ I_0 w0,
-    # with dw_k = dt sum_{j<k} wdot_j and dtheta_k = dt^2 sum_{j<k}(k-j-1/2) wdot_j
-    # + k dt w0, Eqs. (19), (21). Stacking k = 0..K-1 gives W = L W + E with L
-    # strictly block-lower-triangular Toeplitz, L_l = dt^2 (l - 1/2) I0^-1 P
-    # - dt I0^-1 Q; (I - L) is unit lower triangular.
-    L_blocks = c.half_lags_dt2 * (I0_inv @ P) - dt * (I0_inv @ Q)
-    L_blocks[0] = 0.0
-    lhs = L_blocks[c.strict].transpose(0, 2, 1, 3).reshape(3 * K, 3 * K)
-    lhs *= -1.0
-    lhs[c.diag3K] = 1.0
-    rhs = np.zeros((K, 3, 7))
-    rhs[0, :, 0:3] = I0_inv  # unit moment tau_0
-    # Unit force sum F_0: dp_l = dt^2/m (l - 1/2) F_0 for l >= 1 enters (26)
-    # through -m g^ dp_l.
-    g_hat = hat(g)
-    rhs[1:, :, 3:6] = c.half_lags_dt2[1:] * (-(I0_inv @ g_hat))
+    Q, P = _coupling(I0, w0)  # Eq. (23)
+    I0_w0 = _mv3(I0, w0)
+    gyro = _mv3(_hat3(w0), I0_w0)  # w0^ I_0 w0
+    IP, IQ = _mm3(I0_inv, P), _mm3(I0_inv, Q)
+    g_hat = _hat3(g)
+    IG = _mm3(I0_inv, g_hat)
     # Free motion (f = 0): dp_k = k dt v0 + dt^2 k^2 / 2 g, Eqs. (9)-(11), so
     # -m g^ dp_k = -k dt m g^ v0 (g^ g = 0), and (26) reads, times I_0,
     # I_0 wdot_k = k dt (P w0 - m g^ v0) - w0^ I_0 w0 + (the L W terms).
-    ramp = I0_inv @ (dt * (P @ w0 - mass * (g_hat @ v0)))
-    rhs[:, :, 6] = c.steps[:, None] * ramp - I0_inv @ gyro
-    W, info = dtrtrs(lhs, rhs.reshape(3 * K, 7), lower=1, unitdiag=1)
-    if info != 0:  # pragma: no cover (unit diagonal: never singular)
-        raise np.linalg.LinAlgError(f"dtrtrs failed with info {info}")
-    W = W.reshape(K, 3, 7)
-    # Eqs. (18)/(28) and (21)/(29): omega and dtheta responses at lags d = 0..K-1.
-    W2 = W.reshape(K, 21)
-    R[:K, 6:9] = (c.Cw1_dt2 @ W2).reshape(K, 3, 7)[..., :6]
-    R[:K, 9:12] = (c.S1_dt @ W2).reshape(K, 3, 7)[..., :6]
-    Wb = W[:, :, 6]
-    return c.Cw1_dt2 @ Wb, c.S1_dt @ Wb
+    drive = _mv3(P, w0) - mass * _mv3(g_hat, v0)
+    ramp = _mv3(I0_inv, dt * drive)
+    I_gyro = _mv3(I0_inv, gyro)
+    L = np.zeros((K, 3, 3))
+    for l in range(1, K):
+        for r in range(3):
+            for c in range(3):
+                L[l, r, c] = dt * dt * (l - 0.5) * IP[r, c] - dt * IQ[r, c]
+    W = np.zeros((K, 3, 7))
+    for k in range(K):
+        for r in range(3):
+            for c in range(3):
+                if k == 0:
+                    W[0, r, c] = I0_inv[r, c]  # unit moment tau_0
+                else:
+                    # Unit force sum F_0: dp_l = dt^2/m (l - 1/2) F_0 for l >= 1 enters
+                    # (26) through -m g^ dp_l.
+                    W[k, r, 3 + c] = -(dt * dt * (k - 0.5)) * IG[r, c]
+            W[k, r, 6] = k * ramp[r] - I_gyro[r]
+        for l in range(1, k + 1):
+            for r in range(3):
+                l0, l1, l2 = L[l, r, 0], L[l, r, 1], L[l, r, 2]
+                for c in range(7):
+                    W[k, r, c] += l0 * W[k - l, 0, c] + l1 * W[k - l, 1, c] + l2 * W[k - l, 2, c]
+    # Eqs. (18)/(28) and (21)/(29) at lags d = 0..K-1: omega = dt S_d and dtheta = dt^2
+    # T_d, with S_d = sum_{j<=d} W_j and T_d = sum_{j<=d} (d - j + 1/2) W_j.
+    S = np.zeros((3, 7))
+    T = np.zeros((3, 7))
+    for d in range(K):
+        for r in range(3):
+            for c in range(7):
+                T[r, c] += S[r, c] + 0.5 * W[d, r, c]
+                S[r, c] += W[d, r, c]
+            for c in range(6):
+                R[d, 6 + r, c] = dt * dt * T[r, c]
+                R[d, 9 + r, c] = dt * S[r, c]
+            b[d, 6 + r] += dt * dt * T[r, 6]
+            b[d, 9 + r] += dt * S[r, 6]
 
 
-def condensed_matrix(RB: np.ndarray, horizon: int, columns: np.ndarray | None = None
-                     ) -> np.ndarray:
-    """Gather A, or its ``columns``, from the factors of :func:`prediction_factors`.
+def valid_state_kernel(p0, v0, R0, w0, feet_k) -> bool:
+    """True if the state and the contact points (K, n_feet, 3) are finite and R0 is a
+    rotation (:func:`prediction_matrices`' checks of their values, for the 100 Hz path)."""
+    for i in range(3):
+        if not (math.isfinite(p0[i]) and math.isfinite(v0[i]) and math.isfinite(w0[i])):
+            return False
+        for j in range(3):
+            if not math.isfinite(R0[i, j]):
+                return False
+    for x in feet_k.flat:
+        if not math.isfinite(x):
+            return False
+    return is_rotation(R0)
+
+
+def input_maps(arms: np.ndarray) -> np.ndarray:
+    """The per-step maps ``B_j`` from the forces f_j to u_j = [tau_j, F_j]: ``[(r_1 -
+    p0)^ .. (r_n - p0)^; I .. I]``.
 
     Args:
-        RB: (K, (K+1) 12, 3 n_feet) from :func:`prediction_factors`.
-        horizon: K.
+        arms: (K, n_feet, 3) the lever arms ``r_i - p0`` [m].
+
+    Returns:
+        (K, 6, 3 n_feet).
+    """
+    K, n_feet = arms.shape[:2]
+    B = np.zeros((K, 6, n_feet, 3))
+    B[:, 3:6] = np.eye(3)[:, None, :]  # force sums
+    B[:, 0:3] = _hats(arms)
+    return B.reshape(K, 6, 3 * n_feet)
+
+
+def _hats(arms: np.ndarray) -> np.ndarray:
+    """hat(arms[j, i]) as (K, 3, n_feet, 3): row r of foot i's block."""
+    out = np.zeros(arms.shape[:2] + (3, 3))
+    x, y, z = arms[..., 0], arms[..., 1], arms[..., 2]
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -z, y, -x
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = z, -y, x
+    return out.transpose(0, 2, 1, 3)
+
+
+def condensed_matrix(R: np.ndarray, arms: np.ndarray, columns: np.ndarray | None = None
+                     ) -> np.ndarray:
+    """A, or its ``columns``, from the responses of :func:`prediction_factors`:
+    ``A[k, j] = R_{k-j} B_j`` for k >= j, zero above (x_{k+1} does not see f_j, j > k).
+
+    Args:
+        R: (K, 12, 6) from :func:`prediction_factors`.
+        arms: (K, n_feet, 3) lever arms ``r_i - p0`` [m] (:func:`input_maps`).
         columns: (n,) column indices into A (e.g. the stance forces), or None for all.
 
     Returns:
         (12 K, 3 n_feet K) A, or (12 K, n) A[:, columns].
     """
-    K, _, nu = RB.shape
+    K = R.shape[0]
+    B = input_maps(arms)
+    nu = B.shape[2]
+    padded = np.zeros((K + 1, STATE_DIM, 6))
+    padded[:K] = R
+    RB = np.matmul(padded.reshape((K + 1) * STATE_DIM, 6), B)  # (K, (K+1) 12, nu)
     index = _gather_index(K, nu)
     if columns is not None:
         index = index[:, columns]
     return np.take(RB, index)
 
 
-class _Constants:
-    """What depends only on (K, n_feet, dt, m): weights, lag indices, templates."""
+def predicted_states_kernel(R, b, feet_k, p0, forces):
+    """``X = A f + b`` as (K, 12) from the factors, without A: ``x_{k+1} = b_k + sum_{j<=k}
+    R_{k-j} u_j`` with ``u_j = [sum_i (r_i - p0)^ f_ij, sum_i f_ij]``.
 
-    def __init__(self, K: int, n_feet: int, dt: float, mass: float):
-        nu = 3 * n_feet
-        S, Cw = _horizon_weights(K)
-        _, strict = _lags(K)
-        self.strict = strict
-        self.steps = np.arange(K, dtype=float)
-        self.k1 = self.steps + 1.0
-        # (12 K, 12) free response of [p0, v0, w0, g] at k = 1..K (rows x_k).
-        free = np.zeros((K, STATE_DIM, 4, 3))
-        k1 = self.k1[:, None]
-        free[:, 0:3, 0] = np.eye(3)  # p0
-        free[:, 0:3, 1] = k1[:, :, None] * dt * np.eye(3)  # k dt v0
-        free[:, 0:3, 3] = (0.5 * dt**2 * k1**2)[:, :, None] * np.eye(3)  # dt^2 k^2 / 2 g
-        free[:, 3:6, 1] = np.eye(3)  # v0
-        free[:, 3:6, 3] = k1[:, :, None] * dt * np.eye(3)  # k dt g
-        free[:, 6:9, 2] = k1[:, :, None] * dt * np.eye(3)  # k dt w0
-        free[:, 9:12, 2] = np.eye(3)  # w0
-        self.free_map = free.reshape(STATE_DIM * K, 12)
-        self.half_lags_dt2 = (dt**2 * (self.steps - 0.5))[:, None, None]  # (l - 1/2) dt^2
-        self.half_lags1_dt2 = (dt**2 * (self.steps + 0.5))[:, None]  # (d + 1/2) dt^2
-        self.diag3K = np.diag_indices(3 * K)
-        self.Cw1_dt2 = dt**2 * Cw[1:]  # (K, K) rows k = 1..K of Eq. (21)
-        self.S1_dt = dt * S[1:]  # (K, K) rows k = 1..K of Eq. (19)
-        R = np.zeros((K + 1, STATE_DIM, 6))
-        i3 = np.arange(3)
-        R[:K, i3, 3 + i3] = (dt**2 / mass) * (self.steps + 0.5)[:, None]  # Eq. (11)
-        R[:K, 3 + i3, 3 + i3] = dt / mass  # Eq. (10)
-        self.R_template = R
-        B = np.zeros((K, 6, n_feet, 3))
-        B[:, 3 + i3, :, i3] = 1.0  # force sums
-        self.B_template = B.reshape(K, 6, nu)
-        # hat(a)[r, c] = sum_s E[s, r, c] a_s; hat_map takes the (3 n,) arms of a step to
-        # the (3, 3 n) rows [hat(a_1) .. hat(a_n)].
-        E = np.array([hat(e) for e in np.eye(3)])  # (s, r, c)
-        self.hat_map = np.einsum("ij,src->isrjc", np.eye(n_feet), E).reshape(nu, 3 * nu)
-
-
-@lru_cache(maxsize=64)
-def _constants(K: int, n_feet: int, dt: float, mass: float) -> _Constants:
-    return _Constants(K, n_feet, dt, mass)
+    Args:
+        R, b: of :func:`prediction_factors`; feet_k: (K, n_feet, 3) contact points [m];
+        p0: (3,) [m]; forces: (K, n_feet, 3) [N].
+    """
+    K, n_feet = feet_k.shape[0], feet_k.shape[1]
+    u = np.zeros((K, 6))
+    for j in range(K):
+        for i in range(n_feet):
+            ax, ay, az = feet_k[j, i, 0] - p0[0], feet_k[j, i, 1] - p0[1], feet_k[j, i, 2] - p0[2]
+            fx, fy, fz = forces[j, i, 0], forces[j, i, 1], forces[j, i, 2]
+            u[j, 0] += ay * fz - az * fy
+            u[j, 1] += az * fx - ax * fz
+            u[j, 2] += ax * fy - ay * fx
+            u[j, 3] += fx
+            u[j, 4] += fy
+            u[j, 5] += fz
+    X = b.reshape(K, STATE_DIM).copy()
+    for k in range(K):
+        for j in range(k + 1):
+            for r in range(STATE_DIM):
+                s = 0.0
+                for c in range(6):
+                    s += R[k - j, r, c] * u[j, c]
+                X[k, r] += s
+    return X
 
 
 @lru_cache(maxsize=64)
 def _gather_index(K: int, nu: int) -> np.ndarray:
     """(12 K, nu K) flat indices into RB with A[12 k + r, nu j + c] = RB[j, 12 lag + r, c]."""
-    lag, _ = _lags(K)
+    lag = _lags(K)
     k, r, j, c = np.meshgrid(np.arange(K), np.arange(STATE_DIM), np.arange(K), np.arange(nu),
                              indexing="ij")
     index = (j * (K + 1) * STATE_DIM + lag[k, j] * STATE_DIM + r) * nu + c
@@ -412,14 +488,13 @@ def _inverse(I_B: np.ndarray) -> np.ndarray:
     return inv
 
 
-_I3 = np.eye(3)
-_I3.setflags(write=False)
-# np.allclose(R^T R, I, atol=1e-6)'s tolerance: atol + rtol |I|.
-_ORTHO_TOL = 1e-6 + 1e-5 * _I3
-
-
 def unpack_states(X: np.ndarray, horizon: int) -> dict[str, np.ndarray]:
     """Split a stacked prediction X (12 K,) into (K, 3) arrays p, v, dtheta, omega (for
     the ``mit`` variant, ``dtheta`` holds roll, pitch, yaw)."""
     Xk = np.asarray(X, dtype=float).reshape(horizon, 4, 3)
     return {"p": Xk[:, 0], "v": Xk[:, 1], "dtheta": Xk[:, 2], "omega": Xk[:, 3]}
+
+
+_responses_kernel = njit(_responses_kernel)
+valid_state_kernel = njit(valid_state_kernel)
+predicted_states_kernel = njit(predicted_states_kernel)

@@ -17,13 +17,15 @@ import numpy as np
 from drake_qmpc.core.centroidal import (
     STATE_DIM,
     check_inertia,
-    condensed_matrix,
-    is_rotation,
+    predicted_states_kernel,
     prediction_factors,
     prediction_matrices,
+    valid_state_kernel,
 )
 from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.friction import friction_pyramid, friction_violation, tangent_basis
+from drake_qmpc.core.jit import writable
+from drake_qmpc.core.kkt import max_violation_kernel, sparse_rows
 from drake_qmpc.core.mpc_config import MpcConfig
 from drake_qmpc.core.mpc_qp import (
     MpcReference,
@@ -31,10 +33,10 @@ from drake_qmpc.core.mpc_qp import (
     assemble_qp,
     constraint_rows,
     mit_rpy_reference,
+    reference_kernel,
     stance_columns,
 )
 from drake_qmpc.core.qp_backends import make_backend
-from drake_qmpc.core.so3 import log_so3
 
 
 def static_forces(schedule, mass: float, f_min: float, f_max: float,
@@ -103,11 +105,10 @@ class CentroidalMpcSolver:
         self._basis = np.column_stack([o, t, n])  # world <- contact frame
         self._weights = config.state_weights()
         self._w_f = np.asarray(config.w_f, dtype=float)
-        self._state_weights = np.tile(self._weights, int(config.horizon))
         self.backend = make_backend(config.backend, config.qp)
-        # Caches (pure functions of the configuration): constraint rows C, d and force
-        # weights per contact count; stance columns per schedule.
-        self._rows: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        # Caches (pure functions of the configuration): constraint rows C, d and their
+        # nonzeros per contact count; stance columns per schedule.
+        self._rows: dict[int, tuple] = {}
         self._columns: dict[bytes, np.ndarray] = {}
 
     def initial_plan(self, n_feet: int = 4) -> MpcSolution:
@@ -120,6 +121,21 @@ class CentroidalMpcSolver:
                                                 self.gravity),
                            states=np.zeros((K, STATE_DIM)), status="initial", fallback=False,
                            solve_time_s=0.0, schedule=schedule)
+
+    def warm_up(self, n_feet: int = 4) -> None:
+        """Load (the first time: compile) the update's kernels now, not at the first
+        update: two solves of a robot standing still (the second hot-started). The
+        solver keeps nothing of them but its caches of pure functions."""
+        K = self.config.horizon
+        feet = np.zeros((n_feet, 3))
+        feet[:, 0] = np.linspace(-0.2, 0.2, n_feet)
+        feet[:, 1] = np.where(np.arange(n_feet) % 2 == 0, 0.15, -0.15)
+        p0 = np.array([0.0, 0.0, 0.3])
+        still = MpcReference(p=np.tile(p0, (K, 1)), v=np.zeros((K, 3)),
+                             R=np.tile(np.eye(3), (K, 1, 1)), w=np.zeros((K, 3)))
+        args = (p0, np.zeros(3), np.eye(3), np.zeros(3), feet, np.ones((n_feet, K), bool),
+                still)
+        self.solve(*args, previous=self.solve(*args))
 
     # ------------------------------------------------------------------------------
     def solve(self, p0, v0, R0, w0, feet, schedule, reference: MpcReference, *,
@@ -156,15 +172,16 @@ class CentroidalMpcSolver:
                                   n_feet)
         if not schedule.any():
             return self._fallback(previous, schedule, "no_stance_foot", t_start, K, n_feet)
-        RB, b = prediction_factors(cfg.mass, self.inertia_body, p0, v0, R0, w0, feet_k,
-                                   cfg.dt, K, cfg.variant, self.gravity)
+        R, b = prediction_factors(cfg.mass, self.inertia_body, p0, v0, R0, w0, cfg.dt, K,
+                                  cfg.variant, self.gravity)
+        t_predicted = time.perf_counter()
         key = schedule.tobytes()
         columns = self._columns.get(key)
         if columns is None:
             columns = self._columns[key] = stance_columns(schedule)
-        As = condensed_matrix(RB, K, columns)
-        C, d, force_weights = self._constraint_rows(len(columns) // 3)
-        qp = assemble_qp(As, b, x_ref, self._state_weights, force_weights, C, d, columns)
+        C, d, rows = self._constraint_rows(len(columns) // 3)
+        qp = assemble_qp(R, b, feet_k, p0, schedule, x_ref, self._weights, self._w_f, C, d,
+                         columns, rows)
         t_built = time.perf_counter()
         guess = None
         if self.backend.warm_starts and previous is not None \
@@ -176,69 +193,76 @@ class CentroidalMpcSolver:
         if inject_failure:
             x, status = None, "injected_failure"
         if x is None:
-            return self._fallback(previous, schedule, status, t_start, K, n_feet, RB, b)
-        viol = float((C @ x - d).max())  # NaN if x is not finite
+            return self._fallback(previous, schedule, status, t_start, K, n_feet, R, b,
+                                  feet_k, p0)
+        x = writable(x)
+        viol = max_violation_kernel(*rows, d, x)  # NaN if x is not finite
         if not viol <= cfg.constraint_tolerance:
             return self._fallback(previous, schedule, f"{status}_violates_constraints",
-                                  t_start, K, n_feet, RB, b)
+                                  t_start, K, n_feet, R, b, feet_k, p0)
         f_full = np.zeros(3 * n_feet * K)
         f_full[columns] = x
         forces = f_full.reshape(K, n_feet, 3)
         if viol > 0.0:
             # Project tiny residuals onto the bounds so what leaves here satisfies (5).
             forces = self._project(forces, schedule)
-            x = forces.reshape(-1)[columns]
         return MpcSolution(
-            forces=forces, states=(As @ x + b).reshape(K, STATE_DIM), status=status,
-            fallback=False, solve_time_s=time.perf_counter() - t_start,
+            forces=forces, states=predicted_states_kernel(R, b, feet_k, p0, forces),
+            status=status, fallback=False, solve_time_s=time.perf_counter() - t_start,
             iterations=result.iterations, n_vars=len(columns), schedule=schedule,
             build_time_s=t_built - t_start, qp_time_s=t_solved - t_built,
-            n_constraints=len(d))
+            n_constraints=len(d), prediction_time_s=t_predicted - t_start)
 
     def reference_vector(self, ref: MpcReference, R0: np.ndarray) -> np.ndarray:
         """Stack x_k^ref = [p, pdot, dtheta_ref = log(R_ref_k R0^T), omega] for k = 1..K
-        (``mit``: [p, pdot, rpy_ref_k, omega], :func:`mit_rpy_reference`)."""
+        (``mit``: [p, pdot, rpy_ref_k, omega], :func:`mit_rpy_reference`).
+
+        Raises:
+            ValueError: naming the field of ``ref`` of the wrong shape or not finite.
+        """
         K = self.config.horizon
-        p, v = np.asarray(ref.p, float), np.asarray(ref.v, float)
-        R, w = np.asarray(ref.R, float), np.asarray(ref.w, float)
-        ok = (p.shape == (K, 3) and v.shape == (K, 3) and R.shape == (K, 3, 3)
-              and w.shape == (K, 3) and np.isfinite(p.sum() + v.sum() + R.sum() + w.sum()))
-        if not ok:
-            for name, arr, shape in (("p", p, (K, 3)), ("v", v, (K, 3)), ("R", R, (K, 3, 3)),
-                                     ("w", w, (K, 3))):
-                if arr.shape != shape:
-                    raise ValueError(
-                        f"reference.{name} must have shape {shape}, got {arr.shape}")
-                if not np.all(np.isfinite(arr)):
-                    raise ValueError(f"reference.{name} contains non-finite values")
-        x_ref = np.empty((K, 4, 3))
-        x_ref[:, 0], x_ref[:, 1], x_ref[:, 3] = p, v, w
-        if self.config.variant == "mit":
-            x_ref[:, 2] = mit_rpy_reference(R, R0)
-        else:
-            x_ref[:, 2] = log_so3(R @ np.asarray(R0, dtype=float).T)
-        return x_ref.reshape(-1)
+        p, v = writable(ref.p), writable(ref.v)
+        R, w = writable(ref.R), writable(ref.w)
+        R0 = writable(R0)
+        if p.shape == (K, 3) and v.shape == (K, 3) and R.shape == (K, 3, 3) \
+                and w.shape == (K, 3):
+            if self.config.variant != "mit":
+                x_ref, ok = reference_kernel(p, v, R, w, R0)
+                if ok:
+                    return x_ref
+            elif np.isfinite(p.sum() + v.sum() + R.sum() + w.sum()):
+                x_ref = np.empty((K, 4, 3))
+                x_ref[:, 0], x_ref[:, 1], x_ref[:, 3] = p, v, w
+                x_ref[:, 2] = mit_rpy_reference(R, R0)
+                return x_ref.reshape(-1)
+        for name, arr, shape in (("p", p, (K, 3)), ("v", v, (K, 3)), ("R", R, (K, 3, 3)),
+                                 ("w", w, (K, 3))):
+            if arr.shape != shape:
+                raise ValueError(f"reference.{name} must have shape {shape}, got {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"reference.{name} contains non-finite values")
+        raise AssertionError("unreachable")  # pragma: no cover
 
     # ------------------------------------------------------------------------------
     def _checked_state(self, p0, v0, R0, w0, feet):
-        """The state as float arrays; on anything wrong, prediction_matrices' ValueError."""
-        p0, v0, R0, w0, feet = (np.asarray(a, dtype=float) for a in (p0, v0, R0, w0, feet))
+        """The state as float arrays (feet as (K, n_feet, 3)); on anything wrong,
+        prediction_matrices' ValueError."""
+        p0, v0, R0, w0, feet = (writable(a) for a in (p0, v0, R0, w0, feet))
         K = self.config.horizon
-        # One finite check for all (a NaN or inf anywhere makes the sum non-finite).
         ok = (p0.shape == (3,) and v0.shape == (3,) and R0.shape == (3, 3)
               and w0.shape == (3,) and feet.shape[-1:] == (3,)
               and (feet.ndim == 2 or (feet.ndim == 3 and feet.shape[0] == K))
-              and feet.shape[-2] >= 1
-              and np.isfinite(p0.sum() + v0.sum() + R0.sum() + w0.sum() + feet.sum())
-              and is_rotation(R0))
+              and feet.shape[-2] >= 1)
+        if ok:
+            if feet.ndim == 2:
+                feet = np.ascontiguousarray(np.broadcast_to(feet, (K,) + feet.shape))
+            ok = valid_state_kernel(p0, v0, R0, w0, feet)
         if not ok:
             # The full checks, for the message that names the argument (never returns).
             cfg = self.config
             prediction_matrices(cfg.mass, self.inertia_body, p0, v0, R0, w0, feet, cfg.dt,
                                 K, cfg.variant, self.gravity)
             raise ValueError("invalid state")  # pragma: no cover
-        if feet.ndim == 2:
-            feet = np.broadcast_to(feet, (K,) + feet.shape)
         return p0, v0, R0, w0, feet
 
     def _constraint_rows(self, n_contacts: int):
@@ -247,8 +271,7 @@ class CentroidalMpcSolver:
             # Shared by every QP of this size: backends must not modify them (they stay
             # writable because DAQP's wrapper takes writable buffers only).
             C, d = constraint_rows(self.N_face, self.b_face, n_contacts)
-            wf = np.tile(self._w_f, n_contacts)
-            rows = self._rows[n_contacts] = (C, d, wf)
+            rows = self._rows[n_contacts] = (C, d, sparse_rows(C))
         return rows
 
     def _project(self, forces, schedule):
@@ -262,8 +285,8 @@ class CentroidalMpcSolver:
         local[~schedule.T] = 0.0
         return local @ basis.T
 
-    def _fallback(self, previous, schedule, status, t_start, K, n_feet, RB=None, b=None
-                  ) -> MpcSolution:
+    def _fallback(self, previous, schedule, status, t_start, K, n_feet, R=None, b=None,
+                  feet_k=None, p0=None) -> MpcSolution:
         cfg = self.config
         forces = None
         static = static_forces(schedule, cfg.mass, cfg.f_min, cfg.f_max, self.gravity)
@@ -281,8 +304,8 @@ class CentroidalMpcSolver:
             status_src = "static"
         else:
             status_src = "shifted"
-        if RB is not None:
-            states = (condensed_matrix(RB, K) @ forces.reshape(-1) + b).reshape(K, STATE_DIM)
+        if R is not None:
+            states = predicted_states_kernel(R, b, feet_k, p0, writable(forces))
         else:
             states = np.zeros((K, STATE_DIM))
         return MpcSolution(forces=forces, states=states,

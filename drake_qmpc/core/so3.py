@@ -144,11 +144,7 @@ def exp_so3(theta: np.ndarray) -> np.ndarray:
 
 def log_so3(R: np.ndarray) -> np.ndarray:
     """Exponential coordinates of a rotation matrix, the inverse of :func:`exp_so3`; of one
-    rotation or of a stack of them (the MPC's reference over the horizon, Eq. (31)).
-
-    Robust near the identity (series expansion) and near an angle of pi (axis taken
-    from the symmetric part of R), the two places where the textbook formula loses
-    precision.
+    rotation or of a stack of them (:func:`log_so3_floats` of each).
 
     Args:
         R: (3, 3) rotation matrix, or (..., 3, 3) rotation matrices.
@@ -157,33 +153,54 @@ def log_so3(R: np.ndarray) -> np.ndarray:
         (3,) vector theta with ``|theta| <= pi`` (or (..., 3), one per rotation).
     """
     R = np.asarray(R, dtype=float)
-    flat = R.reshape(-1, 9)
-    cos_angle = np.clip(0.5 * (flat[:, 0] + flat[:, 4] + flat[:, 8] - 1.0), -1.0, 1.0)
-    angle = np.arccos(cos_angle)
-    w = 0.5 * (flat[:, _VEE_PLUS] - flat[:, _VEE_MINUS])  # vee(R) = sin(angle) * axis
-    small = angle < 1e-4
-    scale = np.where(small, 1.0 + angle**2 / 6.0, angle / np.where(small, 1.0, np.sin(angle)))
-    out = w * scale[:, None]
-    if angle.max() >= np.pi - 1e-3:  # rare: only then build the mask
-        near_pi = np.pi - angle <= 1e-3
-        # Near pi: R + R^T = 2 cos I + 2 (1 - cos) a a^T, so read the axis off the
-        # largest diagonal entry of B = (R + I) / 2 ~ a a^T, and its sign off vee(R).
-        Rk = flat[near_pi].reshape(-1, 3, 3)
-        B = 0.5 * (Rk + np.eye(3))
-        B = 0.5 * (B + B.transpose(0, 2, 1))
-        k = np.arange(len(Rk))
-        i = np.argmax(np.diagonal(B, axis1=1, axis2=2), axis=1)
-        axis = B[k, :, i] / np.sqrt(np.maximum(B[k, i, i], _SMALL))[:, None]
-        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
-        flip = np.einsum("ij,ij->i", axis, w[near_pi]) < 0.0
-        axis[flip] *= -1.0
-        out[near_pi] = axis * angle[near_pi, None]
+    flat = R.reshape(-1, 9).tolist()
+    out = np.empty((len(flat), 3))
+    for i, r in enumerate(flat):
+        out[i] = log_so3_floats(r)
     return out.reshape(R.shape[:-2] + (3,))
 
 
-# vee(R) = 0.5 [R21 - R12, R02 - R20, R10 - R01] in a row-major flat R.
-_VEE_PLUS = np.array([7, 2, 3])
-_VEE_MINUS = np.array([5, 6, 1])
+@jitable
+def log_so3_floats(r):
+    """Exponential coordinates (3 floats, ``|theta| <= pi``) of one rotation matrix given
+    as 9 floats, row-major; the formula of :func:`log_so3` and of the MPC's reference.
+
+    Robust near the identity (series expansion) and near an angle of pi (axis taken
+    from the symmetric part of R), the two places where the textbook formula loses
+    precision. NaN in, NaN out.
+    """
+    c = 0.5 * (r[0] + r[4] + r[8] - 1.0)
+    if c > 1.0:
+        c = 1.0
+    elif c < -1.0:
+        c = -1.0
+    angle = math.acos(c)
+    # vee(R) = sin(angle) * axis.
+    wx, wy, wz = 0.5 * (r[7] - r[5]), 0.5 * (r[2] - r[6]), 0.5 * (r[3] - r[1])
+    if math.pi - angle <= 1e-3:
+        # Near pi: R + R^T = 2 cos I + 2 (1 - cos) a a^T, so read the axis off the
+        # largest diagonal entry of B = (R + I) / 2 ~ a a^T, and its sign off vee(R).
+        i = 0
+        if r[4] > r[0]:
+            i = 1
+        if r[8] > r[4 * i]:
+            i = 2
+        # Column i of the symmetric part of B.
+        ax = 0.25 * (r[i] + r[3 * i]) + (0.5 if i == 0 else 0.0)
+        ay = 0.25 * (r[3 + i] + r[3 * i + 1]) + (0.5 if i == 1 else 0.0)
+        az = 0.25 * (r[6 + i] + r[3 * i + 2]) + (0.5 if i == 2 else 0.0)
+        bii = ax if i == 0 else (ay if i == 1 else az)
+        scale = 1.0 / math.sqrt(max(bii, _SMALL))
+        ax, ay, az = ax * scale, ay * scale, az * scale
+        norm = math.sqrt(ax * ax + ay * ay + az * az)
+        if ax * wx + ay * wy + az * wz < 0.0:
+            norm = -norm
+        return (ax / norm * angle, ay / norm * angle, az / norm * angle)
+    if angle < 1e-4:
+        scale = 1.0 + angle * angle / 6.0
+    else:
+        scale = angle / math.sin(angle)
+    return (wx * scale, wy * scale, wz * scale)
 
 
 def rot_z(a: float) -> np.ndarray:

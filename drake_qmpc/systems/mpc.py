@@ -44,9 +44,12 @@ class CentroidalMpc(LeafSystem):
         if not period > 0:
             raise ValueError(f"mpc period must be > 0, got {period}")
         self._solver = CentroidalMpcSolver(config)
+        self._solver.warm_up()  # the compiled kernels, loaded while the diagram is built
         self._layout = layout
         com_B = np.asarray(config.com_B, dtype=float)
         self._com_B = com_B if np.any(com_B != 0.0) else None
+        if self._com_B is not None:
+            com_state(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), self._com_B)
         self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
         K = config.horizon
         empty = MpcReference(p=np.zeros((K, 3)), v=np.zeros((K, 3)),
@@ -97,9 +100,9 @@ class CentroidalMpc(LeafSystem):
         x = np.asarray(self._state_port.Eval(context))
         cmd: MpcCommand = self._command_port.Eval(context)
         s = self._layout.unpack(x)
-        with np.errstate(all="ignore"):
-            R0 = quat_wxyz_to_rotation(s["quat"]) if np.all(np.isfinite(s["quat"])) \
-                else np.full((3, 3), np.nan)
+        # On floats (no numpy warning); a non-finite estimate gives the solver's fallback.
+        R0 = quat_wxyz_to_rotation(s["quat"]) if np.all(np.isfinite(s["quat"])) \
+            else np.full((3, 3), np.nan)
         t = context.get_time()
         windows = context.get_abstract_parameter(self._failures).get_value()
         previous: MpcSolution = context.get_abstract_state(self._plan).get_value()
@@ -107,8 +110,7 @@ class CentroidalMpc(LeafSystem):
         # (9)-(29) is about the CoM, a point fixed in the base (MpcConfig.com_B).
         reference, p0, v0 = cmd.reference, s["p"], s["v"]
         if self._com_B is not None:
-            with np.errstate(all="ignore"):
-                p0, v0 = com_state(p0, v0, R0, s["w"], self._com_B)
+            p0, v0 = com_state(p0, v0, R0, s["w"], self._com_B)
             reference = com_reference(reference, self._com_B)
         sol = self._solver.solve(p0, v0, R0, s["w"], cmd.feet, cmd.schedule,
                                  reference, previous=previous,

@@ -319,8 +319,53 @@ def test_factors_give_the_columns_of_the_prediction(robot):
     feet_k = np.tile(robot["feet"], (K, 1, 1))
     for variant in ("proposed", "convex"):
         A, b = prediction_matrices(*args, feet_k, 0.05, K, variant)
-        RB, b2 = prediction_factors(*args, feet_k, 0.05, K, variant, G)
-        np.testing.assert_array_equal(condensed_matrix(RB, K), A)
+        R, b2 = prediction_factors(*args, 0.05, K, variant, G)
+        np.testing.assert_array_equal(condensed_matrix(R, feet_k - args[2]), A)
         np.testing.assert_array_equal(b2, b)
         cols = np.array([0, 1, 2, 9, 10, 11, 30, 31, 32, 70])
-        np.testing.assert_array_equal(condensed_matrix(RB, K, cols), A[:, cols])
+        np.testing.assert_array_equal(condensed_matrix(R, feet_k - args[2], cols), A[:, cols])
+
+
+@pytest.mark.parametrize("variant", ["proposed", "convex", "mit"])
+def test_predicted_states_are_a_f_plus_b(robot, variant):
+    from drake_qmpc.core.centroidal import predicted_states_kernel, prediction_factors
+
+    rng = np.random.default_rng(12)
+    K = 7
+    p0 = np.array([0.01, 0.0, 0.3])
+    args = (robot["mass"], robot["inertia"], p0, rng.normal(size=3),
+            rpy_to_rotation([0.2, -0.1, 0.4]), rng.normal(size=3))
+    feet_k = robot["feet"] + rng.normal(scale=0.03, size=(K, 4, 3))
+    f = rng.normal(scale=30.0, size=(K, 4, 3))
+    A, b = prediction_matrices(*args, feet_k, 0.05, K, variant)
+    R, b = prediction_factors(*args, 0.05, K, variant, G)
+    X = predicted_states_kernel(R, b, feet_k, p0, f)
+    np.testing.assert_allclose(X.reshape(-1), A @ f.reshape(-1) + b, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(_py(predicted_states_kernel)(R, b, feet_k, p0, f), X,
+                               rtol=1e-14, atol=1e-12)
+
+
+def test_the_compiled_prediction_equals_its_python_source(robot):
+    from drake_qmpc.core.centroidal import _inverse, _responses_kernel, valid_state_kernel
+
+    rng = np.random.default_rng(13)
+    IB = robot["inertia"]
+    for proposed in (True, False):
+        args = (robot["mass"], IB, _inverse(IB), rng.normal(size=3), rng.normal(size=3),
+                rpy_to_rotation(rng.normal(size=3)), rng.normal(size=3), G, 0.05, 9, proposed)
+        for got, want in zip(_responses_kernel(*args), _py(_responses_kernel)(*args)):
+            np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
+    state = (np.zeros(3), np.zeros(3), rpy_to_rotation([0.1, 0.2, 0.3]), np.zeros(3),
+             np.tile(robot["feet"], (3, 1, 1)))
+    assert valid_state_kernel(*state) and _py(valid_state_kernel)(*state)
+    bad = (state[0], state[1], 1.01 * state[2], state[3], state[4])
+    assert not valid_state_kernel(*bad) and not _py(valid_state_kernel)(*bad)
+    state[4][1, 2, 0] = np.inf
+    assert not valid_state_kernel(*state) and not _py(valid_state_kernel)(*state)
+
+
+def _py(kernel):
+    """The plain-Python source of a compiled kernel (the kernel itself without numba)."""
+    from drake_qmpc.core import jit
+
+    return kernel.py_func if jit.COMPILED else kernel
