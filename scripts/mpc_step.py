@@ -24,7 +24,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from drake_qmpc.core.centroidal import prediction_matrices, unpack_states
 from drake_qmpc.core.constants import GRAVITY_W
@@ -75,13 +74,6 @@ def make_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
-    # The matrices are small: a multi-threaded BLAS only contends (on a busy 2-core
-    # machine one update took 50 ms instead of 0.5 ms). SimulateQuadruped does the same.
-    with threadpool_limits(limits=1):
-        return _main(args)
-
-
-def _main(args) -> int:
     config = MpcConfig()  # Table I's body, the default weights
     K = round(args.duration / config.dt)
     if K < 1:

@@ -181,3 +181,33 @@ def test_warm_start_is_the_previous_plan(robot):
     mpc.solve(*args, previous=plan)
     assert guesses[0] is None
     np.testing.assert_array_equal(guesses[1], plan.forces.reshape(-1))
+
+
+def test_a_script_solves_as_fast_as_the_closed_loop(robot):
+    """A caller that never limits numpy's BLAS (a script, a notebook) gets the update time
+    of the closed loop, where SimulateQuadruped holds BLAS to one thread: the update calls
+    no BLAS. Measured as a ratio of medians, alternating, with BLAS at 8 threads on this
+    machine's cores (what made one update take 50 ms instead of 0.5 ms on a busy 2-core
+    machine before): a timing ratio, not a timing."""
+    import time
+
+    from threadpoolctl import threadpool_limits
+
+    mpc = CentroidalMpcSolver(MpcConfig(mass=robot["mass"]))
+    args = (np.array([0.01, 0.0, 0.29]), np.array([0.1, 0.0, 0.0]),
+            rpy_to_rotation([0.02, -0.01, 0.1]), np.array([0.1, 0.0, 0.0]), robot["feet"],
+            np.ones((4, K), bool), standing_reference())  # stand: the largest QP, n = 120
+    plan = mpc.solve(*args)
+
+    def median_ms(limit):
+        with threadpool_limits(limits=limit):
+            times = []
+            for _ in range(25):
+                start = time.perf_counter()
+                mpc.solve(*args, previous=plan)
+                times.append(time.perf_counter() - start)
+        return 1e3 * float(np.median(times))
+
+    median_ms(1)
+    ratios = [median_ms(8) / median_ms(1) for _ in range(5)]
+    assert np.median(ratios) < 2.0, ratios
