@@ -2,15 +2,10 @@
 
 Two parts:
 
-1. **MPC update.** A closed-loop simulation of each recorded sequence (``trot``: the first
-   seconds of ``diagrams/trot_straight.yaml``, a standing start, the acceleration and the
-   cruise; ``stand``: of ``stand_attitude.yaml``, standing while the attitude reference
-   moves) gives consecutive robot states at the MPC's 100 Hz. For every horizon K, the
-   MPC command of each state is rebuilt as the ``OfflineReference`` builds it, and for
-   every variant and QP backend a fresh :class:`~drake_qmpc.core.mpc_solver.CentroidalMpcSolver`
-   runs the whole sequence in order (so warm starts see what they see in the loop). Each
-   call is timed whole (state and reference in, prediction, QP assembly, solve, forces
-   out), and its forces are compared with a high-accuracy Clarabel solve of the same QP.
+1. **MPC update** (:mod:`drake_qmpc.studies.bench_mpc`): consecutive updates recorded from
+   closed loops (``trot``, ``stand``), every horizon, variant and QP backend, each call
+   timed whole and by its parts (prediction, assembly, solve, and the LeafSystem's port
+   and cache work), its forces compared with a high-accuracy Clarabel solve.
 2. **Closed loop.** The simulation of each scenario file on each robot of
    ``--sim-robots`` (default ``table1``), timed: ``rtf`` is simulated seconds per wall
    second, with the MPC at the scenario's 100 Hz (the robot's own defaults apply, as in
@@ -29,7 +24,6 @@ import platform
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -39,26 +33,20 @@ from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 from threadpoolctl import threadpool_limits
 
 from drake_qmpc.core.centroidal import VARIANTS as KNOWN_VARIANTS
-from drake_qmpc.core.estimation import ESTIMATOR_KINDS, contact_points_world
-from drake_qmpc.core.gait import Gait
-from drake_qmpc.core.motion import MotionGenerator
-from drake_qmpc.core.mpc_solver import CentroidalMpcSolver
-from drake_qmpc.core.qp_backends import QpOptions, available_backends, check_backend
-from drake_qmpc.core.so3 import quat_wxyz_to_rotation
+from drake_qmpc.core.estimation import ESTIMATOR_KINDS
+from drake_qmpc.core.qp_backends import available_backends, check_backend
 from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import QmpcError
 from drake_qmpc.robots.loading import AddQuadruped, SetStandingState
 from drake_qmpc.robots.spec import load_robot_spec, resolve_urdf
 from drake_qmpc.scenario import list_scenarios, load_scenario
 from drake_qmpc.simulate import PrepareSimulator, ReadResult, SimulateQuadruped
+from drake_qmpc.studies.bench_mpc import SEQUENCES, mpc_rows, robot_label
 
-#: Recorded sequences: name -> scenario file whose closed loop provides the states.
-SEQUENCES = {"trot": "trot_straight", "stand": "stand_attitude"}
 HORIZONS = (5, 10, 20, 40)
 VARIANTS = ("proposed", "convex")
-#: The paper's figures (Sec. IV-A, C++ with qpOASES) and MIT's C++ convex MPC built here.
+#: The paper's figures (Sec. IV-A, C++ with qpOASES).
 PAPER_MS = {"mean": 0.089, "max": 0.18}
-MIT_CPP_MS = {"trot K=10": 0.25, "stand K=10": 0.48, "trot K=5": 0.058}
 
 
 @dataclass
@@ -93,146 +81,7 @@ class BenchConfig:
     sim_estimators: list[str] = field(default_factory=lambda: ["truth"])
 
 
-# Recorded sequences and the MPC instances built from them
-
-
-@dataclass
-class RecordedSequence:
-    """Consecutive plant states of a closed-loop run, at the MPC's rate."""
-
-    name: str
-    scenario: object  # drake_qmpc.scenario.Scenario
-    times: np.ndarray  # (n,) [s]
-    states: np.ndarray  # (n, 37) plant-layout states
-    mass: float  # the plant's total mass, the MPC's m [kg]
-    model: object = None  # drake_qmpc.core.model.QuadrupedModel of the robot
-
-
-def record_sequence(name: str, instances: int, robot: str = "table1") -> RecordedSequence:
-    """Simulate the sequence's scenario long enough for ``instances`` MPC updates.
-
-    A trotting scenario stands until its gait's ``start_time``: those updates are left
-    out, so a ``trot`` row is about trotting only.
-    """
-    scenario = load_scenario(SEQUENCES[name], robot=robot)
-    period = scenario.mpc_period
-    skip = max(0.0, scenario.gait.start_time) if scenario.gait.name != "stand" else 0.0
-    full = scenario.sim_duration()
-    if skip + instances * period > full + 1e-9:
-        raise QmpcError(f"--instances {instances}: the {name} sequence ({SEQUENCES[name]}) "
-                        f"has at most {int((full - skip) / period)}")
-    scenario = dataclasses.replace(scenario, duration=skip + instances * period)
-    qd = MakeQuadrupedDiagram(scenario)
-    result = SimulateQuadruped(qd, stop_on_fall=False)
-    log = result.logs["plant_state"]
-    # The plant state is logged at the MPC's rate from t = 0.
-    keep = np.flatnonzero(log["t"] >= skip - 1e-9)[:instances]
-    return RecordedSequence(name=name, scenario=scenario, times=log["t"][keep],
-                            states=log["x"][keep], mass=qd.mpc.config.mass, model=qd.model)
-
-
-def mpc_instances(seq: RecordedSequence, horizon: int) -> list[tuple]:
-    """The arguments of ``CentroidalMpcSolver.solve`` for every recorded state, with the
-    command the closed loop's motion generator would send at horizon K."""
-    sc, model = seq.scenario, seq.model
-    layout = model.state_layout
-    generator = MotionGenerator(
-        sc.make_reference(), Gait(sc.gait),
-        horizon=horizon, dt=sc.mpc.dt, period=sc.reference_period,
-        geometry=model.geometry, foothold=sc.foothold, layout=layout)
-    out = []
-    for t, x in zip(seq.times, seq.states):
-        feet = contact_points_world(x, model.geometry, layout)
-        s = layout.unpack(np.array(x))
-        cmd = generator.mpc_command(float(t), s["v"], feet)
-        out.append((s["p"], s["v"], quat_wxyz_to_rotation(s["quat"]), s["w"], cmd.feet,
-                    cmd.schedule, cmd.reference))
-    return out
-
-
-# MPC rows
-
-
-def mpc_config(seq: RecordedSequence, variant: str, horizon: int, backend: str, **kw):
-    """The sequence's MPC configuration of the bench's variant (its own weights,
-    ``mpc.variants``), with the bench's horizon and backend."""
-    cfg = dataclasses.replace(seq.scenario.mpc.resolved(variant), horizon=horizon,
-                              backend=backend, mass=seq.mass, **kw)
-    cfg.validate()
-    return cfg
-
-
-def reference_forces(seq: RecordedSequence, instances: list[tuple], variant: str,
-                     horizon: int, indices: np.ndarray) -> dict[int, np.ndarray]:
-    """High-accuracy Clarabel plans of the instances ``indices``: the interior point to
-    1e-10, then one KKT solve on its active set (kept only if it verifies the KKT
-    conditions). Without that polish Clarabel itself is ~1 N off at K = 40 (objective
-    ~1e6, Hessian condition ~1e8; measured KKT residual 4e-4 against DAQP's 1e-9).
-    Instances where even it falls back are left out."""
-    qp = dataclasses.replace(seq.scenario.mpc.qp, clarabel_tol=1e-10, refine=True)
-    assert isinstance(qp, QpOptions)
-    solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, "clarabel", qp=qp))
-    refs = {}
-    sol = None
-    for i in indices:
-        sol = solver.solve(*instances[i], previous=sol)
-        if not sol.fallback:
-            refs[int(i)] = sol.forces
-    return refs
-
-
-def time_mpc_row(seq: RecordedSequence, instances: list[tuple], variant: str, horizon: int,
-                 backend: str, refs: dict[int, np.ndarray], budget_s: float) -> dict:
-    """Run the whole sequence through a fresh solver, timing every update."""
-    solver = CentroidalMpcSolver(mpc_config(seq, variant, horizon, backend))
-    # Untimed: one instance per contact count, so the once-per-size setup (Drake builds a
-    # MathematicalProgram per QP size) stays out of the per-call numbers.
-    seen = set()
-    sol = None  # the previous plan, as the closed loop's Context holds it
-    for inst in instances:
-        n = int(np.count_nonzero(inst[5]))
-        if n not in seen:
-            seen.add(n)
-            sol = solver.solve(*inst, previous=sol)
-    total, build, qp, n_vars, n_cons, errs = [], [], [], [], [], []
-    fallbacks = 0
-    start = time.perf_counter()
-    for i, inst in enumerate(instances):
-        t0 = time.perf_counter()
-        sol = solver.solve(*inst, previous=sol)
-        total.append(time.perf_counter() - t0)
-        build.append(sol.build_time_s)
-        qp.append(sol.qp_time_s)
-        n_vars.append(sol.n_vars)
-        n_cons.append(sol.n_constraints)
-        fallbacks += bool(sol.fallback)
-        if i in refs:
-            errs.append(float(np.max(np.abs(sol.forces - refs[i]))))
-        if time.perf_counter() - start > budget_s:
-            break
-    ms = np.array(total) * 1e3
-    return {
-        "kind": "mpc", "sequence": seq.name, "robot": _robot_label(seq.scenario.robot),
-        "variant": variant, "backend": backend,
-        "horizon": horizon, "dt": float(seq.scenario.mpc.dt), "instances": len(ms),
-        "n_vars": int(np.median(n_vars)), "n_vars_max": int(max(n_vars)),
-        "n_constraints": int(np.median(n_cons)), "n_constraints_max": int(max(n_cons)),
-        "median_ms": float(np.median(ms)), "p99_ms": float(np.percentile(ms, 99)),
-        "max_ms": float(ms.max()), "mean_ms": float(ms.mean()),
-        "build_ms_median": float(np.median(build) * 1e3),
-        "solve_ms_median": float(np.median(qp) * 1e3),
-        "max_force_err_N": float(max(errs)) if errs else math.nan,
-        "ref_samples": len(errs), "fallbacks": fallbacks,
-        "truncated": len(ms) < len(instances),
-    }
-
-
 # Closed-loop rows
-
-
-def _robot_label(robot: str) -> str:
-    """A robot's name in the rows: its models/ name, or a robot YAML's file stem."""
-    return Path(str(robot)).stem
 
 
 def _bench_scenario(name: str, variant: str, backend: str, duration: float, robot: str,
@@ -253,7 +102,7 @@ def _bench_scenario(name: str, variant: str, backend: str, duration: float, robo
 def _sim_row(name, variant, backend, robot, scenario, result) -> dict:
     solve_ms = result.logs["solve_info"]["x"][1:, 0] * 1e3
     return {
-        "kind": "sim", "scenario": name, "robot": _robot_label(robot), "variant": variant,
+        "kind": "sim", "scenario": name, "robot": robot_label(robot), "variant": variant,
         "backend": backend, "horizon": int(scenario.mpc.horizon),
         "mpc_period_s": float(scenario.mpc_period),
         "sim_s": float(result.sim_time_s), "wall_s": float(result.wall_time_s),
@@ -343,7 +192,7 @@ def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
     wall = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - wall
-    return {"kind": "plant", "scenario": "bare_plant", "robot": _robot_label(robot),
+    return {"kind": "plant", "scenario": "bare_plant", "robot": robot_label(robot),
             "variant": "-", "backend": "-",
             "horizon": 0, "sim_s": float(duration), "wall_s": float(wall),
             "rtf": float(duration / wall), "fell": False, "mpc_median_ms": math.nan}
@@ -380,21 +229,7 @@ def _run_bench(cfg: BenchConfig, emit) -> list[dict]:
         rows.append(row)
         emit(row)
 
-    for seq_name in cfg.sequences:
-        seq = record_sequence(seq_name, cfg.instances, cfg.robot)
-        for K in cfg.horizons:
-            instances = mpc_instances(seq, K)
-            n = len(instances)
-            samples = cfg.ref_samples
-            if samples is None:
-                samples = 0 if K <= 10 else 100
-            count = n if samples <= 0 else min(n, samples)
-            indices = np.unique(np.linspace(0, n - 1, count).round().astype(int))
-            for variant in cfg.variants:
-                refs = reference_forces(seq, instances, variant, K, indices)
-                for backend in backends:
-                    out(time_mpc_row(seq, instances, variant, K, backend, refs,
-                                     cfg.row_budget_s))
+    mpc_rows(cfg, backends, out)
     if sims:
         for robot in cfg.sim_robots:
             out(time_bare_plant(robot=robot))
@@ -422,8 +257,9 @@ def format_row(row: dict) -> str:
         return (f"{row['sequence']:<6} {row['robot']:<9} {row['variant']:<9} "
                 f"{row['backend']:<10} {row['horizon']:>3} {row['n_vars']:>5} "
                 f"{row['n_constraints']:>5} {row['median_ms']:>8.3f} {row['p99_ms']:>8.3f} "
-                f"{row['max_ms']:>8.3f} {row['build_ms_median']:>8.3f} "
-                f"{row['solve_ms_median']:>8.3f} {err:>9.2e} {row['instances']:>5}"
+                f"{row['max_ms']:>8.3f} {row['prediction_ms_median']:>6.3f} "
+                f"{row['assembly_ms_median']:>6.3f} {row['solve_ms_median']:>6.3f} "
+                f"{row['port_ms_median']:>6.3f} {err:>9.2e} {row['instances']:>5}"
                 f"{'*' if row['truncated'] else ''}")
     return (f"{row['scenario']:<22} {row['robot']:<9} {row['variant']:<9} "
             f"{row['backend']:<10} {row['horizon']:>3} {row['sim_s']:>7.2f} "
@@ -434,8 +270,8 @@ def format_row(row: dict) -> str:
 
 
 MPC_HEADER = (f"{'seq':<6} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} {'vars':>5} "
-              f"{'cons':>5} {'med ms':>8} {'p99 ms':>8} {'max ms':>8} {'build':>8} "
-              f"{'solve':>8} {'err N':>9} {'n':>5}")
+              f"{'cons':>5} {'med ms':>8} {'p99 ms':>8} {'max ms':>8} {'pred':>6} "
+              f"{'asm':>6} {'solve':>6} {'port':>6} {'err N':>9} {'n':>5}")
 SIM_HEADER = (f"{'scenario':<22} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} "
               f"{'sim s':>7} {'wall s':>7} {'rtf':>6} {'mpc ms':>8} {'estimator':<18}"
               f"{'rtf/1st':>8}")

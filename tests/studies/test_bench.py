@@ -6,11 +6,14 @@ A benchmark is not a test: nothing here looks at a timing.
 import json
 import math
 
+import pytest
+
 from drake_qmpc.cli import main
 from tests.conftest import requires_robots_extra
 
 MPC_KEYS = {"variant", "backend", "horizon", "n_vars", "n_constraints", "median_ms", "p99_ms",
-            "max_ms", "build_ms_median", "solve_ms_median", "max_force_err_N"}
+            "max_ms", "prediction_ms_median", "assembly_ms_median", "build_ms_median",
+            "solve_ms_median", "port_ms_median", "max_force_err_N"}
 SIM_KEYS = {"scenario", "variant", "backend", "sim_s", "wall_s", "rtf", "fell"}
 
 
@@ -33,7 +36,11 @@ def test_tiny_bench_prints_json_rows(capsys):
     assert row["n_vars"] % 3 == 0 and 6 * 5 <= row["n_vars"] <= 12 * 5
     assert row["n_constraints"] == 2 * row["n_vars"]
     assert row["max_force_err_N"] < 1.0
-    assert all(math.isfinite(row[k]) and row[k] > 0 for k in ("median_ms", "max_ms"))
+    assert all(math.isfinite(row[k]) and row[k] > 0 for k in (
+        "median_ms", "max_ms", "prediction_ms_median", "assembly_ms_median", "solve_ms_median",
+        "port_ms_median"))
+    assert row["prediction_ms_median"] + row["assembly_ms_median"] == \
+        pytest.approx(row["build_ms_median"], rel=0.5)
     assert SIM_KEYS <= sim[0].keys()
     assert sim[0]["scenario"] == "stand" and sim[0]["sim_s"] > 0 and not sim[0]["fell"]
     assert sim[0]["robot"] == "table1" and plant[0]["robot"] == "table1"
