@@ -275,7 +275,7 @@ def com_state(p_WB, v_WB, R_WB, w_WB, com_B) -> tuple[np.ndarray, np.ndarray]:
         com_B: (3,) the point in the base frame [m].
     """
     p, v = com_shift_kernel(_stack(p_WB, (1, 3)), _stack(v_WB, (1, 3)),
-                            _stack(R_WB, (1, 3, 3)), _stack(w_WB, (1, 3)), writable(com_B))
+                            _stack(R_WB, (1, 3, 3)), _stack(w_WB, (1, 3)), _stack(com_B, (3,)))
     return p[0], v[0]
 
 
@@ -285,13 +285,14 @@ def com_reference(reference: MpcReference, com_B) -> MpcReference:
     K = len(reference.p)
     p, v = com_shift_kernel(_stack(reference.p, (K, 3)), _stack(reference.v, (K, 3)),
                             _stack(reference.R, (K, 3, 3)), _stack(reference.w, (K, 3)),
-                            writable(com_B))
+                            _stack(com_B, (3,)))
     return MpcReference(p=p, v=v, R=reference.R, w=reference.w)
 
 
 def _stack(a, shape) -> np.ndarray:
-    """``a`` as a writable float array of ``shape`` (a view where it can be)."""
-    return writable(np.asarray(a, dtype=float).reshape(shape))
+    """``a`` as a float array of ``shape`` (a view where it can be: the kernel reads it,
+    read-only or not)."""
+    return np.asarray(a, dtype=float).reshape(shape)
 
 
 def com_shift_kernel(p, v, R, w, c):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -101,7 +103,8 @@ class CentroidalMpc(LeafSystem):
         cmd: MpcCommand = self._command_port.Eval(context)
         s = self._layout.unpack(x)
         # On floats (no numpy warning); a non-finite estimate gives the solver's fallback.
-        R0 = quat_wxyz_to_rotation(s["quat"]) if np.all(np.isfinite(s["quat"])) \
+        quat = s["quat"].tolist()
+        R0 = quat_wxyz_to_rotation(quat) if all(map(math.isfinite, quat)) \
             else np.full((3, 3), np.nan)
         t = context.get_time()
         windows = context.get_abstract_parameter(self._failures).get_value()
