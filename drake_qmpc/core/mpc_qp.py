@@ -149,6 +149,9 @@ def qp_kernel(R, b, feet_k, p0, schedule, x_ref, w, w_f):
     sum_{a=0}^{K-1-j1} R_a^T W R_{a+j1-j2}`` for j1 >= j2: a running sum over a for each
     lag j1 - j2, O(K^2) blocks in all. ``g_j = 2 B_j^T sum_{k>=j} R_{k-j}^T W (b_k -
     x_ref_k)``. H is exactly symmetric (each diagonal step block is ``X + X^T``).
+
+    R's p and pdot rows (0:6) must be those of Eqs. (10)-(11), as every variant's are: zero
+    but for ``R_d[i, 3 + i]`` and ``R_d[3 + i, 3 + i]``.
     """
     K, n_feet = R.shape[0], feet_k.shape[1]
     start = np.zeros(K + 1, dtype=np.int64)  # step j's stance forces: start[j]:start[j+1]
@@ -181,11 +184,18 @@ def qp_kernel(R, b, feet_k, p0, schedule, x_ref, w, w_f):
     for lag in range(K):
         S[:] = 0.0
         for a in range(K - lag):
-            for r in range(12):  # S += R_a^T W R_{a+lag}
+            # S += R_a^T W R_{a+lag}: the angular rows dense; the p and pdot rows respond
+            # to F alone, by (d + 1/2) dt^2 / m and dt / m on the diagonal (Eqs. (10)-(11),
+            # every variant).
+            Ra, WRb = R[a], WR[a + lag]
+            for r in range(6, 12):
                 for p in range(6):
-                    rp = R[a, r, p]
+                    rp = Ra[r, p]
                     for q in range(6):
-                        S[p, q] += rp * WR[a + lag, r, q]
+                        S[p, q] += rp * WRb[r, q]
+            for i in range(3):
+                S[3 + i, 3 + i] += (Ra[i, 3 + i] * WRb[i, 3 + i]
+                                    + Ra[3 + i, 3 + i] * WRb[3 + i, 3 + i])
             j1 = K - 1 - a  # S is now M(j1, j1 - lag)
             j2 = j1 - lag
             for b2 in range(start[j2], start[j2 + 1]):
@@ -329,6 +339,7 @@ def mit_rpy_reference(R_ref: np.ndarray, R0: np.ndarray) -> np.ndarray:
     return rpy
 
 
-qp_kernel = njit(qp_kernel)
+# Reassociation and fused multiply-adds: the block products vectorize.
+qp_kernel = njit(qp_kernel, fastmath={"reassoc", "contract"})
 reference_kernel = njit(reference_kernel)
 com_shift_kernel = njit(com_shift_kernel)

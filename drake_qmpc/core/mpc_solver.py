@@ -221,8 +221,9 @@ class CentroidalMpcSolver:
             ValueError: naming the field of ``ref`` of the wrong shape or not finite.
         """
         K = self.config.horizon
-        p, v = writable(ref.p), writable(ref.v)
-        R, w = writable(ref.R), writable(ref.w)
+        # As they are: an MpcReference's arrays are read-only, one kernel signature.
+        p, v = np.asarray(ref.p, dtype=float), np.asarray(ref.v, dtype=float)
+        R, w = np.asarray(ref.R, dtype=float), np.asarray(ref.w, dtype=float)
         R0 = writable(R0)
         if p.shape == (K, 3) and v.shape == (K, 3) and R.shape == (K, 3, 3) \
                 and w.shape == (K, 3):

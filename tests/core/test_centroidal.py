@@ -369,3 +369,21 @@ def _py(kernel):
     from drake_qmpc.core import jit
 
     return kernel.py_func if jit.COMPILED else kernel
+
+
+@pytest.mark.parametrize("variant", ["proposed", "convex", "mit"])
+def test_position_and_velocity_respond_to_the_force_sum_alone(robot, variant):
+    """Eqs. (10)-(11) in every variant: the p and pdot rows of the responses are zero but
+    for (d + 1/2) dt^2 / m and dt / m on the force sum's diagonal (the QP's assembly reads
+    only those entries)."""
+    from drake_qmpc.core.centroidal import prediction_factors
+
+    K, dt, m = 6, 0.05, robot["mass"]
+    R, _ = prediction_factors(m, robot["inertia"], np.zeros(3), np.array([0.3, 0, 0]),
+                              rpy_to_rotation([0.2, -0.1, 0.5]), np.array([0.4, 0.2, -0.3]),
+                              dt, K, variant, G)
+    want = np.zeros((K, 6, 6))
+    d = np.arange(K)[:, None]
+    want[:, [0, 1, 2], [3, 4, 5]] = (d + 0.5) * dt**2 / m
+    want[:, [3, 4, 5], [3, 4, 5]] = dt / m
+    np.testing.assert_allclose(R[:, :6], want, rtol=1e-14, atol=0)
