@@ -8,12 +8,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_qmpc.core.centroidal import VARIANTS
-from drake_qmpc.core.jit import jitable
+from drake_qmpc.core.jit import jitable, njit, writable
 from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
-from drake_qmpc.core.leg_kinematics import (
-    LegGeometry,
-    foot_positions_and_jacobians,
-)
+from drake_qmpc.core.leg_formulas import foot_and_jacobian
+from drake_qmpc.core.leg_kinematics import LegGeometry
 from drake_qmpc.core.model import LegInertia
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 from drake_qmpc.core.variant_settings import (
@@ -175,6 +173,132 @@ def _leg_gravity(q0: float, q1: float, q2: float, gx: float, gy: float, gz: floa
     return (s0 * (zs * hy - ys * hz), -k1, -k2)
 
 
+class TorqueLaw:
+    """Eqs. (6)-(8) for one robot and its gains, as one compiled kernel per 500 Hz tick.
+
+    The gains, the legs' kinematic constants and the gravity-compensation constants are
+    turned into arrays once; :meth:`__call__` runs :func:`_torque_tick` (a
+    :func:`~drake_qmpc.core.jit.njit` kernel whose plain-Python source is the formula,
+    tested against it) on the tick's three inputs.
+
+    Args:
+        gains: the gains.
+        geom: the legs' kinematics; layout: the layout of the estimated state.
+        effort_limits: the limits when ``gains.effort_limit`` is not set (a number or one
+            per joint [N m], the robot's actuators').
+        inertia: the legs' mass distribution (the model's ``leg_inertia``); needed with
+            ``gains.gravity_compensation``.
+    """
+
+    def __init__(self, gains: TorqueGains, geom: LegGeometry, layout: VectorLayout = STATE,
+                 effort_limits=None, inertia: LegInertia | None = None):
+        self._gains = np.array([gains.kp_stance, gains.kd_stance, gains.kp_swing,
+                                gains.kd_swing, gains.kp_cartesian, gains.kd_cartesian],
+                               dtype=float)
+        self._fk = np.array(geom._fk, dtype=float)
+        if gains.gravity_compensation:
+            if inertia is None:
+                raise ValueError("gravity_compensation needs the legs' inertia (the model's "
+                                 "leg_inertia)")
+            self._grav = np.array(leg_gravity_constants(inertia, geom), dtype=float)
+            self._g_W = np.array(inertia.gravity_W, dtype=float)
+        else:
+            self._grav, self._g_W = np.zeros((0, 19)), np.zeros(3)
+        lim = gains.effort_limit if gains.effort_limit is not None else effort_limits
+        self._limits = None if lim is None else np.broadcast_to(
+            np.asarray(lim, dtype=float), (12,)).copy()
+        self._quat, self._q, self._qd = layout.quat.start, layout.q.start, layout.qd.start
+        self._damping = float(gains.safe_damping)
+
+    def unclipped(self, x, leg_ref, forces) -> np.ndarray:
+        """:func:`joint_torques`: the torques (12,) [N m], not clipped, not guarded."""
+        out = np.empty(12)
+        _joint_torques_into(writable(x), writable(leg_ref), writable(forces), self._quat,
+                            self._q, self._qd, self._gains, self._fk, self._grav, self._g_W,
+                            out)
+        return out
+
+    def __call__(self, x, leg_ref, forces, previous, has_good: bool, out) -> bool:
+        """:func:`guarded_torques` into ``out`` (12,); returns whether it was a fault."""
+        if self._limits is None:
+            raise ValueError("no effort limit: set gains.effort_limit or pass effort_limits")
+        return _torque_tick(writable(x), writable(leg_ref), writable(forces), self._quat,
+                            self._q, self._qd, self._gains, self._fk, self._grav, self._g_W,
+                            self._limits, writable(previous), bool(has_good), self._damping,
+                            out)
+
+
+def _joint_torques_into(x, ref, f, quat0, q0, qd0, gains, fk, grav, g_W, out) -> None:
+    """The kernel of :func:`joint_torques` into ``out`` (12,): the state's quaternion,
+    joint angles and rates at ``quat0``, ``q0``, ``qd0``; ``gains`` (6, 3) the rows
+    kp_stance, kd_stance, kp_swing, kd_swing, kp_cartesian, kd_cartesian; ``fk`` (4, 13)
+    the legs' constants; ``grav`` (4, 19) the :func:`leg_gravity_constants` (0 rows: no
+    compensation) and ``g_W`` gravity in world."""
+    r = quat_to_rotation_floats((x[quat0], x[quat0 + 1], x[quat0 + 2], x[quat0 + 3]))
+    comp = grav.shape[0] > 0
+    gx = gy = gz = 0.0
+    cg = (0.0, 0.0, 0.0)
+    if comp:
+        gx = r[0] * g_W[0] + r[3] * g_W[1] + r[6] * g_W[2]
+        gy = r[1] * g_W[0] + r[4] * g_W[1] + r[7] * g_W[2]
+        gz = r[2] * g_W[0] + r[5] * g_W[1] + r[8] * g_W[2]
+    for i in range(4):
+        j = 3 * i
+        p, J = foot_and_jacobian(x[q0 + j], x[q0 + j + 1], x[q0 + j + 2], fk[i], True)
+        stance = ref[_STANCE + i] > 0.5
+        row = 0 if stance else 2
+        if stance:
+            # Eq. (8): tau_ff = -J^T f with J = R J_B, i.e. -J_B^T (R^T f).
+            fx, fy, fz = f[j], f[j + 1], f[j + 2]
+            g = (-(r[0] * fx + r[3] * fy + r[6] * fz), -(r[1] * fx + r[4] * fy + r[7] * fz),
+                 -(r[2] * fx + r[5] * fy + r[8] * fz))
+        else:
+            # Swing: the foot impedance force J_B^T f_imp, in the base frame.
+            u0, u1, u2 = x[qd0 + j], x[qd0 + j + 1], x[qd0 + j + 2]
+            g = (gains[4, 0] * (ref[_P_FOOT + j] - p[0])
+                 + gains[5, 0] * (ref[_V_FOOT + j] - (J[0] * u0 + J[1] * u1 + J[2] * u2)),
+                 gains[4, 1] * (ref[_P_FOOT + j + 1] - p[1])
+                 + gains[5, 1] * (ref[_V_FOOT + j + 1] - (J[3] * u0 + J[4] * u1 + J[5] * u2)),
+                 gains[4, 2] * (ref[_P_FOOT + j + 2] - p[2])
+                 + gains[5, 2] * (ref[_V_FOOT + j + 2] - (J[6] * u0 + J[7] * u1 + J[8] * u2)))
+        if comp:
+            cg = _leg_gravity(x[q0 + j], x[q0 + j + 1], x[q0 + j + 2], gx, gy, gz, grav[i])
+        for k in range(3):
+            fb = gains[row, k] * (ref[_Q_REF + j + k] - x[q0 + j + k]) + \
+                gains[row + 1, k] * (ref[_QD_REF + j + k] - x[qd0 + j + k])  # Eq. (7)
+            tau = fb + (J[k] * g[0] + J[3 + k] * g[1] + J[6 + k] * g[2])
+            out[j + k] = tau + cg[k] if comp else tau
+
+
+def _torque_tick(x, ref, f, quat0, q0, qd0, gains, fk, grav, g_W, limits, previous,
+                 has_good, damping, out) -> bool:
+    """The kernel of :func:`guarded_torques` into ``out``; returns the fault flag."""
+    fault = False
+    for a in (x, ref, f):
+        for v in a:
+            if not math.isfinite(v):
+                fault = True
+    if not fault:
+        _joint_torques_into(x, ref, f, quat0, q0, qd0, gains, fk, grav, g_W, out)
+        for k in range(12):
+            if not math.isfinite(out[k]):
+                fault = True
+    if fault:
+        for k in range(12):
+            if has_good:
+                out[k] = previous[k]
+            else:
+                v = x[qd0 + k]
+                out[k] = -damping * (v if math.isfinite(v) else 0.0)
+    for k in range(12):
+        out[k] = min(max(out[k], -limits[k]), limits[k])
+    return fault
+
+
+_joint_torques_into = jitable(_joint_torques_into)
+_torque_tick = njit(_torque_tick)
+
+
 def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains: TorqueGains,
                   geom: LegGeometry, layout: VectorLayout = STATE,
                   inertia: LegInertia | None = None) -> np.ndarray:
@@ -201,46 +325,7 @@ def joint_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray, gains:
     Returns:
         (12,) joint torques in leg order [N m].
     """
-    # On plain floats, leg by leg: at 3 joints a leg numpy's per-call overhead would be
-    # most of the cost of this 500 Hz function.
-    xs = np.asarray(x, dtype=float).tolist()
-    ref = np.asarray(leg_ref, dtype=float).tolist()
-    f = np.asarray(forces, dtype=float).tolist()
-    r = quat_to_rotation_floats(xs[layout.quat])
-    q, qd = xs[layout.q], xs[layout.qd]
-    kpc, kdc = gains.kp_cartesian, gains.kd_cartesian
-    if gains.gravity_compensation:
-        if inertia is None:
-            raise ValueError("gravity_compensation needs the legs' inertia (the model's "
-                             "leg_inertia)")
-        gw = inertia.gravity_W
-        g_B = tuple(r[k] * gw[0] + r[3 + k] * gw[1] + r[6 + k] * gw[2] for k in range(3))
-        comp = leg_gravity_torques(q, g_B, inertia, geom)
-    tau = []
-    for i, (p, J) in enumerate(zip(*foot_positions_and_jacobians(q, geom))):
-        j = 3 * i
-        stance = ref[_STANCE + i] > 0.5
-        kp, kd = (gains.kp_stance, gains.kd_stance) if stance else \
-            (gains.kp_swing, gains.kd_swing)
-        if stance:
-            # Eq. (8): tau_ff = -J^T f with J = R J_B, i.e. -J_B^T (R^T f).
-            fx, fy, fz = f[j:j + 3]
-            g = (-(r[0] * fx + r[3] * fy + r[6] * fz), -(r[1] * fx + r[4] * fy + r[7] * fz),
-                 -(r[2] * fx + r[5] * fy + r[8] * fz))
-        else:
-            # Swing: the foot impedance force J_B^T f_imp, in the base frame.
-            q0, q1, q2 = qd[j:j + 3]
-            g = tuple(kpc[k] * (ref[_P_FOOT + j + k] - p[k])
-                      + kdc[k] * (ref[_V_FOOT + j + k]
-                                  - (J[3 * k] * q0 + J[3 * k + 1] * q1 + J[3 * k + 2] * q2))
-                      for k in range(3))
-        for k in range(3):
-            fb = kp[k] * (ref[_Q_REF + j + k] - q[j + k]) + \
-                kd[k] * (ref[_QD_REF + j + k] - qd[j + k])  # Eq. (7)
-            tau.append(fb + (J[k] * g[0] + J[3 + k] * g[1] + J[6 + k] * g[2]))
-    if gains.gravity_compensation:
-        tau = [a + b for a, b in zip(tau, comp)]
-    return np.array(tau)
+    return TorqueLaw(gains, geom, layout, inertia=inertia).unclipped(x, leg_ref, forces)
 
 
 def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
@@ -253,29 +338,16 @@ def guarded_torques(x: np.ndarray, leg_ref: np.ndarray, forces: np.ndarray,
 
     The limits are ``gains.effort_limit`` if set, else ``effort_limits`` (a number or one
     per joint [N m], the robot's actuators'); one of them must be given. ``inertia`` as
-    for :func:`joint_torques`.
+    for :func:`joint_torques`. (The :class:`TorqueLaw` of these arguments, once.)
 
-    If an input or the result is not finite (a finite overflow counts too), the last good
-    command ``previous`` is held, or, before there is one (``has_good`` False), the
-    joints are damped with ``gains.safe_damping``.
+    If an input or the result is not finite, the last good command ``previous`` is held,
+    or, before there is one (``has_good`` False), the joints are damped with
+    ``gains.safe_damping``.
 
     Returns:
         The torques (12,) [N m] and whether this update was a fault.
     """
-    # A sum is finite only if every term is.
-    fault = not math.isfinite(float(np.sum(x) + np.sum(leg_ref) + np.sum(forces)))
-    tau = None
-    if not fault:
-        tau = joint_torques(x, leg_ref, forces, gains, geom, layout, inertia)
-        fault = not math.isfinite(float(tau.sum()))
-    if fault:
-        if has_good:
-            tau = np.array(previous, dtype=float)
-        else:
-            qd = np.nan_to_num(np.asarray(x, dtype=float)[layout.qd], nan=0.0, posinf=0.0,
-                               neginf=0.0)
-            tau = -gains.safe_damping * qd
-    lim = gains.effort_limit if gains.effort_limit is not None else effort_limits
-    if lim is None:
-        raise ValueError("no effort limit: set gains.effort_limit or pass effort_limits")
-    return np.clip(tau, -lim, lim), fault
+    out = np.empty(12)
+    law = TorqueLaw(gains, geom, layout, effort_limits, inertia)
+    fault = law(x, leg_ref, forces, previous, has_good, out)
+    return out, bool(fault)

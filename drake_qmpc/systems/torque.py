@@ -6,7 +6,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.layout import LEG_REFERENCE, TORQUE_INFO
 from drake_qmpc.core.model import QuadrupedModel
-from drake_qmpc.core.torques import TorqueGains, guarded_torques
+from drake_qmpc.core.torques import TorqueGains, TorqueLaw
 
 
 class TorqueController(LeafSystem):
@@ -39,6 +39,7 @@ class TorqueController(LeafSystem):
         if self._gains.gravity_compensation and self._inertia is None:
             raise ValueError("torque.gravity_compensation needs the model's leg_inertia")
         self._layout = layout = model.state_layout
+        self._law = TorqueLaw(self._gains, self._geom, layout, self._limits, self._inertia)
         n = layout.q.stop - layout.q.start
         self._state_port = self.DeclareVectorInputPort("estimated_state", layout.size)
         self._leg_port = self.DeclareVectorInputPort("leg_reference", LEG_REFERENCE.size)
@@ -56,12 +57,11 @@ class TorqueController(LeafSystem):
 
     def _Update(self, context, discrete_state):
         count, _, has_good = context.get_discrete_state(self._faults).get_value().tolist()
-        tau, fault = guarded_torques(
-            np.asarray(self._state_port.Eval(context)), np.asarray(self._leg_port.Eval(context)),
-            np.asarray(self._force_port.Eval(context)), self._gains,
-            context.get_discrete_state(self._tau).get_value(), has_good > 0.5, self._geom,
-            self._layout, self._limits, self._inertia)
-        discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
+        tau = discrete_state.get_mutable_vector(self._tau).get_mutable_value()
+        fault = self._law(self._state_port.Eval(context), self._leg_port.Eval(context),
+                          self._force_port.Eval(context),
+                          context.get_discrete_state(self._tau).get_value(), has_good > 0.5,
+                          tau)
         discrete_state.get_mutable_vector(self._faults).SetFromVector(
             [count + fault, float(fault), 1.0 if (has_good > 0.5 or not fault) else 0.0])
 
