@@ -48,6 +48,7 @@ import numpy as np
 
 from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.jit import jitable
 from drake_qmpc.core.leg_kinematics import foothold_centers_base
 from drake_qmpc.core.profiles import quintic_smoothstep
 
@@ -87,6 +88,7 @@ class FootholdConfig:
             raise ValueError(f"gravity must be finite and > 0 [m/s^2], got {self.gravity}")
 
 
+@jitable
 def predict_hip_position(
     p_WB: Sequence[float],
     R_WB: Sequence[float],
@@ -149,19 +151,36 @@ def raibert_offset(
     Raises:
         ValueError: if ``stance_duration`` is not finite and >= 0 (e.g. a static gait's inf).
     """
+    check_stance_duration(stance_duration)
+    return raibert_offset_floats(v_W[0], v_W[1], v_des_W[0], v_des_W[1], yaw_rate_des,
+                                 stance_duration, base_height, cfg.k_raibert, cfg.k_capture,
+                                 cfg.gravity, cfg.max_step)
+
+
+def check_stance_duration(stance_duration: float) -> None:
+    """Raises ValueError unless ``stance_duration`` is finite and >= 0 [s] (a static
+    gait's is inf: it has no Raibert offset)."""
     if not (math.isfinite(stance_duration) and stance_duration >= 0.0):
         raise ValueError(f"stance_duration must be finite and >= 0 [s], got {stance_duration}")
-    vx, vy = v_W[0], v_W[1]
+
+
+@jitable
+def raibert_offset_floats(vx: float, vy: float, vdx: float, vdy: float, yaw_rate_des: float,
+                          stance_duration: float, base_height: float, k_raibert: float,
+                          k_capture: float, gravity: float, max_step: float
+                          ) -> tuple[float, float]:
+    """:func:`raibert_offset` on floats (the :class:`FootholdConfig`'s fields spelled out),
+    unchecked: the formula, compiled into the 500 Hz leg reference."""
     half_t = 0.5 * stance_duration
-    c_h = 0.5 * base_height / cfg.gravity
+    c_h = 0.5 * base_height / gravity
     # (v x w_des)_xy = (v_y, -v_x) yaw_rate_des.
-    k = cfg.k_raibert
-    if cfg.k_capture > 0.0:
-        k += cfg.k_capture * math.sqrt(max(base_height, 0.0) / cfg.gravity)
-    ox = half_t * vx + k * (vx - v_des_W[0]) + c_h * (vy * yaw_rate_des)
-    oy = half_t * vy + k * (vy - v_des_W[1]) + c_h * (vx * -yaw_rate_des)
+    k = k_raibert
+    if k_capture > 0.0:
+        k += k_capture * math.sqrt(max(base_height, 0.0) / gravity)
+    ox = half_t * vx + k * (vx - vdx) + c_h * (vy * yaw_rate_des)
+    oy = half_t * vy + k * (vy - vdy) + c_h * (vx * -yaw_rate_des)
     norm = math.sqrt(ox * ox + oy * oy)
-    scale = min(1.0, cfg.max_step / max(norm, 1e-300))
+    scale = min(1.0, max_step / max(norm, 1e-300))
     return ox * scale, oy * scale
 
 
@@ -195,8 +214,21 @@ def swing_trajectory(
     Raises:
         ValueError: if ``swing_duration`` is not finite and > 0.
     """
+    check_swing_duration(swing_duration)
+    return swing_trajectory_floats(p_liftoff, p_touchdown, swing_height, s, swing_duration)
+
+
+def check_swing_duration(swing_duration: float) -> None:
+    """Raises ValueError unless ``swing_duration`` is finite and > 0 [s]."""
     if not 0.0 < swing_duration < math.inf:
         raise ValueError(f"swing_duration must be finite and > 0 [s], got {swing_duration}")
+
+
+@jitable
+def swing_trajectory_floats(p_liftoff, p_touchdown, swing_height: float, s: float,
+                            swing_duration: float):
+    """:func:`swing_trajectory`, unchecked: the formula, compiled into the 500 Hz leg
+    reference."""
     s = min(max(s, 0.0), 1.0)
     fx, dfx = quintic_smoothstep(s)
     z0, z1 = p_liftoff[2], p_touchdown[2]

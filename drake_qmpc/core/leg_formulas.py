@@ -17,11 +17,12 @@ from __future__ import annotations
 import math
 
 from drake_qmpc.core.jit import jitable
-from drake_qmpc.core.so3 import wrap_angle
+from drake_qmpc.core.so3 import wrap_angle_float
 
 _FAR_TARGET = 10.0  # IK targets farther than this from the hip are shrunk to it [m].
 
 
+@jitable
 def damped_least_squares(J, v, damping: float) -> tuple[float, float, float]:
     """(J^T J + damping I)^-1 J^T v for a row-major (9,) J, by a 3x3 Cholesky."""
     a0, a1, a2, b0, b1, b2, c0, c1, c2 = J
@@ -35,14 +36,20 @@ def damped_least_squares(J, v, damping: float) -> tuple[float, float, float]:
     r0 = a0 * v0 + b0 * v1 + c0 * v2
     r1 = a1 * v0 + b1 * v1 + c1 * v2
     r2 = a2 * v0 + b2 * v1 + c2 * v2
-    try:
-        l00 = math.sqrt(m00)
-        l10, l20 = m01 / l00, m02 / l00
-        l11 = math.sqrt(m11 - l10 * l10)
-        l21 = (m12 - l20 * l10) / l11
-        l22 = math.sqrt(m22 - l20 * l20 - l21 * l21)
-    except (ValueError, ZeroDivisionError):  # non-finite input
+    # Not positive definite (only for a non-finite input: damping > 0): NaN out.
+    if not m00 > 0.0:
         return (math.nan, math.nan, math.nan)
+    l00 = math.sqrt(m00)
+    l10, l20 = m01 / l00, m02 / l00
+    d1 = m11 - l10 * l10
+    if not d1 > 0.0:
+        return (math.nan, math.nan, math.nan)
+    l11 = math.sqrt(d1)
+    l21 = (m12 - l20 * l10) / l11
+    d2 = m22 - l20 * l20 - l21 * l21
+    if not d2 > 0.0:
+        return (math.nan, math.nan, math.nan)
+    l22 = math.sqrt(d2)
     y0 = r0 / l00
     y1 = (r1 - l10 * y0) / l11
     y2 = (r2 - l20 * y0 - l21 * y1) / l22
@@ -97,6 +104,7 @@ def foot_and_jacobian(q0: float, q1: float, q2: float, c: tuple, jacobian: bool)
     return p, J
 
 
+@jitable
 def leg_angles(px: float, py: float, pz: float, c: tuple) -> tuple[float, float, float]:
     """Joint angles of a leg with the constants ``c`` its
     :class:`~drake_qmpc.core.leg_kinematics.LegGeometry` holds (``geom._ik[i]``) reaching the
@@ -118,9 +126,9 @@ def leg_angles(px: float, py: float, pz: float, c: tuple) -> tuple[float, float,
     # only the other respects the ab/ad limits.
     depth = math.sqrt(max(py * py + pz * pz - y * y, 0.0))
     angle_p = math.atan2(pz, py)
-    q0 = g0 * wrap_angle(angle_p - math.atan2(-depth, y))
+    q0 = g0 * wrap_angle_float(angle_p - math.atan2(-depth, y))
     if not lo0 <= q0 <= hi0:
-        q0_up = g0 * wrap_angle(angle_p - math.atan2(depth, y))
+        q0_up = g0 * wrap_angle_float(angle_p - math.atan2(depth, y))
         q0 = q0_up if lo0 <= q0_up <= hi0 else min(max(q0, lo0), hi0)
     a0 = g0 * q0
     # Leg-plane depth for the (possibly clipped) ab/ad angle; (vx, vz) from the hip joint.
@@ -143,6 +151,7 @@ def leg_angles(px: float, py: float, pz: float, c: tuple) -> tuple[float, float,
     return (q0, q1, q2)
 
 
+@jitable
 def _wrap_into(a: float, lo_w: float, lo: float, hi: float) -> float:
     """The angle equal to ``a`` modulo 2 pi in [lo_w, lo_w + 2 pi), if it is <= hi, else the
     limit (lo or hi) nearer to it [rad]."""

@@ -164,6 +164,9 @@ class LegGeometry:
         # The per-leg constants of the formulas, computed once (not a field: not compared).
         object.__setattr__(self, "_fk", tuple(_fk_consts(self, i) for i in range(4)))
         object.__setattr__(self, "_ik", tuple(_ik_consts(self, i) for i in range(4)))
+        # The same as arrays (4, 13) and (4, 27), for the compiled kernels.
+        object.__setattr__(self, "_fk_array", np.array(self._fk, dtype=float))
+        object.__setattr__(self, "_ik_array", np.array(self._ik, dtype=float))
 
     @property
     def p_BH(self) -> np.ndarray:

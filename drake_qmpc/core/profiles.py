@@ -8,9 +8,12 @@ touchdown.
 
 import numpy as np
 
+from drake_qmpc.core.jit import jitable
+
 __all__ = ["envelope", "quintic_smoothstep", "smootherstep", "trapezoid", "trapezoid_duration"]
 
 
+@jitable
 def quintic_smoothstep(x):
     """The quintic smoothstep ``S(x) = 10x^3 - 15x^4 + 6x^5`` and its derivative ``S'(x)``.
 

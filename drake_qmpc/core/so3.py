@@ -282,10 +282,15 @@ def _triples(name: str, a) -> np.ndarray:
 
 
 def wrap_angle(a):
-    """Angle(s) wrapped to [-pi, pi) [rad]: a float for a float (on plain floats, for the
-    500 Hz leg inverse kinematics), else an array."""
-    if not isinstance(a, float):
-        a = np.asarray(a)
+    """Angle(s) wrapped to [-pi, pi) [rad]: a float for a float, else an array."""
+    if isinstance(a, float):
+        return wrap_angle_float(a)
+    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@jitable
+def wrap_angle_float(a: float) -> float:
+    """A float angle wrapped to [-pi, pi) [rad] (the 500 Hz leg inverse kinematics)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 

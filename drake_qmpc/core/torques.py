@@ -195,7 +195,7 @@ class TorqueLaw:
         self._gains = np.array([gains.kp_stance, gains.kd_stance, gains.kp_swing,
                                 gains.kd_swing, gains.kp_cartesian, gains.kd_cartesian],
                                dtype=float)
-        self._fk = np.array(geom._fk, dtype=float)
+        self._fk = geom._fk_array
         if gains.gravity_compensation:
             if inertia is None:
                 raise ValueError("gravity_compensation needs the legs' inertia (the model's "
