@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_qmpc.core.jit import jitable, njit, writable
 from drake_qmpc.core.kinematic_inertial_config import KinematicInertialConfig
 from drake_qmpc.core.layout import STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import LegGeometry, feet_in_world
@@ -116,13 +117,43 @@ def filtered_estimate(previous: np.ndarray, measured: np.ndarray, alpha: float,
     Args:
         previous, measured: plant-layout states; alpha: :func:`low_pass_gain`.
     """
-    x = np.array(measured, dtype=float)
-    v = slice(layout.w.start, layout.size)  # the velocities [w, v, qd]
-    x[v] = previous[v] + alpha * (measured[v] - previous[v])
-    if not math.isfinite(x.sum()):
-        x = np.array(previous, dtype=float) if math.isfinite(float(np.sum(previous))) \
-            else np.array(measured, dtype=float)
-    return x
+    out = np.empty(layout.size)
+    _filter_into(writable(previous), writable(measured), float(alpha), layout.w.start, out)
+    return out
+
+
+@jitable
+def _filter_into(previous, measured, alpha: float, v0: int, out) -> None:
+    """:func:`filtered_estimate` into ``out``: the velocities [w, v, qd] from index
+    ``v0`` on."""
+    finite = True
+    for k in range(out.shape[0]):
+        m = measured[k]
+        out[k] = previous[k] + alpha * (m - previous[k]) if k >= v0 else m
+        if not math.isfinite(out[k]):
+            finite = False
+    if not finite:
+        keep = True
+        for k in range(out.shape[0]):
+            if not math.isfinite(previous[k]):
+                keep = False
+        src = previous if keep else measured
+        for k in range(out.shape[0]):
+            out[k] = src[k]
+
+
+def truth_tick(previous, measured, alpha: float, w0: int, quat0: int, p0: int, q0: int,
+               fk, foot_radius: float, x_out, feet_out) -> None:
+    """One tick of the truth estimator: :func:`filtered_estimate` into ``x_out`` and the
+    feet's contact points (:func:`contact_points_world`) into ``feet_out`` (12); the
+    state's angular velocity, quaternion, position and joint angles at ``w0``, ``quat0``,
+    ``p0``, ``q0``; ``fk`` the legs' constants (4, 13)."""
+    _filter_into(previous, measured, alpha, w0, x_out)
+    feet_in_world(x_out[quat0:quat0 + 4], x_out[p0:p0 + 3], x_out[q0:q0 + 12], fk,
+                  foot_radius, feet_out)
+
+
+truth_tick = njit(truth_tick)
 
 
 def perturbed_measurement(x: np.ndarray, noise: TruthEstimatorNoise, step: int,

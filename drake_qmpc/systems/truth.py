@@ -14,11 +14,11 @@ from pydrake.systems.framework import LeafSystem
 from drake_qmpc.core.estimation import (
     EstimatorConfig,
     TruthEstimatorNoise,
-    contact_points_world,
-    filtered_estimate,
     low_pass_gain,
     perturbed_measurement,
+    truth_tick,
 )
+from drake_qmpc.core.jit import writable
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.systems.estimators import EstimatorOutputs
 
@@ -79,22 +79,28 @@ class TruthEstimator(EstimatorOutputs, LeafSystem):
 
     # -- events ----------------------------------------------------------------------
     def _Initialize(self, context, discrete_state):
-        self._Store(discrete_state, self._Measure(context, step=0))
+        x = self._Measure(context, step=0)
+        self._Store(discrete_state, x, x)
 
     def _Update(self, context, discrete_state):
         step = round(context.get_time() / self._cfg.period)
-        prev = context.get_discrete_state(self._state_index).get_value()
-        self._Store(discrete_state, filtered_estimate(prev, self._Measure(context, step),
-                                                      self._alpha, self._layout))
+        self._Store(discrete_state, context.get_discrete_state(self._state_index).get_value(),
+                    self._Measure(context, step))
 
-    def _Store(self, discrete_state, x: np.ndarray) -> None:
-        discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
-        feet = contact_points_world(x, self._geom, self._layout)
-        discrete_state.get_mutable_vector(self._feet_index).SetFromVector(feet.reshape(-1))
-        ground = 0.0 if self._ground is None else np.array(
-            [self._ground(px) for px in feet[:, 0]])
+    def _Store(self, discrete_state, previous: np.ndarray, measured: np.ndarray) -> None:
+        """The filtered estimate of ``previous`` and ``measured``, the feet's contact
+        points and the contact estimate, into the state: one compiled call
+        (:func:`~drake_qmpc.core.estimation.truth_tick`)."""
+        L = self._layout
+        x = discrete_state.get_mutable_vector(self._state_index).get_mutable_value()
+        feet = discrete_state.get_mutable_vector(self._feet_index).get_mutable_value()
+        truth_tick(writable(previous), measured, self._alpha, L.w.start, L.quat.start,
+                   L.p.start, L.q.start, self._geom._fk_array, self._geom.foot_radius, x, feet)
+        z = feet[2::3]
+        if self._ground is not None:
+            z = z - np.array([self._ground(px) for px in feet[0::3]])
         discrete_state.get_mutable_vector(self._contact_index).SetFromVector(
-            (feet[:, 2] - ground < self.CONTACT_HEIGHT).astype(float))
+            (z < self.CONTACT_HEIGHT).astype(float))
 
     def _Measure(self, context, step: int) -> np.ndarray:
         x = np.array(self._plant_state_port.Eval(context), dtype=float)
