@@ -143,14 +143,18 @@ def _filter_into(previous, measured, alpha: float, v0: int, out) -> None:
 
 
 def truth_tick(previous, measured, alpha: float, w0: int, quat0: int, p0: int, q0: int,
-               fk, foot_radius: float, x_out, feet_out) -> None:
-    """One tick of the truth estimator: :func:`filtered_estimate` into ``x_out`` and the
-    feet's contact points (:func:`contact_points_world`) into ``feet_out`` (12); the
-    state's angular velocity, quaternion, position and joint angles at ``w0``, ``quat0``,
-    ``p0``, ``q0``; ``fk`` the legs' constants (4, 13)."""
+               fk, foot_radius: float, contact_height: float, x_out, feet_out,
+               contact_out) -> None:
+    """One tick of the truth estimator: :func:`filtered_estimate` into ``x_out``, the
+    feet's contact points (:func:`contact_points_world`) into ``feet_out`` (12) and
+    whether each is below ``contact_height`` above z = 0 into ``contact_out`` (4, 0/1);
+    the state's angular velocity, quaternion, position and joint angles at ``w0``,
+    ``quat0``, ``p0``, ``q0``; ``fk`` the legs' constants (4, 13)."""
     _filter_into(previous, measured, alpha, w0, x_out)
     feet_in_world(x_out[quat0:quat0 + 4], x_out[p0:p0 + 3], x_out[q0:q0 + 12], fk,
                   foot_radius, feet_out)
+    for i in range(4):
+        contact_out[i] = 1.0 if feet_out[3 * i + 2] < contact_height else 0.0
 
 
 truth_tick = njit(truth_tick)

@@ -24,6 +24,7 @@ import numpy as np
 from drake_qmpc.core.body_reference import BodyReference, GridSampler
 from drake_qmpc.core.foothold import FootholdConfig, horizon_footholds
 from drake_qmpc.core.gait import Gait
+from drake_qmpc.core.jit import njit, writable
 from drake_qmpc.core.layout import STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import LegGeometry, foothold_centers_base
 from drake_qmpc.core.leg_reference import LegReferencePlanner
@@ -107,23 +108,22 @@ class MotionGenerator:
         stance = (self.gait if gait is None else gait).in_stance(t).astype(float)
         return np.concatenate([stance, np.asarray(feet, dtype=float).reshape(-1)])
 
-    def update_liftoff(self, book: np.ndarray, t: float, feet: np.ndarray, gait=None
-                       ) -> list[float]:
+    def update_liftoff(self, book: np.ndarray, t: float, feet: np.ndarray, gait=None,
+                       out: np.ndarray | None = None) -> np.ndarray:
         """The bookkeeping after time t: a foot in stance keeps updating its lift-off
         point to its contact point; it freezes when the foot lifts.
 
         Args:
             book: (16,) the previous bookkeeping [was_stance (4), lift-off points (12)].
             t: time [s]; feet: (12,) contact points of the feet in world [m].
+            out: (16,) where to write it (a new array if None; may be ``book``).
         """
-        book = np.asarray(book, dtype=float).tolist()
-        stance = (self.gait if gait is None else gait).in_stance(t).tolist()
-        feet = np.asarray(feet, dtype=float).reshape(-1).tolist()
-        for i in range(4):
-            book[i] = float(stance[i])
-            if stance[i] and math.isfinite(feet[3 * i] + feet[3 * i + 1] + feet[3 * i + 2]):
-                book[4 + 3 * i:7 + 3 * i] = feet[3 * i:3 * i + 3]
-        return book
+        stance = (self.gait if gait is None else gait).in_stance(t)
+        if out is None:
+            out = np.empty(16)
+        _liftoff_into(writable(book), writable(stance, np.float64),
+                      writable(feet).reshape(-1), out)
+        return out
 
     def leg_reference(self, t: float, x: np.ndarray, feet: np.ndarray,
                       book: np.ndarray, *, row=None, gait=None) -> np.ndarray:
@@ -144,3 +144,16 @@ class MotionGenerator:
             row = self._grid.row(t)
         return self._legs(t, x, feet, np.asarray(book)[4:].reshape(4, 3), row[_V],
                           row[_W][2], gait)
+
+
+@njit
+def _liftoff_into(book, stance, feet, out) -> None:
+    """:meth:`MotionGenerator.update_liftoff` into ``out``: ``stance`` (4) 0/1, ``feet``
+    (12)."""
+    for k in range(16):
+        out[k] = book[k]
+    for i in range(4):
+        out[i] = stance[i]
+        j = 3 * i
+        if stance[i] > 0.5 and math.isfinite(feet[j] + feet[j + 1] + feet[j + 2]):
+            out[4 + j], out[5 + j], out[6 + j] = feet[j], feet[j + 1], feet[j + 2]

@@ -77,7 +77,11 @@ class FallMonitor(LeafSystem):
         self._q_lower, self._q_upper = np.array(model.q_lower), np.array(model.q_upper)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0,
                                                 update=self._Check)
-        self.DeclareVectorOutputPort("body_contact", 1, self._CalcBodyContact)
+        # Cached on the geometry query alone: the logger's evaluation at the end of a step
+        # serves the check at the start of the next (the same poses).
+        self._body_contact = self.DeclareVectorOutputPort(
+            "body_contact", 1, self._CalcBodyContact,
+            prerequisites_of_calc={self._query_port.ticket()})
         self.DeclareStateOutputPort("fall", self._fall)
 
     def SetCriteria(self, context, criteria: FallCriteria, *, stop_on_fall: bool) -> None:
@@ -136,7 +140,7 @@ class FallMonitor(LeafSystem):
         criteria = FallCriteria(min_frac, max_tilt)
         code, value = fall_reason(float(x[self._z]), x[self._quat].tolist(), False,
                                   nominal_height=height, criteria=criteria)
-        if code == 0 and self._BodyTouches(context):
+        if code == 0 and self._body_contact.Eval(context)[0] > 0.5:
             code, value = FALL_REASONS.index("body_contact"), math.nan
         if code == 0:
             return EventStatus.DidNothing()

@@ -94,13 +94,13 @@ class TruthEstimator(EstimatorOutputs, LeafSystem):
         L = self._layout
         x = discrete_state.get_mutable_vector(self._state_index).get_mutable_value()
         feet = discrete_state.get_mutable_vector(self._feet_index).get_mutable_value()
+        contact = discrete_state.get_mutable_vector(self._contact_index).get_mutable_value()
         truth_tick(writable(previous), measured, self._alpha, L.w.start, L.quat.start,
-                   L.p.start, L.q.start, self._geom._fk_array, self._geom.foot_radius, x, feet)
-        z = feet[2::3]
-        if self._ground is not None:
-            z = z - np.array([self._ground(px) for px in feet[0::3]])
-        discrete_state.get_mutable_vector(self._contact_index).SetFromVector(
-            (z < self.CONTACT_HEIGHT).astype(float))
+                   L.p.start, L.q.start, self._geom._fk_array, self._geom.foot_radius,
+                   self.CONTACT_HEIGHT, x, feet, contact)
+        if self._ground is not None:  # the contact height above the ground under the foot
+            z = feet[2::3] - np.array([self._ground(px) for px in feet[0::3]])
+            contact[:] = (z < self.CONTACT_HEIGHT).astype(float)
 
     def _Measure(self, context, step: int) -> np.ndarray:
         x = np.array(self._plant_state_port.Eval(context), dtype=float)
