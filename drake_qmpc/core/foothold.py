@@ -48,7 +48,7 @@ import numpy as np
 
 from drake_qmpc.core.constants import GRAVITY
 from drake_qmpc.core.gait import Gait
-from drake_qmpc.core.jit import jitable
+from drake_qmpc.core.jit import jitable, njit, writable
 from drake_qmpc.core.leg_kinematics import foothold_centers_base
 from drake_qmpc.core.profiles import quintic_smoothstep
 
@@ -297,31 +297,64 @@ def horizon_footholds(gait: Gait, t: float, dt: float, horizon: int, p_WF: np.nd
     p_WF, p_WB_ref, R_WB_ref, p_BH = _horizon_arrays(K, p_WF, p_WB_ref, R_WB_ref, p_BH)
     step_times = gait.step_times(t, dt, K)
     steps = gait.evaluate(step_times)
-    feet = np.broadcast_to(p_WF, (K, 4, 3)).copy()
-    stance = steps.in_stance.T.tolist()  # per leg, per step
-    if all(map(all, stance)):
-        return feet
-    times = step_times.tolist()
-    ttd = steps.time_to_touchdown.T.tolist()
-    p_ref, R_ref = p_WB_ref.tolist(), R_WB_ref.reshape(K, 9).tolist()
-    v = np.asarray(v_W, dtype=float).reshape(3).tolist()
-    v_des = np.asarray(v_des_W, dtype=float).reshape(3).tolist()
-    yaw_rate = float(yaw_rate_des)
-    ground = cfg.ground_height
-    offsets: dict[int, tuple[float, float]] = {}  # Raibert offset per landing step j
-    for leg, hip in enumerate(p_BH.tolist()):
-        for k, last, end in _swings(stance[leg]):
-            t_td = times[last] + ttd[leg][last]
+    stance = np.asarray(steps.in_stance, dtype=float)
+    feet = np.empty((K, 4, 3))
+    if not stance.all():
+        check_stance_duration(gait.stance_duration)
+    _horizon_footholds_kernel(
+        float(t), float(dt), writable(p_WF), writable(p_WB_ref),
+        writable(R_WB_ref).reshape(K, 9), stance, writable(steps.time_to_touchdown),
+        writable(step_times),
+        np.asarray(v_W, dtype=float).reshape(3), np.asarray(v_des_W, dtype=float).reshape(3),
+        float(yaw_rate_des), float(gait.stance_duration),
+        np.array([cfg.ground_height, cfg.k_raibert, cfg.k_capture, cfg.gravity, cfg.max_step]),
+        writable(p_BH), feet)
+    return feet
+
+
+def _horizon_footholds_kernel(t, dt, p_WF, p_ref, R_ref, stance, ttd, times, v, v_des, yaw,
+                              stance_duration, foothold, p_BH, feet) -> None:
+    """The kernel of :func:`horizon_footholds` into ``feet`` (K, 4, 3): ``stance`` and
+    ``ttd`` (K, 4) the gait at the step ``times`` (K), ``R_ref`` (K, 9) row-major,
+    ``foothold`` the :class:`FootholdConfig`'s [ground_height, k_raibert, k_capture,
+    gravity, max_step]."""
+    K = p_ref.shape[0]
+    ground = foothold[0]
+    for k in range(K):
+        for leg in range(4):
+            for a in range(3):
+                feet[k, leg, a] = p_WF[leg, a]
+    for leg in range(4):
+        hip = (p_BH[leg, 0], p_BH[leg, 1], p_BH[leg, 2])
+        k = 0
+        while k < K:
+            if stance[k, leg] > 0.5:
+                k += 1
+                continue
+            # A swing at steps k..last; its foothold holds up to the next lift-off, end.
+            last = k
+            while last + 1 < K and not stance[last + 1, leg] > 0.5:
+                last += 1
+            end = last + 1
+            while end < K and stance[end, leg] > 0.5:
+                end += 1
+            t_td = times[last] + ttd[last, leg]
             # The step the foot lands on; 1e-9 tolerance as a touchdown at t_k belongs to k.
             j = min(math.ceil((t_td - t) / dt - 1e-9), K - 1)
-            hx, hy, _ = predict_hip_position(p_ref[j], R_ref[j], v_des, yaw_rate,
+            hx, hy, _ = predict_hip_position((p_ref[j, 0], p_ref[j, 1], p_ref[j, 2]), R_ref[j],
+                                             (v_des[0], v_des[1], v_des[2]), yaw,
                                              t_td - times[j], hip)
-            offset = offsets.get(j)
-            if offset is None:
-                offset = offsets[j] = raibert_offset(v, v_des, yaw_rate, gait.stance_duration,
-                                                     p_ref[j][2] - ground, cfg)
-            feet[k:end, leg] = (hx + offset[0], hy + offset[1], ground)
-    return feet
+            ox, oy = raibert_offset_floats(v[0], v[1], v_des[0], v_des[1], yaw,
+                                           stance_duration, p_ref[j, 2] - ground, foothold[1],
+                                           foothold[2], foothold[3], foothold[4])
+            for kk in range(k, end):
+                feet[kk, leg, 0] = hx + ox
+                feet[kk, leg, 1] = hy + oy
+                feet[kk, leg, 2] = ground
+            k = end
+
+
+_horizon_footholds_kernel = njit(_horizon_footholds_kernel)
 
 
 def _horizon_arrays(K: int, p_WF, p_WB_ref, R_WB_ref, p_BH) -> tuple[np.ndarray, ...]:
@@ -343,22 +376,3 @@ def _horizon_arrays(K: int, p_WF, p_WB_ref, R_WB_ref, p_BH) -> tuple[np.ndarray,
     if p_BH.shape != (4, 3):
         raise ValueError(f"p_BH must have shape (4, 3), got {p_BH.shape}")
     return p_WF, p_WB_ref, R_WB_ref, p_BH
-
-
-def _swings(in_stance: list[bool]):
-    """The swings of one leg over the horizon's steps, as ``(first, last, end)``: it swings
-    at steps ``first..last`` and its foothold holds up to the next lift-off, step ``end``
-    (exclusive; K when the horizon ends first)."""
-    K, k = len(in_stance), 0
-    while k < K:
-        if in_stance[k]:
-            k += 1
-            continue
-        last = k
-        while last + 1 < K and not in_stance[last + 1]:
-            last += 1
-        end = last + 1
-        while end < K and in_stance[end]:
-            end += 1
-        yield k, last, end
-        k = end
