@@ -200,7 +200,8 @@ def AddVisualization(builder: DiagramBuilder, scene_graph, meshcat
 
 
 def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
-                         command_input: bool = False) -> QuadrupedDiagram:
+                         command_input: bool = False,
+                         log_measured_forces: bool = True) -> QuadrupedDiagram:
     """Wire plant + SceneGraph + estimator, reference, MPC and torque systems.
 
     The diagram has two input ports, ``command`` (:data:`~drake_qmpc.core.layout.COMMAND`)
@@ -214,6 +215,10 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
         scenario: the experiment (validated here).
         meshcat: a ``pydrake.geometry.Meshcat`` to draw into (and record), or None.
         command_input: follow the exported ``command`` and ``gait`` ports.
+        log_measured_forces: log the feet's measured contact forces (``foot_forces``,
+            for the plots and the replay). False for a run that only scores its logs (a
+            study's): reading the plant's contact results costs about 0.25 ms, a contact
+            solve, at every log sample (some 8 % of a closed loop's time).
 
     Returns:
         The diagram with loggers for every signal the metrics need.
@@ -243,7 +248,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
     loggers = AddLogging(builder, {
         "plant_state": plant_ports.state, "estimator": estimator,
         "reference": control.reference, "mpc": control.mpc, "torque": control.torque,
-        "monitor": monitor, "pushes": pushes, "foot_forces": foot_forces},
+        "monitor": monitor, "pushes": pushes,
+        "foot_forces": foot_forces if log_measured_forces else None},
         scenario.mpc_period)
     visualizer = AddVisualization(builder, robot.scene_graph, meshcat)
 

@@ -9,8 +9,10 @@ Two parts:
 2. **Closed loop.** The simulation of each scenario file on each robot of
    ``--sim-robots`` (default ``table1``), timed: ``rtf`` is simulated seconds per wall
    second, with the MPC at the scenario's 100 Hz (the robot's own defaults apply, as in
-   ``qmpc run S --robot R``). No visualizer is attached. A ``bare_plant`` row per robot
-   times its plant alone, for reading the closed loops of the same run.
+   ``qmpc run S --robot R``). No visualizer is attached. Each closed loop runs
+   interleaved with its robot's bare plant (the plant held by Drake's C++ PID), 0.05 s of
+   simulated time each in turn: its ``/bare`` column is its rtf over the bare plant's in
+   the same turns. A ``bare_plant`` row per robot times the plant alone once more.
 
 A benchmark is not a test: nothing here asserts a timing. ``tests/studies/test_bench.py``
 runs a tiny smoke configuration to keep the command working. The command line
@@ -116,10 +118,11 @@ def _sim_row(name, variant, backend, robot, scenario, result) -> dict:
 def time_simulation(name: str, variant: str, backend: str, duration: float,
                     robot: str = "table1", estimator: str | None = None) -> dict:
     """Simulate a scenario file on ``robot`` and time it (building the diagram is not
-    timed); ``estimator`` replaces the scenario's ``estimator.kind``."""
-    scenario = _bench_scenario(name, variant, backend, duration, robot, estimator)
-    qd = MakeQuadrupedDiagram(scenario)
-    return _sim_row(name, variant, backend, robot, scenario, SimulateQuadruped(qd))
+    timed) as a study runs it (the logs it scores, no measured foot forces: `qmpc run`,
+    which logs them for its plots, takes some 8 % longer), interleaved with the bare
+    plant (:func:`time_simulations_paired`); ``estimator`` replaces the scenario's
+    ``estimator.kind``."""
+    return time_simulations_paired(name, variant, backend, duration, robot, [estimator])[0]
 
 
 #: Simulated seconds each closed loop of a paired set advances before the next's turn.
@@ -127,44 +130,54 @@ PAIRED_CHUNK_S = 0.05
 
 
 def time_simulations_paired(name: str, variant: str, backend: str, duration: float,
-                            robot: str, estimators: Sequence[str]) -> list[dict]:
-    """:func:`time_simulation` of one scenario with each of ``estimators``, in turns: the
-    closed loops advance ``PAIRED_CHUNK_S`` of simulated time each, the first of a turn
-    rotating, so the machine's drift (25 % within an hour here) reaches them alike and
-    their rtf ratios read the estimators' cost. Each row's ``rtf_ratio`` is its rtf over
-    the first estimator's."""
+                            robot: str, estimators: Sequence[str | None]) -> list[dict]:
+    """:func:`time_simulation` of one scenario with each of ``estimators`` (None: the
+    scenario's own) and the robot's bare plant (:func:`bare_plant_simulator`), in turns:
+    each advances ``PAIRED_CHUNK_S`` of simulated time, the first of a turn rotating, so
+    the machine's drift (25 % within an hour here) reaches them alike and their rtf
+    ratios read the controller's cost. Each row's ``rtf_ratio`` is its rtf over the first
+    estimator's, ``bare_rtf`` the bare plant's rtf over the same turns and ``bare_ratio``
+    the row's rtf over it (the closed loop's speed in units of the plant's)."""
     runs = []
     for estimator in estimators:
         scenario = _bench_scenario(name, variant, backend, duration, robot, estimator)
-        qd = MakeQuadrupedDiagram(scenario)
+        qd = MakeQuadrupedDiagram(scenario, log_measured_forces=False)
         runs.append([scenario, qd, PrepareSimulator(qd), 0.0])
     end = runs[0][0].sim_duration() if duration <= 0 else runs[0][0].duration
+    bare = [None, None, bare_plant_simulator(robot), 0.0]
+    loops = runs + [bare]
     n = max(1, math.ceil(end / PAIRED_CHUNK_S - 1e-9))
     with threadpool_limits(limits=1):
         for i in range(1, n + 1):
             t = min(end, i * PAIRED_CHUNK_S)
-            for j in range(len(runs)):
-                run = runs[(i + j) % len(runs)]
+            for j in range(len(loops)):
+                run = loops[(i + j) % len(loops)]
                 simulator = run[2]
-                if simulator.get_context().get_time() < t - 1e-12 and not run[1].monitor.GetFall(
-                        run[1].monitor.GetMyContextFromRoot(simulator.get_context()))[0]:
-                    wall = time.perf_counter()
-                    simulator.AdvanceTo(t)
-                    run[3] += time.perf_counter() - wall
+                if simulator.get_context().get_time() >= t - 1e-12 or (
+                        run[1] is not None and run[1].monitor.GetFall(
+                            run[1].monitor.GetMyContextFromRoot(simulator.get_context()))[0]):
+                    continue
+                wall = time.perf_counter()
+                simulator.AdvanceTo(t)
+                run[3] += time.perf_counter() - wall
+    bare_time = bare[2].get_context().get_time()
+    bare_rtf = bare_time / bare[3] if bare[3] > 0 else math.nan
     rows = []
     for scenario, qd, simulator, wall in runs:
         result = ReadResult(qd, simulator.get_context(), wall_time_s=wall)
         rows.append(_sim_row(name, variant, backend, robot, scenario, result))
     for row in rows:
         row["rtf_ratio"] = row["rtf"] / rows[0]["rtf"]
-        row["paired"] = True
+        row["paired"] = len(rows) > 1
+        row["bare_rtf"] = float(bare_rtf)
+        row["bare_ratio"] = row["rtf"] / bare_rtf
     return rows
 
 
-def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
-    """The plant alone, held standing by Drake's C++ joint PID (no Python in the loop):
-    what this machine simulates at the moment, for reading the closed-loop rtf of the same
-    run (the host's speed here varies by 20 % over an hour)."""
+def bare_plant_simulator(robot: str = "table1") -> Simulator:
+    """The plant alone, held standing by Drake's C++ joint PID (no Python in the loop),
+    initialized: what this machine simulates at the moment, for reading a closed loop's
+    rtf (the host's speed here varies by 20 % over an hour)."""
     builder = DiagramBuilder()
     plant, _, _, model = AddQuadruped(builder, robot)
     L = model.state_layout
@@ -189,6 +202,12 @@ def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
     SetStandingState(plant, plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()),
                      model)
     simulator.Initialize()
+    return simulator
+
+
+def time_bare_plant(duration: float = 3.0, robot: str = "table1") -> dict:
+    """The bare plant (:func:`bare_plant_simulator`) simulated for ``duration`` [s], timed."""
+    simulator = bare_plant_simulator(robot)
     wall = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - wall
@@ -265,7 +284,8 @@ def format_row(row: dict) -> str:
             f"{row['backend']:<10} {row['horizon']:>3} {row['sim_s']:>7.2f} "
             f"{row['wall_s']:>7.2f} {row['rtf']:>6.2f} {row['mpc_median_ms']:>8.3f} "
             f"{row.get('estimator', '-'):<18}"
-            f"{'' if 'rtf_ratio' not in row else format(row['rtf_ratio'], '>8.3f')}"
+            f"{'' if 'bare_ratio' not in row else format(row['bare_ratio'], '>8.3f')}"
+            f"{'' if not row.get('paired') else format(row['rtf_ratio'], '>8.3f')}"
             f"{'  FELL' if row['fell'] else ''}")
 
 
@@ -274,7 +294,7 @@ MPC_HEADER = (f"{'seq':<6} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} 
               f"{'asm':>6} {'solve':>6} {'port':>6} {'err N':>9} {'n':>5}")
 SIM_HEADER = (f"{'scenario':<22} {'robot':<9} {'variant':<9} {'backend':<10} {'K':>3} "
               f"{'sim s':>7} {'wall s':>7} {'rtf':>6} {'mpc ms':>8} {'estimator':<18}"
-              f"{'rtf/1st':>8}")
+              f"{'/bare':>8}{'rtf/1st':>8}")
 
 
 def row_printer(*, as_json: bool = False) -> Callable[[dict], None]:

@@ -181,7 +181,8 @@ def run_row(spec: dict, plan_of: Callable[[dict], RunPlan]) -> dict:
     try:
         plan = plan_of(spec)
         sc = scenario_of(plan)
-        res = SimulateQuadruped(MakeQuadrupedDiagram(sc))
+        # Scored from its logs, never plotted: no measured foot forces (about 8 % faster).
+        res = SimulateQuadruped(MakeQuadrupedDiagram(sc, log_measured_forces=False))
         # The true state against the reference: the definition `qmpc run` reports too.
         errors = {k: {s: float(v) for s, v in e.items()}
                   for k, e in tracking_from_logs(res.logs)["errors"].items()}
