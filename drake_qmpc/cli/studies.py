@@ -177,6 +177,11 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     print(f"{summary['study']}: {summary['trials_complete']} trials, best objective "
           f"{summary['best_value']:.4f} (trial {summary['best_trial']}; the shared weights: "
           f"{summary['seed_set_values'][0] if summary['seed_set_values'] else float('nan'):.4f})")
+    rate = summary.get("throughput") or {}
+    if rate.get("runs_per_hour"):
+        print(f"throughput: {rate['runs']} runs in {rate['wall_s']:.0f} s on {rate['workers']} "
+              f"workers, {rate['runs_per_hour']:.0f} runs per hour "
+              f"({rate['runs_per_hour'] / max(1, cfg.seeds):.0f} trials per hour)")
     print(f"wrote {out}/best.yaml, trials.csv, study.json, history.png, importance.png "
           f"(qmpc run {cfg.scenario} --controller {cfg.controller} --weights {out}/best.yaml)")
     return EXIT_OK

@@ -34,6 +34,7 @@ import dataclasses
 import json
 import math
 import sys
+import time
 import warnings
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
@@ -319,6 +320,7 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
             return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
 
         todo = cfg.trials - n_complete()
+        started, runs_done = time.perf_counter(), 0
         # A file by its absolute path, so that every worker finds it.
         scenario = str(Path(cfg.scenario).resolve()) if Path(str(cfg.scenario)).suffix \
             else str(cfg.scenario)
@@ -344,6 +346,7 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
                                if all(f.done() for f in fs)]:
                     trial, params, fs = running.pop(number)
                     rows = [f.result() for f in fs]
+                    runs_done += len(rows)
                     value = float(np.mean([r["value"] for r in rows]))
                     trial.set_user_attr("runs", rows)
                     study.tell(trial, value)
@@ -361,11 +364,21 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
     finally:
         if own:
             executor.shutdown()
-    return write_artifacts(study, cfg, out)
+    wall = time.perf_counter() - started
+    return write_artifacts(study, cfg, out, throughput=throughput(runs_done, wall,
+                                                                  engine_width(executor, jobs)))
 
 
-def write_artifacts(study, cfg: TuneConfig, out: Path) -> dict:
-    """best.yaml, trials.csv, study.json, history.png, importance.png."""
+def throughput(runs: int, wall_s: float, workers: int) -> dict:
+    """This session's runs, its wall time [s], the workers that ran them and the runs per
+    hour (None when no run was made)."""
+    return {"runs": int(runs), "wall_s": round(float(wall_s), 2), "workers": int(workers),
+            "runs_per_hour": round(3600.0 * runs / wall_s, 1) if runs and wall_s > 0 else None}
+
+
+def write_artifacts(study, cfg: TuneConfig, out: Path, throughput: dict | None = None) -> dict:
+    """best.yaml, trials.csv, study.json, history.png, importance.png; ``throughput``
+    (:func:`throughput`) is this session's, kept in study.json."""
     from optuna.trial import TrialState
 
     # The budget: the first `trials` complete trials (a study run further, or one variant's
@@ -399,6 +412,7 @@ def write_artifacts(study, cfg: TuneConfig, out: Path) -> dict:
         "figure": [list(x) for x in FIGURES.get(_ref_name(cfg), DEFAULT_FIGURE)],
         "first_value": complete[0].value if complete else None,
         "seed_set_values": [t.value for t in complete if t.number < len(SEED_SETS)],
+        "throughput": throughput,
     }
     (out / "study.json").write_text(json.dumps(summary, indent=2))
     _plots(study, out)

@@ -54,8 +54,12 @@ def test_a_stopped_tune_resumes_without_losing_a_trial(tmp_path):
     cfg = TuneConfig(scenario="stand", controller="proposed", trials=2, seeds=1,
                      duration=SHORT)
     engine = InProcess()
-    run_tune(cfg, tmp_path, executor=engine)
+    summary = run_tune(cfg, tmp_path, executor=engine)
     assert engine.submitted == 2
+    # The session's throughput: its 2 runs, their wall time, runs per hour.
+    rate = summary["throughput"]
+    assert rate["runs"] == 2 and rate["wall_s"] > 0
+    assert rate["runs_per_hour"] == pytest.approx(3600 * 2 / rate["wall_s"], rel=0.01)
     # A tune stopped with a trial in flight leaves it RUNNING in the storage.
     study = open_study(cfg, tmp_path)
     orphan = study.ask()
@@ -70,7 +74,7 @@ def test_a_stopped_tune_resumes_without_losing_a_trial(tmp_path):
     assert len(requeued) == 1 and requeued[0].state.name == "COMPLETE"
     assert requeued[0].params == pytest.approx(lost)
     # Resuming a finished study runs nothing; a smaller budget reads its first trials.
-    run_tune(cfg3, tmp_path, executor=engine)
+    assert run_tune(cfg3, tmp_path, executor=engine)["throughput"]["runs_per_hour"] is None
     assert engine.submitted == 3
     first2 = run_tune(TuneConfig(**cfg.__dict__), tmp_path, executor=engine)
     assert first2["trials_complete"] == 2 and first2["best_trial"] in (0, 1)
