@@ -250,7 +250,7 @@ def horizon_footholds(gait: Gait, t: float, dt: float, horizon: int, p_WF: np.nd
                       p_WB_ref: np.ndarray, R_WB_ref: np.ndarray, v_W: np.ndarray,
                       v_des_W: np.ndarray, yaw_rate_des: float,
                       cfg: FootholdConfig = FootholdConfig(),
-                      p_BH: np.ndarray = DEFAULT_P_BH) -> np.ndarray:
+                      p_BH: np.ndarray = DEFAULT_P_BH, steps=None) -> np.ndarray:
     """Contact point of every foot at every MPC step: the ``feet=(K, n_feet, 3)`` argument
     of the MPC's ``prediction_matrices``.
 
@@ -286,6 +286,8 @@ def horizon_footholds(gait: Gait, t: float, dt: float, horizon: int, p_WF: np.nd
         yaw_rate_des: desired yaw rate [rad/s].
         cfg: heuristic parameters.
         p_BH: (4, 3) hip positions in the base frame [m].
+        steps: the gait at the step times (``gait.evaluate(gait.step_times(t, dt, K))``),
+            if the caller has it.
 
     Returns:
         (K, 4, 3) foot positions in the world [m].
@@ -296,7 +298,8 @@ def horizon_footholds(gait: Gait, t: float, dt: float, horizon: int, p_WF: np.nd
     K = int(horizon)
     p_WF, p_WB_ref, R_WB_ref, p_BH = _horizon_arrays(K, p_WF, p_WB_ref, R_WB_ref, p_BH)
     step_times = gait.step_times(t, dt, K)
-    steps = gait.evaluate(step_times)
+    if steps is None:
+        steps = gait.evaluate(step_times)
     stance = np.asarray(steps.in_stance, dtype=float)
     feet = np.empty((K, 4, 3))
     if not stance.all():

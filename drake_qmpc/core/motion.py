@@ -97,9 +97,12 @@ class MotionGenerator:
         gait = self.gait if gait is None else gait
         p, v, w = rows[:, _P], rows[:, _V], rows[:, _W]
         R = rows[:, _R].reshape(K + 1, 3, 3)
-        schedule = gait.contact_schedule(t, dt, K)
+        # The gait at the steps, read once for the schedule (Gait.contact_schedule's) and
+        # the footholds.
+        steps = gait.evaluate(gait.step_times(t, dt, K))
+        schedule = steps.in_stance.T.copy()
         feet_k = horizon_footholds(gait, t, dt, K, feet, p[:K], R[:K], v_WB, v[0],
-                                   float(w[0, 2]), self._foothold, self._p_BH)
+                                   float(w[0, 2]), self._foothold, self._p_BH, steps=steps)
         reference = MpcReference(p=p[1:], v=v[1:], R=R[1:], w=w[1:])
         return MpcCommand(t, reference, schedule, feet_k)
 
