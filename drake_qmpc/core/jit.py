@@ -21,6 +21,7 @@ import importlib.util
 import logging
 import os
 import pathlib
+import sys
 
 import numpy as np
 
@@ -54,8 +55,9 @@ def _numba_module():
 
 class _Kernel:
     """A kernel until its first call: then it and every kernel declared before it become
-    numba dispatchers, which replace it in its module (a kernel calling another by name
-    sees the dispatcher, as numba needs)."""
+    numba dispatchers, which replace it in its module and in every ``drake_qmpc`` module
+    that imported it (a kernel calling another by name sees the dispatcher, as numba
+    needs; a Python caller calls the dispatcher directly)."""
 
     def __init__(self, fn, fastmath):
         functools.update_wrapper(self, fn)
@@ -87,10 +89,13 @@ class _Kernel:
                 self.dispatcher = numba.njit(cache=True, fastmath=self.fastmath)(fn)
             finally:
                 numba.config.CACHE_DIR = saved
-        module = fn.__globals__
-        for name, value in list(module.items()):
-            if value is self:
-                module[name] = self.dispatcher
+        # Every module that holds this kernel by name (its own, and those that imported
+        # it) calls the dispatcher from now on, not this wrapper (~2 us a call).
+        for module in [fn.__globals__] + [vars(m) for n, m in list(sys.modules.items())
+                                          if n.startswith("drake_qmpc") and m is not None]:
+            for name, value in list(module.items()):
+                if value is self:
+                    module[name] = self.dispatcher
 
 
 def njit(fn, *, fastmath=False):
