@@ -79,10 +79,10 @@ class OfflineReference(ReferencePorts, LeafSystem):
             self._motion.initial_liftoff(context.get_time(), feet))
 
     def _Update(self, context, discrete_state):
-        self._motion.update_liftoff(
-            context.get_discrete_state(self._book).get_value(), context.get_time(),
-            self._feet_port.Eval(context),
-            out=discrete_state.get_mutable_vector(self._book).get_mutable_value())
+        # discrete_state holds the current bookkeeping: updated in place.
+        book = discrete_state.get_mutable_vector(self._book).get_mutable_value()
+        self._motion.update_liftoff(book, context.get_time(), self._feet_port.Eval(context),
+                                    out=book)
 
     def _CalcBodyReference(self, context, output: BasicVector):
         output.SetFromVector(self._motion.body_reference_at(context.get_time()))

@@ -56,14 +56,15 @@ class TorqueController(LeafSystem):
             prerequisites_of_calc={self.discrete_state_ticket(self._faults)})
 
     def _Update(self, context, discrete_state):
-        count, _, has_good = context.get_discrete_state(self._faults).get_value().tolist()
+        # discrete_state holds the current values: the held torques are updated in place
+        # (the kernel reads them only to hold them), the bookkeeping read from it.
+        faults = discrete_state.get_mutable_vector(self._faults).get_mutable_value()
+        count, has_good = faults[0], faults[2] > 0.5
         tau = discrete_state.get_mutable_vector(self._tau).get_mutable_value()
         fault = self._law(self._state_port.Eval(context), self._leg_port.Eval(context),
-                          self._force_port.Eval(context),
-                          context.get_discrete_state(self._tau).get_value(), has_good > 0.5,
-                          tau)
-        discrete_state.get_mutable_vector(self._faults).SetFromVector(
-            [count + fault, float(fault), 1.0 if (has_good > 0.5 or not fault) else 0.0])
+                          self._force_port.Eval(context), tau, has_good, tau)
+        faults[0], faults[1], faults[2] = count + fault, float(fault), \
+            1.0 if (has_good or not fault) else 0.0
 
     def _CalcInfo(self, context, output: BasicVector):
         output.SetFromVector(context.get_discrete_state(self._faults).get_value()[:2])
