@@ -16,11 +16,7 @@ from drake_qmpc.core.kinematic_inertial_config import KinematicInertialConfig
 from drake_qmpc.core.layout import STATE, VectorLayout
 from drake_qmpc.core.leg_kinematics import LegGeometry, feet_in_world
 from drake_qmpc.core.mocap_imu import MocapImuConfig
-from drake_qmpc.core.so3 import (
-    exp_so3,
-    quat_wxyz_to_rotation,
-    rotation_to_quat_wxyz,
-)
+from drake_qmpc.core.so3 import quat_exp, quat_mul
 
 #: The values of ``estimator.kind``: ``truth`` reads the plant's true state (plus the
 #: optional ``sensor_noise``); ``mocap_imu`` fuses motion capture with the IMU (the paper's
@@ -164,22 +160,61 @@ def perturbed_measurement(x: np.ndarray, noise: TruthEstimatorNoise, step: int,
                           layout: VectorLayout = STATE) -> np.ndarray:
     """The state x with the sensor error of ``noise`` at sample
     ``step``: the noise is drawn from the stream (seed, step), so a run is reproducible
-    and two runs of one seed agree whatever else ran before."""
+    and two runs of one seed agree whatever else ran before.
+
+    The draws, in order: the orientation's (3), the position's (3), the joint angles' (n),
+    the angular velocity's (3), the linear velocity's (3), the joint rates' (n), standard
+    normals of the stream scaled by the standard deviations; the orientation error is the
+    rotation ``exp(bias + sigma z)`` applied in world (``R <- dR R``); applied by one
+    compiled call (:func:`_perturb_into`)."""
     x = np.array(x, dtype=float)
     if not math.isfinite(x.sum()):
         return x
-    rng = np.random.default_rng([noise.seed, step])
     L = layout
     n_joints = L.q.stop - L.q.start
-    dR = exp_so3(np.asarray(noise.orientation_bias) + noise.orientation * rng.normal(size=3))
-    x[L.quat] = rotation_to_quat_wxyz(dR @ quat_wxyz_to_rotation(x[L.quat]))
-    x[L.p] += np.asarray(noise.position_bias) + noise.position * rng.normal(size=3)
-    x[L.q] += noise.joint_position * rng.normal(size=n_joints)
-    x[L.w] += np.asarray(noise.angular_velocity_bias) + \
-        noise.angular_velocity * rng.normal(size=3)
-    x[L.v] += noise.linear_velocity * rng.normal(size=3)
-    x[L.qd] += noise.joint_velocity * rng.normal(size=n_joints)
+    z = np.random.default_rng([noise.seed, step]).standard_normal(12 + 2 * n_joints)
+    _perturb_into(x, z, _noise_arrays(noise), L.quat.start, L.p.start, L.q.start, L.w.start,
+                  L.v.start, L.qd.start, n_joints)
     return x
+
+
+def _noise_arrays(noise: TruthEstimatorNoise) -> np.ndarray:
+    """(15,) [sigma_p, sigma_o, sigma_w, sigma_v, sigma_q, sigma_qd, p bias (3),
+    orientation bias (3), angular velocity bias (3)], kept on ``noise`` (the 500 Hz path
+    reads it every tick; a dataclass's fields do not change under a run)."""
+    key = (noise.position, noise.orientation, noise.angular_velocity, noise.linear_velocity,
+           noise.joint_position, noise.joint_velocity, *noise.position_bias,
+           *noise.orientation_bias, *noise.angular_velocity_bias)
+    cached = noise.__dict__.get("_arrays")
+    if cached is None or cached[0] != key:
+        cached = (key, np.array(key, dtype=float))
+        object.__setattr__(noise, "_arrays", cached)
+    return cached[1]
+
+
+def _perturb_into(x, z, c, quat0, p0, q0, w0, v0, qd0, n) -> None:
+    """The kernel of :func:`perturbed_measurement`: ``x`` perturbed in place by the
+    standard normals ``z`` (12 + 2 n) and the constants ``c`` of :func:`_noise_arrays`."""
+    # Orientation: dq (x) q / |q|, the quaternion of dR R, with w >= 0.
+    w, qx, qy, qz = x[quat0], x[quat0 + 1], x[quat0 + 2], x[quat0 + 3]
+    norm = math.sqrt(w * w + qx * qx + qy * qy + qz * qz)
+    dq = quat_exp(c[9] + c[1] * z[0], c[10] + c[1] * z[1], c[11] + c[1] * z[2])
+    r = quat_mul(dq, (w / norm, qx / norm, qy / norm, qz / norm))
+    sign = -1.0 if r[0] < 0.0 else 1.0
+    for k in range(4):
+        x[quat0 + k] = sign * r[k]
+    for k in range(3):
+        x[p0 + k] += c[6 + k] + c[0] * z[3 + k]
+    for k in range(n):
+        x[q0 + k] += c[4] * z[6 + k]
+    for k in range(3):
+        x[w0 + k] += c[12 + k] + c[2] * z[6 + n + k]
+        x[v0 + k] += c[3] * z[9 + n + k]
+    for k in range(n):
+        x[qd0 + k] += c[5] * z[12 + n + k]
+
+
+_perturb_into = njit(_perturb_into)
 
 
 def contact_points_world(x: np.ndarray, geom: LegGeometry,

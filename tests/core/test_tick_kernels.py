@@ -140,3 +140,40 @@ def test_horizon_footholds_kernel(seed):
         kernel(*args, feet)
         outs.append(feet)
     assert_same(*outs)
+
+
+def test_perturbed_measurement_is_the_rotation_dR_R_and_the_seeded_draws(model):
+    """The compiled perturbation against its definition in numpy: the stream (seed, step)
+    drawn in order (orientation, position, joints, angular and linear velocity, joint
+    rates), the orientation error exp(bias + sigma z) applied in world."""
+    from drake_qmpc.core.estimation import TruthEstimatorNoise, perturbed_measurement
+    from drake_qmpc.core.so3 import exp_so3, quat_wxyz_to_rotation, rotation_to_quat_wxyz
+
+    L = model.state_layout
+    rng = np.random.default_rng(5)
+    noise = TruthEstimatorNoise(position=0.01, orientation=0.05, angular_velocity=0.1,
+                                linear_velocity=0.2, joint_position=0.01, joint_velocity=0.3,
+                                position_bias=[0.01, 0.0, -0.02],
+                                orientation_bias=[0.0, 0.03, 0.0],
+                                angular_velocity_bias=[0.1, 0.0, 0.0], seed=7)
+    for step in (0, 1, 250):
+        x = random_state(model, rng)
+        draws = np.random.default_rng([7, step])
+        want = x.copy()
+        dR = exp_so3(np.array(noise.orientation_bias) + 0.05 * draws.normal(size=3))
+        want[L.quat] = rotation_to_quat_wxyz(dR @ quat_wxyz_to_rotation(x[L.quat]))
+        want[L.p] += np.array(noise.position_bias) + 0.01 * draws.normal(size=3)
+        want[L.q] += 0.01 * draws.normal(size=12)
+        want[L.w] += np.array(noise.angular_velocity_bias) + 0.1 * draws.normal(size=3)
+        want[L.v] += 0.2 * draws.normal(size=3)
+        want[L.qd] += 0.3 * draws.normal(size=12)
+        got = perturbed_measurement(x, noise, step, L)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13)
+        z = np.random.default_rng([7, step]).standard_normal(36)
+        outs = []
+        for kernel in both(estimation, "_perturb_into"):
+            y = x.copy()
+            kernel(y, z, estimation._noise_arrays(noise), L.quat.start, L.p.start, L.q.start,
+                   L.w.start, L.v.start, L.qd.start, 12)
+            outs.append(y)
+        assert_same(*outs)
