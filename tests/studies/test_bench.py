@@ -44,6 +44,9 @@ def test_tiny_bench_prints_json_rows(capsys):
     assert SIM_KEYS <= sim[0].keys()
     assert sim[0]["scenario"] == "stand" and sim[0]["sim_s"] > 0 and not sim[0]["fell"]
     assert sim[0]["robot"] == "table1" and plant[0]["robot"] == "table1"
+    # Timed interleaved with the bare plant: both advanced over the same turns.
+    assert sim[0]["bare_rtf"] > 0
+    assert sim[0]["bare_ratio"] == pytest.approx(sim[0]["rtf"] / sim[0]["bare_rtf"])
     assert row["robot"] == "table1"
 
 
