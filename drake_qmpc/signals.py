@@ -39,26 +39,46 @@ def _in_main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+#: The SIGTERM received inside :func:`sigterm_raises`, if one was (its number).
+_TERMINATED: list[int] = []
+
+
 @contextmanager
 def sigterm_raises() -> Iterator[None]:
     """Turn SIGTERM into :class:`Terminated` in the main thread for the duration of the block.
 
     So that a terminated run unwinds as an interrupted one does (the staging folder is
-    removed). Elsewhere than in the main thread (where no handler can be installed) this
-    does nothing. The previous handler is restored on leaving.
+    removed). A ``Terminated`` that Python must drop (raised inside a finalizer, e.g.
+    llvmlite's ``ObjectRef.__del__`` while numba loads its kernels) or that C++ code
+    dropped is raised again by :func:`raise_if_interrupted`. Elsewhere than in the main
+    thread (where no handler can be installed) this does nothing. The previous handler is
+    restored on leaving.
     """
     if not _in_main_thread():
         yield
         return
 
     def handler(signum, frame):
+        if not _TERMINATED:
+            _TERMINATED.append(signum)
         raise Terminated(f"terminated by signal {signum}")
 
+    hook = sys.unraisablehook
+
+    def unraisable(info) -> None:
+        # Dropped where Python must drop it: remembered (the handler noted it), raised by
+        # the next raise_if_interrupted, between the phases or in the simulation's monitor.
+        if info.exc_type is None or not issubclass(info.exc_type, Terminated):
+            hook(info)
+
     previous = signal.signal(signal.SIGTERM, handler)
+    sys.unraisablehook = unraisable
     try:
         yield
     finally:
+        sys.unraisablehook = hook
         signal.signal(signal.SIGTERM, previous)
+        _TERMINATED.clear()
 
 
 class Sigint:
@@ -165,7 +185,10 @@ def raise_if_interrupted() -> None:
     """Raise ``KeyboardInterrupt`` if a Ctrl-C came (to an installed :class:`Sigint`) and
     the code is still running: C++ code calling Python dropped it (pybind11 tries the next
     overload when a conversion raises, and its Eigen casters import scipy.sparse on first
-    use). Called between the phases of a run, where no code has caught one on purpose
-    (``qmpc drive`` stops at a Ctrl-C, and does not call this)."""
+    use); :class:`Terminated` likewise for a SIGTERM inside :func:`sigterm_raises`. Called
+    between the phases of a run, where no code has caught one on purpose (``qmpc drive``
+    stops at a Ctrl-C, and does not call this)."""
+    if _TERMINATED:
+        raise Terminated(f"terminated by signal {_TERMINATED[-1]}")
     if _INSTALLED and _INSTALLED[-1].seen:
         raise KeyboardInterrupt

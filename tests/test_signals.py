@@ -79,3 +79,37 @@ def test_extension_modules_load_with_ctrl_c_held(monkeypatch):
         module = importlib.import_module("_decimal")  # an extension module of the stdlib
     assert type(module.__loader__).__name__ == "_HeldLoader"
     assert module.__loader__.get_filename("_decimal") == module.__file__
+
+
+def test_a_sigterm_inside_a_finalizer_is_raised_between_phases(capsys):
+    """Python drops an exception raised in a finalizer (``__del__``): a SIGTERM that lands
+    there (as in llvmlite's ``ObjectRef.__del__`` while numba loads its kernels, seen in CI)
+    must still end the run."""
+    import gc
+
+    from drake_qmpc.signals import raise_if_interrupted
+
+    class Finalized:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGTERM)
+            _let_the_handler_run()  # the handler raises here, and Python drops it
+
+    with pytest.raises(Terminated), sigterm_raises():
+        Finalized()
+        gc.collect()
+        _let_the_handler_run()
+        raise_if_interrupted()  # the next phase: raised here
+    raise_if_interrupted()  # left the block: nothing pending
+    assert "Exception ignored" not in capsys.readouterr().err
+
+
+def test_a_sigterm_that_code_dropped_is_raised_again_between_phases():
+    from drake_qmpc.signals import raise_if_interrupted
+
+    with pytest.raises(Terminated), sigterm_raises():
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            _let_the_handler_run()
+        except Terminated:
+            pass  # as C++ code calling Python may drop it
+        raise_if_interrupted()
