@@ -152,6 +152,18 @@ def leg_angles(px: float, py: float, pz: float, c: tuple) -> tuple[float, float,
 
 
 @jitable
+def leg_ik_and_rates(px: float, py: float, pz: float, vx: float, vy: float, vz: float,
+                     c_ik, c_fk, damping: float):
+    """One leg's joint angles reaching the foot centre (px, py, pz) (:func:`leg_angles`)
+    and the damped-least-squares joint rates moving it at (vx, vy, vz) there
+    (:func:`damped_least_squares` of :func:`foot_and_jacobian`'s Jacobian): two tuples of
+    3 floats. ``c_ik``, ``c_fk`` the leg's rows of ``geom._ik`` and ``geom._fk``."""
+    q = leg_angles(px, py, pz, c_ik)
+    J = foot_and_jacobian(q[0], q[1], q[2], c_fk, True)[1]
+    return q, damped_least_squares(J, (vx, vy, vz), damping)
+
+
+@jitable
 def _wrap_into(a: float, lo_w: float, lo: float, hi: float) -> float:
     """The angle equal to ``a`` modulo 2 pi in [lo_w, lo_w + 2 pi), if it is <= hi, else the
     limit (lo or hi) nearer to it [rad]."""

@@ -58,7 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_qmpc.core.jit import jitable
-from drake_qmpc.core.leg_formulas import damped_least_squares, foot_and_jacobian, leg_angles
+from drake_qmpc.core.leg_formulas import foot_and_jacobian, leg_angles, leg_ik_and_rates
 from drake_qmpc.core.so3 import quat_to_rotation_floats
 
 #: Leg order used everywhere (x forward, y left, z up): front-left, front-right, rear-left,
@@ -350,11 +350,12 @@ def leg_ik(p_feet, v_feet=None, *, damping: float = DLS_DAMPING,
         if len(p) != 4 or (v is not None and len(v) != 4):
             raise ValueError
         for i in range(4):
-            q = leg_angles(*p[i], c_ik[i])
-            q_out += q
-            if v is not None:
-                J = foot_and_jacobian(*q, c_fk[i], True)[1]
-                qd_out += damped_least_squares(J, v[i], damping)
+            if v is None:
+                q_out += leg_angles(*p[i], c_ik[i])
+            else:
+                q, qd = leg_ik_and_rates(*p[i], *v[i], c_ik[i], c_fk[i], damping)
+                q_out += q
+                qd_out += qd
     except (TypeError, ValueError):  # not 4 rows of 3 numbers
         raise ValueError(f"p_feet and v_feet must have shape (4, 3), got {np.shape(p_feet)} "
                          f"and {np.shape(v_feet)}") from None

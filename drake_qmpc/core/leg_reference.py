@@ -33,7 +33,7 @@ from drake_qmpc.core.foothold import (
 from drake_qmpc.core.gait import Gait
 from drake_qmpc.core.layout import LEG_REFERENCE, STATE, VectorLayout
 from drake_qmpc.core.jit import njit, writable
-from drake_qmpc.core.leg_formulas import damped_least_squares, foot_and_jacobian, leg_angles
+from drake_qmpc.core.leg_formulas import leg_ik_and_rates
 from drake_qmpc.core.leg_kinematics import (
     DLS_DAMPING,
     LegGeometry,
@@ -177,9 +177,7 @@ def _leg_reference_kernel(x, quat0, p0, v0, w0, feet, lift, v_des, yaw, stance, 
         dy = r[1] * bx + r[4] * by + r[7] * bz
         dz = r[2] * bx + r[5] * by + r[8] * bz
         # The legs' inverse kinematics and damped least squares (leg_kinematics.leg_ik).
-        q = leg_angles(fx, fy, fz, ik[i])
-        J = foot_and_jacobian(q[0], q[1], q[2], fk[i], True)[1]
-        qd = damped_least_squares(J, (dx, dy, dz), damping)
+        q, qd = leg_ik_and_rates(fx, fy, fz, dx, dy, dz, ik[i], fk[i], damping)
         j = 3 * i
         for k in range(3):
             out[_Q_REF + j + k] = q[k]
