@@ -136,9 +136,9 @@ def _add_tune(p: argparse.ArgumentParser) -> None:
                    "YAML file")
     p.add_argument("--controller", metavar="V", default="proposed", help="the variant to tune "
                    "(default: %(default)s)")
-    p.add_argument("--trials", metavar="N", type=int, default=30, help="the study's total number "
+    p.add_argument("--trials", metavar="N", type=int, default=60, help="the study's total number "
                    "of trials; a rerun resumes up to it (default: %(default)s)")
-    p.add_argument("--seeds", metavar="S", type=int, default=2, help="seeded perturbations (noise "
+    p.add_argument("--seeds", metavar="S", type=int, default=3, help="seeded perturbations (noise "
                    "and a push) per trial (default: %(default)s)")
     p.add_argument("--space", default="weights", help="what to tune: weights (the MPC's state "
                    "weights), weights+force (and the force weight), all (and the swing and stance "
@@ -175,8 +175,11 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     print(f"{summary['study']}: {summary['trials_complete']} trials, best objective "
-          f"{summary['best_value']:.4f} (trial {summary['best_trial']}; the shared weights: "
-          f"{summary['seed_set_values'][0] if summary['seed_set_values'] else float('nan'):.4f})")
+          f"{summary['best_value']:.4f} (trial {summary['best_trial']}; the start set, MIT's proportions: "
+          f"{summary['start_set_values'][0] if summary['start_set_values'] else float('nan'):.4f})")
+    moved = summary["convergence"]["last_third_improvement"]
+    if moved is not None:
+        print(f"the best improved by {100 * moved:.1f} % over the last third of the trials")
     rate = summary.get("throughput") or {}
     if rate.get("runs_per_hour"):
         print(f"throughput: {rate['runs']} runs in {rate['wall_s']:.0f} s on {rate['workers']} "

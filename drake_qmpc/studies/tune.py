@@ -19,8 +19,10 @@ with their parameters (none is lost), and only the missing ones run. Only this p
 talks to the storage; evaluations are specs mapped by an engine
 (:mod:`drake_qmpc.studies.engines`: local processes or Ray tasks), so SQLite is fine on a cluster.
 
-The first two trials of every fresh study are the same for every variant: the shipped
-shared weights and a set in the MIT Cheetah's proportions (``SEED_SETS``).
+The first trial of every fresh study is the same for every variant and tuned on none of them:
+the MIT Cheetah's own proportions (``START_SETS``); the sampler's seed is the same for all, so
+its first random trials are too. ``study.json`` records how far the best value still moved
+over the last third of the trials (:func:`convergence`).
 
 Writes ``DIR/best.yaml`` (a partial scenario, ``{mpc: {variants: {V: {...}}}}``, which
 ``qmpc run ... --weights DIR/best.yaml`` accepts), ``DIR/trials.csv``, ``DIR/history.png``,
@@ -92,11 +94,10 @@ PARAMETERS = {
     "kd_cartesian": ("torque", "kd_cartesian", (0, 1, 2), 1.0, 100.0),
     "kd_stance": ("torque", "kd_stance", (0, 1, 2), 0.05, 5.0),
 }
-#: Trials enqueued first in every fresh study, the same for every variant: the shipped
-#: shared weights, and the MIT Cheetah's proportions (x100; the issue's hand probe).
-SEED_SETS = (
-    {"p_xy": 40.0, "p_z": 100.0, "pdot_xy": 2.0, "pdot_z": 2.0, "theta_rp": 200.0,
-     "theta_yaw": 100.0, "omega_rp": 0.5, "omega_yaw": 0.5},
+#: Trials enqueued first in every fresh study, the same for every variant and tuned on none:
+#: MIT Cheetah-Software's proportions (ConvexMPCLocomotion.cpp's Q x 100; its zero roll and
+#: pitch rate weights at the range's floor).
+START_SETS = (
     {"p_xy": 200.0, "p_z": 5000.0, "pdot_xy": 20.0, "pdot_z": 10.0, "theta_rp": 25.0,
      "theta_yaw": 1000.0, "omega_rp": 1e-3, "omega_yaw": 30.0},
 )
@@ -113,8 +114,8 @@ class TuneConfig:
 
     scenario: str
     controller: str = "proposed"
-    trials: int = 30
-    seeds: int = 2
+    trials: int = 60
+    seeds: int = 3
     space: str = "weights"
     robot: str | None = None
     # Simulated time of each evaluation [s]; None: the scenario's.
@@ -241,10 +242,10 @@ def _sample(trial, space: str) -> dict[str, float]:
             for name in SPACES[space]}
 
 
-def _seed_sets(space: str) -> list[dict[str, float]]:
-    """SEED_SETS completed for ``space`` (extra parameters at their defaults)."""
+def _start_sets(space: str) -> list[dict[str, float]]:
+    """START_SETS completed for ``space`` (extra parameters at their defaults)."""
     extra = {"f": 1e-4, "kp_cartesian": 500.0, "kd_cartesian": 10.0, "kd_stance": 1.0}
-    return [{n: s.get(n, extra.get(n)) for n in SPACES[space]} for s in SEED_SETS]
+    return [{n: s.get(n, extra.get(n)) for n in SPACES[space]} for s in START_SETS]
 
 
 def open_study(cfg: TuneConfig, out: Path, storage: str | None = None):
@@ -268,7 +269,7 @@ def open_study(cfg: TuneConfig, out: Path, storage: str | None = None):
                                 direction="minimize", load_if_exists=True)
     if fresh:
         study.set_user_attr("config", dataclasses.asdict(cfg))
-        for params in _seed_sets(cfg.space):
+        for params in _start_sets(cfg.space):
             study.enqueue_trial(params)
     else:
         old = study.user_attrs.get("config", {})
@@ -326,7 +327,9 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
             else str(cfg.scenario)
         if todo > 0:
             width = engine_width(executor, jobs)
-            parallel = max(1, math.ceil(width / cfg.seeds))
+            # Enough trials in flight that no worker waits for a trial's last seed (the
+            # constant liar keeps the sampler from proposing the same set twice).
+            parallel = math.ceil(width / cfg.seeds) + (width > 1 and width % cfg.seeds > 0)
             running: dict[int, tuple[optuna.Trial, dict, list[Future]]] = {}
             asked = 0
             while todo > 0 or running:
@@ -365,8 +368,12 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
         if own:
             executor.shutdown()
     wall = time.perf_counter() - started
-    return write_artifacts(study, cfg, out, throughput=throughput(runs_done, wall,
-                                                                  engine_width(executor, jobs)))
+    rate = throughput(runs_done, wall, engine_width(executor, jobs))
+    if runs_done:  # every session's, kept in the storage: the study's wall time in total
+        sessions = [*study.user_attrs.get("sessions", []),
+                    {**rate, "ended": time.strftime("%Y-%m-%d %H:%M:%S")}]
+        study.set_user_attr("sessions", sessions)
+    return write_artifacts(study, cfg, out, throughput=rate)
 
 
 def throughput(runs: int, wall_s: float, workers: int) -> dict:
@@ -386,6 +393,7 @@ def write_artifacts(study, cfg: TuneConfig, out: Path, throughput: dict | None =
     complete = sorted(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)),
                       key=lambda t: t.number)[:cfg.trials]
     best = min(complete, key=lambda t: t.value)
+    sessions = study.user_attrs.get("sessions", [])
     runs = best.user_attrs.get("runs", [])
     overlay = overlay_of(best.params, cfg.controller)
     header = (f"# qmpc tune {cfg.scenario} --controller {cfg.controller}: best of "
@@ -411,12 +419,33 @@ def write_artifacts(study, cfg: TuneConfig, out: Path, throughput: dict | None =
         "best_params": best.params, "best_runs": runs,
         "figure": [list(x) for x in FIGURES.get(_ref_name(cfg), DEFAULT_FIGURE)],
         "first_value": complete[0].value if complete else None,
-        "seed_set_values": [t.value for t in complete if t.number < len(SEED_SETS)],
+        "start_set_values": [t.value for t in complete if t.number < len(START_SETS)],
+        "convergence": convergence([t.value for t in complete]),
         "throughput": throughput,
+        "sessions": sessions,
+        "wall_s_total": round(sum(x["wall_s"] for x in sessions), 1),
+        "runs_total": sum(x["runs"] for x in sessions),
     }
     (out / "study.json").write_text(json.dumps(summary, indent=2))
     _plots(study, out)
     return summary
+
+
+def convergence(values: list[float]) -> dict:
+    """How the best value moved: the running best after each trial, and its relative
+    improvement over the last third of the trials (0: flat since trial 2n/3).
+
+    Args:
+        values: the objective of the complete trials, in trial order.
+    """
+    best = np.minimum.accumulate(np.asarray(values, dtype=float)) if values else np.array([])
+    out = {"running_best": [float(b) for b in best], "last_third_improvement": None,
+           "best_at_two_thirds": None}
+    if len(best) >= 3:
+        at = float(best[(2 * len(best)) // 3 - 1])
+        out["best_at_two_thirds"] = at
+        out["last_third_improvement"] = float((at - best[-1]) / at) if at > 0 else 0.0
+    return out
 
 
 def _ref_name(cfg: TuneConfig) -> str:

@@ -16,7 +16,9 @@ from drake_qmpc.studies.tune import (
     FALL_PENALTY,
     PARAMETERS,
     SPACES,
+    START_SETS,
     TuneConfig,
+    convergence,
     evaluate,
     open_study,
     overlay_of,
@@ -42,9 +44,9 @@ def test_a_tune_of_4_trials_on_ray_writes_a_best_yaml_that_qmpc_run_reads(ray_en
     best = yaml.safe_load((tmp_path / "best.yaml").read_text())
     assert best == overlay_of(summary["best_params"], "convex")
     assert set(best["mpc"]["variants"]["convex"]) == {"w_p", "w_pdot", "w_theta", "w_omega"}
-    # The first trial is the shared weights, the same for every variant.
+    # The first trial is the start set (MIT's proportions), the same for every variant.
     assert best["mpc"]["variants"]["convex"]["w_p"] != [None, None, None]
-    assert summary["best_value"] <= min(summary["seed_set_values"])
+    assert summary["best_value"] <= min(summary["start_set_values"])
     assert [r["seed"] for r in summary["best_runs"]] == [0]
     assert not any(r["error"] for r in summary["best_runs"])
 
@@ -88,6 +90,22 @@ def test_the_score_is_the_papers_figure_normalized_and_a_fall_is_worse_than_any_
     errors = {"x": {"max": 0.3, "mean": 0.05}, "pitch": {"max": 0.26, "mean": 0.1}}
     assert score(errors, figure, False, 5.0, 5.0) == pytest.approx((0.5 + 2.0) / 2)
     assert score(errors, figure, True, 1.0, 5.0) > score(errors, figure, True, 4.0, 5.0) > 100
+
+
+def test_convergence_is_the_best_values_move_over_the_last_third():
+    # Best 4 after trial 4 of 6 (2/3), 3 at the end: improved by 25 % over the last third.
+    c = convergence([9.0, 5.0, 6.0, 4.0, 3.0, 8.0])
+    assert c["running_best"] == [9.0, 5.0, 5.0, 4.0, 3.0, 3.0]
+    assert c["best_at_two_thirds"] == 4.0
+    assert c["last_third_improvement"] == pytest.approx(0.25)
+    assert convergence([2.0, 1.0, 1.0])["last_third_improvement"] == 0.0
+    assert convergence([1.0])["last_third_improvement"] is None
+
+
+def test_every_variant_starts_from_the_same_set_tuned_on_none():
+    # MIT's proportions (Q x 100), not the set hand-tuned on the proposed model.
+    (start,) = START_SETS
+    assert start["theta_yaw"] == 1000.0 and start["p_z"] == 5000.0
 
 
 def test_an_evaluation_that_crashes_scores_as_the_worst_fall():

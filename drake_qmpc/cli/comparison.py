@@ -1,0 +1,51 @@
+"""The comparison subcommands of ``qmpc``: ``tune-all`` (every variant tuned on every
+experiment and robot at one budget). Each imports what it runs when it runs, as
+:mod:`drake_qmpc.cli` says."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from drake_qmpc.cli.exits import EXIT_OK
+from drake_qmpc.cli.studies import _comma_list, _engine_options
+
+
+def _add_tune_all(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", metavar="DIR", default="docs/tuning/study", help="the studies' "
+                   "folder, resumed if it holds them (default: %(default)s)")
+    p.add_argument("--trials", metavar="N", type=int, default=60, help="trials per study "
+                   "(default: %(default)s)")
+    p.add_argument("--step", metavar="N", type=int, default=20, help="every study advances to a "
+                   "multiple of N before any goes further (default: %(default)s)")
+    p.add_argument("--seeds", metavar="S", type=int, default=3, help="seeded perturbations per "
+                   "trial (default: %(default)s)")
+    p.add_argument("--robots", type=_comma_list(str), default=None, help="comma-separated "
+                   "(default: table1,go1)")
+    p.add_argument("--experiments", type=_comma_list(str), default=None, help="comma-separated "
+                   "(default: the paper's three)")
+    p.add_argument("--variants", type=_comma_list(str), default=None, help="comma-separated "
+                   "(default: proposed,convex,mit)")
+    p.add_argument("--collect", action="store_true", help="only read the studies as they are "
+                   "(tuned.json and the ROBOT.yaml overlays)")
+    _engine_options(p)
+
+
+def _cmd_tune_all(args: argparse.Namespace) -> int:
+    from drake_qmpc.studies.tuning_plan import collect, run_plan
+
+    out = Path(args.out)
+    picks = dict(robots=args.robots, experiments=args.experiments, variants=args.variants)
+    if args.collect:
+        summary = collect(out, **picks)
+    else:
+        summary = run_plan(out, trials=args.trials, step=args.step, seeds=args.seeds,
+                           engine=args.engine, jobs=args.jobs, address=args.address,
+                           log=lambda line: print(line, flush=True), **picks)
+    for robot, cells in summary["robots"].items():
+        for exp, cell in cells.items():
+            line = ", ".join(f"{v} {c['best_value']:.3f}" for v, c in cell["variants"].items())
+            print(f"{robot} {exp} (best of {cell['budget_trials']} trials): {line}")
+    print(f"wrote {out}/tuned.json and the per-robot overlays", file=sys.stderr)
+    return EXIT_OK
