@@ -34,7 +34,7 @@ from drake_qmpc.cli.exits import (
     EXIT_TERMINATED,
     EXIT_USAGE,
 )
-from drake_qmpc.cli.comparison import _add_tune_all, _cmd_tune_all
+from drake_qmpc.cli.comparison import _add_accuracy, _add_tune_all, _cmd_accuracy, _cmd_tune_all
 from drake_qmpc.cli.studies import (
     _add_bench,
     _add_sweep,
@@ -254,6 +254,8 @@ SUBCOMMANDS = {
              _add_tune, _cmd_tune),
     "tune-all": ("tune every variant on the paper's experiments and robots at one budget "
                  "(resumable)", _add_tune_all, _cmd_tune_all),
+    "accuracy": ("each linearization's prediction error against the nonlinear rigid body",
+                 _add_accuracy, _cmd_accuracy),
     "drive": ("drive the robot live in a Meshcat page (sliders, buttons, keys, gamepad)",
               _add_drive, _cmd_drive),
     "bench": ("time the MPC update and the closed loop", _add_bench, _cmd_bench),

@@ -49,3 +49,34 @@ def _cmd_tune_all(args: argparse.Namespace) -> int:
             print(f"{robot} {exp} (best of {cell['budget_trials']} trials): {line}")
     print(f"wrote {out}/tuned.json and the per-robot overlays", file=sys.stderr)
     return EXIT_OK
+
+
+def _add_accuracy(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", metavar="DIR", required=True, help="where accuracy.json, "
+                   "accuracy.md and the plots go")
+    p.add_argument("--robots", type=_comma_list(str), default=["table1", "go1"],
+                   help="comma-separated (default: table1,go1)")
+    p.add_argument("--samples", metavar="N", type=int, default=32, help="random plans per grid "
+                   "point (default: %(default)s)")
+    p.add_argument("--seed", metavar="N", type=int, default=0, help="of the random plans "
+                   "(default: %(default)s)")
+    p.add_argument("--duration", metavar="S", type=float, default=6.0, help="of each "
+                   "closed-loop experiment [s] (default: %(default)s)")
+    p.add_argument("--every", metavar="S", type=float, default=0.1, help="closed-loop sampling "
+                   "period [s] (default: %(default)s)")
+    p.add_argument("--quick", action="store_true", help="a small grid and 1.5 s closed loops "
+                   "(CI)")
+
+
+def _cmd_accuracy(args: argparse.Namespace) -> int:
+    from drake_qmpc.studies.accuracy import AccuracyConfig, run_accuracy
+
+    cfg = AccuracyConfig(robots=args.robots, samples=3 if args.quick else args.samples,
+                         seed=args.seed, duration=args.duration, every=args.every,
+                         quick=args.quick)
+    out = Path(args.out)
+    result = run_accuracy(cfg, out, log=lambda line: print(line, file=sys.stderr, flush=True))
+    print((out / "accuracy.md").read_text())
+    print(f"wrote {out}/accuracy.json, accuracy.md and {len(result['robots']) * 2} plots "
+          f"({result['wall_time_s']:.0f} s)", file=sys.stderr)
+    return EXIT_OK

@@ -98,7 +98,10 @@ class CentroidalMpc(LeafSystem):
         # This system's context, from it or from the root context of its diagram.
         return self.GetMyMutableContextFromRoot(context)
 
-    def _Solve(self, context, state):
+    def SolverInputs(self, context) -> dict:
+        """What the solve at ``context`` (this system's) gives the solver: the CoM's state
+        ``p0, v0, R0, w0`` (world; R0 NaN for a non-finite estimate), the command's
+        ``feet`` (K, 4, 3) and ``schedule`` (4, K), and the (CoM) ``reference``."""
         x = np.asarray(self._state_port.Eval(context))
         cmd: MpcCommand = self._command_port.Eval(context)
         s = self._layout.unpack(x)
@@ -106,17 +109,23 @@ class CentroidalMpc(LeafSystem):
         quat = s["quat"].tolist()
         R0 = quat_wxyz_to_rotation(quat) if all(map(math.isfinite, quat)) \
             else np.full((3, 3), np.nan)
-        t = context.get_time()
-        windows = context.get_abstract_parameter(self._failures).get_value()
-        previous: MpcSolution = context.get_abstract_state(self._plan).get_value()
         # The body reference and the estimate are the base origin's; the model of
         # (9)-(29) is about the CoM, a point fixed in the base (MpcConfig.com_B).
         reference, p0, v0 = cmd.reference, s["p"], s["v"]
         if self._com_B is not None:
             p0, v0 = com_state(p0, v0, R0, s["w"], self._com_B)
             reference = com_reference(reference, self._com_B)
-        sol = self._solver.solve(p0, v0, R0, s["w"], cmd.feet, cmd.schedule,
-                                 reference, previous=previous,
+        return {"p0": p0, "v0": v0, "R0": R0, "w0": s["w"], "feet": cmd.feet,
+                "schedule": cmd.schedule, "reference": reference}
+
+    def _Solve(self, context, state):
+        inputs = self.SolverInputs(context)
+        t = context.get_time()
+        windows = context.get_abstract_parameter(self._failures).get_value()
+        previous: MpcSolution = context.get_abstract_state(self._plan).get_value()
+        sol = self._solver.solve(inputs["p0"], inputs["v0"], inputs["R0"], inputs["w0"],
+                                 inputs["feet"], inputs["schedule"], inputs["reference"],
+                                 previous=previous,
                                  inject_failure=any(a <= t < b for a, b in windows))
         state.get_mutable_abstract_state(self._plan).set_value(sol)
         n_solves, n_fallbacks = context.get_discrete_state(self._counters).get_value()
