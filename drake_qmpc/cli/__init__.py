@@ -34,7 +34,14 @@ from drake_qmpc.cli.exits import (
     EXIT_TERMINATED,
     EXIT_USAGE,
 )
-from drake_qmpc.cli.comparison import _add_accuracy, _add_tune_all, _cmd_accuracy, _cmd_tune_all
+from drake_qmpc.cli.comparison import (
+    _add_accuracy,
+    _add_compare,
+    _add_tune_all,
+    _cmd_accuracy,
+    _cmd_compare,
+    _cmd_tune_all,
+)
 from drake_qmpc.cli.studies import (
     _add_bench,
     _add_sweep,
@@ -256,6 +263,8 @@ SUBCOMMANDS = {
                  "(resumable)", _add_tune_all, _cmd_tune_all),
     "accuracy": ("each linearization's prediction error against the nonlinear rigid body",
                  _add_accuracy, _cmd_accuracy),
+    "compare": ("every variant's tuned set over seeded perturbations, with statistics, and "
+                "the report", _add_compare, _cmd_compare),
     "drive": ("drive the robot live in a Meshcat page (sliders, buttons, keys, gamepad)",
               _add_drive, _cmd_drive),
     "bench": ("time the MPC update and the closed loop", _add_bench, _cmd_bench),

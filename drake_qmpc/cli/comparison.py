@@ -1,5 +1,6 @@
 """The comparison subcommands of ``qmpc``: ``tune-all`` (every variant tuned on every
-experiment and robot at one budget). Each imports what it runs when it runs, as
+experiment and robot at one budget), ``accuracy`` (the linearizations against the rigid
+body) and ``compare`` (the tuned sets over seeds, with statistics, and the report). Each imports what it runs when it runs, as
 :mod:`drake_qmpc.cli` says."""
 
 from __future__ import annotations
@@ -7,6 +8,8 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+from tqdm import tqdm
 
 from drake_qmpc.cli.exits import EXIT_OK
 from drake_qmpc.cli.studies import _comma_list, _engine_options
@@ -79,4 +82,53 @@ def _cmd_accuracy(args: argparse.Namespace) -> int:
     print((out / "accuracy.md").read_text())
     print(f"wrote {out}/accuracy.json, accuracy.md and {len(result['robots']) * 2} plots "
           f"({result['wall_time_s']:.0f} s)", file=sys.stderr)
+    return EXIT_OK
+
+
+def _add_compare(p: argparse.ArgumentParser) -> None:
+    from drake_qmpc.studies.compare import CONDITIONS
+
+    p.add_argument("--out", metavar="DIR", required=True, help="runs.csv (resumed), "
+                   "results.json, report.md, report.html and the figures")
+    p.add_argument("--conditions", type=_comma_list(str), default=None, help="comma-separated, "
+                   f"of {', '.join(CONDITIONS)} (default: all; --quick: two)")
+    p.add_argument("--robots", type=_comma_list(str), default=None, help="comma-separated "
+                   "(default: table1,go1; --quick: table1)")
+    p.add_argument("--seeds", metavar="N", type=int, default=None, help="seeded perturbations "
+                   "per cell (default: 20; --quick: 3)")
+    p.add_argument("--tuned", metavar="DIR", default=None, help="the tuned sets, "
+                   "DIR/ROBOT/EXPERIMENT.yaml as qmpc tune-all writes them, or 'none' for each "
+                   "scenario's own weights (default: docs/tuning/study)")
+    p.add_argument("--accuracy", metavar="DIR", default=None, help="a qmpc accuracy folder whose "
+                   "tables and plots the report includes (default: docs/results/accuracy)")
+    p.add_argument("--quick", action="store_true", help="2 s runs of two conditions on table1 "
+                   "with 3 seeds (minutes; CI)")
+    _engine_options(p)
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from drake_qmpc.studies.compare import QUICK
+    from drake_qmpc.studies.compare_report import CompareConfig, run_compare
+
+    cfg = CompareConfig()
+    cfg.quick = args.quick
+    cfg.conditions = args.conditions or (list(QUICK) if args.quick else cfg.conditions)
+    cfg.robots = args.robots or (["table1"] if args.quick else cfg.robots)
+    cfg.seeds = args.seeds if args.seeds is not None else (3 if args.quick else cfg.seeds)
+    cfg.tuned = args.tuned or cfg.tuned
+    cfg.accuracy = args.accuracy or cfg.accuracy
+    out = Path(args.out)
+    bar = tqdm(desc="compare", unit="run", file=sys.stderr, disable=None)
+
+    def progress(done, total):
+        bar.total = total
+        bar.update(done - bar.n)
+
+    try:
+        result = run_compare(cfg, out, engine=args.engine, jobs=args.jobs, address=args.address,
+                             progress=progress)
+    finally:
+        bar.close()
+    print(f"{result['runs']} runs ({result['crashed']} crashed) in "
+          f"{result['session_wall_s']:.0f} s; wrote {out}/report.md, report.html, results.json")
     return EXIT_OK

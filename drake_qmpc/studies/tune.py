@@ -369,11 +369,16 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
             executor.shutdown()
     wall = time.perf_counter() - started
     rate = throughput(runs_done, wall, engine_width(executor, jobs))
-    if runs_done:  # every session's, kept in the storage: the study's wall time in total
-        sessions = [*study.user_attrs.get("sessions", []),
-                    {**rate, "ended": time.strftime("%Y-%m-%d %H:%M:%S")}]
-        study.set_user_attr("sessions", sessions)
+    _record_session(study, rate)
     return write_artifacts(study, cfg, out, throughput=rate)
+
+
+def _record_session(study, rate: dict) -> None:
+    """Keep this session's throughput in the storage, beside the earlier sessions' (the
+    study's wall time in total)."""
+    if rate["runs"]:
+        study.set_user_attr("sessions", [*study.user_attrs.get("sessions", []),
+                                         {**rate, "ended": time.strftime("%Y-%m-%d %H:%M:%S")}])
 
 
 def throughput(runs: int, wall_s: float, workers: int) -> dict:
