@@ -273,7 +273,8 @@ def _figure(summary: dict, robot: str, cfg: CompareConfig, out: Path) -> Path:
     ax.set_xticks(np.arange(len(names)), names, rotation=30, ha="right", fontsize=8)
     ax.set_yscale("log")
     ax.set_ylabel("score (lower is better)")
-    ax.set_title(f"{robot}: each variant's tuned set over {cfg.seeds} seeds")
+    sets = "tuned set" if cfg.tuned != "none" else "scenario's weights (untuned)"
+    ax.set_title(f"{robot}: each variant's {sets} over {cfg.seeds} seeds")
     ax.legend(fontsize=8)
     fig.tight_layout()
     path = out / f"compare_{robot}.png"
