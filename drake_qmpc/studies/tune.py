@@ -343,8 +343,10 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
                     running[trial.number] = (trial, params,
                                              [executor.submit(evaluate, s) for s in specs])
                     asked += 1
-                futures = [f for _, _, fs in running.values() for f in fs]
-                wait(futures, return_when=FIRST_COMPLETED)
+                # Wait for a run still going (a finished seed of an unfinished trial would
+                # return at once: the driver would spin on a core of its own).
+                wait([f for _, _, fs in running.values() for f in fs if not f.done()],
+                     return_when=FIRST_COMPLETED)
                 for number in [n for n, (_, _, fs) in running.items()
                                if all(f.done() for f in fs)]:
                     trial, params, fs = running.pop(number)

@@ -141,3 +141,26 @@ def test_tune_without_optuna_is_one_line(tmp_path, capsys, monkeypatch):
                  "--out", str(tmp_path / "t")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "pip install -e '.[cluster]'" in err[0]
+
+
+def test_the_driver_waits_for_a_trials_last_seed_instead_of_spinning(tmp_path, monkeypatch):
+    pytest.importorskip("optuna", reason=CLUSTER)
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    from drake_qmpc.studies import tune
+
+    def fake_evaluate(spec):  # seed 0 at once, seed 1 after 0.3 s
+        time.sleep(0.3 * spec["seed"])
+        return {"trial": spec["trial"], "seed": spec["seed"], "error": "", "fell": False,
+                "sim_time_s": 1.0, "value": 1.0, "errors": {}, "wall_time_s": 0.0}
+
+    calls = []
+    real_wait = tune.wait
+    monkeypatch.setattr(tune, "evaluate", fake_evaluate)
+    monkeypatch.setattr(tune, "wait", lambda fs, **kw: calls.append(len(fs)) or
+                        real_wait(fs, **kw))
+    cfg = TuneConfig(scenario="stand", controller="proposed", trials=1, seeds=2, duration=SHORT)
+    with ThreadPoolExecutor(2) as pool:
+        run_tune(cfg, tmp_path, executor=pool)
+    assert len(calls) <= 3, f"the driver polled {len(calls)} times"
