@@ -27,10 +27,11 @@ from drake_qmpc.systems.truth import TruthEstimator
 
 
 def _ground_height(terrain):
-    """The ground's height [m] under a world x [m] (the terrain's step, if any)."""
-    if terrain.step_height <= 0:
+    """The ground's height [m] under world points (x, y) [m] (arrays), from the terrain's
+    map; None on flat ground."""
+    if terrain.is_flat:
         return None
-    return lambda x: terrain.step_height if x >= terrain.step_x else 0.0
+    return terrain.map().height
 
 
 def _MakeTruth(model: QuadrupedModel, scenario: Scenario, plant) -> TruthEstimator:

@@ -8,11 +8,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import AddContactMaterial, Box, HalfSpace, ProximityProperties
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import SpatialInertia
 
 from drake_qmpc.core.friction import effective_to_ground_friction
+from drake_qmpc.core.terrain import Box as TerrainBox
+from drake_qmpc.core.terrain import Rough, Slope, Stairs, TerrainLayout, TerrainMap, layout
 
 __all__ = [
     "CONTACT_MODELS",
@@ -28,6 +30,7 @@ __all__ = [
 ]
 
 _GROUND_VISUAL_SIZE = (20.0, 20.0, 0.02)  # Thin box drawn under z = 0 [m].
+_GROUND_BOX_SIZE = (400.0, 400.0, 1.0)  # The ground's collision box on uneven terrain [m].
 
 
 def _DefaultMultibodyPlantConfig() -> MultibodyPlantConfig:
@@ -163,9 +166,40 @@ class Terrain:
     # much from x = step_x [m] on, everywhere beyond; 0 = flat ground.
     step_height: float = 0.0
     step_x: float = 1.0
+    # Slopes, flights of stairs and (at most one) rough area, each built of boxes
+    # (drake_qmpc.core.terrain; its classes give the fields and their units).
+    slopes: list[Slope] = field(default_factory=list)
+    stairs: list[Stairs] = field(default_factory=list)
+    rough: list[Rough] = field(default_factory=list)
+
+    @property
+    def is_flat(self) -> bool:
+        """True for flat ground (friction patches aside)."""
+        return self.step_height <= 0 and not (self.slopes or self.stairs or self.rough)
+
+    def layout(self) -> TerrainLayout:
+        """The terrain's boxes (the step's too) and the ground half space's height."""
+        extra = []
+        if self.step_height > 0:
+            h, L = self.step_height, 20.0
+            extra.append(TerrainBox((self.step_x + 0.5 * L, 0.0, 0.5 * h - 0.05),
+                             tuple(map(tuple, np.eye(3))), (L, L, h + 0.1), "step"))
+        return layout(self.slopes, self.stairs, self.rough, extra)
+
+    def map(self) -> TerrainMap:
+        """The ground's height and normal under a point (:class:`TerrainMap`)."""
+        return self.layout().map()
 
     def validate(self) -> None:
         """Raise ValueError naming the first field out of range."""
+        for kind in ("slopes", "stairs", "rough"):
+            for i, feature in enumerate(getattr(self, kind)):
+                try:
+                    feature.validate()
+                except ValueError as err:
+                    raise ValueError(f"{kind}[{i}].{err}") from err
+        if len(self.rough) > 1:
+            raise ValueError(f"rough: at most one rough area, got {len(self.rough)}")
         for path, mu in [("friction", self.friction)] + [
                 (f"patches[{i}].friction", p.friction) for i, p in enumerate(self.patches)]:
             if not 0 < mu < 2 * FOOT_FRICTION:
@@ -220,10 +254,25 @@ def AddPayload(plant: MultibodyPlant, payload: Payload, base_body) -> None:
                                  np.array([0.8, 0.5, 0.1, 1.0]))
 
 
+def _TerrainColor(name: str) -> np.ndarray:
+    """Steps and stairs brown, slopes sand, rough tiles in two greys (a checker, so the
+    relief shows), the flat slabs around rough ground as the ground."""
+    if name.startswith("rough") and "_ground_" in name:
+        return np.array([0.55, 0.6, 0.55, 1.0])
+    if name.startswith("rough"):
+        i, j = (int(k) for k in name.split("_")[1:3])
+        return np.array([0.5, 0.5, 0.48, 1.0]) if (i + j) % 2 else np.array([0.62, 0.62, 0.6, 1.0])
+    if name.startswith("slope"):
+        return np.array([0.72, 0.65, 0.5, 1.0])
+    return np.array([0.6, 0.5, 0.4, 1.0])
+
+
 def AddGround(plant: MultibodyPlant, config: PlantConfig, terrain: Terrain | None = None
               ) -> None:
-    """Registers a half-space ground (collision) and a thin box (visual) at z = 0, and
-    the terrain's friction patches (1 mm raised boxes) and step (a box from step_x on)."""
+    """Registers a half-space ground (collision) and a thin box (visual) at z = 0, the
+    terrain's friction patches (1 mm raised boxes), and its boxes (the step, slopes,
+    stairs, rough tiles: :meth:`Terrain.layout`; with rough ground the half space is
+    lowered under it)."""
     mu = config.ground_friction
     if terrain is not None:
         mu = effective_to_ground_friction(terrain.friction, FOOT_FRICTION)
@@ -238,20 +287,33 @@ def AddGround(plant: MultibodyPlant, config: PlantConfig, terrain: Terrain | Non
                                             _GroundProperties(config, mu_p))
             plant.RegisterVisualGeometry(world, X, Box(sx, sy, 0.01), f"patch_{i}_visual",
                                          np.array([0.5, 0.7, 0.9, 1.0]))
-        if terrain.step_height > 0:
-            h, L = terrain.step_height, 20.0
-            X = RigidTransform([terrain.step_x + 0.5 * L, 0.0, 0.5 * h - 0.05])
-            shape = Box(L, L, h + 0.1)
-            plant.RegisterCollisionGeometry(world, X, shape, "step", props)
-            plant.RegisterVisualGeometry(world, X, shape, "step_visual",
-                                         np.array([0.6, 0.5, 0.4, 1.0]))
+        built = terrain.layout()
+        for box in built.boxes:
+            X = RigidTransform(RotationMatrix(np.array(box.rotation)), np.array(box.center))
+            shape = Box(*box.size)
+            plant.RegisterCollisionGeometry(world, X, shape, box.name, props)
+            plant.RegisterVisualGeometry(world, X, shape, f"{box.name}_visual",
+                                         _TerrainColor(box.name))
+        half_space_z = built.half_space_z
+    else:
+        half_space_z = 0.0
     # The first context made then logs (once per process) that rigid half spaces take no
     # part in *deformable* contact; there is no deformable body here, so it is harmless.
-    plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "ground", props)
+    if terrain is None or not (terrain.slopes or terrain.stairs or terrain.rough):
+        plant.RegisterCollisionGeometry(world, RigidTransform([0.0, 0.0, half_space_z]),
+                                        HalfSpace(), "ground", props)
+    else:
+        # With many anchored boxes, FCL's half space (its infinite bounding box) corrupts
+        # the broadphase and Drake crashes (RobotLocomotion/drake#19263): the ground is a
+        # large box instead.
+        size = _GROUND_BOX_SIZE
+        plant.RegisterCollisionGeometry(
+            world, RigidTransform([0.0, 0.0, half_space_z - 0.5 * size[2]]), Box(*size),
+            "ground", props)
     # Meshcat does not draw a HalfSpace.
     plant.RegisterVisualGeometry(
         world,
-        RigidTransform([0.0, 0.0, -0.5 * _GROUND_VISUAL_SIZE[2]]),
+        RigidTransform([0.0, 0.0, half_space_z - 0.5 * _GROUND_VISUAL_SIZE[2]]),
         Box(*_GROUND_VISUAL_SIZE),
         "ground_visual",
         np.array([0.55, 0.6, 0.55, 1.0]),

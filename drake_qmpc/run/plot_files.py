@@ -12,6 +12,7 @@ PLOT_FILES = {
     "gait": "gait.png",
     "velocity": "velocity.png",
     "tracking_error": "tracking_error.png",
+    "terrain": "terrain.png",
 }
 
 #: File of the estimate-against-truth plot (:func:`drake_qmpc.run.plots.estimation.plot_estimation`).

@@ -263,7 +263,8 @@ def _write_plots(folder: Path, runs: dict[str, ControllerRun], *, tracking: bool
                     pushes=[(p.start, p.start + p.duration) for p in first.scenario.pushes],
                     bounds={c: ForceBounds(r.scenario.mpc.f_min, r.scenario.mpc.f_max,
                                            r.scenario.mpc.mu) for c, r in runs.items()},
-                    fall_times={c: r.result.fall_time_s for c, r in runs.items()})
+                    fall_times={c: r.result.fall_time_s for c, r in runs.items()},
+                    terrain=None if first.scenario.terrain.is_flat else first.scenario.terrain.map())
     if estimation:
         plot_estimation(first.result.logs, folder / ESTIMATION_PLOT,
                         title=f"{first.scenario.name}: {first.controller}, "

@@ -44,7 +44,7 @@ class TruthEstimator(EstimatorOutputs, LeafSystem):
     contact points p_WF in world (leg order FL, FR, RL, RR). ``body_state`` (12,) is
     [p_WB, roll-pitch-yaw, v_WB_W, w_WB_W] for logs and plots. ``contact_estimate`` (4, FL
     FR RL RR; 0/1) flags the feet whose estimated contact point is within
-    ``CONTACT_HEIGHT`` of the ground (``ground_height(x)``: flat by default).
+    ``CONTACT_HEIGHT`` of the ground (``ground_height(x, y)`` of arrays: flat by default).
 
     This is ``estimator.kind: truth``.
     """
@@ -99,7 +99,7 @@ class TruthEstimator(EstimatorOutputs, LeafSystem):
                    L.p.start, L.q.start, self._geom._fk_array, self._geom.foot_radius,
                    self.CONTACT_HEIGHT, x, feet, contact)
         if self._ground is not None:  # the contact height above the ground under the foot
-            z = feet[2::3] - np.array([self._ground(px) for px in feet[0::3]])
+            z = feet[2::3] - self._ground(feet[0::3], feet[1::3])
             contact[:] = (z < self.CONTACT_HEIGHT).astype(float)
 
     def _Measure(self, context, step: int) -> np.ndarray:

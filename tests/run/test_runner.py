@@ -112,6 +112,7 @@ def _check_common_artefacts(folder: Path, controller: str, duration: float, *,
         assert (folder / PLOT_FILES[key]).is_file() == tracking_plots
         if tracking_plots:
             assert (folder / PLOT_FILES[key]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (folder / PLOT_FILES["terrain"]).exists()  # flat ground: no terrain plot
     assert (folder / ESTIMATION_PLOT).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rerun = load_scenario(folder / "scenario.yaml")  # the scenario as run, reloadable
     assert rerun.mpc.variant == controller and rerun.duration == pytest.approx(duration)

@@ -17,6 +17,7 @@ n)}``) and writes one PNG; :func:`write_plots` writes them all. By figure family
 - :mod:`~drake_qmpc.run.plots.solver`: the solve times;
 - :mod:`~drake_qmpc.run.plots.estimation`: the state estimate against the truth, one run at
   a time;
+- :mod:`~drake_qmpc.run.plots.terrain`: the ground under the path (uneven terrain only);
 - :mod:`~drake_qmpc.run.plots.common`: colors, line styles, the figure and its file. Every
   plot against time shades the push windows and names a fall in its legend.
 
@@ -29,6 +30,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from drake_qmpc.core.terrain import TerrainMap
 from drake_qmpc.run.logs import Logs
 from drake_qmpc.run.plot_files import PLOT_FILES
 from drake_qmpc.run.plots.common import PushWindows, pushes_to_draw
@@ -43,6 +45,7 @@ from drake_qmpc.run.plots.tracking import (
     plot_xy_plane,
     travels_in_plane,
 )
+from drake_qmpc.run.plots.terrain import plot_terrain_profile
 from drake_qmpc.run.plots.velocity import plot_velocity
 
 __all__ = ["write_plots"]
@@ -57,6 +60,7 @@ def write_plots(
     fall_times: Mapping[str, float | None] | None = None,
     pushes: PushWindows | None = None,
     bounds: Mapping[str, ForceBounds] | None = None,
+    terrain: TerrainMap | None = None,
 ) -> list[Path]:
     """Write every plot of the run(s) into ``folder``.
 
@@ -72,6 +76,7 @@ def write_plots(
         pushes: the push windows (start, end) [s] to shade; by default read from the
             ``push_wrench`` log.
         bounds: controller -> the MPC's force bounds, drawn on the contact forces.
+        terrain: the ground's map, for the terrain under the path (None or flat: no plot).
 
     Returns:
         The written files.
@@ -110,4 +115,7 @@ def write_plots(
     paths.append(plot_velocity(runs, folder / PLOT_FILES["velocity"],
                                title=f"{label} - {kind} against actual velocity "
                                      "(heading frame)", **kw))
+    if terrain is not None and not terrain.is_flat:
+        paths.append(plot_terrain_profile(runs, terrain, folder / PLOT_FILES["terrain"],
+                                          title=f"{label} - the terrain under the path"))
     return paths
