@@ -67,7 +67,7 @@ def _add_accuracy(p: argparse.ArgumentParser) -> None:
                    "closed-loop experiment [s] (default: %(default)s)")
     p.add_argument("--every", metavar="S", type=float, default=0.1, help="closed-loop sampling "
                    "period [s] (default: %(default)s)")
-    p.add_argument("--quick", action="store_true", help="a small grid and 1.5 s closed loops "
+    p.add_argument("--quick", action="store_true", help="a small grid and 1 s closed loops "
                    "(CI)")
 
 
@@ -101,7 +101,7 @@ def _add_compare(p: argparse.ArgumentParser) -> None:
                    "scenario's own weights (default: docs/tuning/study)")
     p.add_argument("--accuracy", metavar="DIR", default=None, help="a qmpc accuracy folder whose "
                    "tables and plots the report includes (default: docs/results/accuracy)")
-    p.add_argument("--quick", action="store_true", help="2 s runs of two conditions on table1 "
+    p.add_argument("--quick", action="store_true", help="1 s runs of two conditions on table1 "
                    "with 3 seeds (minutes; CI)")
     _engine_options(p)
 

@@ -215,7 +215,7 @@ def run_accuracy(cfg: AccuracyConfig, out: Path, log=print) -> dict:
                  "closed_loop": {}}
         for name in EXPERIMENTS:
             entry["closed_loop"][name] = closed_loop_study(
-                name, robot, dataclasses.replace(cfg, duration=1.5 if cfg.quick
+                name, robot, dataclasses.replace(cfg, duration=1.0 if cfg.quick
                                                  else cfg.duration))
         result["robots"][robot] = entry
         log(f"accuracy {robot}: {time.perf_counter() - t0:.0f} s")

@@ -74,9 +74,9 @@ LATENCY = (0.001, 0.001)
 CONDITIONS = {**_BASE, **{f"{name}+latency": dataclasses.replace(c, latency=LATENCY,
                                                                  group="latency")
                           for name, c in _BASE.items()}}
-#: ``--quick``: two conditions of 2 s.
+#: ``--quick``: two conditions of 1 s.
 QUICK = ("stand_attitude", "trot_circle_attitude")
-QUICK_DURATION = 2.0
+QUICK_DURATION = 1.0
 ROBOTS = ("table1", "go1")
 
 #: The seed's perturbation: a push of this many N s per kg of the robot over 0.1 s, the

@@ -185,7 +185,8 @@ def _method(result: dict, cfg: CompareConfig) -> str:
             f"{100 * C.PAYLOAD_SHARE:.0f} % of the robot's mass; the seeds are not the "
             f"tuning's. Wall time {result['session_wall_s']:.0f} s this session on "
             f"{result['workers']} worker(s) ({result['run_wall_s_total']:.0f} s of runs in all)"
-            + (". Quick mode: 2 s runs, not the experiments." if cfg.quick else "."))
+            + (f". Quick mode: {C.QUICK_DURATION:g} s runs, not the experiments." if cfg.quick
+               else "."))
 
 
 def _budget_blocks(result: dict) -> list[tuple]:
