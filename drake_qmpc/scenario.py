@@ -33,6 +33,7 @@ from drake_qmpc.core.estimation import EstimatorConfig, TruthEstimatorNoise
 from drake_qmpc.core.experiments import ReferenceParams, StandParams, make_reference
 from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
+from drake_qmpc.core.modes import ModeConfig
 from drake_qmpc.core.mpc_config import MpcConfig
 from drake_qmpc.core.robot_scaling import derived_defaults
 from drake_qmpc.core.sensors import LatencyConfig, SensorsConfig
@@ -82,6 +83,9 @@ class Scenario:
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
     latency: LatencyConfig = field(default_factory=LatencyConfig)
     torque: TorqueGains = field(default_factory=TorqueGains)
+    # The controller's modes (passive, damping, locomotion), the e-stop's damping, and
+    # the faults that end locomotion (drake_qmpc.core.modes).
+    modes: ModeConfig = field(default_factory=ModeConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
     # Drake's simulator options. The diagram is discrete (no continuous state), so only
     # target_realtime_rate (0 = as fast as possible; 1 to watch in Meshcat at real time)
@@ -123,7 +127,7 @@ class Scenario:
         sections = [(name, getattr(self, name)) for name in (
             "reference", "gait", "command_limits", "foothold", "mpc", "estimator", "sensors",
             "latency",
-            "torque", "plant")]
+            "torque", "modes", "plant")]
         sections.append(("simulator", _SimulatorChecks(self.simulator)))
         sections += [(f"pushes[{i}]", push) for i, push in enumerate(self.pushes)]
         sections += [(name, getattr(self, name)) for name in (

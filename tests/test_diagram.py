@@ -151,20 +151,23 @@ def test_an_estimator_input_the_diagram_lacks_is_a_config_error(monkeypatch):
 def test_the_reference_follows_an_offline_reference_a_timeline_or_the_inputs():
     offline = MakeQuadrupedDiagram(_scenario())
     assert type(offline.reference) is OfflineReference
-    assert offline.diagram.num_input_ports() == 2  # exported, not read
+    # command and gait (exported, not read), e_stop and mode_request (the modes').
+    inputs = ["command", "gait", "e_stop", "mode_request"]
+    assert [offline.diagram.get_input_port(i).get_name()
+            for i in range(offline.diagram.num_input_ports())] == inputs
     driven = MakeQuadrupedDiagram(_scenario(), command_input=True)
     assert type(driven.reference) is CommandReference
-    assert driven.diagram.num_input_ports() == 2
+    assert driven.diagram.num_input_ports() == 4
     timeline = MakeQuadrupedDiagram(load_scenario("gait_trot"))
     assert type(timeline.reference) is CommandReference
-    assert timeline.diagram.num_input_ports() == 0
+    assert timeline.diagram.num_input_ports() == 2  # the modes' only
     assert timeline.diagram.HasSubsystemNamed("command_timeline")
 
 
 #: The loggers, in the order of drake_qmpc.diagram._LOGS (no push_wrench without pushes).
 LOGGERS = ["log_plant_state", "log_body_state", "log_contact_estimate", "log_body_reference",
            "log_contact_forces", "log_solve_info", "log_joint_torques", "log_torque_info",
-           "log_leg_reference", "log_body_contact"]
+           "log_leg_reference", "log_body_contact", "log_mode"]
 
 
 @pytest.mark.parametrize(("yaml", "systems"), [
@@ -182,8 +185,8 @@ def test_the_steps_add_the_systems_in_their_order(yaml, systems):
     loggers = LOGGERS + (["log_push_wrench"] if "pushes" in systems else []) + [
         "log_foot_forces"]
     assert [s.get_name() for s in qd.diagram.GetSystems()] == [
-        "plant", "scene_graph", "estimator", "reference", "mpc", "torque", "monitor",
-        "foot_forces", *systems, *loggers]
+        "plant", "scene_graph", "estimator", "reference", "mpc", "torque", "modes",
+        "monitor", "foot_forces", *systems, *loggers]
 
 
 def test_the_command_modes_swing_heights_are_the_robots():

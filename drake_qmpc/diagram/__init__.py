@@ -67,6 +67,7 @@ class QuadrupedDiagram:
     reference: OfflineReference | CommandReference
     mpc: CentroidalMpc
     torque: TorqueController
+    modes: ModeManager
     monitor: FallMonitor
     loggers: dict[str, VectorLogSink]
     scenario: Scenario
@@ -95,6 +96,7 @@ _LOGS = {
     "torque_info": ("torque", "torque_info", 0.01),
     "leg_reference": ("reference", "leg_reference", 0.01),
     "body_contact": ("monitor", "body_contact", 0.01),
+    "mode": ("modes", "mode", 0.01),
     "push_wrench": ("pushes", "wrench", 0.01),
     "foot_forces": ("foot_forces", "foot_forces", 0.01),  # measured (the plant's contacts)
 }
@@ -248,7 +250,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
     loggers = AddLogging(builder, {
         "plant_state": plant_ports.state, "estimator": estimator,
         "reference": control.reference, "mpc": control.mpc, "torque": control.torque,
-        "monitor": monitor, "pushes": pushes,
+        "modes": control.modes, "monitor": monitor, "pushes": pushes,
         "foot_forces": foot_forces if log_measured_forces else None},
         scenario.mpc_period)
     visualizer = AddVisualization(builder, robot.scene_graph, meshcat)
@@ -257,7 +259,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
     diagram.set_name(f"quadruped_{scenario.name}")
     return QuadrupedDiagram(diagram=diagram, plant=robot.plant, scene_graph=robot.scene_graph,
                             estimator=estimator, reference=control.reference,
-                            mpc=control.mpc, torque=control.torque, monitor=monitor,
+                            mpc=control.mpc, torque=control.torque, modes=control.modes,
+                            monitor=monitor,
                             loggers=loggers, scenario=scenario, model=robot.model,
                             visualizer=visualizer,
                             duration=scenario.sim_duration(body_reference),

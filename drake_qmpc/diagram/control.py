@@ -26,6 +26,7 @@ from drake_qmpc.core.sensors import delay_steps
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.command import CommandTimelineSource
 from drake_qmpc.systems.command_reference import CommandReference
+from drake_qmpc.systems.modes import ModeManager
 from drake_qmpc.systems.mpc import CentroidalMpc
 from drake_qmpc.systems.offline_reference import OfflineReference
 from drake_qmpc.systems.torque import TorqueController
@@ -113,14 +114,15 @@ class Control(NamedTuple):
     reference: OfflineReference | CommandReference
     mpc: CentroidalMpc
     torque: TorqueController
+    modes: ModeManager
 
 
 def AddControl(builder: DiagramBuilder, scenario: Scenario, model: QuadrupedModel, *,
                body_reference: BodyReference | None, command_mode: CommandMode | None
                ) -> Control:
     """The reference (``reference``: the offline one, or with a command mode the
-    command-driven one), the MPC (``mpc``) and the torque controller (``torque``), wired
-    to each other by :func:`ConnectControl`."""
+    command-driven one), the MPC (``mpc``), the torque controller (``torque``) and the mode
+    manager (``modes``), wired to each other by :func:`ConnectControl`."""
     mpc_cfg = MakeMpcConfig(scenario, model)
     if command_mode is None:
         generator = OfflineReference(
@@ -134,8 +136,12 @@ def AddControl(builder: DiagramBuilder, scenario: Scenario, model: QuadrupedMode
     mpc = builder.AddNamedSystem("mpc", CentroidalMpc(
         mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure,
         layout=model.state_layout))
-    torque = builder.AddNamedSystem("torque", TorqueController(model, scenario.torque))
-    return Control(reference, mpc, torque)
+    torque = builder.AddNamedSystem("torque", TorqueController(
+        model, scenario.torque, mode_damping=scenario.modes.damping))
+    modes = builder.AddNamedSystem("modes", ModeManager(
+        scenario.modes, model.state_layout, torque.effort_limits, period=scenario.torque.period,
+        e_stop_windows=scenario.faults.e_stop))
+    return Control(reference, mpc, torque, modes)
 
 
 def AddActuation(builder: DiagramBuilder, latency, step: float, torque: TorqueController,
@@ -175,7 +181,7 @@ def ConnectControl(builder: DiagramBuilder, estimate, estimator: LeafSystem,
     """The estimate (``estimate``, an output port) and the feet's contact points into the
     reference, the MPC and the torque controller, and those into each other."""
     c = builder.Connect
-    reference, mpc, torque = control
+    reference, mpc, torque, modes = control
     c(estimate, reference.GetInputPort("estimated_state"))
     c(estimator.GetOutputPort("foot_positions"), reference.GetInputPort("foot_positions"))
     c(estimate, mpc.GetInputPort("estimated_state"))
@@ -183,3 +189,9 @@ def ConnectControl(builder: DiagramBuilder, estimate, estimator: LeafSystem,
     c(estimate, torque.GetInputPort("estimated_state"))
     c(reference.GetOutputPort("leg_reference"), torque.GetInputPort("leg_reference"))
     c(mpc.GetOutputPort("contact_forces"), torque.GetInputPort("contact_forces"))
+    c(estimate, modes.GetInputPort("estimated_state"))
+    c(torque.GetOutputPort("joint_torques"), modes.GetInputPort("joint_torques"))
+    c(modes.GetOutputPort("mode"), torque.GetInputPort("mode"))
+    # Unconnected: no e-stop, no request (a caller may drive them).
+    builder.ExportInput(modes.GetInputPort("e_stop"), "e_stop")
+    builder.ExportInput(modes.GetInputPort("mode_request"), "mode_request")

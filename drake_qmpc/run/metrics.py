@@ -25,6 +25,7 @@ from drake_qmpc.core.metrics import (
     time_mean,
     tracking_errors,
 )
+from drake_qmpc.core.modes import MODES, REASONS
 from drake_qmpc.core.so3 import wrap_angle
 from drake_qmpc.run.logs import BODY_POSE_SOURCES, Logs, body_pose, select_columns
 from drake_qmpc.scenario import Scenario
@@ -164,6 +165,21 @@ def solve_stats_from_logs(logs: Logs) -> dict:
     return solve_time_stats(info[new, 0], int(np.count_nonzero(info[new, 1] > 0.5)))
 
 
+def mode_changes_from_logs(logs: Logs) -> list[dict]:
+    """Every change of the controller's mode in the ``mode`` log (sampled at 100 Hz; the
+    time is the change's own): ``[{"t", "mode", "reason"}]``, the first the starting mode."""
+    x = np.asarray(logs.get("mode", {}).get("x", np.zeros((0, 3)))).reshape(-1, 3)
+    names = {v: k for k, v in MODES.items()}
+    changes, last = [], None
+    for mode, reason, t in x:
+        key = (int(mode), int(reason), float(t))
+        if key != last:
+            changes.append({"t": round(key[2], 4), "mode": names.get(key[0], str(key[0])),
+                            "reason": REASONS.get(key[1], str(key[1]))})
+            last = key
+    return changes
+
+
 def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
     """The content of ``metrics.json`` for one simulated controller.
 
@@ -182,8 +198,9 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
         ``estimator`` (its kind),
         ``estimation_error`` (the estimate against the truth,
         :func:`estimation_from_logs`), ``mpc`` (:func:`solve_stats_from_logs`),
-        ``torque_faults``, and the settings that matter to compare runs (horizon, dt, seed,
-        duration).
+        ``torque_faults``, ``modes`` (every mode change and its reason,
+        :func:`mode_changes_from_logs`), and the settings that matter to compare runs
+        (horizon, dt, seed, duration).
     """
     wall = float(result.wall_time_s)
     torque_info = np.asarray(result.logs.get("torque_info", {}).get("x", np.zeros((0, 2))))
@@ -204,6 +221,7 @@ def run_metrics(result, *, scenario: Scenario, controller: str) -> dict:
         "estimation_error": estimation_from_logs(result.logs),
         "mpc": solve_stats_from_logs(result.logs),
         "torque_faults": int(torque_info[-1, 0]) if torque_info.size else 0,
+        "modes": mode_changes_from_logs(result.logs),
         "horizon": int(scenario.mpc.horizon),
         "mpc_dt_s": float(scenario.mpc.dt),
         "seed": int(scenario.sensor_noise.seed),
