@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_qmpc.core.jit import jitable, njit
+
 #: The modes, by number.
 PASSIVE, DAMPING, LOCOMOTION = 0, 1, 2
 MODES = {"passive": PASSIVE, "damping": DAMPING, "locomotion": LOCOMOTION}
@@ -62,6 +64,27 @@ class ModeConfig:
             raise ValueError(f"initial must be one of {', '.join(MODES)}, got {self.initial!r}")
 
 
+@jitable
+def next_mode_floats(mode, request, estop, nonfinite, saturated, tilted, limits):
+    """:func:`next_mode` on numbers: ``limits`` = (nonfinite_s, saturation_s, tilt_s)."""
+    if estop:
+        return (DAMPING, ESTOP) if mode != DAMPING else (mode, -1)
+    fault = -1
+    if nonfinite > limits[0]:
+        fault = NONFINITE
+    elif saturated > limits[1]:
+        fault = SATURATION
+    elif tilted > limits[2]:
+        fault = TILT
+    if mode == LOCOMOTION and fault >= 0:
+        return DAMPING, fault
+    if (request == PASSIVE or request == DAMPING or request == LOCOMOTION) and request != mode:
+        if request == LOCOMOTION and fault >= 0:
+            return mode, -1
+        return request, REQUEST
+    return mode, -1
+
+
 def next_mode(mode: int, request: int, estop: bool, faults: tuple[float, float, float],
               cfg: ModeConfig) -> tuple[int, int]:
     """The mode after this tick and the reason, if it changed (else the same mode and -1).
@@ -71,25 +94,12 @@ def next_mode(mode: int, request: int, estop: bool, faults: tuple[float, float, 
         estop: the e-stop is pressed.
         faults: how long [s] each fault has held: non-finite estimate, saturation, tilt.
     """
-    if estop:
-        return (DAMPING, ESTOP) if mode != DAMPING else (mode, -1)
-    nonfinite, saturated, tilted = faults
-    fault = -1
-    if nonfinite > cfg.nonfinite_s:
-        fault = NONFINITE
-    elif saturated > cfg.saturation_s:
-        fault = SATURATION
-    elif tilted > cfg.tilt_s:
-        fault = TILT
-    if mode == LOCOMOTION and fault >= 0:
-        return DAMPING, fault
-    if request in (PASSIVE, DAMPING, LOCOMOTION) and request != mode:
-        if request == LOCOMOTION and fault >= 0:
-            return mode, -1
-        return request, REQUEST
-    return mode, -1
+    return next_mode_floats(int(mode), int(request), bool(estop), float(faults[0]),
+                            float(faults[1]), float(faults[2]),
+                            (cfg.nonfinite_s, cfg.saturation_s, cfg.tilt_s))
 
 
+@jitable
 def tilt_of(quat_wxyz) -> float:
     """The angle between the body's z axis and the vertical [deg] (NaN in, NaN out)."""
     w, x, y, z = quat_wxyz
@@ -102,3 +112,32 @@ def damping_torques(qdot: np.ndarray, damping: float, limits: np.ndarray) -> np.
     """``-kd qdot`` within the effort limits; a non-finite rate gives no torque."""
     qdot = np.where(np.isfinite(qdot), qdot, 0.0)
     return np.clip(-damping * qdot, -limits, limits)
+
+
+def _mode_tick(x, tau, limits, quat0, h, estop, request, cfg, mode, timers) -> None:
+    """One tick of :class:`~drake_qmpc.systems.modes.ModeManager` in place: ``mode`` (3,)
+    [mode, reason, entered at] (entered at is set by the caller), ``timers`` (3,) how long
+    each fault has held; ``cfg`` = (nonfinite_s, saturation_s, tilt_s, tilt_limit)."""
+    finite = True
+    for v in x:
+        if not math.isfinite(v):
+            finite = False
+            break
+    saturated = False
+    for k in range(tau.shape[0]):
+        if abs(tau[k]) >= 0.99 * limits[k]:
+            saturated = True
+            break
+    tilted = False
+    if finite:
+        tilted = tilt_of((x[quat0], x[quat0 + 1], x[quat0 + 2], x[quat0 + 3])) > cfg[3]
+    timers[0] = timers[0] + h if not finite else 0.0
+    timers[1] = timers[1] + h if saturated else 0.0
+    timers[2] = timers[2] + h if tilted else 0.0
+    new, reason = next_mode_floats(int(mode[0]), request, estop, timers[0], timers[1],
+                                   timers[2], (cfg[0], cfg[1], cfg[2]))
+    if reason >= 0:
+        mode[0], mode[1], mode[2] = float(new), float(reason), -1.0
+
+
+_mode_tick = njit(_mode_tick)

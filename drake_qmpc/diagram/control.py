@@ -139,7 +139,8 @@ def AddControl(builder: DiagramBuilder, scenario: Scenario, model: QuadrupedMode
     torque = builder.AddNamedSystem("torque", TorqueController(
         model, scenario.torque, mode_damping=scenario.modes.damping))
     modes = builder.AddNamedSystem("modes", ModeManager(
-        scenario.modes, model.state_layout, torque.effort_limits, period=scenario.torque.period,
+        scenario.modes, model.state_layout, torque.effort_limits,
+        period=2 * scenario.torque.period,  # 250 Hz: an e-stop damps within 3 control ticks
         e_stop_windows=scenario.faults.e_stop))
     return Control(reference, mpc, torque, modes)
 
