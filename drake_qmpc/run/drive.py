@@ -39,6 +39,7 @@ from drake_qmpc.core.command import describe_limits
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import GAIT_NAMES
 from drake_qmpc.core.layout import COMMAND
+from drake_qmpc.core.modes import LOCOMOTION, MODES
 from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.diagram.control import MakeCommandMode
 from drake_qmpc.errors import ConfigError
@@ -78,7 +79,7 @@ _STEP_BUTTONS = (
 )
 #: The other buttons and their key codes.
 BUTTONS = {"Stop (Esc)": "Escape", "Zero velocity (Space)": "Space",
-           "Camera follow (C)": "KeyC"}
+           "Camera follow (C)": "KeyC", "E-stop (X)": "KeyX", "Resume (R)": "KeyR"}
 #: Gamepad stick dead zone, in [0, 1].
 _DEAD_ZONE = 0.12
 
@@ -97,6 +98,7 @@ class DriveStatus:
     gait: str  # the gait requested
     v_heading: np.ndarray  # the true [v_x, v_y, yaw rate] in the heading frame
     fell: bool
+    mode: str = "locomotion"  # the controller's mode (drake_qmpc.core.modes)
 
 
 class LiveDriver:
@@ -130,6 +132,11 @@ class LiveDriver:
                                     FallCriteria(), stop_on_fall=True)
         self._command_port = self.qd.diagram.GetInputPort("command")
         self._gait_port = self.qd.diagram.GetInputPort("gait")
+        self._estop_port = self.qd.diagram.GetInputPort("e_stop")
+        self._request_port = self.qd.diagram.GetInputPort("mode_request")
+        # The e-stop (X: pressed, damping; R: released, locomotion requested once).
+        self.e_stop = False
+        self.request = -1
         # Standing at the robot's base height (the command mode's default).
         self.command = np.array(mode.default, dtype=float)
         self.gait = gait
@@ -193,6 +200,10 @@ class LiveDriver:
             self.follow = not self.follow
         if self._new_clicks("Stop (Esc)"):
             self.stopped = True
+        if self._new_clicks("E-stop (X)"):
+            self.e_stop = True
+        if self._new_clicks("Resume (R)"):
+            self.e_stop, self.request = False, LOCOMOTION
 
     def _read_gamepad(self) -> None:
         pad = self.meshcat.GetGamepad()
@@ -211,6 +222,9 @@ class LiveDriver:
     def _fix_ports(self) -> None:
         self._command_port.FixValue(self.context, self.command)
         self._gait_port.FixValue(self.context, [float(self.gait_names.index(self.gait))])
+        self._estop_port.FixValue(self.context, [1.0 if self.e_stop else 0.0])
+        self._request_port.FixValue(self.context, [float(self.request)])
+        self.request = -1  # a request is a press, seen by the next mode tick
 
     def _follow_camera(self) -> None:
         x = self.qd.plant.GetPositions(self.qd.plant.GetMyContextFromRoot(self.context))
@@ -258,7 +272,13 @@ class LiveDriver:
             self._follow_camera()
         return DriveStatus(t=self.context.get_time(), command=self.command.copy(),
                            gait=self.gait, v_heading=self.heading_velocity(),
-                           fell=self.fell())
+                           fell=self.fell(), mode=self.mode())
+
+    def mode(self) -> str:
+        """The controller's mode now (``locomotion``, ``damping``, ``passive``)."""
+        m = self.qd.modes.GetOutputPort("mode").Eval(
+            self.qd.modes.GetMyContextFromRoot(self.context))
+        return {v: k for k, v in MODES.items()}.get(int(m[0]), "?")
 
     def run(self, *, duration: float | None = None, realtime: float = 1.0,
             on_step: Callable[[DriveStatus], None] | None = None) -> DriveStatus:
@@ -339,7 +359,8 @@ def _status_printer(print_fn: Callable[[str], None]) -> Callable[[DriveStatus], 
             v = status.v_heading
             print_fn(f"t {status.t:6.1f} s  {status.gait:<12} v_x {v[0]:+.2f} "
                      f"v_y {v[1]:+.2f} m/s  yaw rate {v[2]:+.2f} rad/s  "
-                     f"(x{rate:.2f} real time)")
+                     f"(x{rate:.2f} real time)"
+                     + ("" if status.mode == "locomotion" else f"  [{status.mode}]"))
 
     return report
 

@@ -53,6 +53,23 @@ def test_the_robot_follows_the_sliders(meshcat):
     driver.close()
 
 
+def test_the_e_stop_damps_and_resume_walks_again(meshcat):
+    driver = _driver(meshcat, gait="stand")
+    assert {"E-stop (X)", "Resume (R)"} <= set(meshcat.GetButtonNames())
+    assert driver.step().mode == "locomotion"
+    driver.e_stop = True  # as the button (or X) sets it
+    assert driver.step().mode == "damping"
+    driver.e_stop, driver.request = False, 0  # released, and passive asked for
+    assert driver.step().mode == "passive"
+    driver.request = 2  # R: locomotion again
+    status = driver.step()
+    assert status.mode == "locomotion" and not status.fell
+    for _ in range(10):
+        status = driver.step()
+    assert not status.fell
+    driver.close()
+
+
 def test_an_unknown_gait_is_refused(meshcat, capsys):
     from drake_qmpc.cli import main
 
