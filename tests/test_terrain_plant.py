@@ -4,9 +4,6 @@ terrain under its path."""
 
 import json
 
-import numpy as np
-import pytest
-
 from drake_qmpc.cli import main
 from drake_qmpc.core.terrain import Rough, Slope, Stairs
 from drake_qmpc.diagram import MakeQuadrupedDiagram

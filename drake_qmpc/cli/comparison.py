@@ -39,7 +39,8 @@ def _cmd_tune_all(args: argparse.Namespace) -> int:
     from drake_qmpc.studies.tuning_plan import collect, run_plan
 
     out = Path(args.out)
-    picks = dict(robots=args.robots, experiments=args.experiments, variants=args.variants)
+    picks = {"robots": args.robots, "experiments": args.experiments,
+             "variants": args.variants}
     if args.collect:
         summary = collect(out, **picks)
     else:

@@ -73,7 +73,7 @@ class Condition:
     accel: float = 0.3
     angular_accel: float = 2.0
 
-    def with_(self, name: str, value) -> "Condition":
+    def with_(self, name: str, value) -> Condition:
         if name == "tilt_roll":
             return replace(self, roll=float(value))
         if name == "tilt_pitch":

@@ -245,9 +245,9 @@ def table_blocks(result: dict) -> list[tuple]:
                     f"{case[v][m]['final_mean']:.3g} ({case[v][m]['final_p90']:.3g})"
                     if v in case else "-" for v in variants)])
         blocks += [("h3", f"{robot}"),
-                   ("p", f"Error at the horizon's end (step K = 10, 0.5 s) against the rigid "
-                         f"body: mean over the cases, 90th percentile in parentheses. "
-                         f"Position and velocity are exact in all three (< 1e-14)."),
+                   ("p", ("Error at the horizon's end (step K = 10, 0.5 s) against the rigid "
+                         "body: mean over the cases, 90th percentile in parentheses. "
+                         "Position and velocity are exact in all three (< 1e-14).")),
                    ("table", ["case", "measure", *variants], rows)]
     return blocks
 

@@ -140,12 +140,12 @@ def report_blocks(result: dict, cfg: CompareConfig, figures: list[Path]) -> list
                                         for v in s["variants"]),
                          *(_verdict(comp.get((name, robot, "score", o))) for o in others)])
     blocks += [("h2", "Headline"),
-               ("p", f"Score: the condition's figure of merit, each error over the paper's "
+               ("p", (f"Score: the condition's figure of merit, each error over the paper's "
                      f"value, averaged (lower is better; a fall scores 100 or more). Mean "
                      f"+- half the 95 % interval over {cfg.seeds} seeds; the verdict is the "
                      f"paired difference of {ref} against the other, relative to the other's "
                      f"mean, significant after Holm over all {len(s['comparisons'])} "
-                     f"comparisons of the report, else a tie."),
+                     f"comparisons of the report, else a tie.")),
                ("table", header, rows)]
     blocks += [("img", str(f), f"{f.stem}: score per condition, mean and 95 % interval")
                for f in figures]
@@ -160,10 +160,10 @@ def report_blocks(result: dict, cfg: CompareConfig, figures: list[Path]) -> list
                 rows.append([robot, m, *(_fmt(cell[v][m]) for v in s["variants"]),
                              *(_verdict(comp.get((name, robot, m, o))) for o in others)])
         blocks += [("h3", name),
-                   ("p", f"Scenario `{cond.scenario}`, tuned set of `{cond.tuned_on}`, "
+                   ("p", (f"Scenario `{cond.scenario}`, tuned set of `{cond.tuned_on}`, "
                          f"latency {1e3 * cond.latency[0]:.0f} ms sensing + "
                          f"{1e3 * cond.latency[1]:.0f} ms actuation; errors [m, rad] of the "
-                         f"true state, falls left out."),
+                         f"true state, falls left out.")),
                    ("table", ["robot", "metric", *s["variants"],
                               *(f"{ref} vs {o}" for o in others)], rows)]
     blocks += _accuracy_blocks(cfg)
@@ -203,10 +203,10 @@ def _budget_blocks(result: dict) -> list[tuple]:
                              "-" if moved is None else f"{100 * moved:.1f} %",
                              f"{(x.get('wall_s_total') or 0) / 3600:.2f} h"])
     return [("h2", "Tuning budget"),
-            ("p", "Each study: Optuna TPE (seeded, the same for every variant), started from "
+            ("p", ("Each study: Optuna TPE (seeded, the same for every variant), started from "
                   "MIT's proportions for all; its objective the mean over the seeds of the "
                   "experiment's score. Moved: how much the best value still improved over the "
-                  "last third of the trials."),
+                  "last third of the trials.")),
             ("table", ["robot", "experiment", "variant", "trials", "seeds", "best", "moved",
                        "wall"], rows)]
 
@@ -247,8 +247,8 @@ def _accuracy_blocks(cfg: CompareConfig) -> list[tuple]:
                 ("p", f"No accuracy study in `{folder}` (run `qmpc accuracy --out {folder}`).")]
     result = json.loads(path.read_text())
     blocks = [("h2", "Prediction accuracy"),
-              ("p", "Each linearization's prediction against the nonlinear rigid body (RK4, "
-                    "exact rotation) under the same forces (`qmpc accuracy`).")]
+              ("p", ("Each linearization's prediction against the nonlinear rigid body (RK4, "
+                    "exact rotation) under the same forces (`qmpc accuracy`)."))]
     blocks += table_blocks(result)
     for robot in result["robots"]:
         for kind in ("sweeps", "horizon"):

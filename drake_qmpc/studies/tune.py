@@ -299,8 +299,7 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
         progress: optional callable(done, total) after each finished trial.
     """
     try:
-        import optuna
-        from optuna.trial import TrialState
+        import optuna  # noqa: F401  (the extra's check, before anything runs)
     except ImportError:
         raise ConfigError("qmpc tune needs Optuna: pip install -e '.[cluster]'") from None
 
@@ -310,69 +309,78 @@ def run_tune(cfg: TuneConfig, out: Path, *, engine: str = "local", jobs: int = 2
     own = executor is None
     if own:  # before anything is written: a bad engine or address is an error at once
         executor = make_engine(engine, jobs=jobs, address=address)
+    study, started, count = None, time.perf_counter(), [0]
     try:
         try:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as err:
             raise ConfigError(f"cannot create --out {out}: {err.strerror}") from err
         study = open_study(cfg, out, storage)
-
-        def n_complete():
-            return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-
-        todo = cfg.trials - n_complete()
-        started, runs_done = time.perf_counter(), 0
-        # A file by its absolute path, so that every worker finds it.
-        scenario = str(Path(cfg.scenario).resolve()) if Path(str(cfg.scenario)).suffix \
-            else str(cfg.scenario)
-        if todo > 0:
-            width = engine_width(executor, jobs)
-            # Enough trials in flight that no worker waits for a trial's last seed (the
-            # constant liar keeps the sampler from proposing the same set twice).
-            parallel = math.ceil(width / cfg.seeds) + (width > 1 and width % cfg.seeds > 0)
-            running: dict[int, tuple[optuna.Trial, dict, list[Future]]] = {}
-            asked = 0
-            while todo > 0 or running:
-                while asked < todo and len(running) < parallel:
-                    trial = study.ask()
-                    params = _sample(trial, cfg.space)
-                    specs = [{"scenario": scenario, "robot": cfg.robot,
-                              "controller": cfg.controller, "params": params, "seed": s,
-                              "duration": cfg.duration, "trial": trial.number}
-                             for s in range(cfg.seeds)]
-                    running[trial.number] = (trial, params,
-                                             [executor.submit(evaluate, s) for s in specs])
-                    asked += 1
-                # Wait for a run still going (a finished seed of an unfinished trial would
-                # return at once: the driver would spin on a core of its own).
-                wait([f for _, _, fs in running.values() for f in fs if not f.done()],
-                     return_when=FIRST_COMPLETED)
-                for number in [n for n, (_, _, fs) in running.items()
-                               if all(f.done() for f in fs)]:
-                    trial, params, fs = running.pop(number)
-                    rows = [f.result() for f in fs]
-                    runs_done += len(rows)
-                    value = float(np.mean([r["value"] for r in rows]))
-                    trial.set_user_attr("runs", rows)
-                    study.tell(trial, value)
-                    todo -= 1
-                    asked -= 1
-                    if progress:
-                        progress(n_complete(), cfg.trials)
+        started = time.perf_counter()
+        _run_trials(study, cfg, executor, engine_width(executor, jobs), progress, count)
     except BaseException:
         # Stopped (Ctrl-C, SIGTERM): trials in flight stay RUNNING in the storage and are
-        # re-queued by the next `qmpc tune`; do not wait for their runs.
+        # re-queued by the next `qmpc tune`; do not wait for their runs. The session's runs
+        # so far count in the study's wall time.
         if own:
             executor.shutdown(wait=False, cancel_futures=True)
             own = False
+        if study is not None:
+            try:
+                _record_session(study, throughput(count[0], time.perf_counter() - started,
+                                                  engine_width(executor, jobs)))
+            except Exception as err:  # noqa: BLE001  the storage itself may be what failed
+                print(f"qmpc tune: this session's runs are not in the study's wall time "
+                      f"({' '.join(str(err).split())[:120]})", file=sys.stderr)
         raise
     finally:
         if own:
             executor.shutdown()
-    wall = time.perf_counter() - started
-    rate = throughput(runs_done, wall, engine_width(executor, jobs))
+    rate = throughput(count[0], time.perf_counter() - started, engine_width(executor, jobs))
     _record_session(study, rate)
     return write_artifacts(study, cfg, out, throughput=rate)
+
+
+def _run_trials(study, cfg: TuneConfig, executor, width: int, progress, count: list) -> None:
+    """Ask, evaluate and tell trials until the study has ``cfg.trials`` complete ones;
+    ``count[0]`` counts the runs made (as they finish)."""
+    from optuna.trial import TrialState
+
+    def n_complete():
+        return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+
+    todo = cfg.trials - n_complete()
+    # A file by its absolute path, so that every worker finds it.
+    scenario = str(Path(cfg.scenario).resolve()) if Path(str(cfg.scenario)).suffix \
+        else str(cfg.scenario)
+    # Enough trials in flight that no worker waits for a trial's last seed (the constant
+    # liar keeps the sampler from proposing the same set twice).
+    parallel = math.ceil(width / cfg.seeds) + (width > 1 and width % cfg.seeds > 0)
+    running: dict[int, tuple[object, dict, list[Future]]] = {}
+    asked = 0
+    while todo > 0 or running:
+        while asked < todo and len(running) < parallel:
+            trial = study.ask()
+            params = _sample(trial, cfg.space)
+            specs = [{"scenario": scenario, "robot": cfg.robot, "controller": cfg.controller,
+                      "params": params, "seed": s, "duration": cfg.duration,
+                      "trial": trial.number} for s in range(cfg.seeds)]
+            running[trial.number] = (trial, params, [executor.submit(evaluate, s) for s in specs])
+            asked += 1
+        # Wait for a run still going (a finished seed of an unfinished trial would return
+        # at once: the driver would spin on a core of its own).
+        wait([f for _, _, fs in running.values() for f in fs if not f.done()],
+             return_when=FIRST_COMPLETED)
+        for number in [n for n, (_, _, fs) in running.items() if all(f.done() for f in fs)]:
+            trial, params, fs = running.pop(number)
+            rows = [f.result() for f in fs]
+            count[0] += len(rows)
+            trial.set_user_attr("runs", rows)
+            study.tell(trial, float(np.mean([r["value"] for r in rows])))
+            todo -= 1
+            asked -= 1
+            if progress:
+                progress(n_complete(), cfg.trials)
 
 
 def _record_session(study, rate: dict) -> None:

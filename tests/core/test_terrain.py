@@ -17,7 +17,7 @@ def test_a_slope_rises_at_its_angle_holds_a_plateau_and_comes_down():
                                atol=1e-9)
     h, n = m.query(2.0, 0.0)
     assert math.degrees(math.acos(n[2])) == pytest.approx(15.0) and n[0] < 0  # faces -x, uphill +x
-    h, n = m.query(4.5, 0.0)
+    _h, n = m.query(4.5, 0.0)
     assert n[0] > 0  # the way down
     # Outside its width, the flat ground.
     assert m.height(2.0, 2.0) == 0.0
