@@ -3,10 +3,10 @@ experiments and of the conditions where the linearizations differ most; statisti
 
 A **cell** is a condition (:data:`CONDITIONS`) on a robot under a variant. Its runs are
 seeds 0..N-1, and seed s is the same perturbation for every variant (so the variants are
-compared paired, :mod:`drake_qmpc.studies.statistics`), drawn apart from the tuning's
-(out of sample): estimator noise, a horizontal push of ``PUSH_PER_KG`` N s per kg of the
-robot at a random time and heading, the ground's friction in ``FRICTION``, and an unknown
-payload of up to ``PAYLOAD_SHARE`` of the robot's mass at a random place on the base.
+compared paired, :mod:`drake_qmpc.studies.statistics`), drawn as the tuning's are but on
+other seeds (out of sample, :mod:`drake_qmpc.studies.perturbations`): estimator noise, a
+horizontal push per kg of the robot at a random time and heading, the ground's friction,
+and an unknown payload at a random place on the base.
 
 Each variant runs with its own tuned set (``--tuned DIR``: ``DIR/<robot>/<experiment>.yaml``
 as ``qmpc tune-all`` writes them; a condition uses the set of the experiment it is closest
@@ -28,15 +28,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from drake_qmpc.core.disturbances import Push
 from drake_qmpc.errors import ConfigError
-from drake_qmpc.robots.environment import Payload
-from drake_qmpc.robots.loading import LoadQuadrupedModel
-from drake_qmpc.robots.spec import load_robot_spec
 from drake_qmpc.scenario import CONTROLLERS, load_scenario
-from drake_qmpc.studies.rows import AXES, RunPlan, run_id, run_row, sensor_noise
+from drake_qmpc.studies import perturbations as P
+from drake_qmpc.studies.rows import AXES, RunPlan, run_id, run_row
 from drake_qmpc.studies.statistics import holm, mean_ci, paired, verdict
-from drake_qmpc.studies.tune import FIGURES, NOISE, score
+from drake_qmpc.studies.tune import FIGURES, score
 
 
 @dataclass(frozen=True)
@@ -79,14 +76,6 @@ QUICK = ("stand_attitude", "trot_circle_attitude")
 QUICK_DURATION = 1.0
 ROBOTS = ("table1", "go1")
 
-#: The seed's perturbation: a push of this many N s per kg of the robot over 0.1 s, the
-#: ground's friction drawn in this range, a payload up to this share of the robot's mass.
-PUSH_PER_KG = 0.25
-FRICTION = (0.5, 0.9)
-PAYLOAD_SHARE = 0.1
-#: Seeds of the evaluation are this far from the tuning's (which uses 0, 1, 2, ...).
-SEED_OFFSET = 10_000
-
 #: runs.csv's columns.
 COLUMNS = (
     "run_id", "condition", "robot", "controller", "seed", "friction", "payload_kg",
@@ -113,15 +102,9 @@ def tuned_overlay(tuned: str | Path | None, robot: str, experiment: str) -> dict
 
 
 def draw(seed: int, mass: float, duration: float) -> dict:
-    """The perturbation of ``seed`` for a robot of ``mass`` [kg] and a run of ``duration``."""
-    rng = np.random.default_rng(SEED_OFFSET + seed)
-    return {"friction": round(float(rng.uniform(*FRICTION)), 4),
-            "payload_kg": round(float(rng.uniform(0.0, PAYLOAD_SHARE) * mass), 3),
-            "payload_offset": [round(float(rng.uniform(-0.05, 0.05)), 3),
-                               round(float(rng.uniform(-0.03, 0.03)), 3), 0.05],
-            "push_Ns": round(PUSH_PER_KG * mass, 3),
-            "push_heading": round(float(rng.uniform(0.0, 2.0 * math.pi)), 4),
-            "push_start_s": round(float(rng.uniform(1.0, max(1.0, duration - 1.0))), 3)}
+    """The evaluation's perturbation of ``seed`` (:func:`drake_qmpc.studies.perturbations.
+    draw` on the comparison's seeds)."""
+    return P.draw(seed, mass, duration, P.EVALUATION_OFFSET)
 
 
 def make_specs(conditions, robots, seeds: int, *, tuned=None, quick: bool = False,
@@ -129,7 +112,7 @@ def make_specs(conditions, robots, seeds: int, *, tuned=None, quick: bool = Fals
     """Every run of the comparison (conditions x robots x variants x seeds)."""
     specs = []
     for robot in robots:
-        mass = LoadQuadrupedModel(load_robot_spec(robot)).mass
+        mass = P.robot_mass(robot)
         for name in conditions:
             cond = CONDITIONS[name]
             overlay = tuned_overlay(tuned, robot, cond.tuned_on)
@@ -146,19 +129,11 @@ def make_specs(conditions, robots, seeds: int, *, tuned=None, quick: bool = Fals
 
 
 def perturbed(sc, spec: dict):
-    """``sc`` under the spec's seed: noise, push, friction, payload, and the latency."""
+    """``sc`` under the spec's seed (noise, push, friction, payload) and the latency."""
     cond = CONDITIONS[spec["condition"]]
-    f = spec["push_Ns"] / 0.1
-    push = Push(start=spec["push_start_s"], duration=0.1,
-                force=[f * math.cos(spec["push_heading"]), f * math.sin(spec["push_heading"]),
-                       0.0])
     latency = dataclasses.replace(sc.latency, sensing=cond.latency[0],
                                   actuation=cond.latency[1])
-    return dataclasses.replace(
-        sc, sensor_noise=sensor_noise(NOISE, SEED_OFFSET + int(spec["seed"])),
-        pushes=[*sc.pushes, push], latency=latency,
-        terrain=dataclasses.replace(sc.terrain, friction=spec["friction"]),
-        payload=Payload(mass=spec["payload_kg"], offset=list(spec["payload_offset"])))
+    return P.apply(dataclasses.replace(sc, latency=latency), spec)
 
 
 def plan_of(spec: dict) -> RunPlan:

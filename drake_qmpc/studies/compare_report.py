@@ -22,6 +22,7 @@ from matplotlib import pyplot as plt
 
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.studies import compare as C
+from drake_qmpc.studies import perturbations as P
 from drake_qmpc.studies.accuracy import table_blocks
 from drake_qmpc.studies.engines import engine_width, make_engine
 from drake_qmpc.studies.report import to_html, to_markdown
@@ -180,10 +181,10 @@ def _method(result: dict, cfg: CompareConfig) -> str:
              "each variant with the scenario's own weights (`--tuned none`: untuned)")
     return (f"Method: {result['runs']} runs ({result['crashed']} crashed), {cfg.seeds} seeds "
             f"per cell, {tuned}. Seed s is the same perturbation for every variant (paired): "
-            f"estimator noise, a {C.PUSH_PER_KG} N s/kg push over 0.1 s at a random time and "
-            f"heading, the ground's friction in {C.FRICTION}, and an unknown payload of up to "
-            f"{100 * C.PAYLOAD_SHARE:.0f} % of the robot's mass; the seeds are not the "
-            f"tuning's. Wall time {result['session_wall_s']:.0f} s this session on "
+            f"estimator noise, a {P.PUSH_PER_KG} N s/kg push over 0.1 s at a random time and "
+            f"heading, the ground's friction in {P.FRICTION}, and an unknown payload of up to "
+            f"{100 * P.PAYLOAD_SHARE:.0f} % of the robot's mass; the tuning drew the same "
+            f"kinds on other seeds. Wall time {result['session_wall_s']:.0f} s this session on "
             f"{result['workers']} worker(s) ({result['run_wall_s_total']:.0f} s of runs in all)"
             + (f". Quick mode: {C.QUICK_DURATION:g} s runs, not the experiments." if cfg.quick
                else "."))

@@ -7,7 +7,8 @@ the paper reports for that figure, of the TRUE state (:func:`drake_qmpc.run.metr
 tracking_from_logs`, the one definition), each divided by the paper's value, averaged over
 the axes; a fall scores :data:`FALL_PENALTY` plus the share of the run it missed. A trial is
 scored on ``seeds`` seeded perturbations of the experiment (:func:`perturbed`: estimator
-noise and a small push in a seeded direction and time) and the mean is its value, so a set
+noise, a push, the ground's friction and a payload, as the comparison draws them on other
+seeds) and the mean is its value, so a set
 that only works on one noiseless run loses. An evaluation is a run of
 :func:`drake_qmpc.studies.rows.run_row`, as a sweep's.
 
@@ -47,11 +48,11 @@ import numpy as np
 import yaml
 from matplotlib import pyplot as plt
 
-from drake_qmpc.core.disturbances import Push
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.scenario import CONTROLLERS, load_scenario
 from drake_qmpc.studies.engines import engine_width, make_engine
-from drake_qmpc.studies.rows import RunPlan, run_row, sensor_noise
+from drake_qmpc.studies.perturbations import TUNING_OFFSET, apply, draw, robot_mass
+from drake_qmpc.studies.rows import RunPlan, run_row
 
 #: Per experiment (the reference's name): the paper's reported errors of its figure, as
 #: (coordinate, "max" | "mean", the paper's value). Sec. IV-B, Fig. 4: max x 0.109 m, y 0.068 m,
@@ -101,11 +102,10 @@ START_SETS = (
     {"p_xy": 200.0, "p_z": 5000.0, "pdot_xy": 20.0, "pdot_z": 10.0, "theta_rp": 25.0,
      "theta_yaw": 1000.0, "omega_rp": 1e-3, "omega_yaw": 30.0},
 )
-#: The perturbations: estimator noise (position [m], orientation [rad], angular velocity
-#: [rad/s], linear velocity [m/s], as `qmpc sweep`'s) and a push of this impulse [N s] over
-#: 0.1 s, horizontal, in a seeded direction, at a seeded time.
-NOISE = (0.002, 0.005, 0.05, 0.02)
-PUSH_IMPULSE = 3.0
+#: The objective's version, kept in a study: a study scored by another objective is not
+#: resumed. 2: the perturbations of :mod:`drake_qmpc.studies.perturbations` (noise, a push
+#: per kg, friction, payload); 1 (before 2026-12-21): noise and a 3 N s push only.
+OBJECTIVE_VERSION = 2
 
 
 @dataclass
@@ -181,17 +181,11 @@ def apply_params(sc, params: dict[str, float]):
 
 
 def perturbed(sc, seed: int, duration: float):
-    """The scenario under perturbation ``seed``: estimator noise (NOISE, seeded) and a
-    PUSH_IMPULSE push of 0.1 s, horizontal, its direction and start (in [1 s, T - 1 s])
-    drawn from the seed."""
-    rng = np.random.default_rng(1000 + seed)
-    angle = rng.uniform(0.0, 2.0 * np.pi)
-    start = rng.uniform(1.0, max(1.0, duration - 1.0))
-    f = PUSH_IMPULSE / 0.1
-    push = Push(start=float(start), duration=0.1,
-                force=[float(f * np.cos(angle)), float(f * np.sin(angle)), 0.0])
-    return dataclasses.replace(sc, sensor_noise=sensor_noise(NOISE, int(seed)),
-                               pushes=[*sc.pushes, push])
+    """The scenario under the tuning's perturbation ``seed`` (:mod:`drake_qmpc.studies.
+    perturbations`: estimator noise, a push per kg of the robot, the ground's friction and an
+    unknown payload, on the tuning's seeds, disjoint from the comparison's)."""
+    d = draw(int(seed), robot_mass(sc.robot), duration, TUNING_OFFSET)
+    return apply(sc, d)
 
 
 def plan_of(spec: dict) -> RunPlan:
@@ -269,9 +263,15 @@ def open_study(cfg: TuneConfig, out: Path, storage: str | None = None):
                                 direction="minimize", load_if_exists=True)
     if fresh:
         study.set_user_attr("config", dataclasses.asdict(cfg))
+        study.set_user_attr("objective", OBJECTIVE_VERSION)
         for params in _start_sets(cfg.space):
             study.enqueue_trial(params)
     else:
+        version = study.user_attrs.get("objective", 1)
+        if version != OBJECTIVE_VERSION:
+            raise ConfigError(f"--out: the study in {out} was scored by objective version "
+                              f"{version}, not this one's {OBJECTIVE_VERSION} (its trials "
+                              f"are not comparable; use another --out)")
         old = study.user_attrs.get("config", {})
         for key in ("seeds", "space", "duration", "robot"):
             if key in old and old[key] != getattr(cfg, key):

@@ -164,3 +164,24 @@ def test_the_driver_waits_for_a_trials_last_seed_instead_of_spinning(tmp_path, m
     with ThreadPoolExecutor(2) as pool:
         run_tune(cfg, tmp_path, executor=pool)
     assert len(calls) <= 3, f"the driver polled {len(calls)} times"
+
+
+def test_a_study_scored_by_another_objective_is_not_resumed(tmp_path):
+    pytest.importorskip("optuna", reason=CLUSTER)
+    cfg = TuneConfig(scenario="stand", controller="proposed", trials=1, seeds=1, duration=SHORT)
+    study = open_study(cfg, tmp_path)
+    study.set_user_attr("objective", 1)  # as the studies before the friction and payload
+    with pytest.raises(ConfigError, match="scored by objective version 1"):
+        open_study(cfg, tmp_path)
+
+
+def test_the_tuning_draws_the_comparisons_kind_of_perturbation_on_other_seeds():
+    from drake_qmpc.scenario import load_scenario
+    from drake_qmpc.studies.compare import draw as evaluation_draw
+    from drake_qmpc.studies.tune import perturbed
+
+    sc = load_scenario("stand")
+    a = perturbed(sc, 0, 3.0)
+    assert a.payload.mass > 0 and a.terrain.friction != sc.terrain.friction
+    assert len(a.pushes) == len(sc.pushes) + 1 and a.sensor_noise.seed == 1000
+    assert evaluation_draw(0, 13.16, 3.0)["noise_seed"] == 10_000
