@@ -52,7 +52,8 @@ def test_a_nan_estimate_held_for_half_a_second_gives_damping_not_full_torque():
     t = res.logs["mode"]["t"]
     assert modes[0, 0] == LOCOMOTION
     switched = t[np.argmax(modes[:, 0] == DAMPING)]
-    assert 1.0 < switched <= 1.05 and modes[-1, 1] == NONFINITE
+    # After modes.nonfinite_s (0.1 s; a shorter NaN is ridden out on the held command).
+    assert 1.09 < switched <= 1.13 and modes[-1, 1] == NONFINITE
     tau_t, tau = res.logs["joint_torques"]["t"], res.logs["joint_torques"]["x"]
     after = tau[tau_t > switched + 0.01]
     assert np.all(np.isfinite(tau))

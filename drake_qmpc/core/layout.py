@@ -143,6 +143,10 @@ FALL = VectorLayout("fall", [("fell", ("fell",)), ("fall_time_s", ("fall_time_s"
 COMMAND = VectorLayout("command", [
     ("v_x", ("v_x",)), ("v_y", ("v_y",)), ("yaw_rate", ("yaw_rate",)),
     ("height", ("height",)), ("roll", ("roll",)), ("pitch", ("pitch",))])
+#: The controller's mode (drake_qmpc.core.modes): its number, the reason of its last change
+#: and when that was [s].
+MODE = VectorLayout("mode", [("mode", ("mode",)), ("reason", ("reason",)),
+                             ("entered_at", ("entered_at_s",))])
 #: An external wrench on the base [torque (3), force (3)] in world.
 WRENCH = VectorLayout("push_wrench", [("torque", ("tx", "ty", "tz")),
                                       ("force", ("fx", "fy", "fz"))])
@@ -158,7 +162,7 @@ def log_layouts(joints: Sequence[str] = JOINT_NAMES) -> dict[str, VectorLayout]:
         "body_contact": BODY_CONTACT, "push_wrench": WRENCH, "fall": FALL,
         "command": COMMAND,
         "contact_estimate": CONTACT_ESTIMATE,
-        "foot_forces": FOOT_FORCES,
+        "foot_forces": FOOT_FORCES, "mode": MODE,
     }
 
 

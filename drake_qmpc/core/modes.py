@@ -41,8 +41,9 @@ class ModeConfig:
 
     # Joint damping of the damping mode [N m s/rad].
     damping: float = 2.0
-    # A non-finite estimate held this long ends locomotion [s].
-    nonfinite_s: float = 0.02
+    # A non-finite estimate held this long ends locomotion [s] (a shorter one: the torque
+    # controller holds its last good command, the MPC its plan).
+    nonfinite_s: float = 0.1
     # Joint torques at the effort limits (within 1 %) this long end it [s].
     saturation_s: float = 0.5
     # A tilt (the body's z axis from the vertical) past this, held tilt_s, ends it [deg].

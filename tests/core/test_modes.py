@@ -31,12 +31,12 @@ def test_the_e_stop_gives_damping_from_any_mode_and_holds_it():
 
 
 def test_a_fault_held_past_its_time_ends_locomotion():
-    assert next_mode(LOCOMOTION, -1, False, (0.01, 0, 0), CFG) == (LOCOMOTION, -1)
-    assert next_mode(LOCOMOTION, -1, False, (0.03, 0, 0), CFG) == (DAMPING, NONFINITE)
+    assert next_mode(LOCOMOTION, -1, False, (0.05, 0, 0), CFG) == (LOCOMOTION, -1)
+    assert next_mode(LOCOMOTION, -1, False, (0.15, 0, 0), CFG) == (DAMPING, NONFINITE)
     assert next_mode(LOCOMOTION, -1, False, (0, 0.6, 0), CFG) == (DAMPING, SATURATION)
     assert next_mode(LOCOMOTION, -1, False, (0, 0, 0.1), CFG) == (DAMPING, TILT)
     # ... and locomotion is not re-entered while it holds; after, on request.
-    assert next_mode(DAMPING, LOCOMOTION, False, (0.03, 0, 0), CFG) == (DAMPING, -1)
+    assert next_mode(DAMPING, LOCOMOTION, False, (0.15, 0, 0), CFG) == (DAMPING, -1)
     assert next_mode(DAMPING, LOCOMOTION, False, NONE, CFG) == (LOCOMOTION, REQUEST)
     assert next_mode(LOCOMOTION, PASSIVE, False, NONE, CFG) == (PASSIVE, REQUEST)
 

@@ -34,7 +34,7 @@ def test_collect_reads_every_variant_at_the_common_budget(tmp_path):
     assert cell["variants"]["proposed"]["best_value"] == 1.0  # not 0.5 (trial 3)
     assert cell["variants"]["proposed"]["best_params"] == {"p_xy": 30.0, "theta_yaw": 300.0}
     overlay = yaml.safe_load((tmp_path / "table1" / "trot_straight.yaml").read_text())
-    assert overlay["mpc"]["variants"]["convex"]["w_p"][:2] == [20.0, 20.0]
+    assert overlay["mpc"]["variants"]["convex"]["w_p"][:2] == [30.0, 30.0]  # its trial 2
     assert overlay["mpc"]["variants"]["proposed"]["w_theta"][2] == 300.0
     assert json.loads((tmp_path / "tuned.json").read_text()) == summary
 
