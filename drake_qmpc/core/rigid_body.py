@@ -7,13 +7,11 @@ gyroscopic term of (3), with the orientation propagated on SO(3).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from drake_qmpc.core.constants import GRAVITY_W
 from drake_qmpc.core.jit import jitable, njit
-from drake_qmpc.core.so3 import log_so3
+from drake_qmpc.core.so3 import log_so3, quat_exp, quat_to_rotation_floats
 
 
 def srb_derivatives(mass, inertia_body, state, forces, feet, gravity=GRAVITY_W):
@@ -69,16 +67,10 @@ def srb_rollout(mass, inertia_body, p0, v0, R0, w0, forces, feet, dt, substeps=2
 
 @jitable
 def _rodrigues(x, y, z):
-    """exp(hat((x, y, z))) as a (3, 3) array (:func:`drake_qmpc.core.so3.exp_so3`'s formula)."""
-    angle = math.sqrt(x * x + y * y + z * z)
-    if angle < 1e-4:
-        a = 1.0 - angle**2 / 6.0 + angle**4 / 120.0
-        b = 0.5 - angle**2 / 24.0 + angle**4 / 720.0
-    else:
-        a = math.sin(angle) / angle
-        b = (1.0 - math.cos(angle)) / angle**2
-    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + a * K + b * (K @ K)
+    """exp(hat((x, y, z))) as a (3, 3) array, by :mod:`drake_qmpc.core.so3`'s quaternion
+    formulas (``quat_exp``, ``quat_to_rotation_floats``)."""
+    r = quat_to_rotation_floats(quat_exp(x, y, z))
+    return np.array(((r[0], r[1], r[2]), (r[3], r[4], r[5]), (r[6], r[7], r[8])))
 
 
 @jitable
