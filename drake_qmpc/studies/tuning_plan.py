@@ -81,7 +81,7 @@ def run_plan(out: Path, *, trials: int = 60, step: int = 20, seeds: int = 3,
     """
     if trials < 1 or step < 1:
         raise ConfigError(f"--trials and --step must be >= 1, got {trials} and {step}")
-    robots = _pick(robots, ROBOTS if robots is None else robots, "--robots")
+    robots = list(robots or ROBOTS)  # any robot: a name or a robot YAML
     names = _pick(experiments, [e.name for e in EXPERIMENTS], "--experiments")
     variants = _pick(variants, VARIANTS, "--variants")
     plan = [e for e in EXPERIMENTS if e.name in names]
