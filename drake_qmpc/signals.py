@@ -12,6 +12,7 @@ Light on purpose (no pydrake): ``qmpc`` installs them before anything heavy is i
 
 from __future__ import annotations
 
+import _thread
 import importlib.abc
 import importlib.machinery
 import signal
@@ -100,6 +101,11 @@ class Sigint:
         else:
             raise KeyboardInterrupt
 
+    def _deliver_again(self) -> None:
+        """SIGINT to the main thread again, if this handler is still the installed one."""
+        if _INSTALLED and _INSTALLED[-1] is self:
+            _thread.interrupt_main(signal.SIGINT)
+
     @contextmanager
     def installed(self) -> Iterator[Sigint]:
         """This object as the SIGINT handler in the block, and every extension module
@@ -119,9 +125,14 @@ class Sigint:
 
         def unraisable(info) -> None:
             # Raised where Python must drop it (a weakref callback, as an import's lock
-            # has): deliver it again, to be raised once out of there.
-            if issubclass(info.exc_type, KeyboardInterrupt):
-                signal.raise_signal(signal.SIGINT)
+            # has): deliver it again once out of there. Not from this hook: the handler
+            # would run before the hook returns, and raise in it, where Python drops it
+            # too (and prints it). A thread delivers it shortly after, if this block has
+            # not ended by then.
+            if info.exc_type is not None and issubclass(info.exc_type, KeyboardInterrupt):
+                timer = threading.Timer(0.01, self._deliver_again)
+                timer.daemon = True
+                timer.start()
             else:
                 hook(info)
 

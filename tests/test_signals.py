@@ -113,3 +113,37 @@ def test_a_sigterm_that_code_dropped_is_raised_again_between_phases():
         except Terminated:
             pass  # as C++ code calling Python may drop it
         raise_if_interrupted()
+
+
+def test_a_ctrl_c_dropped_in_a_weakref_callback_is_raised_again_after_it_quietly(capsys):
+    # Python drops an exception of a weakref callback into sys.unraisablehook. The Ctrl-C
+    # comes again, raised once the hook has returned: not in the hook (where it would be
+    # dropped a second time, with a traceback on stderr).
+    import time
+    import weakref
+
+    class Referent:
+        pass
+
+    sigint = Sigint()
+    with sigint.installed():
+        referent = Referent()
+
+        def callback(_):
+            os.kill(os.getpid(), signal.SIGINT)
+            _let_the_handler_run()
+
+        ref = weakref.ref(referent, callback)
+        del referent  # the callback runs, its KeyboardInterrupt is dropped
+        assert sigint.seen and ref() is None
+        with pytest.raises(KeyboardInterrupt):
+            deadline = time.monotonic() + 5
+            while time.monotonic() < deadline:
+                time.sleep(0.001)
+    assert capsys.readouterr().err == ""
+    # A Ctrl-C dropped just as the block ends is not delivered after it.
+    sigint = Sigint()
+    with sigint.installed():
+        sys_hook = __import__("sys").unraisablehook
+        sys_hook(type("Info", (), {"exc_type": KeyboardInterrupt})())
+    time.sleep(0.05)

@@ -49,8 +49,29 @@ def _numba_module():
         for fn in _pending_jitables:
             register_jitable(fn)
         _pending_jitables.clear()
+        globals()["_SourcesLocator"] = _sources_locator(numba)
         _numba = numba
     return _numba
+
+
+def _sources_locator(numba):
+    """numba's cache locator under ``config.CACHE_DIR``, with the checkout's path left out
+    (numba's own keys the folder on it): :func:`cache_dir` already names the folder by the
+    hash of every core source, and numba names the file by module, kernel and line and
+    checks the source's content hash, so two clones, venvs or non-editable installs of
+    one version share their compiled kernels."""
+    from numba.core import caching
+
+    # (named with a leading underscore before numba 0.62)
+    base = getattr(caching, "UserProvidedCacheLocator", None) or getattr(
+        caching, "_UserProvidedCacheLocator")
+
+    class _SourcesLocator(base):
+        def __init__(self, py_func, py_file):
+            super().__init__(py_func, py_file)
+            self._cache_path = numba.config.CACHE_DIR
+
+    return _SourcesLocator
 
 
 class _Kernel:
@@ -83,12 +104,17 @@ class _Kernel:
             # it inlines from other files: the folder is keyed on every core source
             # instead, so an edit anywhere under core/ compiles afresh. CACHE_DIR is set
             # only while the kernel is declared (its cache locator is chosen then).
-            saved = numba.config.CACHE_DIR
+            # The locator (numba >= 0.62 reads CACHE_LOCATOR_CLASSES; an older one keeps
+            # its own, keyed on the source's folder) files the kernel by module name, not
+            # by the path of the checkout: every install of the same sources shares one
+            # compiled copy.
+            saved = numba.config.CACHE_DIR, getattr(numba.config, "CACHE_LOCATOR_CLASSES", "")
             numba.config.CACHE_DIR = path
+            numba.config.CACHE_LOCATOR_CLASSES = f"{__name__}._SourcesLocator"
             try:
                 self.dispatcher = numba.njit(cache=True, fastmath=self.fastmath)(fn)
             finally:
-                numba.config.CACHE_DIR = saved
+                numba.config.CACHE_DIR, numba.config.CACHE_LOCATOR_CLASSES = saved
         # Every module that holds this kernel by name (its own, and those that imported
         # it) calls the dispatcher from now on, not this wrapper (~2 us a call).
         for module in [fn.__globals__] + [vars(m) for n, m in list(sys.modules.items())
