@@ -66,12 +66,15 @@ class Faults:
     qp_failure: list[TimeWindow] = field(default_factory=list)
     # While inside a window, the estimated state seen by the controllers is NaN.
     nan_state: list[TimeWindow] = field(default_factory=list)
+    # While inside a window, the base's estimate (attitude, position, their rates) is NaN,
+    # as from a diverging estimator; the joints (their encoders) are not.
+    nan_base: list[TimeWindow] = field(default_factory=list)
     # While inside a window, the e-stop is pressed (drake_qmpc.core.modes).
     e_stop: list[TimeWindow] = field(default_factory=list)
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad window."""
-        for name in ("qp_failure", "nan_state", "e_stop"):
+        for name in ("qp_failure", "nan_state", "nan_base", "e_stop"):
             for i, window in enumerate(getattr(self, name)):
                 try:
                     window.validate()

@@ -49,6 +49,7 @@ from drake_qmpc.robots.spec import load_robot_spec
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.command_reference import CommandReference
 from drake_qmpc.systems.disturbances import PushApplier, StateFaultInjector
+from drake_qmpc.systems.modes import ModeManager
 from drake_qmpc.systems.monitors import FallMonitor, FootForces
 from drake_qmpc.systems.mpc import CentroidalMpc
 from drake_qmpc.systems.offline_reference import OfflineReference
@@ -153,8 +154,9 @@ def AddJointOrder(builder: DiagramBuilder, robot: AddedQuadruped) -> PlantPorts:
 
 def AddDisturbances(builder: DiagramBuilder, pushes, faults, robot: AddedQuadruped,
                     estimate) -> tuple[PushApplier | None, object]:
-    """The ``pushes`` on the base (``pushes``) and the ``faults.nan_state`` windows on the
-    estimate (``state_faults``), each only if the scenario has some.
+    """The ``pushes`` on the base (``pushes``) and the ``faults.nan_state`` and
+    ``faults.nan_base`` windows on the estimate (``state_faults``), each only if the
+    scenario has some.
 
     Returns:
         The push applier (or None) and the estimate the controllers read (an output port).
@@ -166,9 +168,11 @@ def AddDisturbances(builder: DiagramBuilder, pushes, faults, robot: AddedQuadrup
             pushes, plant.GetBodyByName(robot.model.base_body).index()))
         builder.Connect(applier.GetOutputPort("spatial_forces"),
                         plant.get_applied_spatial_force_input_port())
-    if faults.nan_state:
+    if faults.nan_state or faults.nan_base:
+        L = robot.model.state_layout
+        base = [i for part in (L.quat, L.p, L.w, L.v) for i in range(part.start, part.stop)]
         injector = builder.AddNamedSystem("state_faults", StateFaultInjector(
-            estimate.size(), faults.nan_state))
+            estimate.size(), faults.nan_state, faults.nan_base, base))
         builder.Connect(estimate, injector.get_input_port())
         estimate = injector.get_output_port()
     return applier, estimate
@@ -247,6 +251,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
                      if scenario.has_command and not command_input else None,
                      control.reference)
     ConnectControl(builder, estimate, estimator, control)
+    # The monitor reads the mode: a robot lying down on purpose has not fallen.
+    builder.Connect(control.modes.GetOutputPort("mode"), monitor.GetInputPort("mode"))
     loggers = AddLogging(builder, {
         "plant_state": plant_ports.state, "estimator": estimator,
         "reference": control.reference, "mpc": control.mpc, "torque": control.torque,

@@ -137,7 +137,7 @@ def AddControl(builder: DiagramBuilder, scenario: Scenario, model: QuadrupedMode
         mpc_cfg, period=scenario.mpc_period, failure_windows=scenario.faults.qp_failure,
         layout=model.state_layout))
     torque = builder.AddNamedSystem("torque", TorqueController(
-        model, scenario.torque, mode_damping=scenario.modes.damping))
+        model, scenario.torque, modes=scenario.modes))
     modes = builder.AddNamedSystem("modes", ModeManager(
         scenario.modes, model.state_layout, torque.effort_limits,
         period=2 * scenario.torque.period,  # 250 Hz: an e-stop damps within 3 control ticks

@@ -39,7 +39,7 @@ from drake_qmpc.core.command import describe_limits
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.gait import GAIT_NAMES
 from drake_qmpc.core.layout import COMMAND
-from drake_qmpc.core.modes import LOCOMOTION, MODES
+from drake_qmpc.core.modes import LIE_DOWN, LOCOMOTION, MODES, STAND_UP
 from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.diagram.control import MakeCommandMode
 from drake_qmpc.errors import ConfigError
@@ -79,7 +79,8 @@ _STEP_BUTTONS = (
 )
 #: The other buttons and their key codes.
 BUTTONS = {"Stop (Esc)": "Escape", "Zero velocity (Space)": "Space",
-           "Camera follow (C)": "KeyC", "E-stop (X)": "KeyX", "Resume (R)": "KeyR"}
+           "Camera follow (C)": "KeyC", "E-stop (X)": "KeyX", "Resume (R)": "KeyR",
+           "Lie down (L)": "KeyL", "Stand up (U)": "KeyU"}
 #: Gamepad stick dead zone, in [0, 1].
 _DEAD_ZONE = 0.12
 
@@ -204,6 +205,10 @@ class LiveDriver:
             self.e_stop = True
         if self._new_clicks("Resume (R)"):
             self.e_stop, self.request = False, LOCOMOTION
+        if self._new_clicks("Lie down (L)"):
+            self.request = LIE_DOWN
+        if self._new_clicks("Stand up (U)"):  # from lying: then locomotion by itself
+            self.e_stop, self.request = False, STAND_UP
 
     def _read_gamepad(self) -> None:
         pad = self.meshcat.GetGamepad()

@@ -49,7 +49,8 @@ class PushApplier(LeafSystem):
 
 
 class StateFaultInjector(LeafSystem):
-    """Passes the estimated state through, or NaN inside the fault windows.
+    """Passes the estimated state through, or NaN inside the fault windows: every entry
+    inside ``windows``, the ``base`` entries inside ``base_windows``.
 
     .. pydrake_system::
 
@@ -59,21 +60,28 @@ class StateFaultInjector(LeafSystem):
         output_ports:
         - estimated_state
 
-    Parameter: the fault windows ``((start, end), ...)`` [s] (abstract, per Context).
+    Parameter: the fault windows ``(((start, end), ...), ((start, end), ...))`` [s]
+    (abstract, per Context).
     """
 
-    def __init__(self, size: int, windows):
+    def __init__(self, size: int, windows, base_windows=(), base=()):
         super().__init__()
-        value = tuple((float(w.start), float(w.end)) for w in windows)
+        value = (tuple((float(w.start), float(w.end)) for w in windows),
+                 tuple((float(w.start), float(w.end)) for w in base_windows))
         self._windows = self.DeclareAbstractParameter(AbstractValue.Make(value))
+        self._base = np.asarray(base, dtype=int)
         self._in = self.DeclareVectorInputPort("estimated_state_in", size)
         self.DeclareVectorOutputPort("estimated_state", size, self._Calc)
 
     def _Calc(self, context, output: BasicVector):
         t = context.get_time()
         x = self._in.Eval(context)
-        windows = context.get_abstract_parameter(self._windows).get_value()
-        if any(a <= t < b for a, b in windows):
+        every, base = context.get_abstract_parameter(self._windows).get_value()
+        if any(a <= t < b for a, b in every):
             output.SetFromVector(np.full(len(x), np.nan))
+        elif any(a <= t < b for a, b in base):
+            x = np.array(x)
+            x[self._base] = np.nan
+            output.SetFromVector(x)
         else:
             output.SetFromVector(x)

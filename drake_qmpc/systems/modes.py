@@ -1,5 +1,5 @@
-"""ModeManager: the controller's mode (passive, damping, locomotion) as state, its changes
-and their reasons (:mod:`drake_qmpc.core.modes`)."""
+"""ModeManager: the controller's mode (passive, damping, lie down, stand up, locomotion) as
+state, its changes and their reasons (:mod:`drake_qmpc.core.modes`)."""
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -25,12 +25,14 @@ class ModeManager(LeafSystem):
 
     ``e_stop`` (1; > 0.5: pressed) and ``mode_request`` (1; a mode's number, -1: none) may
     be left unconnected (not pressed, no request); the e-stop is also pressed inside the
-    ``e_stop_windows`` ((start, end), ... [s]). ``mode`` (3,) is [mode, reason of its last
+    ``e_stop_windows`` ((start, end), ... [s]), and the config's ``requests`` are pressed
+    at their times (each on the first tick at or after it). ``mode`` (3,) is [mode, reason of its last
     change, time of that change [s]] (:data:`~drake_qmpc.core.modes.MODES`,
     :data:`~drake_qmpc.core.modes.REASONS`).
 
-    State (discrete): [mode, reason, entered at] (the output), and how long each fault has
-    held [s]: a non-finite estimate, torques at the limits, the tilt. One compiled tick
+    State (discrete): [mode, reason, entered at] (the output), how long each fault has
+    held [s] (a non-finite estimate, torques at the limits, the tilt), and the number of
+    the config's requests pressed so far. One compiled tick
     (:func:`~drake_qmpc.core.modes._mode_tick`).
     """
 
@@ -49,8 +51,10 @@ class ModeManager(LeafSystem):
         self._request_port = self.DeclareVectorInputPort("mode_request", BasicVector([-1.0]))
         self._mode = self.DeclareDiscreteState(np.array([MODES[config.initial], START, 0.0]))
         self._timers = self.DeclareDiscreteState(3)
-        self._cfg_array = np.array([config.nonfinite_s, config.saturation_s, config.tilt_s,
-                                    config.tilt_limit])
+        requests = sorted(config.requests, key=lambda r: r.at)
+        self._requests = tuple((float(r.at), MODES[r.mode]) for r in requests)
+        self._next_request = self.DeclareDiscreteState(1)
+        self._cfg_array = np.array(config.limits() + (config.tilt_limit,))
         self._quat0 = int(layout.quat.start)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period, offset_sec=0.0,
                                                 update=self._Update)
@@ -66,8 +70,12 @@ class ModeManager(LeafSystem):
             any(a <= t < b for a, b in self._windows)
         request = int(round(self._request_port.Eval(context)[0])) \
             if self._request_port.HasValue(context) else -1
+        if self._requests:
+            pressed = discrete_state.get_mutable_vector(self._next_request)
+            k = int(pressed[0])
+            if k < len(self._requests) and self._requests[k][0] <= t and request < 0:
+                request = self._requests[k][1]
+                pressed[0] = k + 1
         _mode_tick(writable(self._state_port.Eval(context)),
                    writable(self._tau_port.Eval(context)), self._limits, self._quat0,
-                   self._period, bool(estop), request, self._cfg_array, mode, timers)
-        if mode[2] < 0:  # changed on this tick
-            mode[2] = t
+                   self._period, t, bool(estop), request, self._cfg_array, mode, timers)

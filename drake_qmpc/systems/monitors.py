@@ -12,8 +12,15 @@ from pydrake.geometry import QueryObject
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_qmpc.core.fall import FALL_REASONS, FallCriteria, describe_fall, fall_reason
+from drake_qmpc.core.fall import (
+    FALL_REASONS,
+    FallCriteria,
+    describe_fall,
+    fall_reason,
+    tilt_of_quaternion,
+)
 from drake_qmpc.core.model import QuadrupedModel
+from drake_qmpc.core.modes import LOCOMOTION
 
 #: A leg joint this close to a position limit at a fall is named in its reason [rad].
 JOINT_LIMIT_MARGIN = 0.02
@@ -32,9 +39,15 @@ class FallMonitor(LeafSystem):
         input_ports:
         - plant_state
         - geometry_query
+        - mode
         output_ports:
         - body_contact
         - fall
+
+    ``mode`` (the controller's, as :class:`~drake_qmpc.systems.modes.ModeManager` gives it;
+    may be left unconnected: locomotion): outside locomotion (damping, lying down, standing
+    up, passive) the body may rest on the ground and sit low, so only a tilt past
+    ``max_tilt`` (the robot rolled over) or a non-finite state is a fall.
 
     ``fall`` (2,) is [fell (0/1), time of the fall [s] (NaN before one)], the discrete
     state. A second discrete state keeps the reason: [code (an index into
@@ -67,6 +80,7 @@ class FallMonitor(LeafSystem):
                                                        nq + plant.num_velocities())
         self._query_port = self.DeclareAbstractInputPort("geometry_query",
                                                          AbstractValue.Make(QueryObject()))
+        self._mode_port = self.DeclareVectorInputPort("mode", BasicVector([LOCOMOTION, 0, 0]))
         self._params = self.DeclareNumericParameter(BasicVector(
             [float(nominal_height), criteria.min_height_frac, criteria.max_tilt,
              float(stop_on_fall)]))
@@ -140,7 +154,13 @@ class FallMonitor(LeafSystem):
         criteria = FallCriteria(min_frac, max_tilt)
         code, value = fall_reason(float(x[self._z]), x[self._quat].tolist(), False,
                                   nominal_height=height, criteria=criteria)
-        if code == 0 and self._body_contact.Eval(context)[0] > 0.5:
+        resting = self._mode_port.HasValue(context) and \
+            self._mode_port.Eval(context)[0] != LOCOMOTION
+        if resting and code == FALL_REASONS.index("height"):  # low, but rolled over?
+            tilt = tilt_of_quaternion(*x[self._quat].tolist())
+            code, value = (FALL_REASONS.index("tilt"), tilt) if tilt > max_tilt else \
+                (0, math.nan)
+        if code == 0 and not resting and self._body_contact.Eval(context)[0] > 0.5:
             code, value = FALL_REASONS.index("body_contact"), math.nan
         if code == 0:
             return EventStatus.DidNothing()

@@ -60,3 +60,59 @@ def test_tilt():
 def test_bad_config_names_the_field(field, value, message):
     with pytest.raises(ValueError, match=message):
         ModeConfig(**{field: value}).validate()
+
+
+def test_standing_up_ends_in_locomotion_and_a_fault_s_damping_lies_down_when_asked():
+    from drake_qmpc.core.modes import (
+        AFTER_FAULT,
+        LIE_DOWN,
+        STAND_UP,
+        STOOD_UP,
+    )
+
+    # stand_up_s + settle_s = 1.8 s by default.
+    assert next_mode(STAND_UP, -1, False, NONE, CFG, reason=REQUEST, elapsed=1.7) == \
+        (STAND_UP, -1)
+    assert next_mode(STAND_UP, -1, False, NONE, CFG, reason=REQUEST, elapsed=1.81) == \
+        (LOCOMOTION, STOOD_UP)
+    # Standing up stops at a non-finite estimate or a tilt, not at saturated torques.
+    assert next_mode(STAND_UP, -1, False, (0.15, 0, 0), CFG) == (DAMPING, NONFINITE)
+    assert next_mode(STAND_UP, -1, False, (0, 0.6, 0), CFG) == (STAND_UP, -1)
+    # Neither standing up nor locomotion is entered while a fault holds; lying down is.
+    assert next_mode(DAMPING, STAND_UP, False, (0.15, 0, 0), CFG) == (DAMPING, -1)
+    assert next_mode(DAMPING, LIE_DOWN, False, (0.15, 0, 0), CFG) == (LIE_DOWN, REQUEST)
+    # A fault's damping lies down after lie_down_after_s (0.3 s), or holds with None; the
+    # e-stop's damping never does.
+    held = ModeConfig(lie_down_after_s=None)
+    assert next_mode(DAMPING, -1, False, NONE, held, reason=NONFINITE, elapsed=9.0) == \
+        (DAMPING, -1)
+    after = CFG
+    assert next_mode(DAMPING, -1, False, NONE, after, reason=TILT, elapsed=0.31) == \
+        (LIE_DOWN, AFTER_FAULT)
+    assert next_mode(DAMPING, -1, False, NONE, after, reason=TILT, elapsed=0.29) == \
+        (DAMPING, -1)
+    assert next_mode(DAMPING, -1, False, NONE, after, reason=ESTOP, elapsed=9.0) == \
+        (DAMPING, -1)
+
+
+def test_the_lying_pose_folds_every_leg_where_its_foot_is_within_its_limits(table1_model):
+    from drake_qmpc.core.leg_kinematics import foot_positions, hip_pitch_positions_base, leg_ik
+    from drake_qmpc.core.modes import lying_joints
+
+    m = table1_model
+    hips = hip_pitch_positions_base(m.geometry)
+
+    def feet(q):
+        return np.array(foot_positions(np.asarray(q, dtype=float), m.geometry))
+
+    depths = hips[:, 2] - feet(m.q_nominal)[:, 2]
+    # From a stance with one foot out to the side and one forward.
+    p = feet(m.q_nominal)
+    p[0, 1] += 0.03
+    p[3, 0] += 0.04
+    q0 = leg_ik(p, geom=m.geometry)[0]
+    q = lying_joints(q0, m.geometry, 0.3, depths)
+    assert np.all(q >= np.array(m.q_lower) - 1e-9) and np.all(q <= np.array(m.q_upper) + 1e-9)
+    folded = feet(q)
+    assert np.all(hips[:, 2] - folded[:, 2] < 0.5 * depths)  # folded up
+    assert np.allclose(folded[:, :2], p[:, :2], atol=0.01)  # the feet not dragged

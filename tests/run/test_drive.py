@@ -55,7 +55,8 @@ def test_the_robot_follows_the_sliders(meshcat):
 
 def test_the_e_stop_damps_and_resume_walks_again(meshcat):
     driver = _driver(meshcat, gait="stand")
-    assert {"E-stop (X)", "Resume (R)"} <= set(meshcat.GetButtonNames())
+    assert {"E-stop (X)", "Resume (R)", "Lie down (L)", "Stand up (U)"} <= \
+        set(meshcat.GetButtonNames())
     assert driver.step().mode == "locomotion"
     driver.e_stop = True  # as the button (or X) sets it
     assert driver.step().mode == "damping"
@@ -67,6 +68,10 @@ def test_the_e_stop_damps_and_resume_walks_again(meshcat):
     for _ in range(10):
         status = driver.step()
     assert not status.fell
+    driver.request = 3  # L: lie down
+    assert driver.step().mode == "lie_down"
+    driver.request = 4  # U: stand up, then locomotion by itself
+    assert driver.step().mode == "stand_up"
     driver.close()
 
 
