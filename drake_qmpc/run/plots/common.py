@@ -16,6 +16,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from drake_qmpc.core.leg_kinematics import LEG_NAMES
+from drake_qmpc.core.modes import MODES, REASONS
 from drake_qmpc.run.logs import Logs
 
 __all__ = [
@@ -28,6 +29,8 @@ __all__ = [
     "figure_legend",
     "line_kwargs",
     "mark_fall",
+    "mark_modes",
+    "mode_changes_of",
     "new_figure",
     "per_foot_forces",
     "push_windows_of",
@@ -105,10 +108,36 @@ def shade_pushes(ax, windows: PushWindows) -> None:
                    label="push" if k == 0 else None)
 
 
+def mode_changes_of(logs: Logs) -> list[tuple[float, str, str]]:
+    """Each change of the controller's mode after the start: (time [s], mode, reason), from
+    the ``mode`` log (none without it)."""
+    if "mode" not in logs:
+        return []
+    t = np.asarray(logs["mode"]["t"], dtype=float)
+    x = np.asarray(logs["mode"]["x"], dtype=float).reshape(t.size, -1)
+    names = {v: k for k, v in MODES.items()}
+    at = np.flatnonzero(np.diff(x[:, 0]) != 0) + 1
+    return [(float(t[i]), names.get(int(x[i, 0]), "?"), REASONS.get(int(x[i, 1]), "?"))
+            for i in at]
+
+
+def mark_modes(ax, runs: Mapping[str, Logs]) -> None:
+    """A dotted grey line at each change of the controller's mode, its new mode written at
+    the top ("lie_down (request)"); the reasons are also in ``metrics.json``."""
+    for controller, logs in runs.items():
+        for t, mode, reason in mode_changes_of(logs):
+            ax.axvline(t, color="0.45", linewidth=0.9, linestyle=":")
+            text = f"{mode} ({reason})" if len(runs) == 1 else f"{controller}: {mode}"
+            ax.text(t, 0.98, " " + text, transform=ax.get_xaxis_transform(), fontsize=7,
+                    color="0.3", va="top", ha="left", rotation=90)
+
+
 def decorate(ax, runs, fall_times, pushes) -> None:
-    """Shade the push windows and mark the falls (:func:`shade_pushes`, :func:`mark_fall`)."""
+    """Shade the push windows, mark the falls and the mode changes (:func:`shade_pushes`,
+    :func:`mark_fall`, :func:`mark_modes`)."""
     shade_pushes(ax, pushes or ())
     mark_fall(ax, runs, fall_times or {})
+    mark_modes(ax, runs)
 
 
 def pushes_to_draw(runs: Mapping[str, Logs], pushes: PushWindows | None) -> PushWindows:
