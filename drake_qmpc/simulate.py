@@ -18,6 +18,7 @@ from threadpoolctl import threadpool_limits
 
 from drake_qmpc.core.fall import FallCriteria
 from drake_qmpc.core.layout import log_layouts
+from drake_qmpc.core.modes import lying_start
 from drake_qmpc.diagram import QuadrupedDiagram
 from drake_qmpc.robots.loading import SetStandingState
 
@@ -40,8 +41,15 @@ class SimulationResult:
 
 
 def SetInitialState(qd: QuadrupedDiagram, context: Context) -> None:
-    """Put the robot in ``context`` (the diagram's) standing level at rest."""
-    SetStandingState(qd.plant, qd.plant.GetMyMutableContextFromRoot(context), qd.model)
+    """Put the robot in ``context`` (the diagram's) standing level at rest, or lying (its
+    legs folded, :func:`~drake_qmpc.core.modes.lying_start`) if its modes start in
+    ``lie_down`` or ``stand_up``."""
+    modes = qd.scenario.modes
+    q_legs = height = None
+    if modes.initial in ("lie_down", "stand_up"):
+        q_legs, height = lying_start(qd.model.q_nominal, qd.model.geometry, modes.lying_depth)
+    SetStandingState(qd.plant, qd.plant.GetMyMutableContextFromRoot(context), qd.model,
+                     base_height=height, q_legs=q_legs)
     # The sensing delay lines hold the robot at rest, as if it had stood there before.
     for delay in qd.sensing_delays:
         ctx = delay.GetMyMutableContextFromRoot(context)

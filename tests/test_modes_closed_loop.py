@@ -113,3 +113,14 @@ def test_lying_down_then_standing_up_then_trotting_again_in_one_run():
     forces = res.logs["contact_forces"]["x"][res.logs["contact_forces"]["t"] > 4.0]
     in_contact = np.abs(forces.reshape(len(forces), 4, 3)[:, :, 2]) > 1e-6
     assert in_contact.sum(axis=1).min() <= 2
+
+
+def test_a_robot_that_starts_lying_stands_up_and_trots():
+    sc = _trot(modes=ModeConfig(initial="stand_up"), duration=3.0)
+    qd = MakeQuadrupedDiagram(sc, log_measured_forces=False)
+    res = SimulateQuadruped(qd)  # a fall would end the run
+    assert not res.fell, res.fall_reason
+    assert [(m, r) for _, m, r in _changes(res)] == [(LOCOMOTION, STOOD_UP)]
+    L, h = qd.model.state_layout, qd.model.nominal_base_height
+    z = res.logs["plant_state"]["x"][:, L.p][:, 2]
+    assert z[0] < 0.6 * h and abs(z[-1] - h) < 0.1 * h

@@ -237,6 +237,20 @@ def lying_joints(q, geom, fraction: float, depths) -> np.ndarray:
     return np.array(leg_ik(feet, geom=geom)[0])
 
 
+def stance_depths(q_nominal, geom) -> np.ndarray:
+    """Each foot's depth below its hip in the nominal stance [m] (4,)."""
+    return hip_pitch_positions_base(geom)[:, 2] - np.array(
+        foot_positions(np.asarray(q_nominal, dtype=float), geom))[:, 2]
+
+
+def lying_start(q_nominal, geom, fraction: float) -> tuple[np.ndarray, float]:
+    """A robot that starts lying: the lying pose (:func:`lying_joints` from the nominal
+    stance) and the base's height [m] at which its feet touch level ground."""
+    q = lying_joints(q_nominal, geom, fraction, stance_depths(q_nominal, geom))
+    lowest = float(np.min(np.array(foot_positions(q, geom))[:, 2]))
+    return q, geom.foot_radius - lowest
+
+
 def posture_torques(q, qdot, quat, q_from, q_to, s, s_dot, kp, kd, weight_share, fk,
                     limits) -> np.ndarray:
     """The joint torques (12,) of a move from ``q_from`` to ``q_to`` (lying down, standing

@@ -5,7 +5,6 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_qmpc.core.layout import LEG_REFERENCE, TORQUE_INFO
-from drake_qmpc.core.leg_kinematics import foot_positions, hip_pitch_positions_base
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.modes import (
     DAMPING,
@@ -16,6 +15,7 @@ from drake_qmpc.core.modes import (
     damping_torques,
     lying_joints,
     posture_torques,
+    stance_depths,
 )
 from drake_qmpc.core.torques import TorqueGains, TorqueLaw
 
@@ -72,9 +72,7 @@ class TorqueController(LeafSystem):
         # The two poses and the joints' stiffness for the moves between them (the robot's
         # own: its stance, its legs, its effort limits).
         self._stance = np.asarray(model.q_nominal, dtype=float)
-        # Each foot's depth below its hip in the nominal stance [m] (4,).
-        self._depths = hip_pitch_positions_base(self._geom)[:, 2] - np.array(
-            foot_positions(self._stance, self._geom))[:, 2]
+        self._depths = stance_depths(self._stance, self._geom)
         self._durations = {STAND_UP: modes.stand_up_s, LIE_DOWN: modes.lie_down_s}
         self._kp = self._limits / modes.posture_error_at_limit
         self._kd = self._kp * modes.posture_damping_time
