@@ -35,6 +35,7 @@ from drake_qmpc.core.foothold import FootholdConfig
 from drake_qmpc.core.gait import GaitConfig
 from drake_qmpc.core.modes import ModeConfig
 from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.push_recovery import PushRecoveryConfig
 from drake_qmpc.core.robot_scaling import derived_defaults
 from drake_qmpc.core.sensors import LatencyConfig, SensorsConfig
 from drake_qmpc.core.torques import TorqueGains
@@ -86,6 +87,9 @@ class Scenario:
     # The controller's modes (passive, damping, locomotion), the e-stop's damping, and
     # the faults that end locomotion (drake_qmpc.core.modes).
     modes: ModeConfig = field(default_factory=ModeConfig)
+    # Push recovery by stepping, standing (drake_qmpc.core.push_recovery; off by default;
+    # needs the reference to follow a command: a command timeline, or qmpc drive).
+    push_recovery: PushRecoveryConfig = field(default_factory=PushRecoveryConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
     # Drake's simulator options. The diagram is discrete (no continuous state), so only
     # target_realtime_rate (0 = as fast as possible; 1 to watch in Meshcat at real time)
@@ -127,7 +131,7 @@ class Scenario:
         sections = [(name, getattr(self, name)) for name in (
             "reference", "gait", "command_limits", "foothold", "mpc", "estimator", "sensors",
             "latency",
-            "torque", "modes", "plant")]
+            "torque", "modes", "push_recovery", "plant")]
         sections.append(("simulator", _SimulatorChecks(self.simulator)))
         sections += [(f"pushes[{i}]", push) for i, push in enumerate(self.pushes)]
         sections += [(name, getattr(self, name)) for name in (

@@ -41,9 +41,11 @@ from drake_qmpc.diagram.control import (
     AddControl,
     ConnectControl,
     MakeCommandMode,
+    WithSteppingGait,
     warn_dynamic_gait_weights,
 )
 from drake_qmpc.diagram.estimation import AddEstimator, AddSensing
+from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.loading import AddedQuadruped, AddQuadruped
 from drake_qmpc.robots.spec import load_robot_spec
 from drake_qmpc.scenario import Scenario
@@ -53,6 +55,7 @@ from drake_qmpc.systems.modes import ModeManager
 from drake_qmpc.systems.monitors import FallMonitor, FootForces
 from drake_qmpc.systems.mpc import CentroidalMpc
 from drake_qmpc.systems.offline_reference import OfflineReference
+from drake_qmpc.systems.push_recovery import PushRecovery
 from drake_qmpc.systems.sensors import Sensors
 from drake_qmpc.systems.torque import TorqueController
 
@@ -234,7 +237,8 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
     robot = AddPlant(builder, scenario)
     warn_dynamic_gait_weights(scenario)
     follows_command = scenario.has_command or command_input
-    command_mode = MakeCommandMode(scenario) if follows_command else None
+    command_mode = WithSteppingGait(MakeCommandMode(scenario), scenario, robot.model) \
+        if follows_command else None
     body_reference = None if scenario.has_command else scenario.make_reference()
     estimator = AddEstimator(builder, scenario, robot)
     control = AddControl(builder, scenario, robot.model, body_reference=body_reference,
@@ -247,9 +251,20 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
                                          plant_ports.state, applied, control.reference)
     pushes, estimate = AddDisturbances(builder, scenario.pushes, scenario.faults, robot,
                                        estimator.GetOutputPort("estimated_state"))
+    recovery = None
+    if scenario.push_recovery.enabled:
+        if not follows_command:
+            raise ConfigError("push_recovery.enabled needs a reference that follows a command: "
+                              "a command timeline (reference: !CommandTimelineParams) or "
+                              "qmpc drive")
+        recovery = builder.AddNamedSystem("push_recovery", PushRecovery(
+            scenario.push_recovery, robot.model.state_layout, period=scenario.mpc_period))
+        builder.Connect(estimate, recovery.GetInputPort("estimated_state"))
+        builder.Connect(estimator.GetOutputPort("foot_positions"),
+                        recovery.GetInputPort("foot_positions"))
     AddCommandSource(builder, scenario.reference
                      if scenario.has_command and not command_input else None,
-                     control.reference)
+                     control.reference, recovery=recovery)
     ConnectControl(builder, estimate, estimator, control)
     # The monitor reads the mode: a robot lying down on purpose has not fallen.
     builder.Connect(control.modes.GetOutputPort("mode"), monitor.GetInputPort("mode"))

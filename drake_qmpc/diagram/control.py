@@ -22,6 +22,7 @@ from drake_qmpc.core.command import CommandMode, CommandTimelineParams
 from drake_qmpc.core.gait import GAIT_TABLE, Gait, GaitConfig, gait_index
 from drake_qmpc.core.model import QuadrupedModel
 from drake_qmpc.core.mpc_config import MpcConfig
+from drake_qmpc.core.push_recovery import stepping_period
 from drake_qmpc.core.sensors import delay_steps
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.command import CommandTimelineSource
@@ -82,6 +83,22 @@ def MakeCommandMode(scenario: Scenario) -> CommandMode:
                        switch_lead=timeline.switch_lead,
                        default=np.array([0, 0, 0, ref.base_height, 0, 0.0]),
                        initial_gait=index)
+
+
+def WithSteppingGait(mode: CommandMode, scenario: Scenario, model: QuadrupedModel
+                     ) -> CommandMode:
+    """``mode`` with the push recovery's stepping gait at the robot's stepping period
+    (:func:`~drake_qmpc.core.push_recovery.stepping_period`), unless the timeline gives
+    that gait or the recovery is off."""
+    cfg = scenario.push_recovery
+    ref = scenario.reference
+    given = {g.name for g in ref.gaits} if isinstance(ref, CommandTimelineParams) else set()
+    period = stepping_period(cfg, model.nominal_base_height)
+    if not cfg.enabled or cfg.gait in given or period is None:
+        return mode
+    gaits = [dataclasses.replace(g, period=period) if g.name == cfg.gait else g
+             for g in mode.gaits]
+    return dataclasses.replace(mode, gaits=gaits)
 
 
 def _scaled_swing(gait: GaitConfig, robot_gait: GaitConfig) -> GaitConfig:
@@ -164,17 +181,22 @@ def AddActuation(builder: DiagramBuilder, latency, step: float, torque: TorqueCo
 
 
 def AddCommandSource(builder: DiagramBuilder, timeline: CommandTimelineParams | None,
-                     reference: LeafSystem) -> None:
+                     reference: LeafSystem, *, recovery: LeafSystem | None = None) -> None:
     """The reference's ``command`` and ``gait`` inputs: driven by the ``timeline``
     (``command_timeline``), or (None) exported as the diagram's ``command`` and ``gait``
-    input ports."""
+    input ports; the gait through the push ``recovery`` (its ``gait_in`` and ``gait``)
+    when given."""
+    gait_in = reference.GetInputPort("gait")
+    if recovery is not None:
+        builder.Connect(recovery.GetOutputPort("gait"), gait_in)
+        gait_in = recovery.GetInputPort("gait_in")
     if timeline is not None:
         source = builder.AddNamedSystem("command_timeline", CommandTimelineSource(timeline))
         builder.Connect(source.GetOutputPort("command"), reference.GetInputPort("command"))
-        builder.Connect(source.GetOutputPort("gait"), reference.GetInputPort("gait"))
+        builder.Connect(source.GetOutputPort("gait"), gait_in)
     else:
         builder.ExportInput(reference.GetInputPort("command"), "command")
-        builder.ExportInput(reference.GetInputPort("gait"), "gait")
+        builder.ExportInput(gait_in, "gait")
 
 
 def ConnectControl(builder: DiagramBuilder, estimate, estimator: LeafSystem,
