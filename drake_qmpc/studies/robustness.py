@@ -39,7 +39,8 @@ COLUMNS = (
     "err_x_mean", "err_y_mean", "mpc_fallbacks", "torque_faults", "wall_time_s", "error",
 )
 DIRECTIONS = {"forward": (1.0, 0.0, 0.0), "lateral": (0.0, 1.0, 0.0)}
-MODES = {"standing": "stand", "trotting": "trot_in_place"}
+MODES = {"standing": "stand", "trotting": "trot_in_place",
+         "stepping": "stand_push_recovery"}
 
 
 @dataclass
@@ -49,7 +50,8 @@ class SweepConfig:
     # The robot (see `qmpc list`) or a robot YAML path; part of every run's spec and id.
     robot: str = "table1"
     controllers: list[str] = field(default_factory=lambda: ["proposed", "convex"])
-    # Locomotion modes: "standing" (the stand scenario) and/or "trotting" (trot_in_place).
+    # Locomotion modes: "standing" (the stand scenario), "trotting" (trot_in_place) and
+    # "stepping" (standing with push recovery by stepping: stand_push_recovery).
     modes: list[str] = field(default_factory=lambda: ["standing", "trotting"])
     # Simulated time of each run [s].
     duration: float = 3.0
@@ -136,6 +138,7 @@ def disturbed(sc, spec: dict):
     """``sc`` under the disturbance of a run spec: its push (replacing the scenario's
     pushes), payload, ground friction and estimator noise."""
     changes = {"terrain": Terrain(friction=spec["friction"])}
+    changes["pushes"] = []  # the spec's push only (a mode's scenario may have its own)
     if spec["push_impulse_Ns"] > 0:
         force = np.asarray(DIRECTIONS[spec["push_direction"]]) * \
             spec["push_impulse_Ns"] / spec["push_duration_s"]
