@@ -27,13 +27,6 @@ from pathlib import Path
 from tqdm import tqdm
 
 from drake_qmpc import __version__
-from drake_qmpc.cli.exits import (
-    EXIT_BROKEN_PIPE,
-    EXIT_INTERRUPTED,
-    EXIT_OK,
-    EXIT_TERMINATED,
-    EXIT_USAGE,
-)
 from drake_qmpc.cli.comparison import (
     _add_accuracy,
     _add_compare,
@@ -42,11 +35,20 @@ from drake_qmpc.cli.comparison import (
     _cmd_compare,
     _cmd_tune_all,
 )
+from drake_qmpc.cli.exits import (
+    EXIT_BROKEN_PIPE,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_TERMINATED,
+    EXIT_USAGE,
+)
 from drake_qmpc.cli.studies import (
     _add_bench,
+    _add_robustness,
     _add_sweep,
     _add_tune,
     _cmd_bench,
+    _cmd_robustness,
     _cmd_sweep,
     _cmd_tune,
 )
@@ -257,6 +259,8 @@ SUBCOMMANDS = {
             _cmd_run),
     "sweep": ("robustness study: disturbed runs of both controllers, in parallel", _add_sweep,
               _cmd_sweep),
+    "robustness": ("the robustness card of a robot and a controller: thresholds by bisection "
+                   "(resumable)", _add_robustness, _cmd_robustness),
     "tune": ("tune one controller's MPC weights on a scenario with Optuna (resumable)",
              _add_tune, _cmd_tune),
     "tune-all": ("tune every variant on the paper's experiments and robots at one budget "

@@ -92,6 +92,59 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_robustness(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default="table1", help="the robot (see `qmpc list`) or a robot "
+                   "YAML (default: %(default)s)")
+    p.add_argument("--controller", default="proposed", help="the MPC variant (default: "
+                   "%(default)s)")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder; runs already "
+                   "there are kept (resume)")
+    p.add_argument("--seeds", type=int, default=2, help="seeds of estimator noise per "
+                   "threshold (default: %(default)s)")
+    p.add_argument("--directions", type=int, default=8, help="push directions (default: "
+                   "%(default)s)")
+    p.add_argument("--phases", type=int, default=4, help="gait phases of the trotting pushes "
+                   "(default: %(default)s)")
+    p.add_argument("--iterations", type=int, default=4, help="halvings of each bisection "
+                   "(default: %(default)s)")
+    p.add_argument("--quick", action="store_true", help="a small card to try the command (2 "
+                   "directions, 1 phase, 1 seed, 2 halvings, 2.2 s runs, payload and one knee "
+                   "cut: about 25 runs)")
+    _engine_options(p)
+
+
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from drake_qmpc.studies.engines import make_engine
+    from drake_qmpc.studies.robustness_card import CardConfig, run_card
+
+    if args.jobs < 1:
+        raise QmpcError(f"--jobs must be >= 1, got {args.jobs}")
+    cfg = CardConfig(robot=args.robot, controller=args.controller, seeds=args.seeds,
+                     directions=args.directions, phases=args.phases,
+                     iterations=args.iterations)
+    if args.quick:
+        cfg = CardConfig(robot=args.robot, controller=args.controller, seeds=1, directions=2,
+                         phases=1, iterations=2, duration=2.2, push_start=1.2,
+                         conditions=("payload",), cut_joints=(2,))
+    cfg.validate()
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise QmpcError(f"--out {out} is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    executor = make_engine(args.engine, jobs=args.jobs, address=args.address)
+    bar = tqdm(desc="robustness", unit="run", file=sys.stderr, disable=None)
+    try:
+        card = run_card(cfg, out, executor=executor,
+                        progress=lambda done, total: bar.update(1))
+    finally:
+        bar.close()
+        executor.shutdown()
+    print((out / "card.md").read_text())
+    print(f"wrote {out}/card.md, card.html, card.json, runs.csv ({card['runs']} runs, "
+          f"{card['crashed']} crashed)")
+    return EXIT_OK
+
+
 def _grid_specs(args: argparse.Namespace, weights: dict | None) -> list[dict]:
     """The specs of ``qmpc sweep --scenario S --grid ...``."""
     from drake_qmpc.run import controllers_of

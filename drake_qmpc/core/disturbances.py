@@ -59,6 +59,21 @@ class TimeWindow:
 
 
 @dataclass
+class MotorCut:
+    """One motor's torque cut to zero over a time window."""
+
+    # The joint, by its index in leg order (0-11: FL abad, hip, knee, FR ..., RR knee).
+    joint: int = 0
+    start: float = 0.0
+    end: float = 0.0
+
+    def validate(self) -> None:
+        if not (isinstance(self.joint, int) and 0 <= self.joint < 12):
+            raise ValueError(f"joint must be a joint index in 0..11, got {self.joint!r}")
+        TimeWindow(self.start, self.end).validate()
+
+
+@dataclass
 class Faults:
     """Software faults injected on purpose (test hooks)."""
 
@@ -71,15 +86,37 @@ class Faults:
     nan_base: list[TimeWindow] = field(default_factory=list)
     # While inside a window, the e-stop is pressed (drake_qmpc.core.modes).
     e_stop: list[TimeWindow] = field(default_factory=list)
+    # Weak motors: each motor gives at most this share of its effort limit (the controller
+    # does not know: it still plans with the full limits).
+    motor_strength: float = 1.0
+    # Motors that give no torque over a window.
+    motor_cuts: list[MotorCut] = field(default_factory=list)
+
+    @property
+    def motors_faulty(self) -> bool:
+        """Whether the motors are weak or cut at some time."""
+        return self.motor_strength != 1.0 or bool(self.motor_cuts)
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad window."""
-        for name in ("qp_failure", "nan_state", "nan_base", "e_stop"):
+        for name in ("qp_failure", "nan_state", "nan_base", "e_stop", "motor_cuts"):
             for i, window in enumerate(getattr(self, name)):
                 try:
                     window.validate()
                 except ValueError as err:
                     raise ValueError(f"{name}[{i}]: {err}") from err
+        if not 0 <= self.motor_strength <= 1:
+            raise ValueError(f"motor_strength must be in [0, 1], got {self.motor_strength}")
+
+
+def motor_torques(tau, t: float, limits, strength: float, cuts) -> np.ndarray:
+    """The torques the motors give for the commanded ``tau`` at time ``t``: within
+    ``strength`` of their effort ``limits``, and zero for a cut motor."""
+    out = np.clip(np.asarray(tau, dtype=float), -strength * limits, strength * limits)
+    for cut in cuts:
+        if cut.start <= t < cut.end:
+            out[cut.joint] = 0.0
+    return out
 
 
 def push_wrench(pushes, t: float) -> np.ndarray:

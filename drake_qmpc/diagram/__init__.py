@@ -246,7 +246,7 @@ def MakeQuadrupedDiagram(scenario: Scenario, *, meshcat=None,
     monitor, foot_forces = AddMonitors(builder, robot)
     plant_ports = AddJointOrder(builder, robot)
     applied = AddActuation(builder, scenario.latency, scenario.plant.multibody.time_step,
-                           control.torque, plant_ports.actuation)
+                           control.torque, plant_ports.actuation, scenario.faults)
     sensors, sensing_delays = AddSensing(builder, scenario, robot, estimator,
                                          plant_ports.state, applied, control.reference)
     pushes, estimate = AddDisturbances(builder, scenario.pushes, scenario.faults, robot,

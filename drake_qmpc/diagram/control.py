@@ -27,6 +27,7 @@ from drake_qmpc.core.sensors import delay_steps
 from drake_qmpc.scenario import Scenario
 from drake_qmpc.systems.command import CommandTimelineSource
 from drake_qmpc.systems.command_reference import CommandReference
+from drake_qmpc.systems.disturbances import MotorFaults
 from drake_qmpc.systems.modes import ModeManager
 from drake_qmpc.systems.mpc import CentroidalMpc
 from drake_qmpc.systems.offline_reference import OfflineReference
@@ -163,11 +164,17 @@ def AddControl(builder: DiagramBuilder, scenario: Scenario, model: QuadrupedMode
 
 
 def AddActuation(builder: DiagramBuilder, latency, step: float, torque: TorqueController,
-                 actuation) -> object:
+                 actuation, faults=None) -> object:
     """The torque controller's torques to the motors (``actuation``), through a delay
-    line of ``latency.actuation`` (``actuation_delay``) if it is not 0. Returns the
-    torques the motors apply (an output port)."""
+    line of ``latency.actuation`` (``actuation_delay``) if it is not 0, and the motors'
+    faults (``motor_faults``: weak or cut motors, ``faults``) if any. Returns the torques
+    the motors apply (an output port)."""
     applied = torque.GetOutputPort("joint_torques")
+    if faults is not None and faults.motors_faulty:
+        motors = builder.AddNamedSystem("motor_faults", MotorFaults(
+            torque.effort_limits, faults.motor_strength, faults.motor_cuts))
+        builder.Connect(applied, motors.get_input_port())
+        applied = motors.get_output_port()
     n_act = delay_steps(latency.actuation, step)
     if n_act:
         # The motors apply the torques commanded latency.actuation ago (zero before: as

@@ -7,7 +7,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_qmpc.core.disturbances import push_wrench
+from drake_qmpc.core.disturbances import motor_torques, push_wrench
 from drake_qmpc.core.layout import WRENCH
 
 
@@ -85,3 +85,32 @@ class StateFaultInjector(LeafSystem):
             output.SetFromVector(x)
         else:
             output.SetFromVector(x)
+
+
+class MotorFaults(LeafSystem):
+    """The motors between the torque controller and the plant: weak (a share of their
+    effort limits) and/or cut (zero torque) over windows (``faults.motor_strength``,
+    ``faults.motor_cuts``; :func:`~drake_qmpc.core.disturbances.motor_torques`).
+
+    .. pydrake_system::
+
+        name: MotorFaults
+        input_ports:
+        - commanded_torques
+        output_ports:
+        - motor_torques
+
+    Stateless (a direct feedthrough of the held torques).
+    """
+
+    def __init__(self, effort_limits, strength: float, cuts):
+        super().__init__()
+        self._limits = np.asarray(effort_limits, dtype=float)
+        self._strength = float(strength)
+        self._cuts = tuple(cuts)
+        self._in = self.DeclareVectorInputPort("commanded_torques", self._limits.size)
+        self.DeclareVectorOutputPort("motor_torques", self._limits.size, self._Calc)
+
+    def _Calc(self, context, output: BasicVector):
+        output.SetFromVector(motor_torques(self._in.Eval(context), context.get_time(),
+                                           self._limits, self._strength, self._cuts))
