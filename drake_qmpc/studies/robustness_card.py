@@ -28,13 +28,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 from drake_qmpc.core.disturbances import MotorCut, Push
 from drake_qmpc.core.gait import GAIT_TABLE
 from drake_qmpc.core.sensors import LatencyConfig
+from drake_qmpc.diagram import MakeQuadrupedDiagram
 from drake_qmpc.errors import ConfigError
 from drake_qmpc.robots.environment import Payload
-from drake_qmpc.scenario import CONTROLLERS
+from drake_qmpc.scenario import CONTROLLERS, load_scenario
+from drake_qmpc.studies.report import to_html, to_markdown
 from drake_qmpc.studies.rows import RunPlan, run_id, run_row, run_sweep, sensor_noise
 
 COLUMNS = ("run_id", "robot", "controller", "mode", "condition", "direction_deg", "phase",
@@ -93,9 +97,7 @@ class CardConfig:
 
 
 def _mass(robot: str) -> float:
-    from drake_qmpc.diagram import MakeQuadrupedDiagram
-    from drake_qmpc.scenario import load_scenario
-
+    """The robot's mass [kg] (the plant's)."""
     qd = MakeQuadrupedDiagram(load_scenario("stand", robot=robot), log_measured_forces=False)
     return float(qd.model.mass)
 
@@ -290,8 +292,6 @@ def summarize(cfg: CardConfig, mass: float, state: dict, cut_fell: dict, cuts) -
 
 def write_card(card: dict, out: Path) -> None:
     """card.md and card.html (tables, the polar plot of the push thresholds, the method)."""
-    from drake_qmpc.studies.report import to_html, to_markdown
-
     figure = out / "pushes.png"
     _polar(card, figure)
     mass, res = card["mass_kg"], card["resolution"] * card["max_push_Ns"]
@@ -335,9 +335,6 @@ def write_card(card: dict, out: Path) -> None:
 
 
 def _polar(card: dict, path: Path) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     fig = Figure(figsize=(5.5, 5.5))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="polar")
