@@ -51,7 +51,9 @@ def sigterm_raises() -> Iterator[None]:
     So that a terminated run unwinds as an interrupted one does (the staging folder is
     removed). A ``Terminated`` that Python must drop (raised inside a finalizer, e.g.
     llvmlite's ``ObjectRef.__del__`` while numba loads its kernels) or that C++ code
-    dropped is raised again by :func:`raise_if_interrupted`. Elsewhere than in the main
+    dropped is raised again by :func:`raise_if_interrupted`; another error leaving the block
+    after a SIGTERM (compiled code turned it into its own) leaves it as ``Terminated``.
+    Elsewhere than in the main
     thread (where no handler can be installed) this does nothing. The previous handler is
     restored on leaving.
     """
@@ -76,6 +78,15 @@ def sigterm_raises() -> Iterator[None]:
     sys.unraisablehook = unraisable
     try:
         yield
+    except Terminated:
+        raise
+    except Exception as err:
+        # Compiled code the signal interrupted may turn it into an error of its own
+        # (numba's dispatcher, loading a cached kernel: "returned a result with an
+        # exception set"): still a termination.
+        if _TERMINATED:
+            raise Terminated(f"terminated by signal {_TERMINATED[-1]}") from err
+        raise
     finally:
         sys.unraisablehook = hook
         signal.signal(signal.SIGTERM, previous)

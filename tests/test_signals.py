@@ -147,3 +147,18 @@ def test_a_ctrl_c_dropped_in_a_weakref_callback_is_raised_again_after_it_quietly
         sys_hook = __import__("sys").unraisablehook
         sys_hook(type("Info", (), {"exc_type": KeyboardInterrupt})())
     time.sleep(0.05)
+
+
+def test_an_error_that_code_made_of_a_sigterm_leaves_the_block_as_terminated():
+    # numba's dispatcher, interrupted while it loads a cached kernel, raises SystemError
+    # ("returned a result with an exception set") with the Terminated as its cause.
+    with pytest.raises(Terminated) as info, sigterm_raises():
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            _let_the_handler_run()
+        except Terminated as err:
+            raise SystemError("returned a result with an exception set") from err
+    assert isinstance(info.value.__cause__, SystemError)
+    # Without a SIGTERM an error is itself.
+    with pytest.raises(ValueError), sigterm_raises():
+        raise ValueError("not a signal")
