@@ -259,7 +259,7 @@ def summarize(cfg: CardConfig, mass: float, state: dict, cut_fell: dict, cuts) -
             if v.size else None
 
     pushes = {}
-    for (mode, condition, angle, phase, seed), (lo, _, done) in state.items():
+    for (mode, condition, angle, phase, _), (lo, _, done) in state.items():
         if condition != "push" or done == "error":
             continue
         pushes.setdefault(mode, {}).setdefault(str(angle), {}).setdefault(
@@ -271,7 +271,7 @@ def summarize(cfg: CardConfig, mass: float, state: dict, cut_fell: dict, cuts) -
                         for angle, ph in angles.items()}
                  for mode, angles in pushes.items()}
     others = {}
-    for (mode, condition, _, _, seed), (lo, _, done) in state.items():
+    for (_, condition, _, _, _), (lo, _, done) in state.items():
         if condition == "push" or done == "error":
             continue
         others.setdefault(condition, []).append(value_of(condition, lo, max_push))
